@@ -1,0 +1,17 @@
+# dclipse_add_test(<name> SOURCES <files> [LIBS <libs>] [LABELS <labels>])
+# One GoogleTest binary; its tests are registered with CTest one by one.
+function(dclipse_add_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gmock GTest::gtest_main
+                                        dclipse_options)
+  target_compile_definitions(${name} PRIVATE
+                             DCLIPSE_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
+  set(labels unit)
+  if(ARG_LABELS)
+    set(labels ${ARG_LABELS})
+  endif()
+  gtest_discover_tests(${name} PROPERTIES LABELS "${labels}" DISCOVERY_TIMEOUT 60)
+endfunction()
+
+add_subdirectory(lie)
