@@ -1,0 +1,116 @@
+// Exp, Log, Jr, JrInv, Adjoint and Compose of SE2, SE3 and SE23 on random
+// inputs (rotation angles uniform in [0, pi), translations ~ N(0, 1)).
+// Every benchmark reports `heap_allocs`, the operator-new calls per iteration
+// counted by the replacement below: it must be 0.
+#include <atomic>
+#include <cstdlib>
+#include <new>
+#include <random>
+#include <vector>
+
+#include <benchmark/benchmark.h>
+
+#include "lie/lie.h"
+
+namespace {
+std::atomic<long> g_allocations{0};
+}  // namespace
+
+// Replacing the global operator new pairs it with malloc/free, which GCC's
+// -Wmismatched-new-delete cannot see through.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+void* operator new(std::size_t size) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(size)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t size) { return operator new(size); }
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+#pragma GCC diagnostic pop
+
+namespace dclipse::lie {
+namespace {
+
+constexpr int kPoolSize = 1024;  // inputs cycled through, to defeat caching of results
+
+template <class G>
+std::vector<typename G::Tangent> TangentPool() {
+  std::mt19937 rng(7);
+  std::vector<typename G::Tangent> pool;
+  for (int i = 0; i < kPoolSize; ++i) pool.push_back(G::Log(G::Random(rng)));
+  return pool;
+}
+
+template <class G>
+std::vector<typename G::Element> ElementPool() {
+  std::mt19937 rng(8);
+  std::vector<typename G::Element> pool;
+  for (int i = 0; i < kPoolSize; ++i) pool.push_back(G::Random(rng));
+  return pool;
+}
+
+template <class F>
+void Run(benchmark::State& state, F&& f) {
+  const long before = g_allocations.load();
+  int i = 0;
+  for (auto _ : state) {
+    f(i);
+    i = (i + 1) & (kPoolSize - 1);
+  }
+  state.counters["heap_allocs"] = benchmark::Counter(
+      static_cast<double>(g_allocations.load() - before), benchmark::Counter::kAvgIterations);
+}
+
+template <class G>
+void BM_Exp(benchmark::State& state) {
+  const auto pool = TangentPool<G>();
+  Run(state, [&](int i) { benchmark::DoNotOptimize(G::Exp(pool[i])); });
+}
+template <class G>
+void BM_Log(benchmark::State& state) {
+  const auto pool = ElementPool<G>();
+  Run(state, [&](int i) { benchmark::DoNotOptimize(G::Log(pool[i])); });
+}
+template <class G>
+void BM_Jr(benchmark::State& state) {
+  const auto pool = TangentPool<G>();
+  Run(state, [&](int i) { benchmark::DoNotOptimize(G::Jr(pool[i])); });
+}
+template <class G>
+void BM_JrInv(benchmark::State& state) {
+  const auto pool = TangentPool<G>();
+  Run(state, [&](int i) { benchmark::DoNotOptimize(G::JrInv(pool[i])); });
+}
+template <class G>
+void BM_Adjoint(benchmark::State& state) {
+  const auto pool = ElementPool<G>();
+  Run(state, [&](int i) { benchmark::DoNotOptimize(G::Adjoint(pool[i])); });
+}
+template <class G>
+void BM_Compose(benchmark::State& state) {
+  const auto pool = ElementPool<G>();
+  Run(state, [&](int i) {
+    benchmark::DoNotOptimize(G::Compose(pool[i], pool[(i + 1) & (kPoolSize - 1)]));
+  });
+}
+
+#define DCLIPSE_GROUP_BENCHMARKS(G)                \
+  BENCHMARK_TEMPLATE(BM_Exp, G)->Name(#G "/Exp");       \
+  BENCHMARK_TEMPLATE(BM_Log, G)->Name(#G "/Log");       \
+  BENCHMARK_TEMPLATE(BM_Jr, G)->Name(#G "/Jr");         \
+  BENCHMARK_TEMPLATE(BM_JrInv, G)->Name(#G "/JrInv");   \
+  BENCHMARK_TEMPLATE(BM_Adjoint, G)->Name(#G "/Adjoint"); \
+  BENCHMARK_TEMPLATE(BM_Compose, G)->Name(#G "/Compose")
+
+DCLIPSE_GROUP_BENCHMARKS(SE2);
+DCLIPSE_GROUP_BENCHMARKS(SE3);
+DCLIPSE_GROUP_BENCHMARKS(SE23);
+
+}  // namespace
+}  // namespace dclipse::lie
+
+BENCHMARK_MAIN();
