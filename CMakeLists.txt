@@ -20,6 +20,7 @@ include(DclipseDependencies)
 include(DclipseCompileOptions)
 
 add_subdirectory(lie)
+add_subdirectory(factors)
 
 if(DCLIPSE_BUILD_TESTS)
   enable_testing()

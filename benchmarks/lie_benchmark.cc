@@ -98,11 +98,11 @@ void BM_Compose(benchmark::State& state) {
   });
 }
 
-#define DCLIPSE_GROUP_BENCHMARKS(G)                \
-  BENCHMARK_TEMPLATE(BM_Exp, G)->Name(#G "/Exp");       \
-  BENCHMARK_TEMPLATE(BM_Log, G)->Name(#G "/Log");       \
-  BENCHMARK_TEMPLATE(BM_Jr, G)->Name(#G "/Jr");         \
-  BENCHMARK_TEMPLATE(BM_JrInv, G)->Name(#G "/JrInv");   \
+#define DCLIPSE_GROUP_BENCHMARKS(G)                       \
+  BENCHMARK_TEMPLATE(BM_Exp, G)->Name(#G "/Exp");         \
+  BENCHMARK_TEMPLATE(BM_Log, G)->Name(#G "/Log");         \
+  BENCHMARK_TEMPLATE(BM_Jr, G)->Name(#G "/Jr");           \
+  BENCHMARK_TEMPLATE(BM_JrInv, G)->Name(#G "/JrInv");     \
   BENCHMARK_TEMPLATE(BM_Adjoint, G)->Name(#G "/Adjoint"); \
   BENCHMARK_TEMPLATE(BM_Compose, G)->Name(#G "/Compose")
 

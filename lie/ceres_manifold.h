@@ -21,10 +21,13 @@
 #ifndef DCLIPSE_LIE_CERES_MANIFOLD_H_
 #define DCLIPSE_LIE_CERES_MANIFOLD_H_
 
+#include <memory>
+
 #include <ceres/manifold.h>
 
 #include <Eigen/Core>
 
+#include "lie/composite.h"
 #include "lie/lie.h"
 
 namespace dclipse::lie {
@@ -32,8 +35,7 @@ namespace dclipse::lie {
 template <class G>
 struct AmbientTraits {
   static_assert(G::kDof != Eigen::Dynamic, "Ceres manifolds need a fixed-size group");
-  static constexpr int kAmbientSize =
-      G::kIsVectorSpace ? G::kDof : G::kMatrixSize * G::kMatrixSize;
+  static constexpr int kAmbientSize = G::kIsVectorSpace ? G::kDof : G::kMatrixSize * G::kMatrixSize;
   static constexpr int kDof = G::kDof;
   // Ceres Jacobians are row-major; Eigen forbids RowMajor column vectors,
   // whose storage is the same either way.
@@ -121,6 +123,14 @@ using SE3Manifold = LieGroupManifold<SE3>;
 using SE23Manifold = LieGroupManifold<SE23>;
 template <int N>
 using EuclideanManifold = LieGroupManifold<Euclidean<N>>;
+
+using RowMajorMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+// Runtime dispatch for blocks of a CompositeState (or a factor's blocks):
+// the manifold of a group (a Euclidean block of `dim` entries gets
+// ceres::EuclideanManifold), and its MinusJacobian (dof x ambient) at x.
+std::unique_ptr<ceres::Manifold> MakeManifold(GroupKind kind, int dim);
+RowMajorMatrix MinusJacobian(GroupKind kind, const double* x, int dim);
 
 }  // namespace dclipse::lie
 

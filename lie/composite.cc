@@ -44,6 +44,18 @@ int TangentDim(const BlockValue& value) {
   return std::visit([](const auto& v) { return DimOf<GroupOf<decltype(v)>>(v.element); }, value);
 }
 
+const double* AmbientData(const BlockValue& value) {
+  return std::visit([](const auto& v) { return v.element.data(); }, value);
+}
+
+double* MutableAmbientData(BlockValue& value) {
+  return std::visit([](auto& v) { return v.element.data(); }, value);
+}
+
+int AmbientSize(const BlockValue& value) {
+  return std::visit([](const auto& v) { return static_cast<int>(v.element.size()); }, value);
+}
+
 void CompositeState::AddValue(const BlockKey& key, BlockValue value) {
   if (Contains(key)) {
     throw std::invalid_argument("CompositeState::Add: block " + ToString(key) +

@@ -17,6 +17,7 @@
 #define DCLIPSE_LIE_COMPOSITE_H_
 
 #include <string>
+#include <type_traits>
 #include <variant>
 #include <vector>
 
@@ -53,6 +54,31 @@ struct GroupValue {
 
 using BlockValue = std::variant<GroupValue<SO2>, GroupValue<SE2>, GroupValue<SO3>, GroupValue<SE3>,
                                 GroupValue<SE23>, GroupValue<EuclideanX>>;
+
+// The group of a block, in the order of BlockValue's alternatives.
+enum class GroupKind { kSO2 = 0, kSE2, kSO3, kSE3, kSE23, kEuclidean };
+
+template <class G>
+constexpr GroupKind KindOf() {
+  if constexpr (std::is_same_v<G, SO2>) return GroupKind::kSO2;
+  if constexpr (std::is_same_v<G, SE2>) return GroupKind::kSE2;
+  if constexpr (std::is_same_v<G, SO3>) return GroupKind::kSO3;
+  if constexpr (std::is_same_v<G, SE3>) return GroupKind::kSE3;
+  if constexpr (std::is_same_v<G, SE23>) return GroupKind::kSE23;
+  static_assert(std::is_same_v<G, SE2> || std::is_same_v<G, SO2> || std::is_same_v<G, SO3> ||
+                    std::is_same_v<G, SE3> || std::is_same_v<G, SE23> || G::kIsVectorSpace,
+                "not a composite block group");
+  return GroupKind::kEuclidean;
+}
+
+inline GroupKind KindOf(const BlockValue& value) { return static_cast<GroupKind>(value.index()); }
+
+// Where a block's element lives in ambient storage (lie/ceres_manifold.h):
+// Eigen's column-major matrix data, or the vector's entries.
+const double* AmbientData(const BlockValue& value);
+double* MutableAmbientData(BlockValue& value);
+// Ambient size of a block value (matrix entries, or the vector's length).
+int AmbientSize(const BlockValue& value);
 
 class CompositeState {
  public:

@@ -102,8 +102,8 @@ struct SE2 {
     const double d2 = phi * k.C();
     const double e = k.B();
     Jacobian j;
-    j << 1.0, 0.0, 0.0,                           //
-        d2 * xi(1) - e * xi(2), a, b,             //
+    j << 1.0, 0.0, 0.0,                //
+        d2 * xi(1) - e * xi(2), a, b,  //
         e * xi(1) + d2 * xi(2), -b, a;
     return j;
   }

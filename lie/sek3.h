@@ -52,14 +52,16 @@ struct SEK3 {
   static Algebra Hat(const Tangent& xi) {
     Algebra m = Algebra::Zero();
     m.template topLeftCorner<3, 3>() = Skew(xi.template head<3>());
-    for (int k = 0; k < K; ++k) m.template block<3, 1>(0, 3 + k) = xi.template segment<3>(3 + 3 * k);
+    for (int k = 0; k < K; ++k)
+      m.template block<3, 1>(0, 3 + k) = xi.template segment<3>(3 + 3 * k);
     return m;
   }
 
   static Tangent Vee(const Algebra& m) {
     Tangent xi;
     xi.template head<3>() = SO3::Vee(m.template topLeftCorner<3, 3>());
-    for (int k = 0; k < K; ++k) xi.template segment<3>(3 + 3 * k) = m.template block<3, 1>(0, 3 + k);
+    for (int k = 0; k < K; ++k)
+      xi.template segment<3>(3 + 3 * k) = m.template block<3, 1>(0, 3 + k);
     return xi;
   }
 
@@ -81,7 +83,8 @@ struct SEK3 {
     Element x = Element::Identity();
     x.template topLeftCorner<3, 3>() = SO3::ExpWith(phi, coeffs);
     const Eigen::Matrix3d jl = SO3::JlWith(phi, coeffs);
-    for (int k = 0; k < K; ++k) x.template block<3, 1>(0, 3 + k) = jl * xi.template segment<3>(3 + 3 * k);
+    for (int k = 0; k < K; ++k)
+      x.template block<3, 1>(0, 3 + k) = jl * xi.template segment<3>(3 + 3 * k);
     return x;
   }
 
@@ -91,7 +94,8 @@ struct SEK3 {
     const internal::RotationCoefficients coeffs(phi.squaredNorm());
     const Eigen::Matrix3d jl_inv = SO3::JlInvWith(phi, coeffs);
     xi.template head<3>() = phi;
-    for (int k = 0; k < K; ++k) xi.template segment<3>(3 + 3 * k) = jl_inv * x.template block<3, 1>(0, 3 + k);
+    for (int k = 0; k < K; ++k)
+      xi.template segment<3>(3 + 3 * k) = jl_inv * x.template block<3, 1>(0, 3 + k);
     return xi;
   }
 
@@ -138,7 +142,8 @@ struct SEK3 {
     const Eigen::Matrix3d aab = a * ab;
     const Eigen::Matrix3d abaa = aba * a;
     return 0.5 * b + coeffs.C() * (ab + ab.transpose() + aba) +
-           coeffs.E() * (aab - aab.transpose() - 3.0 * aba) + coeffs.F() * (abaa + abaa.transpose());
+           coeffs.E() * (aab - aab.transpose() - 3.0 * aba) +
+           coeffs.F() * (abaa + abaa.transpose());
   }
 
   static Element Plus(const Element& x, const Tangent& xi) { return x * Exp(xi); }

@@ -136,8 +136,7 @@ TYPED_TEST(CeresManifoldTest, MinusJacobianIsLeftInverseOfPlusJacobian) {
   using G = TypeParam;
   for (int trial = 0; trial < 20; ++trial) {
     const auto x = G::Random(this->rng_);
-    const Eigen::MatrixXd product =
-        Ambient<G>::MinusJacobianAt(x) * Ambient<G>::PlusJacobianAt(x);
+    const Eigen::MatrixXd product = Ambient<G>::MinusJacobianAt(x) * Ambient<G>::PlusJacobianAt(x);
     EXPECT_LT((product - Eigen::MatrixXd::Identity(G::kDof, G::kDof)).norm(), 1e-13);
   }
 }
@@ -159,8 +158,8 @@ TYPED_TEST(CeresManifoldTest, GradientCheckerAcceptsWhitenedPrior) {
     Eigen::VectorXd parameters = ToAmbientVector<G>(x);
     const double* blocks[] = {parameters.data()};
     ceres::GradientChecker::ProbeResults results;
-    EXPECT_TRUE(checker.Probe(blocks, 1e-7, &results))
-        << "theta = " << theta << "\n" << results.error_log;
+    EXPECT_TRUE(checker.Probe(blocks, 1e-7, &results)) << "theta = " << theta << "\n"
+                                                       << results.error_log;
   }
 }
 

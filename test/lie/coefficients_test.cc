@@ -114,8 +114,8 @@ TEST(CoefficientsTest, TaylorBranchesMatchTheirSeriesSummedToConvergence) {
   // Checks the hand-written Horner constants and their truncation: the
   // reference sums 20 terms of each series' general term in long double.
   for (const Coefficient& c : AllCoefficients()) {
-    for (double theta : {1e-10, 1e-6, 1e-4, 0.1 * c.threshold, 0.5 * c.threshold,
-                         0.999 * c.threshold}) {
+    for (double theta :
+         {1e-10, 1e-6, 1e-4, 0.1 * c.threshold, 0.5 * c.threshold, 0.999 * c.threshold}) {
       const long double t = static_cast<long double>(theta) * theta;
       long double reference = 0.0L, power = 1.0L;
       for (int m = 0; m < 20; ++m, power *= t) reference += SeriesTerm(c.name, m) * power;

@@ -91,8 +91,7 @@ TYPED_TEST(GroupTest, InverseComposeIdentity) {
   using G = TypeParam;
   const auto x = G::Random(this->rng_);
   const auto y = G::Random(this->rng_);
-  EXPECT_LT((ToMatrix<G>(G::Compose(x, G::Inverse(x))) - ToMatrix<G>(G::Identity())).norm(),
-            1e-14);
+  EXPECT_LT((ToMatrix<G>(G::Compose(x, G::Inverse(x))) - ToMatrix<G>(G::Identity())).norm(), 1e-14);
   EXPECT_LT((ToMatrix<G>(G::Compose(x, y)) - ToMatrix<G>(x) * ToMatrix<G>(y)).norm(), 1e-14);
   EXPECT_LT((G::Minus(G::Plus(x, G::Log(y)), x) - G::Log(y)).norm(), 1e-12);
 }
@@ -132,8 +131,8 @@ TYPED_TEST(GroupTest, AdjointConjugatesExp) {
   for (int trial = 0; trial < 50; ++trial) {
     const auto x = G::Random(this->rng_);
     const auto xi = this->Sample(0.1 + 0.05 * trial);
-    const Eigen::MatrixXd lhs = ToMatrix<G>(x) * ToMatrix<G>(G::Exp(xi)) *
-                                ToMatrix<G>(G::Inverse(x));
+    const Eigen::MatrixXd lhs =
+        ToMatrix<G>(x) * ToMatrix<G>(G::Exp(xi)) * ToMatrix<G>(G::Inverse(x));
     const typename G::Tangent ad_xi = G::Adjoint(x) * xi;
     EXPECT_LT((lhs - ToMatrix<G>(G::Exp(ad_xi))).norm(), 1e-12);
     // And Ad(X) Hat(xi) Ad(X)^-1 as matrices: X Hat(xi) X^-1 = Hat(Ad xi).
@@ -167,20 +166,16 @@ TYPED_TEST(GroupTest, JacobiansMatchCentralDifferences) {
     EXPECT_LT(RelativeError(G::Jl(xi), jl), kNumericTolerance) << "Jl, theta = " << theta;
     // JrInv: Log(X Exp(d)) = xi + JrInv d.
     const auto jr_inv = CentralDifference(
-        [&](const Eigen::VectorXd& d) -> Eigen::VectorXd {
-          return G::Log(G::Plus(x, Vec(d)));
-        },
+        [&](const Eigen::VectorXd& d) -> Eigen::VectorXd { return G::Log(G::Plus(x, Vec(d))); },
         Eigen::VectorXd::Zero(xi.size()), kStep);
-    EXPECT_LT(RelativeError(G::JrInv(xi), jr_inv), kNumericTolerance)
-        << "JrInv, theta = " << theta;
+    EXPECT_LT(RelativeError(G::JrInv(xi), jr_inv), kNumericTolerance) << "JrInv, theta = " << theta;
     // JlInv: Log(Exp(d) X) = xi + JlInv d.
     const auto jl_inv = CentralDifference(
         [&](const Eigen::VectorXd& d) -> Eigen::VectorXd {
           return G::Log(G::Compose(G::Exp(Vec(d)), x));
         },
         Eigen::VectorXd::Zero(xi.size()), kStep);
-    EXPECT_LT(RelativeError(G::JlInv(xi), jl_inv), kNumericTolerance)
-        << "JlInv, theta = " << theta;
+    EXPECT_LT(RelativeError(G::JlInv(xi), jl_inv), kNumericTolerance) << "JlInv, theta = " << theta;
     // Adjoint: X Exp(d) X^-1 = Exp(Ad d).
     const auto ad = CentralDifference(
         [&](const Eigen::VectorXd& d) -> Eigen::VectorXd {

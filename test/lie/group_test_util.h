@@ -133,9 +133,9 @@ inline double RelativeError(const Eigen::MatrixXd& actual, const Eigen::MatrixXd
 // Rotation angles of the sweep: 1e-10 .. pi, with points on both sides of
 // every Taylor threshold.
 inline std::vector<double> AngleSweep() {
-  return {1e-10, 1e-9, 1e-8, 1e-7, 1e-6, 1e-5, 1e-4, 9.99e-4, 1.001e-3, 3e-3, 1e-2, 0.05,
-          0.1,   0.3,  0.499, 0.501, 0.7, 0.999, 1.001, 1.5, 2.0, 2.5, 3.0, 3.1, M_PI - 1e-3,
-          M_PI - 1e-6, M_PI - 1e-9, M_PI};
+  return {1e-10, 1e-9, 1e-8, 1e-7, 1e-6,        1e-5,        1e-4,        9.99e-4, 1.001e-3, 3e-3,
+          1e-2,  0.05, 0.1,  0.3,  0.499,       0.501,       0.7,         0.999,   1.001,    1.5,
+          2.0,   2.5,  3.0,  3.1,  M_PI - 1e-3, M_PI - 1e-6, M_PI - 1e-9, M_PI};
 }
 
 }  // namespace dclipse::lie::testing

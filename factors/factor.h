@@ -1,0 +1,78 @@
+// A factor: a residual r(X_1, .., X_k) over k state blocks, with the analytic
+// Jacobian of r with respect to a right perturbation of each block, and its
+// noise model R. At the true state r ~ N(0, R) (to first order).
+//
+// Each residual is written once, here, and serves three consumers:
+//   - the EKF update (filters/ekf.h) linearizes r at the estimate,
+//   - the batch estimator (filters/batch.h) and
+//   - the consensus fusion (consensus/) hand it to Ceres through
+//     FactorCostFunction (factors/ceres_cost.h), which whitens it.
+//
+// Conventions: a measurement factor's residual is prediction minus
+// measurement, r = h(X) - y; a group-valued factor's is r = Y^-1 X in the
+// tangent, e.g. Prior: r = X (-) X_bar.
+#ifndef DCLIPSE_FACTORS_FACTOR_H_
+#define DCLIPSE_FACTORS_FACTOR_H_
+
+#include <string>
+#include <vector>
+
+#include "factors/noise_model.h"
+#include "lie/composite.h"
+
+namespace dclipse::factors {
+
+// One block a factor touches: which state block, of which group, and the
+// sizes of its ambient storage and tangent space.
+struct BlockSpec {
+  lie::BlockKey key;
+  lie::GroupKind kind;
+  int ambient_size;
+  int dof;
+
+  template <class G>
+  static BlockSpec Of(const lie::BlockKey& key) {
+    static_assert(G::kDof != Eigen::Dynamic, "use BlockSpec::Euclidean for vector blocks");
+    constexpr int ambient = G::kIsVectorSpace ? G::kDof : G::kMatrixSize * G::kMatrixSize;
+    return {key, lie::KindOf<G>(), ambient, G::kDof};
+  }
+  static BlockSpec Euclidean(const lie::BlockKey& key, int dim) {
+    return {key, lie::GroupKind::kEuclidean, dim, dim};
+  }
+};
+
+class Factor {
+ public:
+  Factor(std::vector<BlockSpec> blocks, NoiseModel noise)
+      : blocks_(std::move(blocks)), noise_(std::move(noise)) {}
+  virtual ~Factor() = default;
+
+  const std::vector<BlockSpec>& blocks() const { return blocks_; }
+  int num_residuals() const { return noise_.dim(); }
+  const NoiseModel& noise() const { return noise_; }
+
+  // A short name of the factor type ("range_to_anchor", ...): gating
+  // thresholds and rejection counters are kept per type.
+  virtual std::string type() const = 0;
+
+  // parameters[i] holds block i in its ambient storage (lie/ceres_manifold.h;
+  // for a CompositeState block, lie::AmbientData(value)). Writes the
+  // unwhitened residual and, for each i with jacobians[i] != nullptr, the
+  // row-major num_residuals x dof_i Jacobian w.r.t. the right perturbation
+  // of block i. `jacobians` itself may be null. Returns false when the
+  // residual is undefined there (e.g. a range between coincident tags).
+  virtual bool Evaluate(double const* const* parameters, double* residual,
+                        double** jacobians) const = 0;
+
+  // The measured value, for factors that have one (empty otherwise); used in
+  // logs and by the bad-input checks.
+  virtual Eigen::VectorXd measurement() const { return {}; }
+
+ private:
+  std::vector<BlockSpec> blocks_;
+  NoiseModel noise_;
+};
+
+}  // namespace dclipse::factors
+
+#endif  // DCLIPSE_FACTORS_FACTOR_H_

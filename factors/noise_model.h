@@ -1,0 +1,41 @@
+// A Gaussian noise model: covariance R and its square-root information
+// S = L^-1 with R = L L^T, so that S r is white for r ~ N(0, R).
+#ifndef DCLIPSE_FACTORS_NOISE_MODEL_H_
+#define DCLIPSE_FACTORS_NOISE_MODEL_H_
+
+#include <string>
+
+#include <Eigen/Core>
+
+namespace dclipse::factors {
+
+class NoiseModel {
+ public:
+  // Throws std::invalid_argument, naming `what`, if the covariance is not
+  // square, not finite, not symmetric (to 1e-9 relative) or not positive
+  // definite.
+  static NoiseModel FromCovariance(const Eigen::MatrixXd& covariance,
+                                   const std::string& what = "noise covariance");
+  static NoiseModel FromStdDevs(const Eigen::VectorXd& sigmas,
+                                const std::string& what = "noise covariance");
+  static NoiseModel Isotropic(int dim, double sigma, const std::string& what = "noise covariance");
+
+  int dim() const { return static_cast<int>(covariance_.rows()); }
+  const Eigen::MatrixXd& covariance() const { return covariance_; }
+  const Eigen::MatrixXd& sqrt_information() const { return sqrt_information_; }
+
+  // S r and S J, in place.
+  void Whiten(double* residual) const;
+  void WhitenJacobian(double* jacobian_row_major, int cols) const;
+
+ private:
+  NoiseModel(Eigen::MatrixXd covariance, Eigen::MatrixXd sqrt_information)
+      : covariance_(std::move(covariance)), sqrt_information_(std::move(sqrt_information)) {}
+
+  Eigen::MatrixXd covariance_;
+  Eigen::MatrixXd sqrt_information_;
+};
+
+}  // namespace dclipse::factors
+
+#endif  // DCLIPSE_FACTORS_NOISE_MODEL_H_
