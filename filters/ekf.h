@@ -1,0 +1,129 @@
+// The on-manifold EKF over a composite state (lie/composite.h) with a
+// tangent-space covariance at the mean, right perturbation:
+//     X = X_hat (+) delta,  delta ~ N(0, P).
+//
+// Predict applies a Propagation (filters/propagation.h) to the blocks it
+// names; every other block is left as it is (identity dynamics, no noise).
+// Update linearizes any factors::Factor at the estimate,
+//     r(X_hat (+) delta) ~ r0 + H delta,  r ~ N(0, R) at the truth,
+// touching only the covariance columns of the blocks the factor involves:
+// a scalar update on an n-dimensional state costs O(n^2), not O(n^3).
+// The state is then corrected by delta = -K r0 with K = P H^T S^-1,
+// S = H P H^T + R, and P <- P - K S K^T, symmetrized.
+//
+// Every update is gated on the normalized innovation squared r0^T S^-1 r0
+// against the chi-square quantile of the factor type's probability (default
+// 0.99). Bad input is never applied: non-finite residuals, Jacobians or
+// propagations, non-positive-definite innovation covariances, and
+// measurements older than the filter time are rejected, counted per factor
+// type and reason, and logged.
+#ifndef DCLIPSE_FILTERS_EKF_H_
+#define DCLIPSE_FILTERS_EKF_H_
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "factors/factor.h"
+#include "filters/propagation.h"
+#include "lie/composite.h"
+
+namespace dclipse::filters {
+
+struct EkfOptions {
+  // Gate probability per factor type (Factor::type()); types not listed use
+  // `default_gate_probability`. A probability >= 1 disables the gate.
+  double default_gate_probability = 0.99;
+  std::map<std::string, double> gate_probability;
+  // Measurements up to this much older than the filter time are accepted
+  // (timestamps from different clocks round differently).
+  double time_tolerance_s = 1e-9;
+};
+
+// What happened to one update.
+enum class UpdateStatus { kApplied, kGated, kRejected };
+
+struct UpdateResult {
+  UpdateStatus status = UpdateStatus::kRejected;
+  double nis = 0.0;    // normalized innovation squared, when computed
+  std::string reason;  // why it was gated or rejected
+};
+
+// Counters, keyed "type/reason" for rejections and gating (e.g.
+// "range_to_anchor/gated", "inter_robot_range/older_than_filter").
+struct EkfStats {
+  long predictions = 0;
+  long updates_applied = 0;
+  std::map<std::string, long> rejected;
+  long TotalRejected() const;
+};
+
+// A marginal of the joint belief: the blocks' means and their covariance
+// (with cross-covariances between them), in the order requested.
+struct Belief {
+  lie::CompositeState mean;
+  Eigen::MatrixXd covariance;
+};
+
+class Ekf {
+ public:
+  // Throws std::invalid_argument if the covariance does not match the state,
+  // is not finite, symmetric and positive definite, or t0 is not finite.
+  Ekf(lie::CompositeState x0, Eigen::MatrixXd p0, double t0, EkfOptions options = {});
+
+  const lie::CompositeState& state() const { return x_; }
+  const Eigen::MatrixXd& covariance() const { return p_; }
+  double time() const { return t_; }
+  const EkfStats& stats() const { return stats_; }
+  const EkfOptions& options() const { return options_; }
+
+  // Applies the propagation and sets the filter time to t (t >= time()).
+  // Returns false (counted as "propagation/<reason>") and changes nothing if
+  // the propagation is malformed or non-finite, or t is older than time().
+  bool Predict(const Propagation& propagation, double t);
+
+  // Moves the filter time forward without changing the belief (blocks that
+  // were not propagated keep their value). Returns false if t < time().
+  bool AdvanceTime(double t);
+
+  // Updates with a factor whose measurement was taken at time t, which must
+  // not be older than time() (more than time_tolerance_s). Throws
+  // std::invalid_argument if the factor names a block the state lacks.
+  UpdateResult Update(const factors::Factor& factor, double t);
+
+  // Adds a block with its marginal covariance and its cross-covariance with
+  // the existing state (n x d, zero if empty).
+  void AddBlock(const lie::BlockKey& key, const lie::BlockValue& value,
+                const Eigen::MatrixXd& covariance,
+                const Eigen::MatrixXd& cross_covariance = Eigen::MatrixXd());
+  void RemoveBlock(const lie::BlockKey& key);
+
+  // The marginal belief over the given blocks.
+  Belief Marginal(const std::vector<lie::BlockKey>& keys) const;
+
+  // Replaces the whole belief (e.g. after consensus). The state must have the
+  // same layout; throws std::invalid_argument otherwise, or if the covariance
+  // is not symmetric positive definite.
+  void SetBelief(const lie::CompositeState& x, const Eigen::MatrixXd& p);
+
+ private:
+  double GateThreshold(const std::string& type, int dof) const;
+  void Count(const std::string& type, const std::string& reason, const std::string& detail);
+
+  lie::CompositeState x_;
+  Eigen::MatrixXd p_;
+  double t_;
+  EkfOptions options_;
+  EkfStats stats_;
+  mutable std::map<std::pair<std::string, int>, double> threshold_cache_;
+};
+
+// Throws std::invalid_argument naming `what` unless p is n x n, finite,
+// symmetric (to 1e-9 relative) and positive definite.
+void CheckCovariance(const Eigen::MatrixXd& p, int n, const std::string& what);
+
+}  // namespace dclipse::filters
+
+#endif  // DCLIPSE_FILTERS_EKF_H_

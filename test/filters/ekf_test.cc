@@ -1,0 +1,223 @@
+// The EKF against the textbook Kalman filter on linear-Gaussian problems
+// (Euclidean blocks, where the on-manifold filter must reduce to it), plus
+// gating, bad input and block management.
+#include "filters/ekf.h"
+
+#include <cmath>
+#include <random>
+
+#include <gtest/gtest.h>
+
+namespace dclipse::filters {
+namespace {
+
+using lie::BlockKey;
+using lie::EuclideanX;
+using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+// r = sum_i H_i x_i - y over Euclidean blocks.
+class LinearFactor final : public factors::Factor {
+ public:
+  LinearFactor(std::vector<BlockKey> keys, std::vector<Eigen::MatrixXd> h, Eigen::VectorXd y,
+               Eigen::MatrixXd r)
+      : Factor(Specs(keys, h), factors::NoiseModel::FromCovariance(r)),
+        h_(std::move(h)),
+        y_(std::move(y)) {}
+
+  std::string type() const override { return "linear"; }
+  Eigen::VectorXd measurement() const override { return y_; }
+
+  bool Evaluate(double const* const* parameters, double* residual,
+                double** jacobians) const override {
+    Eigen::Map<Eigen::VectorXd> r(residual, y_.size());
+    r = -y_;
+    for (size_t i = 0; i < h_.size(); ++i) {
+      const Eigen::Map<const Eigen::VectorXd> x(parameters[i], h_[i].cols());
+      r += h_[i] * x;
+      if (jacobians != nullptr && jacobians[i] != nullptr) {
+        Eigen::Map<RowMajor> j(jacobians[i], h_[i].rows(), h_[i].cols());
+        j = h_[i];
+      }
+    }
+    return true;
+  }
+
+ private:
+  static std::vector<factors::BlockSpec> Specs(const std::vector<BlockKey>& keys,
+                                               const std::vector<Eigen::MatrixXd>& h) {
+    std::vector<factors::BlockSpec> specs;
+    for (size_t i = 0; i < keys.size(); ++i) {
+      specs.push_back(factors::BlockSpec::Euclidean(keys[i], static_cast<int>(h[i].cols())));
+    }
+    return specs;
+  }
+  std::vector<Eigen::MatrixXd> h_;
+  Eigen::VectorXd y_;
+};
+
+Eigen::MatrixXd RandomMatrix(int rows, int cols, std::mt19937& rng) {
+  std::normal_distribution<double> normal;
+  Eigen::MatrixXd m(rows, cols);
+  for (int i = 0; i < m.size(); ++i) m.data()[i] = normal(rng);
+  return m;
+}
+
+Eigen::MatrixXd RandomSpd(int n, std::mt19937& rng) {
+  const Eigen::MatrixXd a = RandomMatrix(n, n, rng);
+  return a * a.transpose() / n + 0.5 * Eigen::MatrixXd::Identity(n, n);
+}
+
+// Blocks (1,0) of size 2, (2,0) of size 3, (3,0) of size 4.
+Ekf MakeFilter(std::mt19937& rng) {
+  lie::CompositeState x;
+  x.Add<EuclideanX>({1, 0}, RandomMatrix(2, 1, rng));
+  x.Add<EuclideanX>({2, 0}, RandomMatrix(3, 1, rng));
+  x.Add<EuclideanX>({3, 0}, RandomMatrix(4, 1, rng));
+  return Ekf(x, RandomSpd(9, rng), 0.0);
+}
+
+// The Euclidean blocks stacked into one vector.
+Eigen::VectorXd Stacked(const lie::CompositeState& x) {
+  Eigen::VectorXd v(x.Dim());
+  for (const auto& b : x.blocks()) v.segment(b.offset, b.dim) = x.Get<EuclideanX>(b.key);
+  return v;
+}
+
+TEST(EkfTest, SparseUpdateEqualsTextbookKalmanUpdate) {
+  std::mt19937 rng(1);
+  Ekf ekf = MakeFilter(rng);
+  const Eigen::VectorXd x0 = Stacked(ekf.state());
+  const Eigen::MatrixXd p0 = ekf.covariance();
+  // A factor on blocks 3 and 1 (in that order), 2 residuals.
+  const Eigen::MatrixXd h3 = RandomMatrix(2, 4, rng), h1 = RandomMatrix(2, 2, rng);
+  const Eigen::MatrixXd r = RandomSpd(2, rng);
+  Eigen::MatrixXd h = Eigen::MatrixXd::Zero(2, 9);
+  h.block(0, 5, 2, 4) = h3;
+  h.block(0, 0, 2, 2) = h1;
+  const Eigen::VectorXd y = h * x0 + 0.3 * RandomMatrix(2, 1, rng);
+  const LinearFactor factor({{3, 0}, {1, 0}}, {h3, h1}, y, r);
+
+  const UpdateResult result = ekf.Update(factor, 0.0);
+  ASSERT_EQ(result.status, UpdateStatus::kApplied) << result.reason;
+
+  const Eigen::MatrixXd s = h * p0 * h.transpose() + r;
+  const Eigen::MatrixXd k = p0 * h.transpose() * s.inverse();
+  EXPECT_LT((Stacked(ekf.state()) - (x0 + k * (y - h * x0))).norm(), 1e-12);
+  EXPECT_LT((ekf.covariance() - (p0 - k * h * p0)).norm(), 1e-12);
+  EXPECT_NEAR(result.nis, (y - h * x0).dot(s.inverse() * (y - h * x0)), 1e-10);
+  EXPECT_EQ(ekf.covariance(), ekf.covariance().transpose());
+}
+
+TEST(EkfTest, PredictEqualsTextbookPropagation) {
+  std::mt19937 rng(2);
+  Ekf ekf = MakeFilter(rng);
+  const Eigen::VectorXd x0 = Stacked(ekf.state());
+  const Eigen::MatrixXd p0 = ekf.covariance();
+  // Propagate blocks 3 and 1 jointly (non-contiguous in the state).
+  const Eigen::MatrixXd a = RandomMatrix(6, 6, rng);
+  const Eigen::MatrixXd q = RandomSpd(6, rng);
+  const Eigen::VectorXd new3 = RandomMatrix(4, 1, rng), new1 = RandomMatrix(2, 1, rng);
+  Propagation prop{{{3, 0}, {1, 0}},
+                   {lie::GroupValue<EuclideanX>{new3}, lie::GroupValue<EuclideanX>{new1}},
+                   a,
+                   q};
+  ASSERT_TRUE(ekf.Predict(prop, 0.5));
+  EXPECT_EQ(ekf.time(), 0.5);
+
+  // Dense F over the state order (1: 0-1, 2: 2-4, 3: 5-8) with the
+  // propagation order (3 then 1).
+  const std::vector<int> idx = {5, 6, 7, 8, 0, 1};
+  Eigen::MatrixXd f = Eigen::MatrixXd::Identity(9, 9), g = Eigen::MatrixXd::Zero(9, 6);
+  for (int i = 0; i < 6; ++i) {
+    for (int j = 0; j < 6; ++j) f(idx[i], idx[j]) = a(i, j);
+    g(idx[i], i) = 1.0;
+  }
+  EXPECT_LT((ekf.covariance() - (f * p0 * f.transpose() + g * q * g.transpose())).norm(), 1e-12);
+  EXPECT_EQ(ekf.state().Get<EuclideanX>({3, 0}), new3);
+  EXPECT_EQ(ekf.state().Get<EuclideanX>({2, 0}), x0.segment(2, 3));
+}
+
+TEST(EkfTest, GateRejectsOutlierAndCountsIt) {
+  std::mt19937 rng(3);
+  Ekf ekf = MakeFilter(rng);
+  const lie::CompositeState before = ekf.state();
+  const Eigen::MatrixXd h = RandomMatrix(1, 3, rng);
+  const Eigen::VectorXd y = h * before.Get<EuclideanX>({2, 0}) + Eigen::VectorXd::Constant(1, 1e3);
+  const LinearFactor factor({{2, 0}}, {h}, y, Eigen::MatrixXd::Identity(1, 1));
+  const UpdateResult result = ekf.Update(factor, 0.0);
+  EXPECT_EQ(result.status, UpdateStatus::kGated);
+  EXPECT_GT(result.nis, 6.63);
+  EXPECT_EQ(ekf.stats().rejected.at("linear/gated"), 1);
+  EXPECT_EQ(ekf.state().Minus(before).norm(), 0.0);
+  // With the gate off the same update is applied.
+  EkfOptions options;
+  options.gate_probability["linear"] = 1.0;
+  Ekf ungated(before, ekf.covariance(), 0.0, options);
+  EXPECT_EQ(ungated.Update(factor, 0.0).status, UpdateStatus::kApplied);
+}
+
+TEST(EkfTest, BadInputIsRejectedCountedAndNotApplied) {
+  std::mt19937 rng(4);
+  Ekf ekf = MakeFilter(rng);
+  Propagation prop{{{2, 0}},
+                   {lie::GroupValue<EuclideanX>{Eigen::Vector3d::Zero()}},
+                   Eigen::MatrixXd::Identity(3, 3),
+                   Eigen::MatrixXd::Identity(3, 3)};
+  ASSERT_TRUE(ekf.Predict(prop, 1.0));
+  const lie::CompositeState before = ekf.state();
+  const Eigen::MatrixXd p_before = ekf.covariance();
+  const Eigen::MatrixXd h = RandomMatrix(1, 3, rng);
+
+  // Older than the filter.
+  const LinearFactor ok({{2, 0}}, {h}, Eigen::VectorXd::Zero(1), Eigen::MatrixXd::Identity(1, 1));
+  EXPECT_EQ(ekf.Update(ok, 0.5).status, UpdateStatus::kRejected);
+  EXPECT_EQ(ekf.stats().rejected.at("linear/older_than_filter"), 1);
+  // Non-finite measurement.
+  const LinearFactor nan({{2, 0}}, {h}, Eigen::VectorXd::Constant(1, std::nan("")),
+                         Eigen::MatrixXd::Identity(1, 1));
+  EXPECT_EQ(ekf.Update(nan, 1.0).status, UpdateStatus::kRejected);
+  EXPECT_EQ(ekf.stats().rejected.at("linear/non_finite_measurement"), 1);
+  // Non-finite Jacobian.
+  const LinearFactor inf({{2, 0}}, {Eigen::MatrixXd::Constant(1, 3, INFINITY)},
+                         Eigen::VectorXd::Zero(1), Eigen::MatrixXd::Identity(1, 1));
+  EXPECT_EQ(ekf.Update(inf, 1.0).status, UpdateStatus::kRejected);
+  // Non-PD noise never gets that far: the noise model refuses it.
+  EXPECT_THROW(
+      LinearFactor({{2, 0}}, {h}, Eigen::VectorXd::Zero(1), -Eigen::MatrixXd::Identity(1, 1)),
+      std::invalid_argument);
+  // A propagation older than the filter, or with non-finite noise.
+  EXPECT_FALSE(ekf.Predict(prop, 0.2));
+  prop.noise(0, 0) = NAN;
+  EXPECT_FALSE(ekf.Predict(prop, 2.0));
+  EXPECT_EQ(ekf.stats().rejected.at("propagation/non_finite"), 1);
+  // A block the state lacks is a programming error.
+  const LinearFactor unknown({{7, 0}}, {h}, Eigen::VectorXd::Zero(1),
+                             Eigen::MatrixXd::Identity(1, 1));
+  EXPECT_THROW(ekf.Update(unknown, 1.0), std::invalid_argument);
+
+  EXPECT_EQ(ekf.state().Minus(before).norm(), 0.0);
+  EXPECT_EQ(ekf.covariance(), p_before);
+  EXPECT_EQ(ekf.time(), 1.0);
+}
+
+TEST(EkfTest, AddRemoveAndMarginals) {
+  std::mt19937 rng(5);
+  Ekf ekf = MakeFilter(rng);
+  const Eigen::MatrixXd p0 = ekf.covariance();
+  const Eigen::MatrixXd cross = 0.01 * RandomMatrix(9, 2, rng);
+  ekf.AddBlock({4, 0}, lie::GroupValue<EuclideanX>{Eigen::Vector2d(1, 2)},
+               Eigen::Matrix2d::Identity(), cross);
+  EXPECT_EQ(ekf.state().Dim(), 11);
+  const Belief m = ekf.Marginal({{4, 0}, {1, 0}});
+  EXPECT_EQ(m.mean.Keys()[0], (BlockKey{4, 0}));
+  EXPECT_EQ(Eigen::MatrixXd(m.covariance.block(2, 0, 2, 2)), Eigen::MatrixXd(cross.topRows(2)));
+  ekf.RemoveBlock({4, 0});
+  EXPECT_EQ(ekf.covariance(), p0);
+  EXPECT_THROW(ekf.AddBlock({5, 0}, lie::GroupValue<EuclideanX>{Eigen::Vector2d(1, 2)},
+                            -Eigen::Matrix2d::Identity()),
+               std::invalid_argument);
+  EXPECT_THROW(ekf.SetBelief(ekf.state(), -ekf.covariance()), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace dclipse::filters
