@@ -113,12 +113,24 @@ bool Ekf::Predict(const Propagation& propagation, double t) {
   }
 
   // P <- F P F^T + Q with F = I outside the propagated blocks:
-  // rows then columns of the propagated indices, then the noise.
-  const Eigen::MatrixXd rows = a * p_(indices, Eigen::all);
-  p_(indices, Eigen::all) = rows;
-  const Eigen::MatrixXd cols = p_(Eigen::all, indices) * a.transpose();
-  p_(Eigen::all, indices) = cols;
-  p_(indices, indices) += q;
+  // rows then columns of the propagated indices, then the noise. A
+  // contiguous range (one robot's blocks, or the whole state) avoids the
+  // gathers of indexed views.
+  const bool contiguous = d > 0 && indices.back() - indices.front() == d - 1;
+  if (contiguous) {
+    const int o = indices.front();
+    const Eigen::MatrixXd rows = a * p_.middleRows(o, d);
+    p_.middleRows(o, d) = rows;
+    const Eigen::MatrixXd cols = p_.middleCols(o, d) * a.transpose();
+    p_.middleCols(o, d) = cols;
+    p_.block(o, o, d, d) += q;
+  } else {
+    const Eigen::MatrixXd rows = a * p_(indices, Eigen::all);
+    p_(indices, Eigen::all) = rows;
+    const Eigen::MatrixXd cols = p_(Eigen::all, indices) * a.transpose();
+    p_(Eigen::all, indices) = cols;
+    p_(indices, indices) += q;
+  }
   p_ = 0.5 * (p_ + p_.transpose()).eval();
 
   for (size_t i = 0; i < propagation.keys.size(); ++i) {

@@ -89,6 +89,25 @@ TEST(EkfTest, PredictEqualsTextbookPropagation) {
   EXPECT_EQ(ekf.state().Get<EuclideanX>({2, 0}), x0.segment(2, 3));
 }
 
+TEST(EkfTest, PredictOfContiguousBlocksEqualsTextbookPropagation) {
+  std::mt19937 rng(7);
+  Ekf ekf = MakeFilter(rng);
+  const Eigen::MatrixXd p0 = ekf.covariance();
+  // Blocks 2 and 3 are adjacent (indices 2..8).
+  const Eigen::MatrixXd a = RandomMatrix(7, 7, rng);
+  const Eigen::MatrixXd q = RandomSpd(7, rng);
+  Propagation prop{{{2, 0}, {3, 0}},
+                   {lie::GroupValue<EuclideanX>{RandomMatrix(3, 1, rng)},
+                    lie::GroupValue<EuclideanX>{RandomMatrix(4, 1, rng)}},
+                   a,
+                   q};
+  ASSERT_TRUE(ekf.Predict(prop, 0.1));
+  Eigen::MatrixXd f = Eigen::MatrixXd::Identity(9, 9), g = Eigen::MatrixXd::Zero(9, 7);
+  f.block(2, 2, 7, 7) = a;
+  g.bottomRows(7).setIdentity();
+  EXPECT_LT((ekf.covariance() - (f * p0 * f.transpose() + g * q * g.transpose())).norm(), 1e-12);
+}
+
 TEST(EkfTest, GateRejectsOutlierAndCountsIt) {
   std::mt19937 rng(3);
   Ekf ekf = MakeFilter(rng);
