@@ -16,3 +16,4 @@ endfunction()
 
 add_subdirectory(lie)
 add_subdirectory(filters)
+add_subdirectory(experiments)

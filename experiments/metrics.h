@@ -1,0 +1,70 @@
+// The paper's evaluation metrics (ARCHITECTURE.md, "Metrics"), computed from
+// errors e = X_true (-) X_hat of one state block:
+//   aRMSE_k   = sqrt( (1/M) sum_m (1/n) e_mk^T e_mk )  per component,
+//   aRMSE-bar = (1/(K+1)) sum_k aRMSE_k,
+//   NEES      = (1/((K+1) n)) sum_k e_k^T Sigma_k^-1 e_k  per trial,
+//   W2^2      = |mu_x (-) mu_y|^2 + Bures(Sigma_x, Sigma_y)^2, with
+//   Bures^2   = tr(Sx + Sy - 2 (Sy^1/2 Sx Sy^1/2)^1/2).
+#ifndef DCLIPSE_EXPERIMENTS_METRICS_H_
+#define DCLIPSE_EXPERIMENTS_METRICS_H_
+
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace dclipse::experiments {
+
+// e^T Sigma^-1 e by a Cholesky solve; throws std::invalid_argument if Sigma
+// is not positive definite or the sizes differ.
+double MahalanobisSquared(const Eigen::VectorXd& e, const Eigen::MatrixXd& sigma);
+
+// The principal square root of a symmetric positive semi-definite matrix.
+Eigen::MatrixXd SqrtPsd(const Eigen::MatrixXd& a);
+
+// The Bures metric between two covariances (>= 0; clamps rounding below 0).
+double Bures(const Eigen::MatrixXd& sigma_x, const Eigen::MatrixXd& sigma_y);
+
+// The two parts of the 2-Wasserstein distance between N(mu_x, Sx) and
+// N(mu_y, Sy), given the mean difference mu_x (-) mu_y.
+struct Wasserstein2Parts {
+  double mean = 0.0;        // |mu_x (-) mu_y|
+  double covariance = 0.0;  // Bures(Sx, Sy)
+  double Total() const;     // sqrt(mean^2 + covariance^2)
+};
+Wasserstein2Parts Wasserstein2(const Eigen::VectorXd& mean_difference,
+                               const Eigen::MatrixXd& sigma_x, const Eigen::MatrixXd& sigma_y);
+
+// Accumulates one component's squared errors over trials, per time step:
+// Add(k, e) for each trial's error at step k; Armse(k) and the time average.
+class ArmseAccumulator {
+ public:
+  explicit ArmseAccumulator(int num_steps) : sum_(num_steps, 0.0), count_(num_steps, 0) {}
+  void Add(int step, const Eigen::VectorXd& error);
+  int num_steps() const { return static_cast<int>(sum_.size()); }
+  // sqrt(mean over trials of e^T e / n) at step k; NaN if nothing was added.
+  double Armse(int step) const;
+  std::vector<double> Series() const;
+  // Mean of Armse(k) over the steps that have data.
+  double TimeAverage() const;
+
+ private:
+  std::vector<double> sum_;  // sum over trials of e^T e / n
+  std::vector<int> count_;
+};
+
+// Accumulates one trial's NEES: Add(e, Sigma) per step, Nees() at the end.
+class NeesAccumulator {
+ public:
+  void Add(const Eigen::VectorXd& error, const Eigen::MatrixXd& covariance);
+  int num_steps() const { return steps_; }
+  double Nees() const;  // (1/((K+1) n)) sum e^T Sigma^-1 e; NaN if empty
+
+ private:
+  double sum_ = 0.0;
+  int steps_ = 0;
+  int dim_ = 0;
+};
+
+}  // namespace dclipse::experiments
+
+#endif  // DCLIPSE_EXPERIMENTS_METRICS_H_

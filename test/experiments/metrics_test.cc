@@ -1,0 +1,66 @@
+// The metrics on hand-computed cases.
+#include "experiments/metrics.h"
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+
+namespace dclipse::experiments {
+namespace {
+
+TEST(MetricsTest, NeesOfAKnownError) {
+  // e = [1, 2], Sigma = diag(1, 4): e^T Sigma^-1 e = 1 + 1 = 2, NEES = 2 / 2.
+  const Eigen::Vector2d e(1.0, 2.0);
+  const Eigen::Matrix2d sigma = Eigen::Vector2d(1.0, 4.0).asDiagonal();
+  EXPECT_DOUBLE_EQ(MahalanobisSquared(e, sigma), 2.0);
+  NeesAccumulator nees;
+  nees.Add(e, sigma);
+  nees.Add(Eigen::Vector2d::Zero(), sigma);
+  EXPECT_DOUBLE_EQ(nees.Nees(), 2.0 / (2 * 2));
+  EXPECT_THROW(MahalanobisSquared(e, -sigma), std::invalid_argument);
+}
+
+TEST(MetricsTest, BuresOfCommutingCovariances) {
+  // Commuting (diagonal) covariances: Bures^2 = sum (sqrt(a_i) - sqrt(b_i))^2.
+  const Eigen::Matrix3d a = Eigen::Vector3d(1.0, 4.0, 9.0).asDiagonal();
+  const Eigen::Matrix3d b = Eigen::Vector3d(4.0, 4.0, 1.0).asDiagonal();
+  EXPECT_NEAR(Bures(a, b), std::sqrt(1.0 + 0.0 + 4.0), 1e-12);
+  EXPECT_NEAR(Bures(b, a), std::sqrt(5.0), 1e-12);
+  // The same rotated: still commuting.
+  const Eigen::Matrix3d r =
+      Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+  EXPECT_NEAR(Bures(r * a * r.transpose(), r * b * r.transpose()), std::sqrt(5.0), 1e-12);
+}
+
+TEST(MetricsTest, W2OfIdenticalDistributionsIsZero) {
+  Eigen::Matrix3d s;
+  s << 2.0, 0.3, 0.1, 0.3, 1.0, -0.2, 0.1, -0.2, 0.5;
+  const Wasserstein2Parts w = Wasserstein2(Eigen::Vector3d::Zero(), s, s);
+  EXPECT_NEAR(w.mean, 0.0, 1e-15);
+  EXPECT_NEAR(w.covariance, 0.0, 1e-7);  // sqrt of a rounding-level difference
+  const Wasserstein2Parts shifted = Wasserstein2(Eigen::Vector3d(3.0, 4.0, 0.0), s, s);
+  EXPECT_DOUBLE_EQ(shifted.mean, 5.0);
+  EXPECT_NEAR(shifted.Total(), 5.0, 1e-9);
+}
+
+TEST(MetricsTest, BuresOfScalarsIsDifferenceOfStdDevs) {
+  EXPECT_NEAR(Bures(Eigen::MatrixXd::Constant(1, 1, 0.25), Eigen::MatrixXd::Constant(1, 1, 4.0)),
+              1.5, 1e-14);
+}
+
+TEST(MetricsTest, ArmseOverTrialsAndTime) {
+  ArmseAccumulator armse(2);
+  // Step 0: errors [3, 4] and [0, 0]: mean of e^T e / n = (25/2 + 0) / 2.
+  armse.Add(0, Eigen::Vector2d(3.0, 4.0));
+  armse.Add(0, Eigen::Vector2d(0.0, 0.0));
+  armse.Add(1, Eigen::Vector2d(1.0, 1.0));
+  EXPECT_DOUBLE_EQ(armse.Armse(0), std::sqrt(25.0 / 4.0));
+  EXPECT_DOUBLE_EQ(armse.Armse(1), 1.0);
+  EXPECT_DOUBLE_EQ(armse.TimeAverage(), (2.5 + 1.0) / 2.0);
+  EXPECT_THROW(armse.Add(2, Eigen::Vector2d::Zero()), std::out_of_range);
+}
+
+}  // namespace
+}  // namespace dclipse::experiments
