@@ -1,0 +1,82 @@
+#include "factors/prior.h"
+
+#include <stdexcept>
+#include <type_traits>
+#include <utility>
+#include <variant>
+#include <vector>
+
+#include "factors/jacobian.h"
+#include "factors/validation.h"
+
+namespace dclipse::factors {
+
+namespace {
+
+void CheckMean(const lie::CompositeState& mean) {
+  if (mean.NumBlocks() == 0) throw std::invalid_argument("prior: mean has no blocks");
+  for (const lie::CompositeState::Block& block : mean.blocks()) {
+    const Eigen::Map<const Eigen::VectorXd> entries(lie::AmbientData(block.value),
+                                                    lie::AmbientSize(block.value));
+    internal::RequireFinite(entries, "prior", "mean block " + lie::ToString(block.key));
+  }
+}
+
+// The factor's blocks, one per block of the mean. The mean is checked here and
+// in PriorNoise, whichever the compiler evaluates first.
+std::vector<BlockSpec> BlocksOf(const lie::CompositeState& mean) {
+  CheckMean(mean);
+  std::vector<BlockSpec> blocks;
+  blocks.reserve(static_cast<size_t>(mean.NumBlocks()));
+  for (const lie::CompositeState::Block& block : mean.blocks()) {
+    blocks.push_back(
+        {block.key, lie::KindOf(block.value), lie::AmbientSize(block.value), block.dim});
+  }
+  return blocks;
+}
+
+NoiseModel PriorNoise(const lie::CompositeState& mean, const Eigen::MatrixXd& covariance) {
+  CheckMean(mean);
+  return internal::MakeNoise(covariance, mean.Dim(), "prior");
+}
+
+}  // namespace
+
+Prior::Prior(lie::CompositeState mean, const Eigen::MatrixXd& covariance)
+    : Factor(BlocksOf(mean), PriorNoise(mean, covariance)), mean_(std::move(mean)) {}
+
+bool Prior::Evaluate(double const* const* parameters, double* residual, double** jacobians) const {
+  const int m = num_residuals();
+  Eigen::Map<Eigen::VectorXd> r(residual, m);
+  const std::vector<lie::CompositeState::Block>& blocks = mean_.blocks();
+  for (size_t i = 0; i < blocks.size(); ++i) {
+    const lie::CompositeState::Block& block = blocks[i];
+    double* jacobian = jacobians != nullptr ? jacobians[i] : nullptr;
+    std::visit(
+        [&](const auto& value) {
+          using G = typename std::decay_t<decltype(value)>::Group;
+          if constexpr (G::kDof == Eigen::Dynamic) {
+            const Eigen::Map<const Eigen::VectorXd> x(parameters[i], block.dim);
+            r.segment(block.offset, block.dim) = x - value.element;
+            if (jacobian != nullptr) {
+              auto j = MapJacobian(jacobian, m, block.dim);
+              j.setZero();
+              j.middleRows(block.offset, block.dim).setIdentity();
+            }
+          } else {
+            const typename G::Element x = Eigen::Map<const typename G::Element>(parameters[i]);
+            const typename G::Tangent e = G::Minus(x, value.element);
+            r.template segment<G::kDof>(block.offset) = e;
+            if (jacobian != nullptr) {
+              auto j = MapJacobian(jacobian, m, G::kDof);
+              j.setZero();
+              j.template middleRows<G::kDof>(block.offset) = G::JrInv(e);
+            }
+          }
+        },
+        block.value);
+  }
+  return r.allFinite();
+}
+
+}  // namespace dclipse::factors
