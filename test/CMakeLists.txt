@@ -15,5 +15,6 @@ function(dclipse_add_test name)
 endfunction()
 
 add_subdirectory(lie)
+add_subdirectory(factors)
 add_subdirectory(filters)
 add_subdirectory(experiments)
