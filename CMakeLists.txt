@@ -21,6 +21,7 @@ include(DclipseCompileOptions)
 
 add_subdirectory(lie)
 add_subdirectory(factors)
+add_subdirectory(filters)
 
 if(DCLIPSE_BUILD_TESTS)
   enable_testing()

@@ -15,3 +15,4 @@ function(dclipse_add_test name)
 endfunction()
 
 add_subdirectory(lie)
+add_subdirectory(filters)

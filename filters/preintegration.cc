@@ -1,0 +1,176 @@
+#include "filters/preintegration.h"
+
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+#include "filters/input_checks.h"
+
+namespace dclipse::filters {
+namespace {
+
+void CheckStartTime(double start_time, const char* where) {
+  if (!std::isfinite(start_time)) {
+    std::ostringstream message;
+    message << where << ": start_time must be finite, got " << start_time;
+    throw std::invalid_argument(message.str());
+  }
+}
+
+void CheckDuration(double duration, const char* where) {
+  internal::CheckNonNegative(duration, where, "duration");
+}
+
+template <class Derived>
+void CheckVarianceRate(const Eigen::MatrixBase<Derived>& rate, const char* where) {
+  internal::CheckFinite(rate, where, "variance_rate");
+  if ((rate.array() < 0.0).any()) {
+    std::ostringstream message;
+    message << where << ": variance_rate must be >= 0, got [" << rate.transpose() << "]";
+    throw std::invalid_argument(message.str());
+  }
+}
+
+void CheckRmi(const Se2Rmi& rmi, const char* where) {
+  internal::CheckFinite(rmi.delta, where, "RMI delta");
+  internal::CheckFinite(rmi.covariance, where, "RMI covariance");
+  CheckDuration(rmi.duration, where);
+}
+
+void CheckRmi(const ImuRmi& rmi, const char* where) {
+  internal::CheckFinite(rmi.delta, where, "RMI delta");
+  internal::CheckFinite(rmi.covariance, where, "RMI covariance");
+  internal::CheckFinite(rmi.bias_jacobian, where, "RMI bias Jacobian");
+  internal::CheckFinite(rmi.bias, where, "RMI bias");
+  internal::CheckFinite(rmi.gravity, where, "RMI gravity");
+  CheckDuration(rmi.duration, where);
+}
+
+}  // namespace
+
+UnicyclePreintegrator::UnicyclePreintegrator(const UnicycleModel& model, double start_time)
+    : model_(model) {
+  Reset(start_time);
+}
+
+void UnicyclePreintegrator::Reset(double start_time) {
+  CheckStartTime(start_time, "UnicyclePreintegrator::Reset");
+  rmi_ = Se2Rmi{};
+  rmi_.start_time = start_time;
+  num_steps_ = 0;
+}
+
+void UnicyclePreintegrator::Integrate(const UnicycleModel::Input& u, double dt) {
+  // Everything is computed (and checked) before the RMI changes.
+  const Eigen::Matrix3d a = model_.StateJacobian(u, dt);
+  const Eigen::Matrix3d q = model_.ProcessNoise(u, dt);
+  const lie::SE2::Element step = lie::SE2::Exp(dt * UnicycleModel::TwistOf(u));
+  const Eigen::Matrix3d covariance = a * rmi_.covariance * a.transpose() + q;
+  rmi_.covariance = 0.5 * (covariance + covariance.transpose());
+  rmi_.delta = rmi_.delta * step;
+  rmi_.duration += dt;
+  ++num_steps_;
+}
+
+Se2Rmi UnicyclePreintegrator::Zero(double start_time, double duration,
+                                   const Eigen::Vector3d& variance_rate) {
+  CheckStartTime(start_time, "UnicyclePreintegrator::Zero");
+  CheckDuration(duration, "UnicyclePreintegrator::Zero");
+  CheckVarianceRate(variance_rate, "UnicyclePreintegrator::Zero");
+  Se2Rmi rmi;
+  rmi.start_time = start_time;
+  rmi.duration = duration;
+  rmi.covariance = (duration * variance_rate).asDiagonal();
+  return rmi;
+}
+
+ImuPreintegrator::ImuPreintegrator(const ImuModel& model, const Bias& bias, double start_time)
+    : model_(model) {
+  Reset(bias, start_time);
+}
+
+void ImuPreintegrator::Reset(const Bias& bias, double start_time) {
+  CheckStartTime(start_time, "ImuPreintegrator::Reset");
+  internal::CheckFinite(bias, "ImuPreintegrator::Reset", "bias");
+  rmi_ = ImuRmi{};
+  rmi_.bias = bias;
+  rmi_.gravity = model_.gravity();
+  rmi_.start_time = start_time;
+  num_steps_ = 0;
+}
+
+void ImuPreintegrator::Integrate(const ImuModel::Input& u, double dt) {
+  internal::CheckFinite(u, "ImuPreintegrator::Integrate", "input u = [gyro; accel]");
+  internal::CheckTimeStep(dt, "ImuPreintegrator::Integrate");
+  const ImuModel::Input unbiased = u - rmi_.bias;
+  const lie::SE23::Element increment = ImuModel::Increment(unbiased, dt);
+  const ImuModel::InputJacobian j = ImuModel::IncrementJacobian(unbiased, dt);
+  const Eigen::Matrix<double, 9, 9> phi = factors::ImuComposeJacobian(increment, dt);
+
+  ImuModel::Matrix15 a = ImuModel::Matrix15::Identity();
+  a.topLeftCorner<9, 9>() = phi;
+  a.topRightCorner<9, 6>() = -j;
+  ImuModel::NoiseJacobianMatrix l = ImuModel::NoiseJacobianMatrix::Zero();
+  l.topLeftCorner<9, 6>() = j;
+  l.bottomRightCorner<6, 6>().setIdentity();
+  const ImuModel::Matrix15 covariance =
+      a * rmi_.covariance * a.transpose() + l * model_.DiscreteNoise(dt) * l.transpose();
+
+  rmi_.covariance = 0.5 * (covariance + covariance.transpose());
+  rmi_.bias_jacobian = phi * rmi_.bias_jacobian - j;
+  rmi_.delta = factors::ImuCompose(rmi_.delta, increment, dt, Eigen::Vector3d::Zero());
+  rmi_.duration += dt;
+  ++num_steps_;
+}
+
+ImuRmi ImuPreintegrator::Zero(double start_time, double duration, const VarianceRate& variance_rate,
+                              const Eigen::Vector3d& gravity) {
+  CheckStartTime(start_time, "ImuPreintegrator::Zero");
+  CheckDuration(duration, "ImuPreintegrator::Zero");
+  CheckVarianceRate(variance_rate, "ImuPreintegrator::Zero");
+  internal::CheckFinite(gravity, "ImuPreintegrator::Zero", "gravity");
+  ImuRmi rmi;
+  rmi.start_time = start_time;
+  rmi.duration = duration;
+  rmi.gravity = gravity;
+  rmi.covariance = (duration * variance_rate).asDiagonal();
+  return rmi;
+}
+
+Propagation ApplyRmi(int robot, const lie::SE2::Element& x_p, const Se2Rmi& rmi) {
+  internal::CheckFinite(x_p, "ApplyRmi", "state");
+  CheckRmi(rmi, "ApplyRmi");
+  Propagation propagation;
+  propagation.keys = {lie::BlockKey{robot, 0}};
+  propagation.values = {lie::BlockValue(lie::GroupValue<lie::SE2>{rmi.Predict(x_p)})};
+  propagation.jacobian = rmi.StateJacobian();
+  propagation.noise = rmi.covariance;
+  return propagation;
+}
+
+Propagation ApplyRmi(const lie::CompositeState& state, int robot, const Se2Rmi& rmi) {
+  return ApplyRmi(robot, state.Get<lie::SE2>(lie::BlockKey{robot, 0}), rmi);
+}
+
+Propagation ApplyRmi(int robot, const ImuState& x_p, const ImuRmi& rmi) {
+  internal::CheckFinite(x_p.pose, "ApplyRmi", "state pose");
+  internal::CheckFinite(x_p.bias, "ApplyRmi", "state bias");
+  CheckRmi(rmi, "ApplyRmi");
+  Propagation propagation;
+  propagation.keys = {lie::BlockKey{robot, 0}, lie::BlockKey{robot, 1}};
+  propagation.values = {
+      lie::BlockValue(lie::GroupValue<lie::SE23>{rmi.PredictPose(x_p.pose, x_p.bias)}),
+      lie::BlockValue(lie::GroupValue<lie::EuclideanX>{Eigen::VectorXd(x_p.bias)})};
+  ImuModel::Matrix15 a = ImuModel::Matrix15::Identity();
+  a.topLeftCorner<9, 9>() = rmi.PoseJacobian(x_p.bias);
+  a.topRightCorner<9, 6>() = rmi.CorrectedBiasJacobian(x_p.bias);
+  propagation.jacobian = a;
+  propagation.noise = rmi.covariance;
+  return propagation;
+}
+
+Propagation ApplyRmi(const lie::CompositeState& state, int robot, const ImuRmi& rmi) {
+  return ApplyRmi(robot, GetImuState(state, robot), rmi);
+}
+
+}  // namespace dclipse::filters
