@@ -1,1 +1,8 @@
 dclipse_add_test(ekf_test SOURCES chi_square_test.cc ekf_test.cc batch_test.cc LIBS dclipse::filters)
+dclipse_add_test(motion_test
+  SOURCES unicycle_test.cc imu_test.cc preintegration_test.cc relative_motion_test.cc
+          monte_carlo_test.cc
+  LIBS dclipse::filters)
+dclipse_add_test(consistency_test
+  SOURCES se2_consistency_test.cc imu_consistency_test.cc
+  LIBS dclipse::filters dclipse::experiments)
