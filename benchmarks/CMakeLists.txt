@@ -1,2 +1,5 @@
 add_executable(lie_benchmark lie_benchmark.cc)
 target_link_libraries(lie_benchmark PRIVATE dclipse::lie benchmark::benchmark dclipse_options)
+
+add_executable(ekf_benchmark ekf_benchmark.cc)
+target_link_libraries(ekf_benchmark PRIVATE dclipse::filters benchmark::benchmark dclipse_options)

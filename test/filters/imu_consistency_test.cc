@@ -22,11 +22,11 @@ namespace {
 using lie::SE23;
 
 constexpr int kTrials = 100;
-constexpr double kDt = 0.01;           // IMU at 100 Hz
-constexpr int kSteps = 1000;           // 10 s
-constexpr int kMeasurementEvery = 10;  // ranges and altimeter at 10 Hz
-constexpr double kRangeStd = 0.1;      // m
-constexpr double kAltimeterStd = 0.05; // m
+constexpr double kDt = 0.01;            // IMU at 100 Hz
+constexpr int kSteps = 1000;            // 10 s
+constexpr int kMeasurementEvery = 10;   // ranges and altimeter at 10 Hz
+constexpr double kRangeStd = 0.1;       // m
+constexpr double kAltimeterStd = 0.05;  // m
 const Eigen::Vector3d kLeverArm(0.1, -0.05, 0.02);
 const std::vector<Eigen::Vector3d> kAnchors = {{-5, -5, 0}, {5, -5, 3}, {5, 5, 0},
                                                {-5, 5, 3},  {0, 6, 1},  {0, -6, 2}};
@@ -68,8 +68,7 @@ TrialResult RunTrial(std::mt19937& rng) {
   const lie::CompositeState estimate0 = ToComposite(truth).Plus(x0_error);
   Ekf ekf(estimate0, Eigen::MatrixXd(initial_std.array().square().matrix().asDiagonal()), 0.0);
 
-  const Eigen::Matrix<double, 12, 1> noise_std =
-      model.DiscreteNoise(kDt).diagonal().cwiseSqrt();
+  const Eigen::Matrix<double, 12, 1> noise_std = model.DiscreteNoise(kDt).diagonal().cwiseSqrt();
   experiments::NeesAccumulator full, position;
   const double phase = uniform(rng);
   for (int k = 1; k <= kSteps; ++k) {
@@ -78,7 +77,8 @@ TrialResult RunTrial(std::mt19937& rng) {
     // gentle accelerations), measured with the true bias.
     const Eigen::Matrix3d c = truth.pose.topLeftCorner<3, 3>();
     Eigen::Matrix<double, 6, 1> nominal;
-    nominal.head<3>() << 0.1 * std::sin(0.5 * t + phase), 0.1 * std::cos(0.3 * t), 0.3 * std::sin(0.2 * t);
+    nominal.head<3>() << 0.1 * std::sin(0.5 * t + phase), 0.1 * std::cos(0.3 * t),
+        0.3 * std::sin(0.2 * t);
     nominal.tail<3>() = c.transpose() * (-model.gravity()) +
                         Eigen::Vector3d(0.3 * std::sin(0.4 * t), 0.3 * std::cos(0.5 * t + phase),
                                         0.1 * std::sin(0.3 * t));
@@ -92,7 +92,8 @@ TrialResult RunTrial(std::mt19937& rng) {
       const Eigen::Vector3d r = truth.pose.col(4).head<3>();
       const Eigen::Vector3d tag = r + truth.pose.topLeftCorner<3, 3>() * kLeverArm;
       for (const Eigen::Vector3d& anchor : kAnchors) {
-        const factors::RangeToAnchor<SE23> range({1, 0}, (tag - anchor).norm() + kRangeStd * normal(rng),
+        const factors::RangeToAnchor<SE23> range({1, 0},
+                                                 (tag - anchor).norm() + kRangeStd * normal(rng),
                                                  anchor, kRangeStd * kRangeStd, kLeverArm);
         ekf.Update(range, k * kDt);
       }
@@ -117,9 +118,9 @@ TEST(ImuConsistencyTest, EkfNeesWithinChiSquareBounds) {
   }
   const NeesBounds full_bounds = AverageNeesBounds(kTrials, 15);
   const NeesBounds position_bounds = AverageNeesBounds(kTrials, 3);
-  std::cout << "IMU EKF: average NEES (15 states) " << full << " in [" << full_bounds.lower
-            << ", " << full_bounds.upper << "]; position " << position << " in ["
-            << position_bounds.lower << ", " << position_bounds.upper << "]\n";
+  std::cout << "IMU EKF: average NEES (15 states) " << full << " in [" << full_bounds.lower << ", "
+            << full_bounds.upper << "]; position " << position << " in [" << position_bounds.lower
+            << ", " << position_bounds.upper << "]\n";
   EXPECT_GT(full, full_bounds.lower);
   EXPECT_LT(full, full_bounds.upper);
   EXPECT_GT(position, position_bounds.lower);

@@ -53,7 +53,8 @@ struct Trial {
   struct Epoch {
     int step;
     Eigen::Vector2d gps;
-    std::vector<double> ranges;  // one per anchor
+    std::vector<double> ranges;    // one per anchor
+    std::vector<bool> is_outlier;  // one per anchor
   };
   std::vector<Epoch> epochs;
   int outliers = 0;
@@ -78,16 +79,18 @@ Trial Simulate(std::mt19937& rng, const Scenario& scenario) {
   trial.initial_estimate = SE2::Plus(trial.truth.front(), noise * x0_error);
   for (int k = kMeasurementEvery; k <= kSteps; k += kMeasurementEvery) {
     const SE2::Element& x = trial.truth[static_cast<size_t>(k)];
-    Trial::Epoch epoch{k, x.topRightCorner<2, 1>(), {}};
+    Trial::Epoch epoch{k, x.topRightCorner<2, 1>(), {}, {}};
     epoch.gps += noise * kGpsStd * Eigen::Vector2d(normal(rng), normal(rng));
     const Eigen::Vector2d tag = x.topRightCorner<2, 1>() + x.topLeftCorner<2, 2>() * kLeverArm;
     for (const Eigen::Vector2d& anchor : kAnchors) {
       double range = (tag - anchor).norm() + noise * kRangeStd * normal(rng);
-      if (uniform(rng) < scenario.outlier_fraction) {
+      const bool outlier = uniform(rng) < scenario.outlier_fraction;
+      if (outlier) {
         range += (uniform(rng) < 0.5 ? -1.0 : 1.0) * (5.0 + 5.0 * uniform(rng));
         ++trial.outliers;
       }
       epoch.ranges.push_back(range);
+      epoch.is_outlier.push_back(outlier);
     }
     trial.epochs.push_back(epoch);
   }
@@ -100,8 +103,8 @@ std::vector<std::shared_ptr<const factors::Factor>> MeasurementFactors(const Tri
   out.push_back(std::make_shared<factors::GlobalPosition<SE2>>(
       key, epoch.gps, kGpsStd * kGpsStd * Eigen::Matrix2d::Identity()));
   for (size_t a = 0; a < kAnchors.size(); ++a) {
-    out.push_back(std::make_shared<factors::RangeToAnchor<SE2>>(
-        key, epoch.ranges[a], kAnchors[a], kRangeStd * kRangeStd, kLeverArm));
+    out.push_back(std::make_shared<factors::RangeToAnchor<SE2>>(key, epoch.ranges[a], kAnchors[a],
+                                                                kRangeStd * kRangeStd, kLeverArm));
   }
   return out;
 }
@@ -110,9 +113,10 @@ UnicycleModel Model() { return UnicycleModel({kGyroStd, kSpeedStd, 0.0}); }
 Eigen::Matrix3d InitialCovariance() { return kInitialStd.array().square().matrix().asDiagonal(); }
 
 struct EkfRun {
-  double nees = 0.0;                        // over all steps
+  double nees = 0.0;                          // over all steps
   std::vector<Eigen::Vector2d> epoch_errors;  // position errors at the epochs
   long gated = 0;
+  long outliers_applied = 0;  // outliers the gate let through
 };
 
 EkfRun RunEkf(const Trial& trial) {
@@ -125,11 +129,17 @@ EkfRun RunEkf(const Trial& trial) {
   EkfRun run;
   size_t next_epoch = 0;
   for (int k = 1; k <= kSteps; ++k) {
-    EXPECT_TRUE(ekf.Predict(
-        model.Propagate(1, ekf.state().Get<SE2>(key), trial.inputs[k - 1], kDt), k * kDt));
+    EXPECT_TRUE(ekf.Predict(model.Propagate(1, ekf.state().Get<SE2>(key), trial.inputs[k - 1], kDt),
+                            k * kDt));
     if (next_epoch < trial.epochs.size() && trial.epochs[next_epoch].step == k) {
-      for (const auto& factor : MeasurementFactors(trial.epochs[next_epoch], key)) {
-        ekf.Update(*factor, k * kDt);
+      const Trial::Epoch& epoch = trial.epochs[next_epoch];
+      const auto factors = MeasurementFactors(epoch, key);
+      for (size_t f = 0; f < factors.size(); ++f) {
+        const UpdateResult result = ekf.Update(*factors[f], k * kDt);
+        // factors[0] is the GPS, factors[1 + a] the range to anchor a.
+        if (f > 0 && epoch.is_outlier[f - 1] && result.status == UpdateStatus::kApplied) {
+          ++run.outliers_applied;
+        }
       }
       const SE2::Tangent e = SE2::Minus(trial.truth[k], ekf.state().Get<SE2>(key));
       run.epoch_errors.push_back(e.tail<2>());
@@ -154,8 +164,8 @@ BatchRun RunBatch(const Trial& trial) {
   BatchEstimator batch;
   const UnicycleModel model = Model();
   batch.AddVariable({1, 0, 0}, lie::GroupValue<SE2>{trial.initial_estimate});
-  batch.AddFactor(std::make_shared<factors::Prior>(
-                      factors::Prior::Of<SE2>({1, 0}, trial.initial_estimate, InitialCovariance())),
+  batch.AddFactor(std::make_shared<factors::Prior>(factors::Prior::OnBlock<SE2>(
+                      {1, 0}, trial.initial_estimate, InitialCovariance())),
                   {{1, 0, 0}});
   UnicyclePreintegrator preintegrator(model, 0.0);
   SE2::Element dead_reckoning = trial.initial_estimate;
@@ -166,10 +176,9 @@ BatchRun RunBatch(const Trial& trial) {
     }
     dead_reckoning = preintegrator.rmi().Predict(dead_reckoning);
     batch.AddVariable({1, 0, epoch.step}, lie::GroupValue<SE2>{dead_reckoning});
-    batch.AddFactor(
-        std::make_shared<factors::RelativeMotion>(lie::BlockKey{1, 0}, lie::BlockKey{1, 1},
-                                                  preintegrator.rmi()),
-        {{1, 0, previous}, {1, 0, epoch.step}});
+    batch.AddFactor(std::make_shared<factors::RelativeMotion>(
+                        lie::BlockKey{1, 0}, lie::BlockKey{1, 1}, preintegrator.rmi()),
+                    {{1, 0, previous}, {1, 0, epoch.step}});
     for (const auto& factor : MeasurementFactors(epoch, {1, 0})) {
       batch.AddFactor(factor, {{1, 0, epoch.step}});
     }
@@ -246,13 +255,14 @@ TEST(Se2ConsistencyTest, BatchOnNoiselessDataReturnsTheTruth) {
 TEST(Se2ConsistencyTest, GatingRejectsGrossRangeErrorsAndKeepsConsistency) {
   std::mt19937 rng(99);
   std::vector<double> nees;
-  long outliers = 0, gated = 0;
+  long outliers = 0, gated = 0, outliers_applied = 0;
   for (int m = 0; m < kTrials; ++m) {
     const Trial trial = Simulate(rng, {true, 0.05});
     const EkfRun run = RunEkf(trial);
     nees.push_back(run.nees);
     outliers += trial.outliers;
     gated += run.gated;
+    outliers_applied += run.outliers_applied;
   }
   double average = 0.0;
   for (double x : nees) average += x / kTrials;
@@ -262,6 +272,7 @@ TEST(Se2ConsistencyTest, GatingRejectsGrossRangeErrorsAndKeepsConsistency) {
             << bounds.upper << "]\n";
   // Every outlier is >= 5 m (50 sigma) off: all are gated, and at the 0.99
   // gate about 1% of the good ranges too.
+  EXPECT_EQ(outliers_applied, 0);
   EXPECT_GE(gated, outliers);
   EXPECT_LT(gated, outliers + 0.03 * kTrials * (kSteps / kMeasurementEvery) * kAnchors.size());
   EXPECT_GT(average, bounds.lower);

@@ -1,0 +1,148 @@
+// EKF predict and update throughput:
+//  - SE2 multi-robot states of 9, 27 and 51 dimensions (3, 9, 17 robots):
+//    predict one robot with the unicycle model, and one inter-robot range
+//    update (two blocks of the state);
+//  - the 15-dimensional IMU state (SE23 + biases): one IMU predict (the
+//    model's A and Q, then the covariance propagation), one range update, and
+//    a "step" of one predict plus one range update.
+// items_per_second is the number of predicts/updates/steps per second.
+#include <random>
+
+#include <benchmark/benchmark.h>
+
+#include "factors/inter_robot_range.h"
+#include "factors/range_to_anchor.h"
+#include "filters/ekf.h"
+#include "filters/imu.h"
+#include "filters/unicycle.h"
+
+namespace dclipse::filters {
+namespace {
+
+using lie::SE2;
+using lie::SE23;
+
+Ekf MakeSe2Filter(int robots) {
+  std::mt19937 rng(1);
+  lie::CompositeState x;
+  for (int r = 1; r <= robots; ++r) x.Add<SE2>({r, 0}, SE2::Random(rng));
+  const int n = x.Dim();
+  EkfOptions options;
+  options.default_gate_probability = 1.0;  // measure the update, not the gate
+  return Ekf(x, 0.01 * Eigen::MatrixXd::Identity(n, n), 0.0, options);
+}
+
+void BM_Se2Predict(benchmark::State& state) {
+  Ekf ekf = MakeSe2Filter(static_cast<int>(state.range(0)));
+  const UnicycleModel model({0.01, 0.05, 0.0});
+  const Eigen::Vector2d u(0.1, 1.0);
+  double t = 0.0;
+  for (auto _ : state) {
+    t += 0.01;
+    ekf.Predict(model.Propagate(ekf.state(), 1, u, 0.01), t);
+  }
+  state.SetItemsProcessed(state.iterations());
+  state.counters["state_dim"] = ekf.state().Dim();
+}
+
+void BM_Se2RangeUpdate(benchmark::State& state) {
+  Ekf ekf = MakeSe2Filter(static_cast<int>(state.range(0)));
+  const auto& x = ekf.state();
+  const Eigen::Vector2d l_a(0.2, 0.1), l_b(-0.2, 0.1);
+  const SE2::Element& xi = x.Get<SE2>({1, 0});
+  const SE2::Element& xj = x.Get<SE2>({2, 0});
+  const double range = ((xi.topRightCorner<2, 1>() + xi.topLeftCorner<2, 2>() * l_a) -
+                        (xj.topRightCorner<2, 1>() + xj.topLeftCorner<2, 2>() * l_b))
+                           .norm();
+  const factors::InterRobotRange<SE2> factor({1, 0}, {2, 0}, range, 0.01, l_a, l_b);
+  const Eigen::MatrixXd p0 = ekf.covariance();
+  const lie::CompositeState x0 = ekf.state();
+  int since_reset = 0;
+  for (auto _ : state) {
+    ekf.Update(factor, 0.0);
+    if (++since_reset == 1000) {  // keep the covariance from collapsing
+      state.PauseTiming();
+      ekf.SetBelief(x0, p0);
+      since_reset = 0;
+      state.ResumeTiming();
+    }
+  }
+  state.SetItemsProcessed(state.iterations());
+  state.counters["state_dim"] = ekf.state().Dim();
+}
+
+BENCHMARK(BM_Se2Predict)->Arg(3)->Arg(9)->Arg(17);
+BENCHMARK(BM_Se2RangeUpdate)->Arg(3)->Arg(9)->Arg(17);
+
+Ekf MakeImuFilter() {
+  lie::CompositeState x;
+  x.Add<SE23>({1, 0}, SE23::Identity());
+  x.Add<lie::EuclideanX>({1, 1}, Eigen::VectorXd::Zero(6));
+  EkfOptions options;
+  options.default_gate_probability = 1.0;
+  return Ekf(x, 0.01 * Eigen::MatrixXd::Identity(15, 15), 0.0, options);
+}
+
+const ImuModel& Imu() {
+  static const ImuModel model({1e-3, 1e-2, 1e-5, 1e-4});
+  return model;
+}
+
+ImuModel::Input ImuInput() {
+  ImuModel::Input u;
+  u << 0.1, -0.05, 0.2, 0.3, -0.1, 9.81;
+  return u;
+}
+
+void BM_ImuPredict(benchmark::State& state) {
+  Ekf ekf = MakeImuFilter();
+  const ImuModel::Input u = ImuInput();
+  double t = 0.0;
+  for (auto _ : state) {
+    t += 0.005;
+    ekf.Predict(Imu().Propagate(ekf.state(), 1, u, 0.005), t);
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+
+void BM_ImuRangeUpdate(benchmark::State& state) {
+  Ekf ekf = MakeImuFilter();
+  const factors::RangeToAnchor<SE23> factor({1, 0}, 5.0, Eigen::Vector3d(3.0, 4.0, 0.1), 0.01,
+                                            Eigen::Vector3d(0.1, 0.0, 0.0));
+  const Eigen::MatrixXd p0 = ekf.covariance();
+  const lie::CompositeState x0 = ekf.state();
+  int since_reset = 0;
+  for (auto _ : state) {
+    ekf.Update(factor, 0.0);
+    if (++since_reset == 1000) {
+      state.PauseTiming();
+      ekf.SetBelief(x0, p0);
+      since_reset = 0;
+      state.ResumeTiming();
+    }
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+
+void BM_ImuStep(benchmark::State& state) {
+  Ekf ekf = MakeImuFilter();
+  const ImuModel::Input u = ImuInput();
+  const factors::RangeToAnchor<SE23> factor({1, 0}, 5.0, Eigen::Vector3d(3.0, 4.0, 0.1), 0.01,
+                                            Eigen::Vector3d(0.1, 0.0, 0.0));
+  double t = 0.0;
+  for (auto _ : state) {
+    t += 0.005;
+    ekf.Predict(Imu().Propagate(ekf.state(), 1, u, 0.005), t);
+    ekf.Update(factor, t);
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+
+BENCHMARK(BM_ImuPredict);
+BENCHMARK(BM_ImuRangeUpdate);
+BENCHMARK(BM_ImuStep);
+
+}  // namespace
+}  // namespace dclipse::filters
+
+BENCHMARK_MAIN();
