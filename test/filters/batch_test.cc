@@ -10,6 +10,12 @@
 
 #include <Eigen/Dense>
 
+#include "factors/global_position.h"
+#include "factors/inter_robot_range.h"
+#include "factors/prior.h"
+#include "factors/relative_motion.h"
+#include "filters/preintegration.h"
+#include "filters/unicycle.h"
 #include "test/filters/linear_factor.h"
 
 namespace dclipse::filters {
@@ -88,6 +94,82 @@ TEST(BatchEstimatorTest, RejectsMismatchedFactorsAndVariables) {
   EXPECT_THROW(batch.AddFactor(factor, {{1, 0, 0}}), std::invalid_argument);  // size 3 vs 2
   EXPECT_THROW(batch.AddFactor(factor, {{2, 0, 0}}), std::invalid_argument);  // no variable
   EXPECT_THROW(batch.Covariance({1, 0, 0}), std::logic_error);
+}
+
+// Two SE2 robots, 3 s of odometry; robot 1 has a prior and GPS, robot 2 no
+// prior at all, only odometry and two-tag ranges to robot 1. On noiseless data, starting
+// robot 2's trajectory 1.5 m and 0.3 rad off, the joint problem must return
+// both true trajectories: robot 2 is located only through the inter-robot
+// factors that link the two trajectories.
+TEST(BatchEstimatorTest, MultiRobotProblemLinkedByInterRobotRanges) {
+  using lie::SE2;
+  constexpr double kDt = 0.01;
+  constexpr int kSteps = 300, kEvery = 10;
+  const UnicycleModel model({0.01, 0.02, 0.0});
+  const std::vector<Eigen::Vector2d> tags = {{0.3, 0.2}, {-0.3, -0.2}};
+  std::vector<std::vector<SE2::Element>> truth(2);
+  truth[0].push_back(SE2::Make(0.3, Eigen::Vector2d(0.0, 0.0)));
+  truth[1].push_back(SE2::Make(-1.0, Eigen::Vector2d(4.0, 2.0)));
+  const std::vector<Eigen::Vector2d> inputs = {{0.2, 1.0}, {-0.3, 0.8}};
+  for (int r = 0; r < 2; ++r) {
+    for (int k = 0; k < kSteps; ++k) {
+      truth[r].push_back(truth[r].back() * SE2::Exp(kDt * UnicycleModel::TwistOf(inputs[r])));
+    }
+  }
+  BatchEstimator batch;
+  const SE2::Tangent offset(0.3, 1.5, -1.0);
+  for (int r = 0; r < 2; ++r) {
+    for (int k = 0; k <= kSteps; k += kEvery) {
+      const SE2::Element guess = r == 0 ? truth[r][k] : SE2::Plus(truth[r][k], offset);
+      batch.AddVariable({r + 1, 0, k}, lie::GroupValue<SE2>{guess});
+    }
+  }
+  const Eigen::Matrix3d tight = 1e-4 * Eigen::Matrix3d::Identity();
+  batch.AddFactor(
+      std::make_shared<factors::Prior>(factors::Prior::OnBlock<SE2>({1, 0}, truth[0][0], tight)),
+      {{1, 0, 0}});
+  for (int r = 0; r < 2; ++r) {
+    UnicyclePreintegrator preintegrator(model, 0.0);
+    for (int k = 0; k < kSteps; ++k) {
+      preintegrator.Integrate(inputs[r], kDt);
+      if ((k + 1) % kEvery != 0) continue;
+      batch.AddFactor(std::make_shared<factors::RelativeMotion>(
+                          lie::BlockKey{r + 1, 0}, lie::BlockKey{r + 1, 1}, preintegrator.rmi()),
+                      {{r + 1, 0, k + 1 - kEvery}, {r + 1, 0, k + 1}});
+      preintegrator.Reset((k + 1) * kDt);
+    }
+  }
+  int inter_robot = 0;
+  for (int k = 0; k <= kSteps; k += kEvery) {
+    batch.AddFactor(std::make_shared<factors::GlobalPosition<SE2>>(
+                        lie::BlockKey{1, 0}, truth[0][k].topRightCorner<2, 1>(),
+                        0.01 * Eigen::Matrix2d::Identity()),
+                    {{1, 0, k}});
+    for (const Eigen::Vector2d& la : tags) {
+      for (const Eigen::Vector2d& lb : tags) {
+        const Eigen::Vector2d pa =
+            truth[0][k].topRightCorner<2, 1>() + truth[0][k].topLeftCorner<2, 2>() * la;
+        const Eigen::Vector2d pb =
+            truth[1][k].topRightCorner<2, 1>() + truth[1][k].topLeftCorner<2, 2>() * lb;
+        batch.AddFactor(
+            std::make_shared<factors::InterRobotRange<SE2>>(
+                lie::BlockKey{1, 0}, lie::BlockKey{2, 0}, (pa - pb).norm(), 1e-4, la, lb),
+            {{1, 0, k}, {2, 0, k}});
+        ++inter_robot;
+      }
+    }
+  }
+  EXPECT_EQ(inter_robot, 31 * 4);
+  const BatchResult result = batch.Solve();
+  ASSERT_TRUE(result.usable) << result.report;
+  double worst = 0.0;
+  for (int r = 0; r < 2; ++r) {
+    for (int k = 0; k <= kSteps; k += kEvery) {
+      const auto& x = std::get<lie::GroupValue<SE2>>(batch.Value({r + 1, 0, k})).element;
+      worst = std::max(worst, SE2::Minus(truth[r][k], x).norm());
+    }
+  }
+  EXPECT_LT(worst, 1e-6) << result.report;
 }
 
 }  // namespace
