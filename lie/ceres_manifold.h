@@ -10,8 +10,10 @@
 // vec(X G_k) for the k-th generator G_k = Hat(e_k). MinusJacobian(x) is its
 // pseudo-inverse, row k = vec(X^-T G_k)^T / |G_k|_F^2 (the generators are
 // Frobenius-orthogonal), which is also the derivative of Minus(., x) at x for
-// ambient perturbations because Log only reads the algebra part to first
-// order.
+// ambient perturbations: near the identity, where X^-1 Y is when Y is near X,
+// Log reads only the algebra part of a not-quite-group matrix to first order.
+// (Far from the identity, e.g. SO3::Log's near-pi branch, Log of an off-group
+// matrix is not that projection; Ceres only evaluates Minus on the group.)
 //
 // Cost functions on these manifolds: a residual with tangent-space Jacobian
 // J_tangent (w.r.t. the right perturbation of X) reports to Ceres the ambient
