@@ -27,6 +27,9 @@
 
 namespace dclipse::factors::testing {
 
+using PoseGroups = ::testing::Types<lie::SE2, lie::SE3, lie::SE23>;
+using lie::testing::GroupNames;
+
 struct Evaluation {
   bool ok = false;
   Eigen::VectorXd residual;

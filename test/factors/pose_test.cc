@@ -14,15 +14,7 @@ namespace {
 template <class G>
 class PoseTraitsTest : public ::testing::Test {};
 
-using PoseGroups = ::testing::Types<lie::SE2, lie::SE3, lie::SE23>;
-class GroupNames {
- public:
-  template <class G>
-  static std::string GetName(int) {
-    return G::kName;
-  }
-};
-TYPED_TEST_SUITE(PoseTraitsTest, PoseGroups, GroupNames);
+TYPED_TEST_SUITE(PoseTraitsTest, testing::PoseGroups, testing::GroupNames);
 
 TYPED_TEST(PoseTraitsTest, BodyPointJacobiansMatchCentralDifferences) {
   using G = TypeParam;

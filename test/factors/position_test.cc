@@ -33,15 +33,7 @@ void ExpectThrowsWith(F make, const std::string& text) {
 
 template <class G>
 class GlobalPositionTest : public ::testing::Test {};
-using PoseGroups = ::testing::Types<lie::SE2, lie::SE3, lie::SE23>;
-class GroupNames {
- public:
-  template <class G>
-  static std::string GetName(int) {
-    return G::kName;
-  }
-};
-TYPED_TEST_SUITE(GlobalPositionTest, PoseGroups, GroupNames);
+TYPED_TEST_SUITE(GlobalPositionTest, testing::PoseGroups, testing::GroupNames);
 
 TYPED_TEST(GlobalPositionTest, Jacobians) {
   using G = TypeParam;
@@ -112,7 +104,7 @@ TEST(GlobalPositionValues, LeverArmRotatedByNinetyDegrees) {
 template <class G>
 class AltitudeTest : public ::testing::Test {};
 using SpatialGroups = ::testing::Types<lie::SE3, lie::SE23>;
-TYPED_TEST_SUITE(AltitudeTest, SpatialGroups, GroupNames);
+TYPED_TEST_SUITE(AltitudeTest, SpatialGroups, testing::GroupNames);
 
 TYPED_TEST(AltitudeTest, Jacobians) {
   using G = TypeParam;

@@ -32,15 +32,7 @@ class RangeTest : public ::testing::Test {
   }
 };
 
-using PoseGroups = ::testing::Types<lie::SE2, lie::SE3, lie::SE23>;
-class GroupNames {
- public:
-  template <class G>
-  static std::string GetName(int) {
-    return G::kName;
-  }
-};
-TYPED_TEST_SUITE(RangeTest, PoseGroups, GroupNames);
+TYPED_TEST_SUITE(RangeTest, testing::PoseGroups, testing::GroupNames);
 
 TYPED_TEST(RangeTest, RangeToAnchorJacobians) {
   using G = TypeParam;

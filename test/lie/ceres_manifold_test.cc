@@ -73,14 +73,7 @@ class CeresManifoldTest : public ::testing::Test {
 };
 
 using FixedSizeGroups = ::testing::Types<SO2, SE2, SO3, SE3, SE23, Euclidean<4>>;
-class GroupNames {
- public:
-  template <class G>
-  static std::string GetName(int) {
-    return G::kName;
-  }
-};
-TYPED_TEST_SUITE(CeresManifoldTest, FixedSizeGroups, GroupNames);
+TYPED_TEST_SUITE(CeresManifoldTest, FixedSizeGroups, testing::GroupNames);
 
 TYPED_TEST(CeresManifoldTest, CeresInvariantsHold) {
   using G = TypeParam;

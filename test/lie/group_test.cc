@@ -39,14 +39,7 @@ class GroupTest : public ::testing::Test {
 
 using Groups = ::testing::Types<SO2, SE2, SO3, SE3, SE23, Euclidean<4>>;
 
-class GroupNames {
- public:
-  template <class G>
-  static std::string GetName(int) {
-    return G::kName;
-  }
-};
-TYPED_TEST_SUITE(GroupTest, Groups, GroupNames);
+TYPED_TEST_SUITE(GroupTest, Groups, testing::GroupNames);
 
 TYPED_TEST(GroupTest, ExpMatchesMatrixExponentialSeries) {
   using G = TypeParam;

@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <random>
+#include <string>
 #include <type_traits>
 #include <vector>
 
@@ -110,6 +111,15 @@ typename G::Tangent TangentWithAngle(double theta, double scale, Rng& rng) {
   }
   return xi;
 }
+
+// Names typed tests after the group ("SE2", "SE23", ...).
+class GroupNames {
+ public:
+  template <class G>
+  static std::string GetName(int) {
+    return G::kName;
+  }
+};
 
 // Central differences of f: R^n -> R^m (given as Eigen vectors) at x.
 template <class F>
