@@ -101,10 +101,12 @@ struct SE2 {
     const double b = phi * k.B();
     const double d2 = phi * k.C();
     const double e = k.B();
+    // Products that meet in a sum are fused explicitly (see MulAdd), so that
+    // Jr(xi) and Jl(-xi) agree bit for bit.
     Jacobian j;
-    j << 1.0, 0.0, 0.0,                //
-        d2 * xi(1) - e * xi(2), a, b,  //
-        e * xi(1) + d2 * xi(2), -b, a;
+    j << 1.0, 0.0, 0.0,                                 //
+        internal::MulAdd(d2, xi(1), -e * xi(2)), a, b,  //
+        internal::MulAdd(e, xi(1), d2 * xi(2)), -b, a;
     return j;
   }
   static Jacobian Jl(const Tangent& xi) { return Jr(-xi); }
@@ -116,13 +118,14 @@ struct SE2 {
     const double e = k.B();
     const double hc = k.HalfCotHalf();
     const double h = 0.5 * phi;
-    Eigen::Matrix2d v_inv;
-    v_inv << hc, -h, h, hc;
-    const Eigen::Vector2d q(d2 * xi(1) - e * xi(2), e * xi(1) + d2 * xi(2));
-    Jacobian j = Jacobian::Zero();
-    j(0, 0) = 1.0;
-    j.bottomLeftCorner<2, 1>() = -v_inv * q;
-    j.bottomRightCorner<2, 2>() = v_inv;
+    // V^-1 = [[hc, -h], [h, hc]]; products that meet in a sum are fused
+    // explicitly (see MulAdd).
+    const double q0 = internal::MulAdd(d2, xi(1), -e * xi(2));
+    const double q1 = internal::MulAdd(e, xi(1), d2 * xi(2));
+    Jacobian j;
+    j << 1.0, 0.0, 0.0,                             //
+        internal::MulAdd(-hc, q0, h * q1), hc, -h,  //
+        internal::MulAdd(-h, q0, -hc * q1), h, hc;
     return j;
   }
   static Jacobian JlInv(const Tangent& xi) { return JrInv(-xi); }

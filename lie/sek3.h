@@ -79,21 +79,22 @@ struct SEK3 {
 
   static Element Exp(const Tangent& xi) {
     const Eigen::Vector3d phi = xi.template head<3>();
-    const internal::RotationCoefficients coeffs(phi.squaredNorm());
-    Element x = Element::Identity();
+    const internal::RotationCoefficients coeffs(internal::Dot(phi, phi));
+    Element x;
     x.template topLeftCorner<3, 3>() = SO3::ExpWith(phi, coeffs);
     const Eigen::Matrix3d jl = SO3::JlWith(phi, coeffs);
     for (int k = 0; k < K; ++k)
       x.template block<3, 1>(0, 3 + k) = jl * xi.template segment<3>(3 + 3 * k);
+    x.template bottomLeftCorner<K, 3>().setZero();
+    x.template bottomRightCorner<K, K>().setIdentity();
     return x;
   }
 
   static Tangent Log(const Element& x) {
     Tangent xi;
-    const Eigen::Vector3d phi = SO3::Log(x.template topLeftCorner<3, 3>());
-    const internal::RotationCoefficients coeffs(phi.squaredNorm());
-    const Eigen::Matrix3d jl_inv = SO3::JlInvWith(phi, coeffs);
-    xi.template head<3>() = phi;
+    const internal::RotationLog log = SO3::LogWithAngle(x.template topLeftCorner<3, 3>());
+    const Eigen::Matrix3d jl_inv = SO3::JlInvWith(log.phi, log.Coefficients());
+    xi.template head<3>() = log.phi;
     for (int k = 0; k < K; ++k)
       xi.template segment<3>(3 + 3 * k) = jl_inv * x.template block<3, 1>(0, 3 + k);
     return xi;
@@ -101,14 +102,12 @@ struct SEK3 {
 
   static Jacobian Jl(const Tangent& xi) {
     const Eigen::Vector3d phi = xi.template head<3>();
-    const internal::RotationCoefficients coeffs(phi.squaredNorm());
-    const Eigen::Matrix3d j = SO3::JlWith(phi, coeffs);
-    Jacobian out = Jacobian::Zero();
-    out.template topLeftCorner<3, 3>() = j;
+    const internal::RotationCoefficients coeffs(internal::Dot(phi, phi));
+    Jacobian out;
+    SetBlockTriangular(SO3::JlWith(phi, coeffs), &out);
     for (int k = 0; k < K; ++k) {
       const int row = 3 + 3 * k;
       out.template block<3, 3>(row, 0) = Q(phi, xi.template segment<3>(row), coeffs);
-      out.template block<3, 3>(row, row) = j;
     }
     return out;
   }
@@ -116,34 +115,36 @@ struct SEK3 {
 
   static Jacobian JlInv(const Tangent& xi) {
     const Eigen::Vector3d phi = xi.template head<3>();
-    const internal::RotationCoefficients coeffs(phi.squaredNorm());
-    const Eigen::Matrix3d j_inv = SO3::JlInvWith(phi, coeffs);
-    Jacobian out = Jacobian::Zero();
-    out.template topLeftCorner<3, 3>() = j_inv;
+    const internal::RotationCoefficients coeffs(internal::Dot(phi, phi));
+    Jacobian out;
+    SetBlockTriangular(SO3::JlInvWith(phi, coeffs), &out);
+    // -J^-1 Q J^-1 = -rho^ / 2 + D (rho_perp phi^T + phi rho_perp^T)
+    //                + C / (2 B) (phi phi^T phi.rho / theta^2 - phi.rho I).
+    const double c_over_2b = coeffs.C() / (2.0 * coeffs.B());
     for (int k = 0; k < K; ++k) {
       const int row = 3 + 3 * k;
+      const Eigen::Vector3d rho = xi.template segment<3>(row);
       out.template block<3, 3>(row, 0) =
-          -j_inv * Q(phi, xi.template segment<3>(row), coeffs) * j_inv;
-      out.template block<3, 3>(row, row) = j_inv;
+          CouplingBlock(-0.5 * rho, phi, rho, coeffs.theta_squared(), coeffs.D(), c_over_2b);
     }
     return out;
   }
   static Jacobian JrInv(const Tangent& xi) { return JlInv(-xi); }
 
   // Barfoot's Q(phi, rho), the coupling block of the left Jacobian. With
-  // a = phi^, b = rho^ it uses (ab)^T = ba, (aab)^T = -baa and
-  // (abaa)^T = aaba, so four 3x3 products suffice.
+  // a = phi^, b = rho^, and rho = rho_par + rho_perp split along and across
+  // phi, a^T b = b^T a = 0 and the products of skew matrices reduce to
+  //   Q = B b + (2E - C) phi.rho a + C (rho_perp phi^T + phi rho_perp^T)
+  //       + (B - C) (phi phi^T phi.rho / theta^2 - phi.rho I),
+  // where F has dropped out.
   static Eigen::Matrix3d Q(const Eigen::Vector3d& phi, const Eigen::Vector3d& rho,
                            const internal::RotationCoefficients& coeffs) {
-    const Eigen::Matrix3d a = Skew(phi);
-    const Eigen::Matrix3d b = Skew(rho);
-    const Eigen::Matrix3d ab = a * b;
-    const Eigen::Matrix3d aba = a * ab.transpose();
-    const Eigen::Matrix3d aab = a * ab;
-    const Eigen::Matrix3d abaa = aba * a;
-    return 0.5 * b + coeffs.C() * (ab + ab.transpose() + aba) +
-           coeffs.E() * (aab - aab.transpose() - 3.0 * aba) +
-           coeffs.F() * (abaa + abaa.transpose());
+    const double e_coeff = (2.0 * coeffs.E() - coeffs.C()) * internal::Dot(phi, rho);
+    const Eigen::Vector3d skew(internal::MulAdd(coeffs.B(), rho.x(), e_coeff * phi.x()),
+                               internal::MulAdd(coeffs.B(), rho.y(), e_coeff * phi.y()),
+                               internal::MulAdd(coeffs.B(), rho.z(), e_coeff * phi.z()));
+    return CouplingBlock(skew, phi, rho, coeffs.theta_squared(), coeffs.C(),
+                         coeffs.B() - coeffs.C());
   }
 
   static Element Plus(const Element& x, const Tangent& xi) { return x * Exp(xi); }
@@ -166,6 +167,57 @@ struct SEK3 {
     for (int k = 0; k < K; ++k)
       for (int i = 0; i < 3; ++i) x(i, 3 + k) = normal(rng);
     return x;
+  }
+
+ private:
+  // Skew(s) + w (rho_perp phi^T + phi rho_perp^T) + z (phi phi^T p - phi.rho I),
+  // with p = phi.rho / theta^2 and rho_perp = rho - p phi, the shape of the
+  // coupling blocks of Jl and JlInv. At theta = 0 the terms with p vanish.
+  static Eigen::Matrix3d CouplingBlock(const Eigen::Vector3d& s, const Eigen::Vector3d& phi,
+                                       const Eigen::Vector3d& rho, double theta_squared, double w,
+                                       double z) {
+    const double d = internal::Dot(phi, rho);
+    const double p = theta_squared > 0.0 ? d / theta_squared : 0.0;
+    // The symmetric part is q phi^T + phi q^T - z d I with
+    // q = w rho_perp + z/2 rho_par.
+    const double half_zp = 0.5 * z * p;
+    Eigen::Vector3d q;
+    for (int i = 0; i < 3; ++i) {
+      const double rho_perp = internal::MulAdd(-p, phi(i), rho(i));
+      q(i) = internal::MulAdd(w, rho_perp, half_zp * phi(i));
+    }
+    Eigen::Matrix3d m;
+    for (int j = 0; j < 3; ++j) {
+      for (int i = 0; i < 3; ++i) {
+        m(i, j) = internal::MulAdd(q(i), phi(j), phi(i) * q(j));
+      }
+    }
+    for (int i = 0; i < 3; ++i) m(i, i) = internal::MulAdd(-z, d, m(i, i));
+    m(1, 0) += s.z();
+    m(2, 0) -= s.y();
+    m(0, 1) -= s.z();
+    m(2, 1) += s.x();
+    m(0, 2) += s.y();
+    m(1, 2) -= s.x();
+    return m;
+  }
+
+  // Fills out with the block lower-triangular pattern of Jl and JlInv: the
+  // rotation block j on the diagonal and zeros above it and between the
+  // translation blocks. The first block column below j is left to the caller.
+  static void SetBlockTriangular(const Eigen::Matrix3d& j, Jacobian* out) {
+    out->template topRightCorner<3, 3 * K>().setZero();
+    for (int k = 0; k < K; ++k) {
+      const int row = 3 + 3 * k;
+      for (int l = 0; l < K; ++l) {
+        if (l == k) {
+          out->template block<3, 3>(row, row) = j;
+        } else {
+          out->template block<3, 3>(row, 3 + 3 * l).setZero();
+        }
+      }
+    }
+    out->template topLeftCorner<3, 3>() = j;
   }
 };
 
