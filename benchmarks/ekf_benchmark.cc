@@ -138,7 +138,33 @@ void BM_ImuStep(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations());
 }
 
+// The two halves of BM_ImuPredict: the model's propagation (A, Q and the new
+// values from the state and input) alone, and the filter's Predict of one
+// fixed propagation (validation and covariance propagation).
+void BM_ImuModelPropagate(benchmark::State& state) {
+  Ekf ekf = MakeImuFilter();
+  const ImuModel::Input u = ImuInput();
+  for (auto _ : state) {
+    Propagation propagation = Imu().Propagate(ekf.state(), 1, u, 0.005);
+    benchmark::DoNotOptimize(propagation.jacobian.data());
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+
+void BM_ImuPredictGivenPropagation(benchmark::State& state) {
+  Ekf ekf = MakeImuFilter();
+  const Propagation propagation = Imu().Propagate(ekf.state(), 1, ImuInput(), 0.005);
+  double t = 0.0;
+  for (auto _ : state) {
+    t += 0.005;
+    ekf.Predict(propagation, t);
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+
 BENCHMARK(BM_ImuPredict);
+BENCHMARK(BM_ImuModelPropagate);
+BENCHMARK(BM_ImuPredictGivenPropagation);
 BENCHMARK(BM_ImuRangeUpdate);
 BENCHMARK(BM_ImuStep);
 

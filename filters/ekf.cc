@@ -1,5 +1,6 @@
 #include "filters/ekf.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -15,11 +16,235 @@ namespace dclipse::filters {
 
 namespace {
 
-using RowMajorMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+using Eigen::Index;
 
 bool IsSymmetric(const Eigen::MatrixXd& p) {
   const double scale = std::max(1e-300, p.cwiseAbs().maxCoeff());
   return (p - p.transpose()).cwiseAbs().maxCoeff() <= 1e-9 * scale;
+}
+
+// True if every entry is finite. x * 0 is NaN exactly for an infinite or NaN
+// x, and NaN survives the sum, which Eigen vectorizes (allFinite() compares
+// entry by entry, several times slower on the hot path).
+template <class Derived>
+bool AllFinite(const Eigen::DenseBase<Derived>& x) {
+  return x.size() == 0 || !std::isnan((x.derived().array() * 0.0).sum());
+}
+
+// What Predict checks of a square process noise q, in one pass over the
+// pairs (q_ij, q_ji): finite, max |q_ij - q_ji| (IsSymmetric(q) is
+// asymmetry <= 1e-9 max(1e-300, scale)), max |q_ij| and the least diagonal
+// entry.
+struct NoiseSummary {
+  bool finite = true;
+  double asymmetry = 0.0;
+  double scale = 0.0;
+  double min_diagonal = std::numeric_limits<double>::infinity();
+};
+
+NoiseSummary Summarize(const Eigen::MatrixXd& q) {
+  NoiseSummary summary;
+  double nan_if_not_finite = 0.0;  // x * 0 is NaN exactly for inf and NaN
+  const Index d = q.rows();
+  for (Index j = 0; j < d; ++j) {
+    const double* column = q.data() + j * d;
+    const double diagonal = column[j];
+    nan_if_not_finite += diagonal * 0.0;
+    summary.min_diagonal = std::min(summary.min_diagonal, diagonal);
+    summary.scale = std::max(summary.scale, std::abs(diagonal));
+    for (Index i = j + 1; i < d; ++i) {
+      const double lower = column[i];
+      const double upper = q.data()[j + i * d];
+      nan_if_not_finite += (lower + upper) * 0.0;
+      summary.asymmetry = std::max(summary.asymmetry, std::abs(lower - upper));
+      summary.scale = std::max(summary.scale, std::max(std::abs(lower), std::abs(upper)));
+    }
+  }
+  summary.finite = !std::isnan(nan_if_not_finite);
+  return summary;
+}
+
+// The rows of a square `a` that are not the identity's (the tangent entries
+// that a propagation does change), in order: one pass down the columns
+// counting, per row, the entries that differ from the identity's (a NaN
+// differs). `changes` is scratch.
+void FindMovedRows(const Eigen::MatrixXd& a, std::vector<double>* changes,
+                   std::vector<int>* moved) {
+  const Index d = a.rows();
+  changes->assign(d, 0.0);
+  double* count = changes->data();
+  for (Index j = 0; j < d; ++j) {
+    const double* column = a.data() + j * d;
+    for (Index i = 0; i < d; ++i) count[i] += column[i] != (i == j ? 1.0 : 0.0) ? 1.0 : 0.0;
+  }
+  moved->clear();
+  for (Index i = 0; i < d; ++i) {
+    if (count[i] != 0.0) moved->push_back(static_cast<int>(i));
+  }
+}
+
+const lie::CompositeState::Block* FindBlock(const lie::CompositeState& x,
+                                            const lie::BlockKey& key) {
+  for (const lie::CompositeState::Block& block : x.blocks()) {
+    if (block.key == key) return &block;
+  }
+  return nullptr;
+}
+
+// ---------------------------------------------------------------------------
+// Y = X W^T for the small, strided operands of Predict and Update, where
+// Eigen's general product spends more time packing and dispatching than
+// multiplying (a 15-dimensional IMU step is 15 x 15 x 9), and where X's
+// columns are scattered columns of P and W's zeros come in blocks (the
+// process Jacobian of a pose is block-sparse).
+//
+// X is rows x depth, column k at x + x_offsets[k]; W is cols x depth with
+// W(c, k) = w[w_offsets[k] + c * w_stride]; Y is column-major with leading
+// dimension ldy. Columns of Y go three at a time, and a depth index whose
+// three weights are all zero is dropped from that tile. Rows go in packets
+// of four; a row count that is not a multiple of four is covered by letting
+// the last packet overlap the one before it. The overlapping lanes compute
+// the same value in the same order, and accumulating tiles load Y before
+// storing anything, so storing a lane twice is harmless.
+
+enum class Accumulate { kAssign, kAdd, kSubtract };
+
+// One tile: kCols columns, kPackets packets of kLanes rows at 0, kLanes, ..
+// and the last one at `last`.
+template <int kLanes, int kPackets, int kCols>
+void Tile(const double* x, const Index* x_offsets, const double* weights, int depth, double* y,
+          Index ldy, Index last, Accumulate mode) {
+  using Chunk = Eigen::Matrix<double, kLanes, 1>;
+  const auto row = [last](int p) -> Index { return p == kPackets - 1 ? last : Index{kLanes} * p; };
+  Chunk acc[kCols][kPackets];
+  for (int c = 0; c < kCols; ++c) {
+    for (int p = 0; p < kPackets; ++p) {
+      if (mode == Accumulate::kAssign) {
+        acc[c][p].setZero();
+      } else {
+        acc[c][p] = Eigen::Map<const Chunk>(y + c * ldy + row(p));
+      }
+    }
+  }
+  if (mode == Accumulate::kSubtract) {
+    for (int k = 0; k < depth; ++k) {
+      const double* xk = x + x_offsets[k];
+      for (int p = 0; p < kPackets; ++p) {
+        const Chunk xp = Eigen::Map<const Chunk>(xk + row(p));
+        for (int c = 0; c < kCols; ++c) acc[c][p].noalias() -= weights[kCols * k + c] * xp;
+      }
+    }
+  } else {
+    for (int k = 0; k < depth; ++k) {
+      const double* xk = x + x_offsets[k];
+      for (int p = 0; p < kPackets; ++p) {
+        const Chunk xp = Eigen::Map<const Chunk>(xk + row(p));
+        for (int c = 0; c < kCols; ++c) acc[c][p].noalias() += weights[kCols * k + c] * xp;
+      }
+    }
+  }
+  for (int c = 0; c < kCols; ++c) {
+    for (int p = 0; p < kPackets; ++p) Eigen::Map<Chunk>(y + c * ldy + row(p)) = acc[c][p];
+  }
+}
+
+// All rows of one tile of kCols columns.
+template <int kCols>
+void TileRows(const double* x, const Index* x_offsets, int rows, const double* weights, int depth,
+              double* y, Index ldy, Accumulate mode) {
+  int i = 0;
+  // Sixteen rows at a time while the rest can still be covered by whole or
+  // overlapping packets of one tile.
+  for (; rows - i >= 20; i += 16) {
+    Tile<4, 4, kCols>(x + i, x_offsets, weights, depth, y + i, ldy, 12, mode);
+  }
+  if (rows - i > 16) {
+    Tile<4, 2, kCols>(x + i, x_offsets, weights, depth, y + i, ldy, 4, mode);
+    i += 8;
+  }
+  const int rest = rows - i;
+  const Index last = rest - 4;
+  switch (rows >= 4 ? (rest + 3) / 4 : -rest) {
+    case 0:
+      break;
+    case 1:
+      Tile<4, 1, kCols>(x + i, x_offsets, weights, depth, y + i, ldy, last, mode);
+      break;
+    case 2:
+      Tile<4, 2, kCols>(x + i, x_offsets, weights, depth, y + i, ldy, last, mode);
+      break;
+    case 3:
+      Tile<4, 3, kCols>(x + i, x_offsets, weights, depth, y + i, ldy, last, mode);
+      break;
+    case 4:
+      Tile<4, 4, kCols>(x + i, x_offsets, weights, depth, y + i, ldy, last, mode);
+      break;
+    // Fewer than four rows in all: one short chunk.
+    case -1:
+      Tile<1, 1, kCols>(x, x_offsets, weights, depth, y, ldy, 0, mode);
+      break;
+    case -2:
+      Tile<2, 1, kCols>(x, x_offsets, weights, depth, y, ldy, 0, mode);
+      break;
+    case -3:
+      Tile<3, 1, kCols>(x, x_offsets, weights, depth, y, ldy, 0, mode);
+      break;
+    default:
+      LOG(FATAL) << "unreachable";
+  }
+}
+
+// One tile of columns [c0, c0 + kCols): packs its weights, kCols per depth
+// index, with the offsets of the columns of X they multiply, then runs it.
+// With `drop_zeros`, depth indices whose weights are all zero are dropped,
+// without branching: each slot is written, and kept only if nonzero.
+template <int kCols>
+void MultiplyTile(const double* x, const Index* x_offsets, int rows, const double* w,
+                  const Index* w_offsets, Index w_stride, int depth, bool drop_zeros, double* y,
+                  Index ldy, Accumulate mode, Index* packed_offsets, double* weights) {
+  int active = 0;
+  for (int k = 0; k < depth; ++k) {
+    const double* wk = w + w_offsets[k];
+    bool keep = !drop_zeros;
+    for (int c = 0; c < kCols; ++c) {
+      const double value = wk[c * w_stride];
+      weights[kCols * active + c] = value;
+      keep |= value != 0.0;
+    }
+    packed_offsets[active] = x_offsets[k];
+    active += keep ? 1 : 0;
+  }
+  if (active == 0 && mode != Accumulate::kAssign) return;
+  TileRows<kCols>(x, packed_offsets, rows, weights, active, y, ldy, mode);
+}
+
+// `offsets_buffer` and `weights_buffer` hold a tile's packed operands.
+void MultiplyTransposed(const double* x, const Index* x_offsets, int rows, const double* w,
+                        const Index* w_offsets, Index w_stride, int cols, int depth,
+                        bool drop_zeros, double* y, Index ldy, Accumulate mode,
+                        std::vector<Index>* offsets_buffer, std::vector<double>* weights_buffer) {
+  if (offsets_buffer->size() < static_cast<size_t>(depth)) offsets_buffer->resize(depth);
+  if (weights_buffer->size() < 3 * static_cast<size_t>(depth)) weights_buffer->resize(3 * depth);
+  Index* packed_offsets = offsets_buffer->data();
+  double* weights = weights_buffer->data();
+  for (int c0 = 0; c0 < cols; c0 += 3) {
+    const double* wc = w + c0 * w_stride;
+    double* yc = y + c0 * ldy;
+    switch (std::min(3, cols - c0)) {
+      case 3:
+        MultiplyTile<3>(x, x_offsets, rows, wc, w_offsets, w_stride, depth, drop_zeros, yc, ldy,
+                        mode, packed_offsets, weights);
+        break;
+      case 2:
+        MultiplyTile<2>(x, x_offsets, rows, wc, w_offsets, w_stride, depth, drop_zeros, yc, ldy,
+                        mode, packed_offsets, weights);
+        break;
+      default:
+        MultiplyTile<1>(x, x_offsets, rows, wc, w_offsets, w_stride, depth, drop_zeros, yc, ldy,
+                        mode, packed_offsets, weights);
+        break;
+    }
+  }
 }
 
 }  // namespace
@@ -47,6 +272,8 @@ Ekf::Ekf(lie::CompositeState x0, Eigen::MatrixXd p0, double t0, EkfOptions optio
     : x_(std::move(x0)), p_(std::move(p0)), t_(t0), options_(std::move(options)) {
   if (!std::isfinite(t0)) throw std::invalid_argument("Ekf: initial time is not finite");
   CheckCovariance(p_, x_.Dim(), "Ekf initial covariance");
+  // Predict and Update keep P exactly symmetric; start it so.
+  p_ = 0.5 * (p_ + p_.transpose()).eval();
 }
 
 void Ekf::Count(const std::string& type, const std::string& reason, const std::string& detail) {
@@ -74,26 +301,32 @@ bool Ekf::Predict(const Propagation& propagation, double t) {
     Count("propagation", "malformed", "keys and values differ in number");
     return false;
   }
-  std::vector<int> indices;
+  std::vector<int>& indices = scratch_.indices;
+  indices.clear();
   for (size_t i = 0; i < propagation.keys.size(); ++i) {
     const lie::BlockKey& key = propagation.keys[i];
-    if (!x_.Contains(key)) {
+    const lie::CompositeState::Block* block = FindBlock(x_, key);
+    if (block == nullptr) {
       Count("propagation", "unknown_block", lie::ToString(key));
       return false;
     }
-    const auto& block = x_.GetBlock(key);
-    if (block.value.index() != propagation.values[i].index() ||
-        lie::TangentDim(propagation.values[i]) != block.dim) {
+    if (std::find(propagation.keys.begin(), propagation.keys.begin() + i, key) !=
+        propagation.keys.begin() + i) {
+      Count("propagation", "malformed", "block " + lie::ToString(key) + " is named twice");
+      return false;
+    }
+    if (block->value.index() != propagation.values[i].index() ||
+        lie::TangentDim(propagation.values[i]) != block->dim) {
       Count("propagation", "malformed", "block " + lie::ToString(key) + " changes group or size");
       return false;
     }
     const int ambient = lie::AmbientSize(propagation.values[i]);
     const double* data = lie::AmbientData(propagation.values[i]);
-    if (!Eigen::Map<const Eigen::VectorXd>(data, ambient).allFinite()) {
+    if (!AllFinite(Eigen::Map<const Eigen::VectorXd>(data, ambient))) {
       Count("propagation", "non_finite", "new value of " + lie::ToString(key));
       return false;
     }
-    for (int k = 0; k < block.dim; ++k) indices.push_back(block.offset + k);
+    for (int k = 0; k < block->dim; ++k) indices.push_back(block->offset + k);
   }
   const int d = static_cast<int>(indices.size());
   const Eigen::MatrixXd& a = propagation.jacobian;
@@ -103,35 +336,26 @@ bool Ekf::Predict(const Propagation& propagation, double t) {
           "Jacobian or noise is not " + std::to_string(d) + "x" + std::to_string(d));
     return false;
   }
-  if (!a.allFinite() || !q.allFinite()) {
+  // The first product reads A and P and writes scratch only, so it may run
+  // before the checks of A and Q; running it first gives its stores time to
+  // land before the second product loads them.
+  MultiplyMovedRows(a);
+  const NoiseSummary noise = Summarize(q);
+  if (!AllFinite(a) || !noise.finite) {
     Count("propagation", "non_finite", "Jacobian or noise");
     return false;
   }
-  if (!IsSymmetric(q) || (d > 0 && q.diagonal().minCoeff() < 0.0)) {
+  if (noise.asymmetry > 1e-9 * std::max(1e-300, noise.scale) || noise.min_diagonal < 0.0) {
     Count("propagation", "bad_noise", "process noise is not symmetric PSD");
     return false;
   }
-
-  // P <- F P F^T + Q with F = I outside the propagated blocks:
-  // rows then columns of the propagated indices, then the noise. A
-  // contiguous range (one robot's blocks, or the whole state) avoids the
-  // gathers of indexed views.
-  const bool contiguous = d > 0 && indices.back() - indices.front() == d - 1;
-  if (contiguous) {
-    const int o = indices.front();
-    const Eigen::MatrixXd rows = a * p_.middleRows(o, d);
-    p_.middleRows(o, d) = rows;
-    const Eigen::MatrixXd cols = p_.middleCols(o, d) * a.transpose();
-    p_.middleCols(o, d) = cols;
-    p_.block(o, o, d, d) += q;
+  // P stays exactly symmetric only if what is added to it is.
+  if (noise.asymmetry == 0.0) {
+    FinishPropagation(q);
   } else {
-    const Eigen::MatrixXd rows = a * p_(indices, Eigen::all);
-    p_(indices, Eigen::all) = rows;
-    const Eigen::MatrixXd cols = p_(Eigen::all, indices) * a.transpose();
-    p_(Eigen::all, indices) = cols;
-    p_(indices, indices) += q;
+    scratch_.q = 0.5 * (q + q.transpose());
+    FinishPropagation(scratch_.q);
   }
-  p_ = 0.5 * (p_ + p_.transpose()).eval();
 
   for (size_t i = 0; i < propagation.keys.size(); ++i) {
     std::visit(
@@ -144,6 +368,138 @@ bool Ekf::Predict(const Propagation& propagation, double t) {
   t_ = std::max(t_, t);
   ++stats_.predictions;
   return true;
+}
+
+// P <- F P F^T + Q with F = I outside the propagated indices I (in the
+// propagation's order). Only the rows M of A that are not the identity's
+// change anything: with A_M those rows,
+//   P'(:, I_M) = P(:, I) A_M^T  (= PA, and its transpose for the rows I_M),
+//   P'(I_M, I_M) = A_M PA(I, :),
+// and Q is added over I x I. Both products skip A's zero blocks.
+void Ekf::MultiplyMovedRows(const Eigen::MatrixXd& a) {
+  Scratch& s = scratch_;
+  const std::vector<int>& indices = s.indices;
+  const int n = x_.Dim();
+  const int d = static_cast<int>(indices.size());
+  FindMovedRows(a, &s.row_changes, &s.moved);
+  s.moved_indices.clear();
+  for (int i : s.moved) s.moved_indices.push_back(indices[i]);
+  const int m = static_cast<int>(s.moved.size());
+  if (m == 0) return;
+  // A_M(c, k) = a_moved[k * a_moved_ld + c]: A itself when the moved rows
+  // are consecutive (a pose block, ahead of its biases), else a copy.
+  s.a_moved_data = a.data() + s.moved.front();
+  s.a_moved_ld = d;
+  if (s.moved.back() - s.moved.front() != m - 1) {
+    s.a_moved = a(s.moved, Eigen::all);
+    s.a_moved_data = s.a_moved.data();
+    s.a_moved_ld = m;
+  }
+  // PA = P(:, I) A_M^T, n x m.
+  s.x_offsets.resize(d);
+  s.w_offsets.resize(d);
+  for (int k = 0; k < d; ++k) {
+    s.x_offsets[k] = Index{indices[k]} * n;
+    s.w_offsets[k] = k * s.a_moved_ld;
+  }
+  s.pat.resize(n, m);
+  MultiplyTransposed(p_.data(), s.x_offsets.data(), n, s.a_moved_data, s.w_offsets.data(), 1, m, d,
+                     /*drop_zeros=*/true, s.pat.data(), n, Accumulate::kAssign, &s.kernel_offsets,
+                     &s.kernel_weights);
+}
+
+void Ekf::FinishPropagation(const Eigen::MatrixXd& q) {
+  Scratch& s = scratch_;
+  const std::vector<int>& indices = s.indices;
+  const int n = x_.Dim();
+  const int d = static_cast<int>(indices.size());
+  const int m = static_cast<int>(s.moved.size());
+  if (m > 0) {
+    // The lower triangle of A_M PA(I, :), m x m, three columns at a time
+    // from the diagonal down.
+    for (int k = 0; k < d; ++k) {
+      s.x_offsets[k] = k * s.a_moved_ld;
+      s.w_offsets[k] = indices[k];
+    }
+    s.apat.resize(m, m);
+    for (int c0 = 0; c0 < m; c0 += 3) {
+      MultiplyTransposed(s.a_moved_data + c0, s.x_offsets.data(), m - c0,
+                         s.pat.data() + Index{c0} * n, s.w_offsets.data(), n, std::min(3, m - c0),
+                         d, /*drop_zeros=*/false, s.apat.data() + c0 + Index{c0} * m, m,
+                         Accumulate::kAssign, &s.kernel_offsets, &s.kernel_weights);
+    }
+  }
+  const int o = d > 0 ? indices.front() : 0;
+  const bool contiguous = d > 0 && indices.back() - o == d - 1 &&
+                          std::is_sorted(indices.begin(), indices.end()) &&
+                          (m == 0 || s.moved.back() - s.moved.front() == m - 1);
+  if (contiguous) {
+    WriteContiguous(q);
+  } else {
+    WriteScattered(q);
+  }
+}
+
+void Ekf::WriteContiguous(const Eigen::MatrixXd& q) {
+  // I = [o, e) in order and I_M = [mo, me) within it: P' column by column,
+  // each changed entry written once.
+  //   column in I_M: [0, o) PA; [o, mo) PA + Q; [mo, me) A_M PA(I, :) + Q;
+  //                  [me, e) PA + Q; [e, n) PA;
+  //   other column in I: [o, mo) P + Q; [mo, me) PA^T + Q; [me, e) P + Q;
+  //   column outside I: [mo, me) PA^T.
+  // Plain loops: these segments are a few entries long, where Eigen's
+  // per-expression setup would cost more than the copies.
+  const Scratch& s = scratch_;
+  const Index n = x_.Dim();
+  const Index d = static_cast<Index>(s.indices.size());
+  const Index m = static_cast<Index>(s.moved.size());
+  const Index o = s.indices.front();
+  const Index e = o + d;
+  const Index mo = m > 0 ? s.indices[s.moved.front()] : o;
+  const Index me = mo + m;
+  const double* pat = s.pat.data();
+  const double* apat = s.apat.data();
+  for (Index j = 0; j < n; ++j) {
+    double* column = p_.data() + j * n;
+    if (j >= mo && j < me) {
+      const Index c = j - mo;
+      const double* pa = pat + c * n;
+      const double* qj = q.data() + (j - o) * d;  // qj[i - o] = Q(i - o, j - o)
+      for (Index i = 0; i < o; ++i) column[i] = pa[i];
+      for (Index i = o; i < mo; ++i) column[i] = pa[i] + qj[i - o];
+      // A_M PA(I, :) is held as its lower triangle.
+      for (Index r = 0; r < c; ++r) column[mo + r] = apat[c + r * m] + qj[mo - o + r];
+      for (Index r = c; r < m; ++r) column[mo + r] = apat[r + c * m] + qj[mo - o + r];
+      for (Index i = me; i < e; ++i) column[i] = pa[i] + qj[i - o];
+      for (Index i = e; i < n; ++i) column[i] = pa[i];
+    } else if (j >= o && j < e) {
+      const double* qj = q.data() + (j - o) * d;
+      for (Index i = o; i < mo; ++i) column[i] += qj[i - o];
+      for (Index r = 0; r < m; ++r) column[mo + r] = pat[j + r * n] + qj[mo - o + r];
+      for (Index i = me; i < e; ++i) column[i] += qj[i - o];
+    } else {
+      for (Index r = 0; r < m; ++r) column[mo + r] = pat[j + r * n];
+    }
+  }
+}
+
+void Ekf::WriteScattered(const Eigen::MatrixXd& q) {
+  // Columns, rows, the block where they cross, then Q.
+  const Scratch& s = scratch_;
+  const int d = static_cast<int>(s.indices.size());
+  const int m = static_cast<int>(s.moved.size());
+  for (int c = 0; c < m; ++c) p_.col(s.moved_indices[c]) = s.pat.col(c);
+  for (int c = 0; c < m; ++c) p_.row(s.moved_indices[c]) = s.pat.col(c).transpose();
+  for (int c = 0; c < m; ++c) {
+    for (int r = c; r < m; ++r) {
+      const double value = s.apat(r, c);
+      p_(s.moved_indices[r], s.moved_indices[c]) = value;
+      p_(s.moved_indices[c], s.moved_indices[r]) = value;
+    }
+  }
+  for (int l = 0; l < d; ++l) {
+    for (int k = 0; k < d; ++k) p_(s.indices[k], s.indices[l]) += q(k, l);
+  }
 }
 
 double Ekf::GateThreshold(const std::string& type, int dof) const {
@@ -174,68 +530,109 @@ UpdateResult Ekf::Update(const factors::Factor& factor, double t) {
                                            " s, filter is at " + std::to_string(t_) + " s");
   }
   const Eigen::VectorXd y = factor.measurement();
-  if (!y.allFinite()) return reject("non_finite_measurement", "measurement is not finite");
+  if (!AllFinite(y)) return reject("non_finite_measurement", "measurement is not finite");
 
   // Gather the blocks the factor touches.
+  Scratch& s = scratch_;
   const auto& specs = factor.blocks();
-  std::vector<const double*> parameters;
-  std::vector<int> offsets;
+  s.parameters.clear();
+  s.offsets.clear();
+  int total_dof = 0;
   for (const factors::BlockSpec& spec : specs) {
-    if (!x_.Contains(spec.key)) {
+    const lie::CompositeState::Block* block = FindBlock(x_, spec.key);
+    if (block == nullptr) {
       throw std::invalid_argument("Ekf::Update: " + type + " factor names block " +
                                   lie::ToString(spec.key) + ", which the state does not hold");
     }
-    const auto& block = x_.GetBlock(spec.key);
-    if (lie::KindOf(block.value) != spec.kind || block.dim != spec.dof) {
+    if (lie::KindOf(block->value) != spec.kind || block->dim != spec.dof) {
       throw std::invalid_argument("Ekf::Update: " + type + " factor expects block " +
                                   lie::ToString(spec.key) + " of another group or size");
     }
-    parameters.push_back(lie::AmbientData(block.value));
-    offsets.push_back(block.offset);
+    s.parameters.push_back(lie::AmbientData(block->value));
+    s.offsets.push_back(block->offset);
+    total_dof += spec.dof;
   }
   const int m = factor.num_residuals();
-  Eigen::VectorXd r0(m);
-  std::vector<RowMajorMatrix> h(specs.size());
-  std::vector<double*> h_ptrs(specs.size());
-  for (size_t i = 0; i < specs.size(); ++i) {
-    h[i].resize(m, specs[i].dof);
-    h_ptrs[i] = h[i].data();
+  s.residual.resize(m);
+  s.jacobian.resize(static_cast<size_t>(m) * total_dof);
+  s.jacobian_ptrs.clear();
+  for (size_t i = 0, start = 0; i < specs.size(); start += m * specs[i].dof, ++i) {
+    s.jacobian_ptrs.push_back(s.jacobian.data() + start);
   }
-  if (!factor.Evaluate(parameters.data(), r0.data(), h_ptrs.data())) {
+  if (!factor.Evaluate(s.parameters.data(), s.residual.data(), s.jacobian_ptrs.data())) {
     return reject("evaluation_failed", "the residual is undefined at the estimate");
   }
-  if (!r0.allFinite()) return reject("non_finite_residual", "residual is not finite");
-  for (const RowMajorMatrix& hi : h) {
-    if (!hi.allFinite()) return reject("non_finite_jacobian", "Jacobian is not finite");
+  if (!AllFinite(s.residual)) return reject("non_finite_residual", "residual is not finite");
+  if (!AllFinite(Eigen::Map<const Eigen::VectorXd>(s.jacobian.data(), m * total_dof))) {
+    return reject("non_finite_jacobian", "Jacobian is not finite");
   }
 
-  // P H^T from the touched columns only, then S = H P H^T + R.
+  // P H^T from the touched columns only: block i adds P(:, block i) H_i^T,
+  // H_i row-major m x dof_i.
   const int n = x_.Dim();
-  Eigen::MatrixXd pht = Eigen::MatrixXd::Zero(n, m);
+  s.pht.resize(n, m);
+  if (specs.empty()) s.pht.setZero();
   for (size_t i = 0; i < specs.size(); ++i) {
-    pht.noalias() += p_.middleCols(offsets[i], specs[i].dof) * h[i].transpose();
+    const int dof = specs[i].dof;
+    s.x_offsets.resize(dof);
+    s.w_offsets.resize(dof);
+    for (int k = 0; k < dof; ++k) {
+      s.x_offsets[k] = Index{s.offsets[i] + k} * n;
+      s.w_offsets[k] = k;
+    }
+    MultiplyTransposed(p_.data(), s.x_offsets.data(), n, s.jacobian_ptrs[i], s.w_offsets.data(),
+                       dof, m, dof, /*drop_zeros=*/true, s.pht.data(), n,
+                       i == 0 ? Accumulate::kAssign : Accumulate::kAdd, &s.kernel_offsets,
+                       &s.kernel_weights);
   }
-  Eigen::MatrixXd s = factor.noise().covariance();
+  // S = H P H^T + R.
+  s.s = factor.noise().covariance();
   for (size_t i = 0; i < specs.size(); ++i) {
-    s.noalias() += h[i] * pht.middleRows(offsets[i], specs[i].dof);
-  }
-  s = 0.5 * (s + s.transpose()).eval();
-  const Eigen::LLT<Eigen::MatrixXd> llt(s);
-  if (llt.info() != Eigen::Success) {
-    return reject("innovation_not_pd", "innovation covariance is not positive definite");
-  }
-  result.nis = r0.dot(llt.solve(r0));
-  const double threshold = GateThreshold(type, m);
-  if (!(result.nis <= threshold)) {
-    return reject("gated", "NIS " + std::to_string(result.nis) + " > " + std::to_string(threshold));
+    const int dof = specs[i].dof;
+    const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>
+        h(s.jacobian_ptrs[i], m, dof);
+    s.s.noalias() += h * s.pht.middleRows(s.offsets[i], dof);
   }
 
-  // K = P H^T S^-1; delta = -K r0; P <- P - K (P H^T)^T.
-  const Eigen::MatrixXd k = llt.solve(pht.transpose()).transpose();
-  const Eigen::VectorXd delta = -k * r0;
-  p_.noalias() -= k * pht.transpose();
-  p_ = 0.5 * (p_ + p_.transpose()).eval();
-  x_.PlusInPlace(delta);
+  // K = P H^T S^-1, delta = -K r0, P <- P - K S K^T = P - C C^T with
+  // C = P H^T L^-T (S = L L^T), as m rank-one updates: each entry is then
+  // computed once from c_i c_j = c_j c_i, and P stays exactly symmetric.
+  s.delta.resize(n);
+  const double threshold = GateThreshold(type, m);
+  if (m == 1) {
+    const double s00 = s.s(0, 0);
+    // As the LLT of a 1x1 matrix: a NaN passes here and is gated.
+    if (s00 <= 0.0) {
+      return reject("innovation_not_pd", "innovation covariance is not positive definite");
+    }
+    const double r0 = s.residual(0);
+    result.nis = r0 * (r0 / s00);
+    if (!(result.nis <= threshold)) {
+      return reject("gated",
+                    "NIS " + std::to_string(result.nis) + " > " + std::to_string(threshold));
+    }
+    s.delta.noalias() = (-r0 / s00) * s.pht.col(0);
+    s.pht.col(0) /= std::sqrt(s00);
+    p_.noalias() -= s.pht.col(0) * s.pht.col(0).transpose();
+  } else {
+    s.s = 0.5 * (s.s + s.s.transpose()).eval();
+    const Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(s.s);
+    if (llt.info() != Eigen::Success) {
+      return reject("innovation_not_pd", "innovation covariance is not positive definite");
+    }
+    // w = L^-1 r0, so that the NIS is |w|^2 and delta = -C w.
+    Eigen::VectorXd w = s.residual;
+    llt.matrixL().solveInPlace(w);
+    result.nis = w.squaredNorm();
+    if (!(result.nis <= threshold)) {
+      return reject("gated",
+                    "NIS " + std::to_string(result.nis) + " > " + std::to_string(threshold));
+    }
+    llt.matrixU().solveInPlace<Eigen::OnTheRight>(s.pht);
+    s.delta.noalias() = -s.pht * w;
+    for (int l = 0; l < m; ++l) p_.noalias() -= s.pht.col(l) * s.pht.col(l).transpose();
+  }
+  x_.PlusInPlace(s.delta);
   t_ = std::max(t_, t);
   ++stats_.updates_applied;
   result.status = UpdateStatus::kApplied;
@@ -255,7 +652,7 @@ void Ekf::AddBlock(const lie::BlockKey& key, const lie::BlockValue& value,
                                 std::to_string(d) + " matrix");
   }
   Eigen::MatrixXd p(n + d, n + d);
-  p << p_, cross, cross.transpose(), covariance;
+  p << p_, cross, cross.transpose(), 0.5 * (covariance + covariance.transpose());
   CheckCovariance(p, n + d, "Ekf::AddBlock " + lie::ToString(key) + " joint");
   x_.AddValue(key, value);
   p_ = std::move(p);

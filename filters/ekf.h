@@ -9,7 +9,15 @@
 // touching only the covariance columns of the blocks the factor involves:
 // a scalar update on an n-dimensional state costs O(n^2), not O(n^3).
 // The state is then corrected by delta = -K r0 with K = P H^T S^-1,
-// S = H P H^T + R, and P <- P - K S K^T, symmetrized.
+// S = H P H^T + R, and P <- P - K S K^T.
+//
+// The covariance is kept exactly symmetric: every step computes one value
+// per pair (i, j) and stores it at both places, so no symmetrization pass
+// is needed. Predict leaves the rows of A that are the identity's (blocks,
+// or parts of blocks, the propagation carries unchanged, e.g. IMU biases)
+// out of the products and skips A's zero entries; Update's P <- P - C C^T
+// (C = P H^T L^-T, S = L L^T) is m rank-one updates. Neither allocates once
+// the filter's scratch buffers have grown to the state's size.
 //
 // Every update is gated on the normalized innovation squared r0^T S^-1 r0
 // against the chi-square quantile of the factor type's probability (default
@@ -71,6 +79,7 @@ class Ekf {
  public:
   // Throws std::invalid_argument if the covariance does not match the state,
   // is not finite, symmetric and positive definite, or t0 is not finite.
+  // The covariance is stored symmetrized, (P + P^T) / 2.
   Ekf(lie::CompositeState x0, Eigen::MatrixXd p0, double t0, EkfOptions options = {});
 
   const lie::CompositeState& state() const { return x_; }
@@ -81,7 +90,8 @@ class Ekf {
 
   // Applies the propagation and sets the filter time to t (t >= time()).
   // Returns false (counted as "propagation/<reason>") and changes nothing if
-  // the propagation is malformed or non-finite, or t is older than time().
+  // the propagation is malformed (including a block named twice) or
+  // non-finite, or t is older than time().
   bool Predict(const Propagation& propagation, double t);
 
   // Moves the filter time forward without changing the belief (blocks that
@@ -94,7 +104,8 @@ class Ekf {
   UpdateResult Update(const factors::Factor& factor, double t);
 
   // Adds a block with its marginal covariance and its cross-covariance with
-  // the existing state (n x d, zero if empty).
+  // the existing state (n x d, zero if empty). The joint covariance is stored
+  // symmetrized.
   void AddBlock(const lie::BlockKey& key, const lie::BlockValue& value,
                 const Eigen::MatrixXd& covariance,
                 const Eigen::MatrixXd& cross_covariance = Eigen::MatrixXd());
@@ -109,8 +120,52 @@ class Ekf {
   void SetBelief(const lie::CompositeState& x, const Eigen::MatrixXd& p);
 
  private:
+  // Buffers reused by Predict and Update so that the hot path does not
+  // allocate. They carry no state between calls: a copied or moved filter
+  // starts with empty ones rather than duplicating them.
+  struct Scratch {
+    Scratch() = default;
+    Scratch(const Scratch&) {}
+    Scratch& operator=(const Scratch&) { return *this; }
+
+    // Predict: tangent indices of the propagated blocks, and which of A's
+    // rows are not the identity's (local and state indices).
+    std::vector<int> indices;
+    std::vector<int> moved;
+    std::vector<int> moved_indices;
+    std::vector<double> row_changes;
+    Eigen::MatrixXd a_moved;  // those rows of A, when they are not consecutive
+    const double* a_moved_data = nullptr;
+    Eigen::Index a_moved_ld = 0;
+    Eigen::MatrixXd pat;   // P(:, indices) A_moved^T
+    Eigen::MatrixXd apat;  // A_moved P(indices, indices) A_moved^T (lower)
+    Eigen::MatrixXd q;     // (Q + Q^T) / 2, when Q is not exactly symmetric
+    // Update: the factor's inputs and outputs, H P^T and the innovation.
+    std::vector<const double*> parameters;
+    std::vector<int> offsets;
+    std::vector<double> jacobian;
+    std::vector<double*> jacobian_ptrs;
+    Eigen::VectorXd residual;
+    Eigen::MatrixXd pht;
+    Eigen::MatrixXd s;
+    Eigen::VectorXd delta;
+    // Operands of the small matrix products: column offsets, and one tile's
+    // packed offsets and weights.
+    std::vector<Eigen::Index> x_offsets;
+    std::vector<Eigen::Index> w_offsets;
+    std::vector<Eigen::Index> kernel_offsets;
+    std::vector<double> kernel_weights;
+  };
+
   double GateThreshold(const std::string& type, int dof) const;
   void Count(const std::string& type, const std::string& reason, const std::string& detail);
+  // The covariance propagation of Predict: the product with A's changed
+  // rows (into scratch), then, after validation (q exactly symmetric), the
+  // rest and one of two ways of writing P' from the products.
+  void MultiplyMovedRows(const Eigen::MatrixXd& a);
+  void FinishPropagation(const Eigen::MatrixXd& q);
+  void WriteContiguous(const Eigen::MatrixXd& q);
+  void WriteScattered(const Eigen::MatrixXd& q);
 
   lie::CompositeState x_;
   Eigen::MatrixXd p_;
@@ -118,6 +173,7 @@ class Ekf {
   EkfOptions options_;
   EkfStats stats_;
   mutable std::map<std::pair<std::string, int>, double> threshold_cache_;
+  Scratch scratch_;
 };
 
 // Throws std::invalid_argument naming `what` unless p is n x n, finite,
