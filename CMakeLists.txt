@@ -22,6 +22,7 @@ include(DclipseCompileOptions)
 add_subdirectory(lie)
 add_subdirectory(factors)
 add_subdirectory(filters)
+add_subdirectory(datasets)
 add_subdirectory(experiments)
 
 if(DCLIPSE_BUILD_TESTS)

@@ -12,3 +12,18 @@ endif()
 if(DCLIPSE_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
 endif()
+find_package(nlohmann_json 3 REQUIRED)
+
+# The figures need Debian's python3 with python3-matplotlib; /usr/bin comes
+# first so that a python3 of another installation (pyenv, conda) earlier on
+# PATH, without matplotlib, is not picked.
+find_program(DCLIPSE_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(NOT DCLIPSE_PYTHON)
+  find_program(DCLIPSE_PYTHON NAMES python3 REQUIRED)
+endif()
+execute_process(COMMAND ${DCLIPSE_PYTHON} -c "import matplotlib"
+                RESULT_VARIABLE DCLIPSE_MATPLOTLIB_MISSING OUTPUT_QUIET ERROR_QUIET)
+if(DCLIPSE_MATPLOTLIB_MISSING)
+  message(FATAL_ERROR "${DCLIPSE_PYTHON} cannot import matplotlib: install python3-matplotlib "
+                      "(scripts/install_deps.sh), or set DCLIPSE_PYTHON to a python3 that has it")
+endif()

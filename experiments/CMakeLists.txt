@@ -1,4 +1,19 @@
-add_library(dclipse_experiments metrics.cc)
+add_library(dclipse_experiments
+  metrics.cc
+  estimator.cc
+  sim2d_models.cc
+  centralized.cc
+  monte_carlo.cc
+  study.cc
+  results.cc)
 add_library(dclipse::experiments ALIAS dclipse_experiments)
 target_include_directories(dclipse_experiments PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(dclipse_experiments PUBLIC Eigen3::Eigen dclipse_options)
+target_link_libraries(dclipse_experiments
+  PUBLIC Eigen3::Eigen dclipse::datasets dclipse::filters Threads::Threads dclipse_options
+  PRIVATE nlohmann_json::nlohmann_json)
+
+add_executable(dclipse_sim dclipse_sim.cc)
+target_link_libraries(dclipse_sim PRIVATE dclipse::experiments gflags glog::glog dclipse_options)
+target_compile_definitions(dclipse_sim PRIVATE
+  DCLIPSE_PYTHON="${DCLIPSE_PYTHON}"
+  DCLIPSE_PLOT_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/plots/plot_results.py")

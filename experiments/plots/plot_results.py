@@ -1,0 +1,560 @@
+#!/usr/bin/env python3
+"""Draws the D-CLIPSE paper's figures from a dclipse_sim result directory.
+
+Usage: plot_results.py RESULT_DIR [--out DIR] [--trial-window T0 T1]
+
+Input (RESULT_DIR, see ARCHITECTURE.md "Result files"):
+  summary.json   {"schema": "dclipse.summary.v1", "scenario", "num_robots", "trials" (M),
+                  "seed", "duration_s", "flags", "wall_time_s",
+                  "estimators": [{"name", "kind" (centralized|batch|distributed), "wall_time_s",
+                                  "messages", "bytes", "bytes_per_exchange",
+                                  "estimates": [{"observer" (0 for centralized/batch), "target",
+                                                 "position_armse_m", "attitude_armse_rad",
+                                                 "nees", "nees_trials" (M values),
+                                                 "w2_mean", "w2_cov" (null for centralized),
+                                                 "timeseries", "armse_timeseries"}]}],
+                  "batch_vs_filter": [{"robot", "centralized": {...}, "batch": {...}}] (optional)}
+  timeseries/<name>_obs<o>_tgt<t>.csv (trial 0), header
+      time_s,err_heading_rad,err_x_m,err_y_m,sigma3_heading_rad,sigma3_x_m,sigma3_y_m,nees,w2_mean,w2_cov
+      (only the w2_* fields may be empty)
+  timeseries/<name>_obs<o>_tgt<t>_armse.csv, header time_s,position_armse_m,attitude_armse_rad
+  Paths in summary.json are relative to RESULT_DIR.  "timeseries" is required for estimators of
+  kind centralized and distributed (error figures), "armse_timeseries" for every estimate.
+
+Output (--out, default RESULT_DIR/figures):
+  errors_<estimator>.png   per centralized/distributed estimator: targets x (heading, x, y) error
+                           of trial 0 and shaded +-3 sigma band per observer; the centralized
+                           estimate (observer 0) is overlaid in black on the distributed figures;
+                           y-limits per row shared by all error figures.
+  nees_boxplot.png         per-trial NEES per (estimator, observer, target), mean = white dot,
+                           median = black line, dashed 99% chi-square bounds of the M-trial mean.
+  w2.png                   time-averaged W2 mean part and covariance (Bures) part, grouped bars.
+  armse_target<t>.png      aRMSE (position, attitude) vs time of every estimate of target t.
+  batch_vs_filter.md       centralized filter vs batch table, when batch_vs_filter is present.
+
+Bad input prints one line "plot_results.py: error: <file>: <what>" to stderr and exits 2.
+"""
+
+import argparse
+import json
+import math
+import os
+import sys
+
+SCHEMA = "dclipse.summary.v1"
+KINDS = ("centralized", "batch", "distributed")
+TS_HEADER = ["time_s", "err_heading_rad", "err_x_m", "err_y_m", "sigma3_heading_rad",
+             "sigma3_x_m", "sigma3_y_m", "nees", "w2_mean", "w2_cov"]
+TS_OPTIONAL = {"w2_mean", "w2_cov"}  # empty where not defined (centralized)
+ARMSE_HEADER = ["time_s", "position_armse_m", "attitude_armse_rad"]
+COMPONENTS = [("heading", "err_heading_rad", "sigma3_heading_rad", "rad"),
+              ("x", "err_x_m", "sigma3_x_m", "m"),
+              ("y", "err_y_m", "sigma3_y_m", "m")]
+NEES_DOF = 3  # SE(2) block: tangent [heading, x, y]
+DPI = 150
+
+
+class InputError(Exception):
+    """Bad input; the message starts with the offending file."""
+
+
+# ---------------------------------------------------------------- chi-square quantile
+
+def _gamma_p(a, x):
+    """Regularized lower incomplete gamma P(a, x): series for x < a+1, else continued
+    fraction (Numerical Recipes 6.2), relative accuracy ~1e-14."""
+    if x <= 0.0:
+        return 0.0
+    log_prefactor = -x + a * math.log(x) - math.lgamma(a)
+    if x < a + 1.0:
+        term = total = 1.0 / a
+        n = a
+        while abs(term) > abs(total) * 1e-15:
+            n += 1.0
+            term *= x / n
+            total += term
+        return total * math.exp(log_prefactor)
+    tiny = 1e-300
+    b = x + 1.0 - a
+    c, d = 1.0 / tiny, 1.0 / b
+    h = d
+    i = 1
+    while True:
+        an = -i * (i - a)
+        b += 2.0
+        d = an * d + b
+        d = d if abs(d) > tiny else tiny
+        c = b + an / c
+        c = c if abs(c) > tiny else tiny
+        d = 1.0 / d
+        delta = d * c
+        h *= delta
+        i += 1
+        if abs(delta - 1.0) < 1e-15 or i > 10000:
+            break
+    return 1.0 - math.exp(log_prefactor) * h
+
+
+def chi2_quantile(q, dof):
+    """Quantile of the chi-square distribution with dof degrees of freedom (no scipy).
+
+    Inverts the CDF P(dof/2, x/2) by bisection; exact to ~1e-9 relative for any dof >= 1
+    (the Wilson-Hilferty approximation is off by ~50% in the lower tail at dof = 3, which a
+    single-trial experiment would hit)."""
+    if not 0.0 < q < 1.0 or dof <= 0:
+        raise ValueError("chi2_quantile needs 0 < q < 1 and dof > 0")
+    lo, hi = 0.0, dof + 20.0 * math.sqrt(2.0 * dof) + 50.0
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if _gamma_p(0.5 * dof, 0.5 * mid) < q:
+            lo = mid
+        else:
+            hi = mid
+        if hi - lo <= 1e-12 * hi:
+            break
+    return 0.5 * (lo + hi)
+
+
+def nees_bounds(trials, dof=NEES_DOF, confidence=0.99):
+    """Two-sided bounds for the NEES averaged over `trials` runs of a dof-dimensional block."""
+    n = dof * trials
+    tail = 0.5 * (1.0 - confidence)
+    return chi2_quantile(tail, n) / n, chi2_quantile(1.0 - tail, n) / n
+
+
+# ---------------------------------------------------------------- loading
+
+def read_csv(path, header, optional=()):
+    """Columns of a numeric CSV with an exact header, as {column: [float or None]}."""
+    if not os.path.isfile(path):
+        raise InputError(f"{path}: file not found")
+    with open(path, newline="") as f:
+        lines = f.read().splitlines()
+    got = lines[0].strip().split(",") if lines else []
+    if got != header:
+        raise InputError(f"{path}: line 1: malformed header: expected '{','.join(header)}', "
+                         f"got '{','.join(got)}'")
+    columns = {name: [] for name in header}
+    for number, line in enumerate(lines[1:], start=2):
+        if not line.strip():
+            continue
+        fields = line.split(",")
+        if len(fields) != len(header):
+            raise InputError(f"{path}: line {number}: {len(fields)} fields, expected {len(header)}")
+        for name, text in zip(header, fields):
+            text = text.strip()
+            if text == "" and name in optional:
+                columns[name].append(None)
+                continue
+            try:
+                columns[name].append(float(text))
+            except ValueError:
+                raise InputError(f"{path}: line {number}: field {name}: not a number: '{text}'")
+    if not columns["time_s"]:
+        raise InputError(f"{path}: no data rows")
+    return columns
+
+
+def _number(value, where, nullable=False):
+    if value is None and nullable:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise InputError(where + (": expected a number or null" if nullable
+                                  else ": expected a number"))
+    return float(value)
+
+
+def _require(obj, key, where):
+    if not isinstance(obj, dict) or key not in obj:
+        raise InputError(f"{where}: missing field '{key}'")
+    return obj[key]
+
+
+def _read_referenced(result_dir, relative, field, header, optional=()):
+    path = os.path.join(result_dir, str(relative))
+    if not os.path.isfile(path):
+        raise InputError(f"{path}: file not found (referenced by summary.json {field.split(': ', 1)[1]})")
+    return read_csv(path, header, optional)
+
+
+def load_results(result_dir):
+    """Validated contents of a result directory as plain dicts and lists.
+
+    Returns {"scenario", "num_robots", "trials", "estimators": [{"name", "kind",
+    "estimates": [{"observer", "target", "nees_trials", "w2_mean", "w2_cov", ...,
+    "series": {column: list} or None, "armse": {column: list}}]}], "batch_vs_filter": list
+    or None}.  Raises InputError."""
+    path = os.path.join(result_dir, "summary.json")
+    if not os.path.isfile(path):
+        raise InputError(f"{path}: file not found")
+    try:
+        with open(path) as f:
+            summary = json.load(f)
+    except (OSError, ValueError) as e:
+        raise InputError(f"{path}: not valid JSON: {e}")
+    if not isinstance(summary, dict) or summary.get("schema") != SCHEMA:
+        got = summary.get("schema") if isinstance(summary, dict) else None
+        raise InputError(f"{path}: field schema: expected '{SCHEMA}', got {json.dumps(got)}")
+    trials = _require(summary, "trials", path)
+    if isinstance(trials, bool) or not isinstance(trials, int) or trials < 1:
+        raise InputError(f"{path}: field trials: expected a positive integer")
+    estimators = _require(summary, "estimators", path)
+    if not isinstance(estimators, list) or not estimators:
+        raise InputError(f"{path}: field estimators: expected a non-empty list")
+
+    result = {"scenario": str(summary.get("scenario", "")),
+              "num_robots": summary.get("num_robots"), "trials": trials,
+              "estimators": [], "batch_vs_filter": None}
+    names = set()
+    for i, est in enumerate(estimators):
+        where = f"{path}: estimators[{i}]"
+        name = _require(est, "name", where)
+        kind = _require(est, "kind", where)
+        if not isinstance(name, str) or not name or name in names:
+            raise InputError(f"{where}.name: expected a unique non-empty string")
+        if kind not in KINDS:
+            raise InputError(f"{where}.kind: expected one of {'|'.join(KINDS)}, got {json.dumps(kind)}")
+        names.add(name)
+        estimates = _require(est, "estimates", where)
+        if not isinstance(estimates, list) or not estimates:
+            raise InputError(f"{where}.estimates: expected a non-empty list")
+        out = {"name": name, "kind": kind, "estimates": []}
+        for j, e in enumerate(estimates):
+            ew = f"{where}.estimates[{j}]"
+            item = {}
+            for key in ("observer", "target"):
+                v = _require(e, key, ew)
+                if isinstance(v, bool) or not isinstance(v, int) or v < 0:
+                    raise InputError(f"{ew}.{key}: expected a non-negative integer")
+                item[key] = v
+            for key in ("position_armse_m", "attitude_armse_rad", "nees"):
+                item[key] = _number(_require(e, key, ew), f"{ew}.{key}", nullable=True)
+            for key in ("w2_mean", "w2_cov"):
+                item[key] = _number(e.get(key), f"{ew}.{key}", nullable=True)
+            nees_trials = _require(e, "nees_trials", ew)
+            if not isinstance(nees_trials, list) or len(nees_trials) != trials:
+                raise InputError(f"{ew}.nees_trials: expected a list of trials={trials} numbers")
+            item["nees_trials"] = [_number(v, f"{ew}.nees_trials") for v in nees_trials]
+            item["series"] = None
+            ts = e.get("timeseries")
+            if ts is None and kind != "batch":
+                raise InputError(f"{ew}: missing field 'timeseries'")
+            if ts is not None:
+                item["series"] = _read_referenced(result_dir, ts, f"{ew}.timeseries",
+                                                  TS_HEADER, TS_OPTIONAL)
+            armse = _require(e, "armse_timeseries", ew)
+            item["armse"] = _read_referenced(result_dir, armse, f"{ew}.armse_timeseries",
+                                             ARMSE_HEADER)
+            out["estimates"].append(item)
+        result["estimators"].append(out)
+
+    table = summary.get("batch_vs_filter")
+    if table is not None:
+        if not isinstance(table, list):
+            raise InputError(f"{path}: field batch_vs_filter: expected a list")
+        rows = []
+        for i, row in enumerate(table):
+            rw = f"{path}: batch_vs_filter[{i}]"
+            robot = _require(row, "robot", rw)
+            entry = {"robot": robot}
+            for side in ("centralized", "batch"):
+                part = _require(row, side, rw)
+                entry[side] = {k: _number(part.get(k) if isinstance(part, dict) else None,
+                                          f"{rw}.{side}.{k}", nullable=True)
+                               for k in ("position_armse_m", "attitude_armse_rad", "nees")}
+            rows.append(entry)
+        result["batch_vs_filter"] = rows
+    return result
+
+
+# ---------------------------------------------------------------- figures
+
+def _pyplot():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def observer_color(observer):
+    """Black for the centralized estimate (observer 0), tab10 colors for robots 1, 2, ..."""
+    return "black" if observer == 0 else f"C{(observer - 1) % 10}"
+
+
+def observer_label(observer):
+    return "centralized" if observer == 0 else f"robot {observer}"
+
+
+def estimator_color(name, kind, index):
+    if kind == "centralized":
+        return "black"
+    if kind == "batch":
+        return "0.55"
+    fixed = {"proposed": "C0", "proposed_no_passive": "C9", "sota": "C3", "sota_no_passive": "C1"}
+    return fixed.get(name, f"C{(index + 4) % 10}")
+
+
+def _in_window(t, window):
+    return window is None or window[0] <= t <= window[1]
+
+
+def _title(results):
+    return f"{results['scenario']}, N={results['num_robots']}, M={results['trials']}"
+
+
+def error_row_limits(results, window):
+    """Symmetric y-limit per component row over every error figure's errors and 3-sigma."""
+    limits = []
+    for _, err_col, sig_col, _ in COMPONENTS:
+        peak = 0.0
+        for est in results["estimators"]:
+            for e in est["estimates"]:
+                s = e["series"]
+                if s is None:
+                    continue
+                for t, err, sig in zip(s["time_s"], s[err_col], s[sig_col]):
+                    if _in_window(t, window) and math.isfinite(err) and math.isfinite(sig):
+                        peak = max(peak, abs(err), abs(sig))
+        limits.append(1.05 * peak if peak > 0 else 1.0)
+    return limits
+
+
+def plot_errors(results, est, limits, window, out_dir):
+    plt = _pyplot()
+    curves = list(est["estimates"])
+    if est["kind"] == "distributed":  # overlay the centralized reference in every panel
+        for other in results["estimators"]:
+            if other["kind"] == "centralized":
+                curves += [e for e in other["estimates"] if e["observer"] == 0]
+    targets = sorted({e["target"] for e in est["estimates"]})
+    fig, axes = plt.subplots(3, len(targets), figsize=(4.2 * len(targets) + 0.8, 7.5),
+                             sharex=True, squeeze=False)
+    for col, target in enumerate(targets):
+        mine = sorted((e for e in curves if e["target"] == target), key=lambda e: e["observer"])
+        for row, (comp, err_col, sig_col, unit) in enumerate(COMPONENTS):
+            ax = axes[row][col]
+            for e in mine:
+                s, color = e["series"], observer_color(e["observer"])
+                t = s["time_s"]
+                ax.fill_between(t, [-v for v in s[sig_col]], s[sig_col], color=color, alpha=0.2,
+                                linewidth=0, zorder=1)
+                ax.plot(t, s[err_col], color=color, linewidth=1.0, zorder=3,
+                        label=observer_label(e["observer"]))
+            ax.set_ylim(-limits[row], limits[row])
+            if window:
+                ax.set_xlim(*window)
+            ax.grid(True, alpha=0.3)
+            if row == 0:
+                ax.set_title(f"target robot {target}")
+            if col == 0:
+                ax.set_ylabel(f"{comp} error [{unit}]")
+            if row == 2:
+                ax.set_xlabel("time [s]")
+        axes[0][col].legend(fontsize=8, loc="upper right")
+    fig.suptitle(f"{est['name']}: errors and ±3σ bounds (trial 0), {_title(results)}")
+    fig.tight_layout()
+    path = os.path.join(out_dir, f"errors_{est['name']}.png")
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+    return path
+
+
+def plot_nees(results, out_dir):
+    plt = _pyplot()
+    data, positions, colors, ticks, groups = [], [], [], [], []
+    x = 0.0
+    for est in results["estimators"]:
+        start = x
+        for e in sorted(est["estimates"], key=lambda e: (e["observer"], e["target"])):
+            x += 1.0
+            data.append(e["nees_trials"])
+            positions.append(x)
+            colors.append(observer_color(e["observer"]))
+            ticks.append(f"{'C' if e['observer'] == 0 else e['observer']}→{e['target']}")
+        groups.append((est["name"], start + 0.5, x + 0.5))
+        x += 1.0  # gap between estimators
+    fig, ax = plt.subplots(figsize=(min(18.0, max(6.0, 0.4 * len(data) + 2.0)), 4.8))
+    boxes = ax.boxplot(data, positions=positions, widths=0.6, patch_artist=True, showmeans=True,
+                       showfliers=True,
+                       medianprops={"color": "black", "linewidth": 1.5},
+                       meanprops={"marker": "o", "markerfacecolor": "white",
+                                  "markeredgecolor": "black", "markersize": 5},
+                       flierprops={"marker": "+", "markersize": 4})
+    for patch, color in zip(boxes["boxes"], colors):
+        patch.set_facecolor(color)
+        patch.set_alpha(0.5)
+    lo, hi = nees_bounds(results["trials"])
+    for bound in (lo, hi):
+        ax.axhline(bound, color="0.3", linestyle="--", linewidth=1.0)
+    ax.plot([], [], color="0.3", linestyle="--",
+            label=f"99% bounds of the {results['trials']}-trial mean ({lo:.3g}, {hi:.3g})")
+    ax.axhline(1.0, color="0.6", linewidth=0.8)
+    ax.set_xticks(positions)
+    ax.set_xticklabels(ticks, fontsize=8)
+    for k, (name, a, b) in enumerate(groups):
+        if k:
+            ax.axvline(a - 0.5, color="0.8", linewidth=0.8)
+        ax.text(0.5 * (a + b), 1.01, name, ha="center", va="bottom", fontsize=9,
+                transform=ax.get_xaxis_transform())
+    ax.set_xlim(0.0, x)
+    ax.set_xlabel("observer → target (C = centralized)")
+    ax.set_ylabel("NEES per trial [-]")
+    ax.set_title(f"NEES, {_title(results)}", pad=18)
+    ax.legend(fontsize=8, loc="upper right")
+    ax.grid(True, axis="y", alpha=0.3)
+    fig.tight_layout()
+    path = os.path.join(out_dir, "nees_boxplot.png")
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+    return path
+
+
+def plot_w2(results, out_dir):
+    plt = _pyplot()
+    pairs = sorted({(e["observer"], e["target"]) for est in results["estimators"]
+                    for e in est["estimates"] if e["w2_mean"] is not None or e["w2_cov"] is not None})
+    with_w2 = [(i, est) for i, est in enumerate(results["estimators"])
+               if any(e["w2_mean"] is not None or e["w2_cov"] is not None for e in est["estimates"])]
+    bars = len(pairs) * max(1, len(with_w2))
+    fig, axes = plt.subplots(2, 1, figsize=(min(18.0, max(7.0, 0.25 * bars + 2.5)), 7.0), sharex=True)
+    parts = [("w2_mean", "mean part\n|μ ⊖ μ_c| [tangent units]"),
+             ("w2_cov", "covariance part\nBures(Σ, Σ_c) [tangent units]")]
+    width = 0.8 / max(1, len(with_w2))
+    for ax, (key, label) in zip(axes, parts):
+        if not pairs:
+            ax.text(0.5, 0.5, "no W2 values in this run", ha="center", va="center",
+                    transform=ax.transAxes)
+        for k, (index, est) in enumerate(with_w2):
+            by_pair = {(e["observer"], e["target"]): e[key] for e in est["estimates"]}
+            xs, ys = [], []
+            for p, pair in enumerate(pairs):
+                if by_pair.get(pair) is not None:
+                    xs.append(p - 0.4 + width * (k + 0.5))
+                    ys.append(by_pair[pair])
+            ax.bar(xs, ys, width=width, label=est["name"],
+                   color=estimator_color(est["name"], est["kind"], index))
+        ax.set_xticks(range(len(pairs)))
+        ax.set_xticklabels([f"{'C' if o == 0 else o}→{t}" for o, t in pairs])
+        ax.set_ylabel(label)
+        ax.grid(True, axis="y", alpha=0.3)
+        if with_w2:
+            ax.legend(fontsize=8)
+    axes[-1].set_xlabel("observer → target")
+    fig.suptitle(f"time-averaged 2-Wasserstein parts vs centralized, {_title(results)}")
+    fig.tight_layout()
+    path = os.path.join(out_dir, "w2.png")
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+    return path
+
+
+def armse_style(name, kind, observer, index):
+    """(color, linestyle, alpha): black centralized, gray batch, solid proposed*, dashed sota*."""
+    if kind == "centralized":
+        return "black", "-", 1.0
+    if kind == "batch":
+        return "0.55", "-", 1.0
+    alpha = 0.55 if name.endswith("_no_passive") else 1.0
+    if name.startswith("proposed"):
+        return observer_color(observer), "-", alpha
+    if name.startswith("sota"):
+        return observer_color(observer), "--", alpha
+    return observer_color(observer), ":", alpha
+
+
+def plot_armse(results, target, window, out_dir):
+    plt = _pyplot()
+    fig, axes = plt.subplots(2, 1, figsize=(10.5, 6.5), sharex=True)
+    rows = [("position_armse_m", "position aRMSE [m]"), ("attitude_armse_rad", "heading aRMSE [rad]")]
+    for index, est in enumerate(results["estimators"]):
+        for e in sorted(est["estimates"], key=lambda e: e["observer"]):
+            if e["target"] != target:
+                continue
+            color, style, alpha = armse_style(est["name"], est["kind"], e["observer"], index)
+            label = est["name"] if e["observer"] == 0 else f"{est['name']}, robot {e['observer']}"
+            for ax, (col, _) in zip(axes, rows):
+                ax.plot(e["armse"]["time_s"], e["armse"][col], color=color, linestyle=style,
+                        alpha=alpha, linewidth=1.2, label=label)
+    for ax, (_, ylabel) in zip(axes, rows):
+        ax.set_ylabel(ylabel)
+        ax.grid(True, alpha=0.3)
+        if window:
+            ax.set_xlim(*window)
+    axes[0].legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    axes[-1].set_xlabel("time [s]")
+    fig.suptitle(f"aRMSE of robot {target} over {results['trials']} trials, {_title(results)}")
+    fig.tight_layout()
+    path = os.path.join(out_dir, f"armse_target{target}.png")
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+    return path
+
+
+def _fmt(value):
+    return "n/a" if value is None else f"{value:.4g}"
+
+
+def write_batch_table(rows, out_dir):
+    lines = ["| robot | position aRMSE centralized [m] | position aRMSE batch [m] "
+             "| attitude aRMSE centralized [rad] | attitude aRMSE batch [rad] "
+             "| NEES centralized | NEES batch |",
+             "|---|---|---|---|---|---|---|"]
+    for r in rows:
+        c, b = r["centralized"], r["batch"]
+        lines.append(f"| {r['robot']} | {_fmt(c['position_armse_m'])} | {_fmt(b['position_armse_m'])} "
+                     f"| {_fmt(c['attitude_armse_rad'])} | {_fmt(b['attitude_armse_rad'])} "
+                     f"| {_fmt(c['nees'])} | {_fmt(b['nees'])} |")
+    path = os.path.join(out_dir, "batch_vs_filter.md")
+    with open(path, "w") as f:
+        f.write("\n".join(lines) + "\n")
+    return path
+
+
+def make_figures(results, out_dir, window=None):
+    """Writes every figure; returns the paths written."""
+    os.makedirs(out_dir, exist_ok=True)
+    written = []
+    limits = error_row_limits(results, window)
+    for est in results["estimators"]:
+        if est["kind"] in ("centralized", "distributed"):
+            written.append(plot_errors(results, est, limits, window, out_dir))
+    written.append(plot_nees(results, out_dir))
+    written.append(plot_w2(results, out_dir))
+    targets = sorted({e["target"] for est in results["estimators"] for e in est["estimates"]})
+    for target in targets:
+        written.append(plot_armse(results, target, window, out_dir))
+    if results["batch_vs_filter"] is not None:
+        written.append(write_batch_table(results["batch_vs_filter"], out_dir))
+    return written
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description="Draw the D-CLIPSE figures from a result directory.")
+    parser.add_argument("result_dir")
+    parser.add_argument("--out", help="output directory (default RESULT_DIR/figures)")
+    parser.add_argument("--trial-window", nargs=2, type=float, metavar=("T0", "T1"),
+                        help="limit the time axes of the error and aRMSE figures to [T0, T1] s")
+    args = parser.parse_args(argv)
+    prog = os.path.basename(sys.argv[0]) or "plot_results.py"
+    if args.trial_window and not args.trial_window[0] < args.trial_window[1]:
+        print(f"{prog}: error: --trial-window: T0 must be less than T1", file=sys.stderr)
+        return 2
+    try:
+        results = load_results(args.result_dir)
+    except InputError as e:
+        print(f"{prog}: error: {e}", file=sys.stderr)
+        return 2
+    try:
+        _pyplot()
+    except ImportError as e:
+        print(f"{prog}: error: {sys.executable} cannot import matplotlib ({e}); "
+              "run with an interpreter that has python3-matplotlib", file=sys.stderr)
+        return 1
+    out_dir = args.out or os.path.join(args.result_dir, "figures")
+    for path in make_figures(results, out_dir, args.trial_window):
+        print(path)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,235 @@
+#include "experiments/study.h"
+
+#include <chrono>
+#include <cmath>
+#include <functional>
+#include <set>
+#include <stdexcept>
+
+#include "experiments/metrics.h"
+#include "experiments/monte_carlo.h"
+
+namespace dclipse::experiments {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// What one trial contributes to one (estimator, observer, target).
+struct EstimateTrial {
+  std::vector<Eigen::Vector3d> errors;  // per evaluation time
+  double nees = 0.0;
+  std::optional<double> w2_mean;  // time averages
+  std::optional<double> w2_cov;
+  std::vector<TimeseriesRow> rows;  // trial 0 only
+};
+
+struct EstimatorTrial {
+  double wall_time_s = 0.0;
+  EstimatorOutput output;  // beliefs are dropped once reduced to `estimates`
+  std::vector<EstimateTrial> estimates;
+};
+
+using TrialResult = std::vector<EstimatorTrial>;
+
+const TrackedBelief* FindTarget(const EstimatorOutput& output, int target) {
+  for (const TrackedBelief& belief : output.beliefs) {
+    if (belief.observer == 0 && belief.target == target) return &belief;
+  }
+  return nullptr;
+}
+
+EstimateTrial Evaluate(const datasets::Sim2dTrial& trial, const std::vector<double>& times,
+                       const TrackedBelief& belief, const TrackedBelief* reference,
+                       bool keep_rows) {
+  if (belief.mean.size() != times.size() || belief.covariance.size() != times.size()) {
+    throw std::logic_error("estimate of robot " + std::to_string(belief.target) + " by " +
+                           std::to_string(belief.observer) + " has " +
+                           std::to_string(belief.mean.size()) + " values for " +
+                           std::to_string(times.size()) + " evaluation times");
+  }
+  EstimateTrial out;
+  NeesAccumulator nees;
+  double w2_mean_sum = 0.0;
+  double w2_cov_sum = 0.0;
+  for (size_t k = 0; k < times.size(); ++k) {
+    const Eigen::Vector3d e = lie::SE2::Minus(trial.Truth(belief.target, times[k]), belief.mean[k]);
+    const Eigen::Matrix3d& p = belief.covariance[k];
+    out.errors.push_back(e);
+    nees.Add(e, p);
+    std::optional<Wasserstein2Parts> w2;
+    if (reference != nullptr) {
+      w2 = Wasserstein2(lie::SE2::Minus(belief.mean[k], reference->mean[k]), p,
+                        reference->covariance[k]);
+      w2_mean_sum += w2->mean;
+      w2_cov_sum += w2->covariance;
+    }
+    if (keep_rows) {
+      TimeseriesRow row;
+      row.time = times[k];
+      row.error = e;
+      row.sigma3 = 3.0 * p.diagonal().cwiseSqrt();
+      row.nees = MahalanobisSquared(e, p) / 3.0;
+      if (w2) {
+        row.w2_mean = w2->mean;
+        row.w2_cov = w2->covariance;
+      }
+      out.rows.push_back(row);
+    }
+  }
+  out.nees = nees.Nees();
+  if (reference != nullptr) {
+    out.w2_mean = w2_mean_sum / times.size();
+    out.w2_cov = w2_cov_sum / times.size();
+  }
+  return out;
+}
+
+// Across-trial accumulation for one (estimator, observer, target).
+struct EstimateAccumulator {
+  explicit EstimateAccumulator(int num_times) : position(num_times), attitude(num_times) {}
+  ArmseAccumulator position;
+  ArmseAccumulator attitude;
+  std::vector<double> nees_trials;
+  double w2_mean_sum = 0.0;
+  double w2_cov_sum = 0.0;
+  int w2_trials = 0;
+};
+
+}  // namespace
+
+StudyResult RunStudy(const StudyOptions& options,
+                     const std::vector<std::unique_ptr<Estimator2d>>& estimators) {
+  if (estimators.empty()) throw std::invalid_argument("RunStudy: no estimators");
+  std::set<std::string> names;
+  int centralized = -1;
+  for (size_t e = 0; e < estimators.size(); ++e) {
+    if (!names.insert(estimators[e]->name()).second) {
+      throw std::invalid_argument("RunStudy: estimator '" + estimators[e]->name() +
+                                  "' is listed twice");
+    }
+    if (estimators[e]->kind() == "centralized") centralized = static_cast<int>(e);
+  }
+  if (options.trials < 1) {
+    throw std::invalid_argument("RunStudy: trials must be >= 1, got " +
+                                std::to_string(options.trials));
+  }
+  datasets::Validate(options.config);
+  const auto start = Clock::now();
+  StudyResult result;
+  result.eval_times = EvaluationTimes(options.config, options.eval_rate_hz);
+  result.threads = ResolveThreads(options.threads);
+  const std::vector<double>& times = result.eval_times;
+  const int num_times = static_cast<int>(times.size());
+
+  const std::function<TrialResult(int)> run = [&](int m) {
+    const datasets::Sim2dTrial trial = datasets::Simulate(options.config, options.seed, m);
+    TrialResult out(estimators.size());
+    // The centralized estimate first: the others' W2 is measured against it.
+    std::vector<size_t> order;
+    if (centralized >= 0) order.push_back(centralized);
+    for (size_t e = 0; e < estimators.size(); ++e) {
+      if (static_cast<int>(e) != centralized) order.push_back(e);
+    }
+    for (size_t e : order) {
+      const auto t0 = Clock::now();
+      out[e].output = estimators[e]->Run(trial, times);
+      out[e].wall_time_s = std::chrono::duration<double>(Clock::now() - t0).count();
+      for (const TrackedBelief& belief : out[e].output.beliefs) {
+        const TrackedBelief* reference = centralized >= 0 && static_cast<int>(e) != centralized
+                                             ? FindTarget(out[centralized].output, belief.target)
+                                             : nullptr;
+        out[e].estimates.push_back(Evaluate(trial, times, belief, reference, m == 0));
+      }
+    }
+    return out;
+  };
+
+  std::vector<std::vector<EstimateAccumulator>> accumulators(estimators.size());
+  result.estimators.resize(estimators.size());
+  const std::function<void(int, TrialResult&&)> reduce = [&](int m, TrialResult&& trial) {
+    for (size_t e = 0; e < estimators.size(); ++e) {
+      EstimatorSummary& summary = result.estimators[e];
+      EstimatorTrial& part = trial[e];
+      if (m == 0) {
+        summary.name = estimators[e]->name();
+        summary.kind = estimators[e]->kind();
+        summary.communicates = estimators[e]->communicates();
+        for (const TrackedBelief& belief : part.output.beliefs) {
+          EstimateSummary estimate;
+          estimate.observer = belief.observer;
+          estimate.target = belief.target;
+          summary.estimates.push_back(estimate);
+          accumulators[e].emplace_back(num_times);
+        }
+      }
+      if (part.estimates.size() != summary.estimates.size()) {
+        throw std::logic_error("estimator " + summary.name + " changed its estimates in trial " +
+                               std::to_string(m));
+      }
+      summary.wall_time_s += part.wall_time_s;
+      summary.communication.messages += part.output.communication.messages;
+      summary.communication.bytes += part.output.communication.bytes;
+      summary.communication.exchanges += part.output.communication.exchanges;
+      for (const auto& [reason, count] : part.output.rejected) summary.rejected[reason] += count;
+      for (size_t i = 0; i < part.estimates.size(); ++i) {
+        EstimateTrial& estimate = part.estimates[i];
+        EstimateAccumulator& acc = accumulators[e][i];
+        for (int k = 0; k < num_times; ++k) {
+          acc.position.Add(k, estimate.errors[k].tail<2>());
+          acc.attitude.Add(k, estimate.errors[k].head<1>());
+        }
+        acc.nees_trials.push_back(estimate.nees);
+        if (estimate.w2_mean) {
+          acc.w2_mean_sum += *estimate.w2_mean;
+          acc.w2_cov_sum += *estimate.w2_cov;
+          ++acc.w2_trials;
+        }
+        if (m == 0) summary.estimates[i].trial0 = std::move(estimate.rows);
+      }
+    }
+  };
+
+  ProgressLine progress(options.trials, options.progress);
+  RunTrials<TrialResult>(options.trials, result.threads, run, reduce,
+                         options.progress != nullptr ? &progress : nullptr);
+
+  for (size_t e = 0; e < estimators.size(); ++e) {
+    for (size_t i = 0; i < result.estimators[e].estimates.size(); ++i) {
+      EstimateSummary& estimate = result.estimators[e].estimates[i];
+      const EstimateAccumulator& acc = accumulators[e][i];
+      estimate.position_armse_series = acc.position.Series();
+      estimate.attitude_armse_series = acc.attitude.Series();
+      estimate.position_armse_m = acc.position.TimeAverage();
+      estimate.attitude_armse_rad = acc.attitude.TimeAverage();
+      estimate.nees_trials = acc.nees_trials;
+      double sum = 0.0;
+      for (double v : acc.nees_trials) sum += v;
+      estimate.nees = sum / acc.nees_trials.size();
+      if (acc.w2_trials > 0) {
+        estimate.w2_mean = acc.w2_mean_sum / acc.w2_trials;
+        estimate.w2_cov = acc.w2_cov_sum / acc.w2_trials;
+      }
+    }
+  }
+  result.wall_time_s = std::chrono::duration<double>(Clock::now() - start).count();
+  return result;
+}
+
+std::vector<BatchVsFilterRow> BatchVsFilter(const StudyResult& result) {
+  const EstimatorSummary* ekf = nullptr;
+  const EstimatorSummary* batch = nullptr;
+  for (const EstimatorSummary& estimator : result.estimators) {
+    if (estimator.kind == "centralized") ekf = &estimator;
+    if (estimator.kind == "batch") batch = &estimator;
+  }
+  std::vector<BatchVsFilterRow> rows;
+  if (ekf == nullptr || batch == nullptr) return rows;
+  for (const EstimateSummary& a : ekf->estimates) {
+    for (const EstimateSummary& b : batch->estimates) {
+      if (a.target == b.target) rows.push_back({a.target, &a, &b});
+    }
+  }
+  return rows;
+}
+
+}  // namespace dclipse::experiments

@@ -1,0 +1,290 @@
+#include "datasets/sim2d.h"
+
+#include <algorithm>
+#include <cmath>
+#include <variant>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "datasets/comm_graph.h"
+#include "factors/global_position.h"
+#include "factors/inter_robot_range.h"
+
+namespace dclipse::datasets {
+namespace {
+
+using ::testing::ElementsAre;
+using ::testing::HasSubstr;
+using ::testing::Pair;
+
+Sim2dConfig ShortS1(int n, double duration_s) {
+  Sim2dConfig config = Scenario("S1", n);
+  config.duration_s = duration_s;
+  return config;
+}
+
+Sim2dConfig Noiseless(Sim2dConfig config) {
+  config.gyro_std = config.speed_std = config.lateral_std = 0.0;
+  config.range_std = config.gps_std = 0.0;
+  return config;
+}
+
+template <class T>
+int Count(const Sim2dTrial& trial) {
+  return static_cast<int>(
+      std::count_if(trial.events.begin(), trial.events.end(),
+                    [](const Event& e) { return std::holds_alternative<T>(e.data); }));
+}
+
+TEST(Sim2dTest, SensorRatesAndCountsAreAsConfigured) {
+  const Sim2dTrial trial = Simulate(ShortS1(3, 2.0), 7, 0);
+  EXPECT_EQ(trial.num_steps(), 200);
+  EXPECT_EQ(Count<Odometry>(trial), 3 * 200);              // 100 Hz, every robot
+  EXPECT_EQ(Count<RangeMeasurement>(trial), 100 * 3 * 4);  // 50 Hz, 3 pairs, 2x2 tags
+  EXPECT_EQ(Count<GpsMeasurement>(trial), 20);             // 10 Hz, robot 1 only
+  EXPECT_EQ(Count<CommTick>(trial), 20);                   // 10 Hz
+  // Sensor times on their grids, GPS on robot 1 only.
+  for (const Event& event : trial.events) {
+    const double steps = event.time * 100.0;
+    EXPECT_NEAR(steps, std::round(steps), 1e-9);
+    if (const auto* range = std::get_if<RangeMeasurement>(&event.data)) {
+      EXPECT_NEAR(std::fmod(std::round(steps), 2.0), 0.0, 0.0);
+      EXPECT_LT(range->robot_i, range->robot_j);
+      EXPECT_TRUE(range->heard_by_j);
+    }
+    if (const auto* gps = std::get_if<GpsMeasurement>(&event.data)) {
+      EXPECT_EQ(gps->robot, 1);
+      EXPECT_NEAR(std::fmod(std::round(steps), 10.0), 0.0, 0.0);
+    }
+  }
+}
+
+TEST(Sim2dTest, TheScheduleCyclesThroughTheEdgesAtTheCommunicationRate) {
+  Sim2dConfig config = Scenario("S2", 4);
+  config.duration_s = 1.2;
+  config.comm_rate_hz = 5.0;
+  const Sim2dTrial trial = Simulate(config, 1, 0);
+  std::vector<std::pair<double, Edge>> ticks;
+  for (const Event& event : trial.events) {
+    if (const auto* tick = std::get_if<CommTick>(&event.data)) {
+      ticks.emplace_back(event.time, Edge(tick->robot_i, tick->robot_j));
+    }
+  }
+  ASSERT_EQ(ticks.size(), 6u);
+  const std::vector<Edge> expected = {{1, 2}, {1, 3}, {1, 4}, {2, 4}, {3, 4}, {1, 2}};
+  for (size_t k = 0; k < ticks.size(); ++k) {
+    EXPECT_NEAR(ticks[k].first, 0.2 * (k + 1), 1e-12);
+    EXPECT_EQ(ticks[k].second, expected[k]);
+  }
+}
+
+TEST(Sim2dTest, EventsAreTimeOrderedWithOdometryFirstAtEachTime) {
+  const Sim2dTrial trial = Simulate(ShortS1(5, 1.0), 3, 2);
+  for (size_t k = 1; k < trial.events.size(); ++k) {
+    const Event& a = trial.events[k - 1];
+    const Event& b = trial.events[k];
+    ASSERT_LE(a.time, b.time);
+    if (a.time == b.time) {
+      ASSERT_LE(a.data.index(), b.data.index()) << "at event " << k;
+    }
+  }
+}
+
+TEST(Sim2dTest, InitiatorOnlyRangesAreHeardByRobotIOnly) {
+  Sim2dConfig config = ShortS1(3, 0.1);
+  config.ranges_initiator_only = true;
+  const Sim2dTrial trial = Simulate(config, 1, 0);
+  ASSERT_GT(Count<RangeMeasurement>(trial), 0);
+  for (const Event& event : trial.events) {
+    if (const auto* range = std::get_if<RangeMeasurement>(&event.data)) {
+      EXPECT_FALSE(range->heard_by_j);
+    }
+  }
+}
+
+// Noiseless measurements are the factors' models evaluated at the truth.
+TEST(Sim2dTest, NoiselessMeasurementsEqualTheFactorModelsAtTheTruth) {
+  const Sim2dConfig config = Noiseless(ShortS1(3, 2.0));
+  const Sim2dTrial trial = Simulate(config, 11, 0);
+  int checked = 0;
+  for (const Event& event : trial.events) {
+    if (const auto* range = std::get_if<RangeMeasurement>(&event.data)) {
+      const factors::InterRobotRange<lie::SE2> factor(
+          {range->robot_i, 0}, {range->robot_j, 0}, range->range, 1.0,
+          config.tag_lever_arms[range->tag_a], config.tag_lever_arms[range->tag_b]);
+      const double* parameters[] = {trial.Truth(range->robot_i, event.time).data(),
+                                    trial.Truth(range->robot_j, event.time).data()};
+      double residual = 1.0;
+      ASSERT_TRUE(factor.Evaluate(parameters, &residual, nullptr));
+      EXPECT_NEAR(residual, 0.0, 1e-12);
+      ++checked;
+    } else if (const auto* gps = std::get_if<GpsMeasurement>(&event.data)) {
+      const factors::GlobalPosition<lie::SE2> factor({gps->robot, 0}, gps->position,
+                                                     Eigen::Matrix2d::Identity());
+      const double* parameters[] = {trial.Truth(gps->robot, event.time).data()};
+      Eigen::Vector2d residual = Eigen::Vector2d::Ones();
+      ASSERT_TRUE(factor.Evaluate(parameters, residual.data(), nullptr));
+      EXPECT_LT(residual.norm(), 1e-12);
+      ++checked;
+    } else if (const auto* odometry = std::get_if<Odometry>(&event.data)) {
+      // X(t) = X(t - dt) Exp(dt [omega, v, 0]) without slip.
+      const lie::SE2::Element predicted =
+          trial.Truth(odometry->robot, event.time - odometry->dt) *
+          lie::SE2::Exp(odometry->dt *
+                        Eigen::Vector3d(odometry->input(0), odometry->input(1), 0.0));
+      EXPECT_LT((predicted - trial.Truth(odometry->robot, event.time)).norm(), 1e-12);
+      ++checked;
+    }
+  }
+  EXPECT_EQ(checked, 600 + 1200 + 20);
+}
+
+bool SameEvents(const Sim2dTrial& a, const Sim2dTrial& b) {
+  if (a.events.size() != b.events.size()) return false;
+  for (size_t k = 0; k < a.events.size(); ++k) {
+    const Event& x = a.events[k];
+    const Event& y = b.events[k];
+    if (x.time != y.time || x.data.index() != y.data.index()) return false;
+    if (const auto* r = std::get_if<RangeMeasurement>(&x.data)) {
+      if (r->range != std::get<RangeMeasurement>(y.data).range) return false;
+    } else if (const auto* o = std::get_if<Odometry>(&x.data)) {
+      if (o->input != std::get<Odometry>(y.data).input) return false;
+    } else if (const auto* g = std::get_if<GpsMeasurement>(&x.data)) {
+      if (g->position != std::get<GpsMeasurement>(y.data).position) return false;
+    }
+  }
+  for (size_t r = 0; r < a.initial_mean.size(); ++r) {
+    if (a.initial_mean[r] != b.initial_mean[r]) return false;
+  }
+  return true;
+}
+
+TEST(Sim2dTest, SameSeedAndTrialGiveTheSameDataOthersDiffer) {
+  const Sim2dConfig config = ShortS1(3, 1.0);
+  const Sim2dTrial a = Simulate(config, 5, 3);
+  EXPECT_TRUE(SameEvents(a, Simulate(config, 5, 3)));
+  EXPECT_FALSE(SameEvents(a, Simulate(config, 5, 4)));
+  EXPECT_FALSE(SameEvents(a, Simulate(config, 6, 3)));
+}
+
+TEST(Sim2dTest, TheTruthDoesNotDependOnTheMeasurementNoise) {
+  const Sim2dConfig config = ShortS1(3, 1.0);
+  Sim2dConfig quieter = config;
+  quieter.range_std = 0.0;
+  quieter.gyro_std = 0.0;
+  const Sim2dTrial a = Simulate(config, 9, 1);
+  const Sim2dTrial b = Simulate(quieter, 9, 1);
+  for (int r = 0; r < 3; ++r) EXPECT_EQ(a.truth[r].back(), b.truth[r].back());
+}
+
+// Robots stay in their cells (so they never collide) on long runs, move,
+// and stay on SE(2).
+TEST(Sim2dTest, RobotsStayInTheirCellsAndNeverCollide) {
+  const Sim2dConfig config = ShortS1(9, 120.0);
+  double min_separation = 1e9;
+  for (int trial = 0; trial < 5; ++trial) {
+    const Sim2dTrial data = Simulate(config, 2, trial);
+    for (int k = 0; k <= data.num_steps(); k += 10) {
+      for (int i = 0; i < 9; ++i) {
+        const Eigen::Vector2d p = data.truth[i][k].block<2, 1>(0, 2);
+        const Eigen::Matrix2d c = data.truth[i][k].topLeftCorner<2, 2>();
+        ASSERT_LT((c.transpose() * c - Eigen::Matrix2d::Identity()).norm(), 1e-12);
+        const int column = i % 3;
+        const int row = i / 3;
+        ASSERT_GT(p.x(), column * config.cell_size_m);
+        ASSERT_LT(p.x(), (column + 1) * config.cell_size_m);
+        ASSERT_GT(p.y(), row * config.cell_size_m);
+        ASSERT_LT(p.y(), (row + 1) * config.cell_size_m);
+        for (int j = 0; j < i; ++j) {
+          min_separation =
+              std::min(min_separation, (p - data.truth[j][k].block<2, 1>(0, 2)).norm());
+        }
+      }
+    }
+    const Eigen::Vector2d moved =
+        data.truth[0].back().block<2, 1>(0, 2) - data.truth[0].front().block<2, 1>(0, 2);
+    EXPECT_GT(moved.norm() + 1e-3, 0.0);
+  }
+  EXPECT_GT(min_separation, 1.0);
+}
+
+// X_0 (-) X_hat_0 ~ N(0, P_0) across trials.
+TEST(Sim2dTest, TheInitialBeliefErrorHasTheInitialCovariance) {
+  const Sim2dConfig config = ShortS1(2, 0.01);
+  Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  const int trials = 2000;
+  Eigen::Matrix3d p0;
+  for (int m = 0; m < trials; ++m) {
+    const Sim2dTrial trial = Simulate(config, 4, m);
+    p0 = trial.initial_covariance;
+    const Eigen::Vector3d e = lie::SE2::Minus(trial.truth[0].front(), trial.initial_mean[0]);
+    mean += e / trials;
+    scatter += e * e.transpose() / trials;
+  }
+  for (int c = 0; c < 3; ++c) {
+    const double sigma = std::sqrt(p0(c, c));
+    EXPECT_NEAR(mean(c), 0.0, 4.0 * sigma / std::sqrt(trials));
+    EXPECT_NEAR(scatter(c, c) / p0(c, c), 1.0, 0.1);  // 4.5 sigma of a 2000-sample variance
+  }
+}
+
+TEST(Sim2dTest, ScenariosHaveThePapersGraphs) {
+  const Sim2dConfig s1 = Scenario("S1", 5);
+  EXPECT_THAT(s1.gps_robots, ElementsAre(1));
+  EXPECT_THAT(s1.edges, ElementsAre(Pair(1, 2), Pair(1, 3), Pair(1, 4), Pair(1, 5)));
+  const Sim2dConfig s2 = Scenario("S2", 4);
+  EXPECT_THAT(s2.gps_robots, ElementsAre(1, 4));
+  const CommGraph graph(4, s2.edges);
+  // The paper's Fig. 1: full states 1-4, {1, 2, 4}, {1, 3, 4}, 1-4.
+  EXPECT_THAT(graph.FullState(1), ElementsAre(1, 2, 3, 4));
+  EXPECT_THAT(graph.FullState(2), ElementsAre(1, 2, 4));
+  EXPECT_THAT(graph.FullState(3), ElementsAre(1, 3, 4));
+  EXPECT_THAT(graph.FullState(4), ElementsAre(1, 2, 3, 4));
+  EXPECT_TRUE(graph.Connected(4, 2));
+  EXPECT_FALSE(graph.Connected(2, 3));
+}
+
+TEST(Sim2dTest, BadConfigurationsAreRejectedNamingTheField) {
+  const auto message = [](const Sim2dConfig& config) {
+    try {
+      Validate(config);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  Sim2dConfig config = ShortS1(3, 1.0);
+  config.range_rate_hz = 30.0;
+  EXPECT_THAT(message(config), HasSubstr("range_rate_hz"));
+  config = ShortS1(3, 1.0);
+  config.gps_robots = {4};
+  EXPECT_THAT(message(config), HasSubstr("gps_robots"));
+  config = ShortS1(3, 1.0);
+  config.gyro_std = -1.0;
+  EXPECT_THAT(message(config), HasSubstr("gyro_std"));
+  config = ShortS1(3, 1.0);
+  config.duration_s = std::nan("");
+  EXPECT_THAT(message(config), HasSubstr("duration_s"));
+  config = ShortS1(3, 1.0);
+  config.edges = {{1, 2}, {2, 1}};
+  EXPECT_THAT(message(config), HasSubstr("twice"));
+  config = ShortS1(3, 1.0);
+  config.edges = {{1, 5}};
+  EXPECT_THAT(message(config), HasSubstr("outside"));
+  EXPECT_THROW(Scenario("S3", 3), std::invalid_argument);
+  EXPECT_THROW(Scenario("S2", 5), std::invalid_argument);
+  EXPECT_THROW(Scenario("S1", 1), std::invalid_argument);
+}
+
+TEST(Sim2dTest, TruthLookupRejectsTimesOffTheGrid) {
+  const Sim2dTrial trial = Simulate(ShortS1(2, 0.5), 1, 0);
+  EXPECT_NO_THROW(trial.Truth(2, 0.5));
+  EXPECT_THROW(trial.Truth(2, 0.505), std::out_of_range);
+  EXPECT_THROW(trial.Truth(2, 0.51), std::out_of_range);
+  EXPECT_THROW(trial.Truth(3, 0.1), std::out_of_range);
+}
+
+}  // namespace
+}  // namespace dclipse::datasets
