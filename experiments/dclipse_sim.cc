@@ -105,6 +105,23 @@ std::vector<std::unique_ptr<Estimator2d>> MakeEstimators() {
   return estimators;
 }
 
+// "Sim2dConfig.<field> = <value>: <why>" names a field that every flag
+// copied into the configuration shares its name with: report the flag.
+std::string ConfigErrorAsFlagError(const std::string& message) {
+  const std::string prefix = "Sim2dConfig.";
+  const size_t start = message.find(prefix);
+  const size_t end = message.find(" = ", start);
+  const size_t why = message.find(": ", end);
+  if (start != std::string::npos && end != std::string::npos && why != std::string::npos) {
+    const std::string field = message.substr(start + prefix.size(), end - start - prefix.size());
+    std::string value;
+    if (gflags::GetCommandLineOption(field.c_str(), &value)) {
+      return "--" + field + "=" + value + message.substr(why);
+    }
+  }
+  return "invalid configuration: " + message;
+}
+
 datasets::Sim2dConfig MakeConfig() {
   if (FLAGS_scenario != "S1" && FLAGS_scenario != "S2") {
     throw FlagError{Show("scenario", FLAGS_scenario) + ": expected S1 or S2"};
@@ -139,9 +156,13 @@ datasets::Sim2dConfig MakeConfig() {
   config.initial_position_std = FLAGS_initial_position_std;
   try {
     datasets::Validate(config);
+  } catch (const std::invalid_argument& e) {
+    throw FlagError{ConfigErrorAsFlagError(e.what())};
+  }
+  try {
     EvaluationTimes(config, FLAGS_eval_rate_hz);
   } catch (const std::invalid_argument& e) {
-    throw FlagError{std::string("invalid configuration: ") + e.what()};
+    throw FlagError{Show("eval_rate_hz", FLAGS_eval_rate_hz) + ": " + e.what()};
   }
   return config;
 }

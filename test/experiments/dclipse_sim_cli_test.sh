@@ -1,0 +1,79 @@
+#!/bin/sh
+# dclipse_sim's command line: every bad flag value is a clear error (exit 2,
+# one line naming the flag and value); --flagfile works; a small run writes
+# summary.json, the time series and the figures.
+set -u
+sim="$1"
+dir=$(mktemp -d)
+trap 'rm -rf "$dir"' EXIT
+failures=0
+
+# expect_error <expected message fragment> <flags...>: exit status 2 (1 for
+# gflags' own errors, such as an unknown flag, which exits 1 by itself).
+expect_error() {
+  expected="$1"
+  shift
+  output=$("$sim" --plot=false --progress=false "$@" 2>&1)
+  status=$?
+  if [ "$status" -ne 2 ] && ! { [ "$status" -eq 1 ] && printf '%s' "$output" | grep -q '^ERROR: '; }; then
+    echo "FAIL: $* exited $status, expected 2: $output"
+    failures=$((failures + 1))
+  elif ! printf '%s' "$output" | grep -qF -- "$expected"; then
+    echo "FAIL: $*: expected '$expected' in: $output"
+    failures=$((failures + 1))
+  else
+    echo "ok: $* -> $output"
+  fi
+}
+
+expect_error "--scenario=S3: expected S1 or S2" --scenario=S3
+expect_error "--num_robots=5" --scenario=S2 --num_robots=5
+expect_error "--num_robots=1" --num_robots=1
+expect_error "--trials=0: must be >= 1" --trials=0
+expect_error "--estimators=centralized,foo: unknown estimator 'foo'" --estimators=centralized,foo
+expect_error "'batch' is listed twice" --estimators=batch,batch
+expect_error "--range_std=0: must be finite and > 0" --range_std=0
+expect_error "--gps_std=-1" --gps_std=-1
+expect_error "--duration_s=nan" --duration_s=nan
+expect_error "--comm_rate_hz=3: must divide odometry_rate_hz" --comm_rate_hz=3
+expect_error "--eval_rate_hz=7" --eval_rate_hz=7
+expect_error "--threads=-1" --threads=-1
+expect_error "unknown command line flag 'no_such_flag'" --no_such_flag=1
+
+# A saved configuration, with figures.
+cat > "$dir/run.flags" <<FLAGS
+--scenario=S1
+--num_robots=3
+--trials=2
+--duration_s=2
+--estimators=centralized,batch
+--output_dir=$dir/out
+--progress=false
+FLAGS
+if ! "$sim" --flagfile="$dir/run.flags" > "$dir/log" 2>&1; then
+  echo "FAIL: run with --flagfile:"
+  cat "$dir/log"
+  failures=$((failures + 1))
+fi
+for file in summary.json timeseries/centralized_obs0_tgt1.csv timeseries/batch_obs0_tgt3_armse.csv \
+  figures/errors_centralized.png figures/nees_boxplot.png figures/w2.png \
+  figures/armse_target2.png figures/batch_vs_filter.md; do
+  if [ ! -s "$dir/out/$file" ]; then
+    echo "FAIL: $file was not written"
+    failures=$((failures + 1))
+  fi
+done
+grep -q '"schema": "dclipse.summary.v1"' "$dir/out/summary.json" || {
+  echo "FAIL: summary.json has no schema"
+  failures=$((failures + 1))
+}
+grep -q '"trials": "2"' "$dir/out/summary.json" || {
+  echo "FAIL: summary.json does not record the flag values"
+  failures=$((failures + 1))
+}
+grep -q "batch vs filter" "$dir/log" || {
+  echo "FAIL: no batch-vs-filter table printed"
+  failures=$((failures + 1))
+}
+echo "$failures failure(s)"
+[ "$failures" -eq 0 ]

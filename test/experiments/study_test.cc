@@ -1,0 +1,211 @@
+// The Monte Carlo study on the 2D simulator: thread-count independence,
+// result files, and the centralized baselines' consistency (issue: S1,
+// N = 3, 50 trials).
+#include "experiments/study.h"
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <stdexcept>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "experiments/centralized.h"
+#include "experiments/monte_carlo.h"
+#include "experiments/results.h"
+#include "filters/chi_square.h"
+
+namespace dclipse::experiments {
+namespace {
+
+using ::testing::HasSubstr;
+
+StudyOptions ShortS1(int trials, double duration_s, int threads) {
+  StudyOptions options;
+  options.config = datasets::Scenario("S1", 3);
+  options.config.duration_s = duration_s;
+  options.trials = trials;
+  options.threads = threads;
+  options.seed = 42;
+  return options;
+}
+
+std::vector<std::unique_ptr<Estimator2d>> Centralized(bool with_batch) {
+  std::vector<std::unique_ptr<Estimator2d>> estimators;
+  estimators.push_back(std::make_unique<CentralizedEkf>());
+  if (with_batch) estimators.push_back(std::make_unique<CentralizedBatch>());
+  return estimators;
+}
+
+TEST(EvaluationTimesTest, CoverTheTrialOnTheOdometryGrid) {
+  datasets::Sim2dConfig config;
+  config.duration_s = 1.0;
+  const std::vector<double> times = EvaluationTimes(config, 10.0);
+  ASSERT_EQ(times.size(), 11u);
+  EXPECT_EQ(times.front(), 0.0);
+  EXPECT_NEAR(times.back(), 1.0, 1e-12);
+  EXPECT_THROW(EvaluationTimes(config, 30.0), std::invalid_argument);
+  EXPECT_THROW(EvaluationTimes(config, 0.0), std::invalid_argument);
+}
+
+TEST(ReplayTest, EvaluatesAfterEveryEventUpToEachTime) {
+  datasets::Sim2dConfig config = datasets::Scenario("S1", 2);
+  config.duration_s = 0.1;
+  const datasets::Sim2dTrial trial = datasets::Simulate(config, 1, 0);
+  const std::vector<double> times = EvaluationTimes(config, 50.0);
+  std::vector<double> last_event_before(times.size(), -1.0);
+  double last = 0.0;
+  int evaluations = 0;
+  Replay(
+      trial, times, [&](const datasets::Event& event) { last = event.time; },
+      [&](int k) {
+        EXPECT_EQ(k, evaluations++);
+        EXPECT_LE(last, times[k] + 1e-12);
+        last_event_before[k] = last;
+      });
+  EXPECT_EQ(evaluations, static_cast<int>(times.size()));
+  for (size_t k = 1; k < times.size(); ++k) EXPECT_NEAR(last_event_before[k], times[k], 1e-12);
+}
+
+TEST(RunTrialsTest, ReducesInTrialOrderAndRethrowsAFailure) {
+  std::vector<int> order;
+  RunTrials<int>(
+      40, 2, [](int m) { return m * m; },
+      [&](int m, int&& value) {
+        EXPECT_EQ(value, m * m);
+        order.push_back(m);
+      },
+      nullptr);
+  ASSERT_EQ(order.size(), 40u);
+  for (int m = 0; m < 40; ++m) EXPECT_EQ(order[m], m);
+  EXPECT_THROW(RunTrials<int>(
+                   10, 2,
+                   [](int m) -> int {
+                     if (m == 3) throw std::runtime_error("trial 3 failed");
+                     return m;
+                   },
+                   [](int, int&&) {}, nullptr),
+               std::runtime_error);
+}
+
+// Trials are computed from (seed, trial) only and reduced in order: the
+// study's numbers are bit-identical for any thread count.
+TEST(StudyTest, ResultsDoNotDependOnTheThreadCount) {
+  const auto estimators = Centralized(false);
+  const StudyResult one = RunStudy(ShortS1(6, 2.0, 1), estimators);
+  const StudyResult two = RunStudy(ShortS1(6, 2.0, 2), estimators);
+  ASSERT_EQ(one.estimators.size(), 1u);
+  const auto& a = one.estimators[0].estimates;
+  const auto& b = two.estimators[0].estimates;
+  ASSERT_EQ(a.size(), 3u);
+  for (size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].position_armse_m, b[i].position_armse_m);
+    EXPECT_EQ(a[i].attitude_armse_rad, b[i].attitude_armse_rad);
+    EXPECT_EQ(a[i].nees_trials, b[i].nees_trials);
+    EXPECT_EQ(a[i].position_armse_series, b[i].position_armse_series);
+  }
+  // A different seed gives different numbers.
+  StudyOptions other = ShortS1(6, 2.0, 2);
+  other.seed = 43;
+  EXPECT_NE(RunStudy(other, estimators).estimators[0].estimates[0].nees_trials, a[0].nees_trials);
+}
+
+TEST(StudyTest, RejectsBadStudies) {
+  EXPECT_THROW(RunStudy(ShortS1(1, 1.0, 1), {}), std::invalid_argument);
+  std::vector<std::unique_ptr<Estimator2d>> twice;
+  twice.push_back(std::make_unique<CentralizedEkf>());
+  twice.push_back(std::make_unique<CentralizedEkf>());
+  EXPECT_THROW(RunStudy(ShortS1(1, 1.0, 1), twice), std::invalid_argument);
+  EXPECT_THROW(RunStudy(ShortS1(0, 1.0, 1), Centralized(false)), std::invalid_argument);
+  StudyOptions bad_rate = ShortS1(1, 1.0, 1);
+  bad_rate.eval_rate_hz = 7.0;
+  EXPECT_THROW(RunStudy(bad_rate, Centralized(false)), std::invalid_argument);
+}
+
+std::string ReadLine(const std::filesystem::path& path, int* lines) {
+  std::ifstream in(path);
+  std::string header, line;
+  std::getline(in, header);
+  *lines = 0;
+  while (std::getline(in, line)) ++*lines;
+  return header;
+}
+
+TEST(ResultsTest, SummaryAndTimeSeriesFollowTheSchema) {
+  const StudyResult result = RunStudy(ShortS1(3, 1.0, 2), Centralized(true));
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "dclipse_results_test";
+  std::filesystem::remove_all(dir);
+  RunInfo info;
+  info.scenario = "S1";
+  info.num_robots = 3;
+  info.trials = 3;
+  info.seed = 42;
+  info.duration_s = 1.0;
+  info.flags = {{"trials", "3"}};
+  WriteResults(dir.string(), info, result);
+
+  std::ifstream in(dir / "summary.json");
+  const nlohmann::json summary = nlohmann::json::parse(in);
+  EXPECT_EQ(summary["schema"], "dclipse.summary.v1");
+  EXPECT_EQ(summary["scenario"], "S1");
+  EXPECT_EQ(summary["flags"]["trials"], "3");
+  ASSERT_EQ(summary["estimators"].size(), 2u);
+  EXPECT_EQ(summary["estimators"][0]["name"], "centralized");
+  EXPECT_EQ(summary["estimators"][1]["name"], "batch");
+  EXPECT_TRUE(summary["estimators"][0]["messages"].is_null());
+  for (const auto& estimator : summary["estimators"]) {
+    ASSERT_EQ(estimator["estimates"].size(), 3u);
+    for (const auto& estimate : estimator["estimates"]) {
+      EXPECT_EQ(estimate["observer"], 0);
+      EXPECT_EQ(estimate["nees_trials"].size(), 3u);
+      EXPECT_TRUE(estimate["position_armse_m"].is_number());
+      EXPECT_TRUE(estimate["attitude_armse_rad"].is_number());
+      EXPECT_EQ(estimate["w2_mean"].is_null(), estimator["name"] == "centralized");
+      int rows = 0;
+      EXPECT_EQ(ReadLine(dir / estimate["timeseries"].get<std::string>(), &rows),
+                "time_s,err_heading_rad,err_x_m,err_y_m,sigma3_heading_rad,sigma3_x_m,sigma3_y_m,"
+                "nees,w2_mean,w2_cov");
+      EXPECT_EQ(rows, 51);  // 0..1 s at 50 Hz
+      EXPECT_EQ(ReadLine(dir / estimate["armse_timeseries"].get<std::string>(), &rows),
+                "time_s,position_armse_m,attitude_armse_rad");
+      EXPECT_EQ(rows, 51);
+    }
+  }
+  ASSERT_EQ(summary["batch_vs_filter"].size(), 3u);
+  EXPECT_EQ(summary["batch_vs_filter"][0]["robot"], 1);
+  EXPECT_EQ(summary["batch_vs_filter"][0]["batch"]["nees"],
+            summary["estimators"][1]["estimates"][0]["nees"]);
+  std::ostringstream report;
+  PrintReport(result, report);
+  EXPECT_THAT(report.str(), HasSubstr("batch vs filter"));
+  std::filesystem::remove_all(dir);
+}
+
+// The issue's check: S1, N = 3, 50 trials. Every robot's centralized NEES is
+// within the two-sided 99% bounds of the 50-trial average, the batch is
+// consistent too, and its position aRMSE is no larger than the EKF's.
+TEST(StudyTest, CentralizedEkfIsConsistentAndBatchIsNoWorse) {
+  const StudyResult result = RunStudy(ShortS1(50, 15.0, 0), Centralized(true));
+  const filters::NeesBounds bounds = filters::AverageNeesBounds(50, 3);
+  std::ostringstream report;
+  PrintReport(result, report);
+  std::cout << report.str() << "99% bounds of the 50-trial average NEES: [" << bounds.lower << ", "
+            << bounds.upper << "]\n";
+  const auto& ekf = result.estimators[0].estimates;
+  const auto& batch = result.estimators[1].estimates;
+  for (size_t r = 0; r < 3; ++r) {
+    EXPECT_GT(ekf[r].nees, bounds.lower) << "robot " << r + 1;
+    EXPECT_LT(ekf[r].nees, bounds.upper) << "robot " << r + 1;
+    EXPECT_GT(batch[r].nees, bounds.lower) << "robot " << r + 1;
+    EXPECT_LT(batch[r].nees, bounds.upper) << "robot " << r + 1;
+    EXPECT_LE(batch[r].position_armse_m, ekf[r].position_armse_m) << "robot " << r + 1;
+  }
+  // The scale of the paper's table: millimetres for robot 1.
+  EXPECT_LT(ekf[0].position_armse_m, 0.02);
+}
+
+}  // namespace
+}  // namespace dclipse::experiments
