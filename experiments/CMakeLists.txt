@@ -1,15 +1,15 @@
 add_library(dclipse_experiments
   metrics.cc
   estimator.cc
-  sim2d_models.cc
   centralized.cc
+  distributed.cc
   monte_carlo.cc
   study.cc
   results.cc)
 add_library(dclipse::experiments ALIAS dclipse_experiments)
 target_include_directories(dclipse_experiments PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(dclipse_experiments
-  PUBLIC Eigen3::Eigen dclipse::datasets dclipse::filters Threads::Threads dclipse_options
+  PUBLIC Eigen3::Eigen dclipse::consensus dclipse::datasets dclipse::filters Threads::Threads dclipse_options
   PRIVATE nlohmann_json::nlohmann_json)
 
 add_executable(dclipse_sim dclipse_sim.cc)

@@ -6,13 +6,19 @@
 #include <stdexcept>
 #include <variant>
 
-#include "experiments/sim2d_models.h"
+#include "datasets/sim2d_models.h"
 #include "factors/prior.h"
 #include "factors/relative_motion.h"
 #include "filters/preintegration.h"
 
 namespace dclipse::experiments {
 namespace {
+
+using datasets::MakeGpsFactor;
+using datasets::MakeInitialBelief;
+using datasets::MakeRangeFactor;
+using datasets::MakeUnicycleModel;
+using datasets::PoseKey;
 
 template <class... Ts>
 struct Overloaded : Ts... {
@@ -48,7 +54,7 @@ long Step(const datasets::Sim2dTrial& trial, double t) { return std::lround(t / 
 EstimatorOutput CentralizedEkf::Run(const datasets::Sim2dTrial& trial,
                                     const std::vector<double>& eval_times) const {
   const std::vector<int> robots = AllRobots(trial);
-  const InitialBelief initial = MakeInitialBelief(trial, robots);
+  const filters::Belief initial = MakeInitialBelief(trial, robots);
   filters::Ekf ekf(initial.mean, initial.covariance, 0.0, options_);
   const filters::UnicycleModel model = MakeUnicycleModel(trial.config);
   EstimatorOutput out;

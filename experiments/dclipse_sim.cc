@@ -4,6 +4,8 @@
 //
 //   dclipse_sim --scenario=S1 --num_robots=3 --trials=20 --output_dir=out
 //   dclipse_sim --flagfile=saved.flags
+#include <algorithm>
+#include <cmath>
 #include <iostream>
 #include <memory>
 #include <set>
@@ -14,8 +16,10 @@
 #include <gflags/gflags.h>
 #include <glog/logging.h>
 
+#include "consensus/ci.h"
 #include "datasets/sim2d.h"
 #include "experiments/centralized.h"
+#include "experiments/distributed.h"
 #include "experiments/results.h"
 #include "experiments/study.h"
 
@@ -30,7 +34,12 @@ DEFINE_int32(num_robots, 3, "team size N (S1: >= 2; S2: 4)");
 DEFINE_int32(trials, 10, "Monte Carlo trials M");
 DEFINE_double(duration_s, kDefaults.duration_s, "length of each trial, s");
 DEFINE_uint64(seed, 1, "seed of every random draw; trial m uses (seed, m)");
-DEFINE_string(estimators, "centralized,batch", "comma list of: centralized, batch");
+DEFINE_string(estimators, "centralized,batch,proposed,proposed_no_passive,sota,sota_no_passive",
+              "comma list of: centralized, batch, proposed, proposed_no_passive, sota, "
+              "sota_no_passive");
+DEFINE_string(omega, "trace",
+              "CI weight of the proposed method: trace or logdet (minimize the fused "
+              "covariance's trace or log-determinant), or a fixed value in (0, 1)");
 DEFINE_int32(threads, 0, "worker threads for the trials (0: all cores)");
 DEFINE_string(output_dir, "", "result directory (default results/<scenario>_N<num_robots>)");
 DEFINE_bool(plot, true, "draw the figures with experiments/plots/plot_results.py");
@@ -81,7 +90,14 @@ std::vector<std::string> SplitList(const std::string& list) {
 }
 
 std::vector<std::unique_ptr<Estimator2d>> MakeEstimators() {
-  const std::vector<std::string> known = {"centralized", "batch"};
+  const std::vector<std::string> known = {"centralized",         "batch", "proposed",
+                                          "proposed_no_passive", "sota",  "sota_no_passive"};
+  consensus::CiOptions ci;
+  try {
+    ci = consensus::ParseCiOptions(FLAGS_omega);
+  } catch (const std::invalid_argument& e) {
+    throw FlagError{Show("omega", FLAGS_omega) + ": " + e.what()};
+  }
   std::vector<std::unique_ptr<Estimator2d>> estimators;
   std::set<std::string> seen;
   filters::EkfOptions ekf_options;
@@ -94,6 +110,8 @@ std::vector<std::unique_ptr<Estimator2d>> MakeEstimators() {
       estimators.push_back(std::make_unique<CentralizedEkf>(ekf_options));
     } else if (name == "batch") {
       estimators.push_back(std::make_unique<CentralizedBatch>());
+    } else if (std::find(known.begin(), known.end(), name) != known.end()) {
+      estimators.push_back(DistributedEstimator::Make(name, ci, ekf_options));
     } else {
       std::string list;
       for (const std::string& k : known) list += (list.empty() ? "" : ", ") + k;

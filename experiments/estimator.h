@@ -27,9 +27,10 @@ struct TrackedBelief {
 };
 
 struct CommunicationTotals {
-  long messages = 0;
-  long bytes = 0;
-  long exchanges = 0;  // scheduled consensus exchanges
+  long messages = 0;         // broadcasts: RMIs and consensus messages
+  long bytes = 0;            // their serialized sizes
+  long consensus_bytes = 0;  // of which consensus (shared-state) messages
+  long exchanges = 0;        // scheduled consensus exchanges
 };
 
 struct EstimatorOutput {

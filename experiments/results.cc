@@ -100,8 +100,12 @@ void WriteResults(const std::string& dir, const RunInfo& info, const StudyResult
       const CommunicationTotals& c = estimator.communication;
       entry["messages"] = c.messages;
       entry["bytes"] = c.bytes;
-      entry["bytes_per_exchange"] =
-          c.exchanges > 0 ? json(static_cast<double>(c.bytes) / c.exchanges) : json(nullptr);
+      entry["consensus_bytes"] = c.consensus_bytes;
+      entry["exchanges"] = c.exchanges;
+      // The consensus messages of one scheduled exchange (both robots').
+      entry["bytes_per_exchange"] = c.exchanges > 0
+                                        ? json(static_cast<double>(c.consensus_bytes) / c.exchanges)
+                                        : json(nullptr);
     } else {
       entry["messages"] = entry["bytes"] = entry["bytes_per_exchange"] = nullptr;
     }

@@ -169,6 +169,7 @@ StudyResult RunStudy(const StudyOptions& options,
       summary.wall_time_s += part.wall_time_s;
       summary.communication.messages += part.output.communication.messages;
       summary.communication.bytes += part.output.communication.bytes;
+      summary.communication.consensus_bytes += part.output.communication.consensus_bytes;
       summary.communication.exchanges += part.output.communication.exchanges;
       for (const auto& [reason, count] : part.output.rejected) summary.rejected[reason] += count;
       for (size_t i = 0; i < part.estimates.size(); ++i) {

@@ -1,4 +1,4 @@
-dclipse_add_test(experiments_test SOURCES metrics_test.cc study_test.cc
+dclipse_add_test(experiments_test SOURCES metrics_test.cc study_test.cc distributed_test.cc
                  LIBS dclipse::experiments nlohmann_json::nlohmann_json)
 
 # The figure script on synthetic result files, with the configured python3.

@@ -1,0 +1,168 @@
+#include "consensus/agent.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include <glog/logging.h>
+
+#include "datasets/sim2d_models.h"
+
+namespace dclipse::consensus {
+namespace {
+
+using datasets::PoseKey;
+
+// Timestamps from k / rate round differently; closer than this is the same
+// instant.
+constexpr double kTimeTolerance = 1e-9;
+
+std::vector<lie::BlockKey> Keys(const std::vector<int>& robots) {
+  std::vector<lie::BlockKey> keys;
+  for (int r : robots) keys.push_back(PoseKey(r));
+  return keys;
+}
+
+}  // namespace
+
+Agent::Agent(int id, int num_robots, std::vector<int> robots, const filters::Belief& initial,
+             const filters::UnicycleModel& model, const datasets::Sim2dConfig& sensors,
+             AgentOptions options)
+    : id_(id),
+      num_robots_(num_robots),
+      robots_(std::move(robots)),
+      ekf_(initial.mean, initial.covariance, 0.0, options.ekf),
+      model_(model),
+      sensors_(sensors),
+      options_(std::move(options)),
+      preintegrator_(model, 0.0) {
+  if (!std::is_sorted(robots_.begin(), robots_.end()) || !Holds(id_)) {
+    throw std::invalid_argument("Agent " + std::to_string(id_) +
+                                ": the full state must be ascending and hold the agent");
+  }
+  for (int r : robots_) block_time_[r] = 0.0;
+}
+
+bool Agent::Holds(int robot) const {
+  return std::binary_search(robots_.begin(), robots_.end(), robot);
+}
+
+double Agent::BlockTime(int robot) const { return block_time_.at(robot); }
+
+void Agent::OnOdometry(const datasets::Odometry& odometry, double t) {
+  ekf_.Predict(model_.Propagate(ekf_.state(), id_, odometry.input, odometry.dt), t);
+  preintegrator_.Integrate(odometry.input, odometry.dt);
+  block_time_[id_] = t;
+}
+
+std::optional<RmiMessage> Agent::TakeRmi(double t) {
+  if (preintegrator_.num_steps() == 0) return std::nullopt;
+  RmiMessage message;
+  message.sender = id_;
+  message.time = t;
+  message.rmi = preintegrator_.rmi();
+  preintegrator_.Reset(t);
+  return message;
+}
+
+void Agent::PropagateWithRmi(int robot, const filters::Se2Rmi& rmi) {
+  ekf_.Predict(filters::ApplyRmi(ekf_.state(), robot, rmi), std::max(ekf_.time(), rmi.end_time()));
+  block_time_[robot] = rmi.end_time();
+}
+
+bool Agent::OnRmi(const RmiMessage& message) {
+  MessageProblem problem = Check(message, num_robots_);
+  if (problem.ok() && (!Holds(message.sender) || message.sender == id_)) {
+    problem = {"unknown_block", "agent " + std::to_string(id_) + " does not hold robot " +
+                                    std::to_string(message.sender)};
+  }
+  if (problem.ok() && message.rmi.end_time() < BlockTime(message.sender) - kTimeTolerance) {
+    problem = {"older_than_state", "RMI ends at " + std::to_string(message.rmi.end_time()) +
+                                       ", the block is at " +
+                                       std::to_string(BlockTime(message.sender))};
+  }
+  if (!problem.ok()) {
+    Reject("rmi", problem);
+    return false;
+  }
+  const double gap = message.rmi.start_time - BlockTime(message.sender);
+  if (gap > kTimeTolerance) {
+    PropagateWithRmi(message.sender,
+                     filters::UnicyclePreintegrator::Zero(BlockTime(message.sender), gap,
+                                                          options_.zero_rmi_variance_rate));
+  }
+  PropagateWithRmi(message.sender, message.rmi);
+  return true;
+}
+
+void Agent::CatchUp(double t) {
+  for (int r : robots_) {
+    const double gap = t - block_time_[r];
+    if (r == id_ || gap <= kTimeTolerance) continue;
+    PropagateWithRmi(r, filters::UnicyclePreintegrator::Zero(block_time_[r], gap,
+                                                             options_.zero_rmi_variance_rate));
+  }
+}
+
+void Agent::OnRange(const datasets::RangeMeasurement& range, double t) {
+  const int other = range.robot_i == id_ ? range.robot_j : range.robot_i;
+  if ((range.robot_i != id_ && range.robot_j != id_) || !Holds(other)) return;
+  if (range.robot_j == id_ && !range.heard_by_j) return;
+  if (BlockTime(other) < t - kTimeTolerance) {
+    PropagateWithRmi(other,
+                     filters::UnicyclePreintegrator::Zero(BlockTime(other), t - BlockTime(other),
+                                                          options_.zero_rmi_variance_rate));
+  }
+  ekf_.Update(datasets::MakeRangeFactor(range, sensors_), t);
+}
+
+void Agent::OnGps(const datasets::GpsMeasurement& gps, double t) {
+  if (gps.robot != id_) return;
+  ekf_.Update(datasets::MakeGpsFactor(gps), t);
+}
+
+filters::Belief Agent::Marginal(const std::vector<int>& robots) const {
+  return ekf_.Marginal(Keys(robots));
+}
+
+filters::Belief Agent::FullBelief() const { return {ekf_.state(), ekf_.covariance()}; }
+
+void Agent::SetBelief(const filters::Belief& belief) {
+  ekf_.SetBelief(belief.mean, belief.covariance);
+}
+
+filters::UpdateResult Agent::ApplyUpdate(const factors::Factor& factor, double t) {
+  return ekf_.Update(factor, t);
+}
+
+MessageProblem Agent::Inspect(const SharedStateMessage& message, bool require_held) const {
+  MessageProblem problem = Check(message, num_robots_);
+  if (!problem.ok()) return problem;
+  if (require_held) {
+    for (const lie::CompositeState::Block& block : message.mean.blocks()) {
+      if (!ekf_.state().Contains(block.key)) {
+        return {"unknown_block",
+                "agent " + std::to_string(id_) + " does not hold " + lie::ToString(block.key)};
+      }
+    }
+  }
+  if (message.time < time() - kTimeTolerance) {
+    return {"older_than_state",
+            "message at " + std::to_string(message.time) + ", agent at " + std::to_string(time())};
+  }
+  return {};
+}
+
+void Agent::Reject(const std::string& kind, const MessageProblem& problem) {
+  ++rejected_[kind + "/" + problem.reason];
+  LOG_FIRST_N(WARNING, 20) << "agent " << id_ << ": rejected " << kind << " message ("
+                           << problem.reason << "): " << problem.detail;
+}
+
+std::map<std::string, long> Agent::rejected() const {
+  std::map<std::string, long> all = rejected_;
+  for (const auto& [key, count] : ekf_.stats().rejected) all[key] += count;
+  return all;
+}
+
+}  // namespace dclipse::consensus

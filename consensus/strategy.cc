@@ -1,0 +1,155 @@
+#include "consensus/strategy.h"
+
+#include <algorithm>
+#include <stdexcept>
+
+#include "consensus/recondition.h"
+#include "consensus/shared_state.h"
+#include "factors/prior.h"
+
+namespace dclipse::consensus {
+namespace {
+
+filters::Belief BeliefOf(const SharedStateMessage& message) {
+  return {message.mean, message.covariance};
+}
+
+// The marginal of a belief over the blocks of some robots.
+filters::Belief MarginalOver(const filters::Belief& belief, const std::vector<int>& robots) {
+  const Partition partition = MakePartition(belief.mean, robots);
+  return {belief.mean.Subset(partition.shared_keys),
+          belief.covariance(partition.shared_indices, partition.shared_indices)};
+}
+
+}  // namespace
+
+std::vector<int> RobotsOf(const SharedStateMessage& message) {
+  std::vector<int> robots = message.mean.Robots();
+  std::sort(robots.begin(), robots.end());
+  robots.erase(std::unique(robots.begin(), robots.end()), robots.end());
+  return robots;
+}
+
+ProposedConsensus::ProposedConsensus(datasets::CommGraph graph, CiOptions ci, FusionOptions fusion)
+    : graph_(std::move(graph)), ci_(ci), fusion_(fusion) {}
+
+SharedStateMessage ProposedConsensus::Outgoing(const Agent& sender, int partner, double t) const {
+  const std::vector<int> shared = Intersect(sender.robots(), graph_.FullState(partner));
+  const filters::Belief belief = sender.Marginal(shared);
+  SharedStateMessage message;
+  message.sender = sender.id();
+  message.partner = partner;
+  message.time = t;
+  message.mean = belief.mean;
+  message.covariance = belief.covariance;
+  return message;
+}
+
+filters::Belief ProposedConsensus::PairConsensus(const SharedStateMessage& a,
+                                                 const SharedStateMessage& b) const {
+  const SharedStateMessage& first = a.sender < b.sender ? a : b;
+  const SharedStateMessage& second = a.sender < b.sender ? b : a;
+  const double w = CiWeight(first.covariance, second.covariance, ci_);  // eq. CI
+  return FuseBeliefs(
+             {{first.mean, first.covariance / w}, {second.mean, second.covariance / (1.0 - w)}},
+             fusion_)
+      .fused;
+}
+
+void ProposedConsensus::FuseInto(Agent& agent, const filters::Belief& own,
+                                 const filters::Belief& other) const {
+  const double w = CiWeight(own.covariance, other.covariance, ci_);
+  const filters::Belief fused =
+      FuseBeliefs({{own.mean, own.covariance / w}, {other.mean, other.covariance / (1.0 - w)}},
+                  fusion_)
+          .fused;
+  agent.SetBelief(Recondition(agent.FullBelief(), own.mean.Keys(), fused));
+}
+
+void ProposedConsensus::Direct(Agent& agent, const SharedStateMessage& sent,
+                               const SharedStateMessage& received) const {
+  MessageProblem problem = agent.Inspect(received, /*require_held=*/true);
+  if (problem.ok() && !received.mean.SameLayout(sent.mean)) {
+    problem = {"malformed", "the partner's shared state is not the agent's"};
+  }
+  if (!problem.ok()) {
+    agent.Reject("consensus", problem);
+    return;
+  }
+  const filters::Belief consensus = PairConsensus(sent, received);
+  agent.SetBelief(Recondition(agent.FullBelief(), consensus.mean.Keys(), consensus));
+}
+
+void ProposedConsensus::Passive(Agent& agent, const std::vector<SharedStateMessage>& heard) const {
+  std::vector<const SharedStateMessage*> usable;
+  for (const SharedStateMessage& message : heard) {
+    const MessageProblem problem = agent.Inspect(message, /*require_held=*/false);
+    if (problem.ok()) {
+      usable.push_back(&message);
+    } else {
+      agent.Reject("consensus", problem);
+    }
+  }
+  if (usable.empty()) return;
+  // Both messages of the exchange: the pair's consensus; else the one heard.
+  const filters::Belief pair = usable.size() == 2 && usable[0]->mean.SameLayout(usable[1]->mean)
+                                   ? PairConsensus(*usable[0], *usable[1])
+                                   : BeliefOf(*usable[0]);
+  const std::vector<int> overlap = Intersect(agent.robots(), RobotsOf(*usable[0]));
+  if (overlap.empty()) return;
+  FuseInto(agent, agent.Marginal(overlap), MarginalOver(pair, overlap));
+}
+
+SotaConsensus::SotaConsensus(double weight) : weight_(weight) {
+  if (!(weight > 0.0 && weight < 1.0)) {
+    throw std::invalid_argument("SotaConsensus: the CI weight must be in (0, 1), got " +
+                                std::to_string(weight));
+  }
+}
+
+SharedStateMessage SotaConsensus::Outgoing(const Agent& sender, int partner, double t) const {
+  const filters::Belief belief = sender.FullBelief();
+  SharedStateMessage message;
+  message.sender = sender.id();
+  message.partner = partner;
+  message.time = t;
+  message.mean = belief.mean;
+  message.covariance = belief.covariance;
+  return message;
+}
+
+void SotaConsensus::Pseudomeasurement(Agent& agent, const SharedStateMessage& message) const {
+  const std::vector<int> shared = Intersect(agent.robots(), RobotsOf(message));
+  if (shared.empty()) return;
+  const filters::Belief other = MarginalOver(BeliefOf(message), shared);
+  filters::Belief inflated = agent.FullBelief();
+  inflated.covariance /= weight_;
+  agent.SetBelief(inflated);
+  // y = X_jS, h(X_i) = X_iS, noise P_jS / (1 - w): the Prior factor's
+  // residual X_iS (-) y (eq. consensus, Psi = 0).
+  const factors::Prior pseudomeasurement(other.mean, other.covariance / (1.0 - weight_));
+  agent.ApplyUpdate(pseudomeasurement, message.time);
+}
+
+void SotaConsensus::Direct(Agent& agent, const SharedStateMessage& /*sent*/,
+                           const SharedStateMessage& received) const {
+  const MessageProblem problem = agent.Inspect(received, /*require_held=*/false);
+  if (!problem.ok()) {
+    agent.Reject("consensus", problem);
+    return;
+  }
+  Pseudomeasurement(agent, received);
+}
+
+void SotaConsensus::Passive(Agent& agent, const std::vector<SharedStateMessage>& heard) const {
+  for (const SharedStateMessage& message : heard) {
+    const MessageProblem problem = agent.Inspect(message, /*require_held=*/false);
+    if (!problem.ok()) {
+      agent.Reject("consensus", problem);
+      continue;
+    }
+    Pseudomeasurement(agent, message);
+  }
+}
+
+}  // namespace dclipse::consensus

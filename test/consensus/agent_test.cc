@@ -1,0 +1,182 @@
+// Agents and the consensus strategies: agreement after a direct exchange,
+// passive listening, the SoTA's full-state inflation, and bad messages.
+#include "consensus/agent.h"
+
+#include <cmath>
+#include <variant>
+
+#include <gtest/gtest.h>
+
+#include "consensus/bus.h"
+#include "consensus/strategy.h"
+#include "datasets/comm_graph.h"
+#include "datasets/sim2d_models.h"
+
+namespace dclipse::consensus {
+namespace {
+
+// S1 with three robots; agents fed the first second of a trial except the
+// exchanges, so that their beliefs differ (robot 1 has GPS and ranges with
+// both, robots 2 and 3 only with robot 1).
+class AgentTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    config_ = datasets::Scenario("S1", 3);
+    config_.duration_s = 1.0;
+    trial_ = datasets::Simulate(config_, 5, 0);
+    for (int r = 1; r <= 3; ++r) {
+      const std::vector<int> robots = graph_.FullState(r);
+      AgentOptions options;
+      options.ekf.gate_probability["prior"] = 1.0;
+      agents_.emplace_back(r, 3, robots, datasets::MakeInitialBelief(trial_, robots),
+                           datasets::MakeUnicycleModel(config_), config_, options);
+    }
+    double last = -1.0;
+    for (const datasets::Event& event : trial_.events) {
+      if (const auto* odometry = std::get_if<datasets::Odometry>(&event.data)) {
+        agents_[odometry->robot - 1].OnOdometry(*odometry, event.time);
+      } else if (const auto* range = std::get_if<datasets::RangeMeasurement>(&event.data)) {
+        if (event.time != last) {
+          last = event.time;
+          for (Agent& sender : agents_) {
+            const auto rmi = sender.TakeRmi(event.time);
+            for (Agent& receiver : agents_) {
+              if (rmi && receiver.id() != sender.id() && receiver.Holds(sender.id())) {
+                receiver.OnRmi(bus_.Broadcast(*rmi));
+              }
+            }
+          }
+        }
+        agents_[range->robot_i - 1].OnRange(*range, event.time);
+        agents_[range->robot_j - 1].OnRange(*range, event.time);
+      } else if (const auto* gps = std::get_if<datasets::GpsMeasurement>(&event.data)) {
+        agents_[gps->robot - 1].OnGps(*gps, event.time);
+      }
+    }
+    t_ = trial_.events.back().time;
+  }
+
+  static void ExpectSameBelief(const filters::Belief& a, const filters::Belief& b, double tol) {
+    EXPECT_LE(a.mean.Minus(b.mean).norm(), tol);
+    EXPECT_LE((a.covariance - b.covariance).cwiseAbs().maxCoeff(), tol);
+  }
+
+  datasets::Sim2dConfig config_;
+  datasets::Sim2dTrial trial_;
+  datasets::CommGraph graph_ = datasets::CommGraph::Star(3);
+  std::vector<Agent> agents_;
+  MessageBus bus_;
+  double t_ = 0.0;
+};
+
+TEST_F(AgentTest, AfterADirectExchangeBothRobotsHoldTheSameSharedBelief) {
+  const ProposedConsensus proposed(graph_, CiOptions{});
+  Agent& a = agents_[0];
+  Agent& b = agents_[1];
+  ASSERT_GT(a.Marginal({1, 2}).mean.Minus(b.Marginal({1, 2}).mean).norm(), 1e-6)
+      << "the beliefs should differ before the exchange";
+  const SharedStateMessage sent_a = proposed.Outgoing(a, 2, t_);
+  const SharedStateMessage sent_b = proposed.Outgoing(b, 1, t_);
+  EXPECT_EQ(sent_a.mean.NumBlocks(), 2);  // the shared state (1, 2), not robot 1's full state
+  proposed.Direct(a, sent_a, bus_.Broadcast(sent_b));
+  proposed.Direct(b, sent_b, bus_.Broadcast(sent_a));
+  ExpectSameBelief(a.Marginal({1, 2}), b.Marginal({1, 2}), 1e-9);
+  // The consensus is the pair consensus a listener computes from the two
+  // messages.
+  ExpectSameBelief(a.Marginal({1, 2}), proposed.PairConsensus(sent_a, sent_b), 1e-9);
+}
+
+TEST_F(AgentTest, APassiveListenerFusesTheOverlapOfAnOverheardExchange) {
+  const ProposedConsensus proposed(graph_, CiOptions{});
+  Agent& listener = agents_[2];  // robot 3 holds 1 and 3; the exchange is (1, 2)
+  const filters::Belief before = listener.Marginal({1});
+  const SharedStateMessage m1 = proposed.Outgoing(agents_[0], 2, t_);
+  const SharedStateMessage m2 = proposed.Outgoing(agents_[1], 1, t_);
+  const filters::Belief consensus = proposed.PairConsensus(m1, m2);
+  listener.CatchUp(t_);
+  proposed.Passive(listener, {m1, m2});
+  const filters::Belief after = listener.Marginal({1});
+  // Robot 3's belief of robot 1 moves towards the pair's and tightens.
+  EXPECT_LT(after.covariance.trace(), before.covariance.trace());
+  const lie::CompositeState pair_1 = consensus.mean.Subset({{1, 0}});
+  EXPECT_LT(after.mean.Minus(pair_1).norm(), before.mean.Minus(pair_1).norm());
+  EXPECT_EQ(listener.rejected().size(), 0u);
+}
+
+// The SoTA inflates the whole covariance: a unique state uncorrelated with
+// the shared ones comes out divided by w.
+TEST_F(AgentTest, SotaInflatesTheUniqueStatesToo) {
+  Agent& a = agents_[0];  // holds 1, 2, 3; exchange with 2: robot 3 is unique
+  filters::Belief belief = a.FullBelief();
+  belief.covariance.block(0, 6, 6, 3).setZero();
+  belief.covariance.block(6, 0, 3, 6).setZero();
+  a.SetBelief(belief);
+  const SotaConsensus sota(0.99);
+  const SharedStateMessage from_b = sota.Outgoing(agents_[1], 1, t_);
+  sota.Direct(a, sota.Outgoing(a, 2, t_), from_b);
+  const Eigen::MatrixXd unique_after = a.FullBelief().covariance.bottomRightCorner(3, 3);
+  const Eigen::MatrixXd unique_before = belief.covariance.bottomRightCorner(3, 3);
+  EXPECT_LT((unique_after - unique_before / 0.99).norm(), 1e-15);
+  const double shared_before = belief.covariance.topLeftCorner(6, 6).trace();
+  // The shared states: inflated by 1/w, then the pseudomeasurement (weighted
+  // 1 - w) takes back a little of it.
+  EXPECT_LT(a.FullBelief().covariance.topLeftCorner(6, 6).trace(), shared_before / 0.99);
+}
+
+TEST_F(AgentTest, BadMessagesAreRejectedCountedAndChangeNothing) {
+  const ProposedConsensus proposed(graph_, CiOptions{});
+  Agent& b = agents_[1];  // holds 1, 2
+  const filters::Belief before = b.FullBelief();
+  const SharedStateMessage good = proposed.Outgoing(agents_[0], 2, t_);
+
+  RmiMessage rmi;
+  rmi.time = t_;
+  rmi.rmi.start_time = b.BlockTime(1);
+  rmi.rmi.duration = 0.02;
+  rmi.rmi.covariance = 1e-6 * Eigen::Matrix3d::Identity();
+  rmi.sender = 7;  // not in the team
+  EXPECT_FALSE(b.OnRmi(rmi));
+  rmi.sender = 3;  // not held by robot 2
+  EXPECT_FALSE(b.OnRmi(rmi));
+  rmi.sender = 1;
+  rmi.rmi.delta(0, 2) = std::nan("");
+  EXPECT_FALSE(b.OnRmi(rmi));
+  rmi.rmi.delta = lie::SE2::Identity();
+  rmi.rmi.start_time = 0.0;
+  rmi.rmi.duration = 0.01;  // ends before the block's time
+  EXPECT_FALSE(b.OnRmi(rmi));
+
+  SharedStateMessage bad = good;
+  bad.sender = 0;
+  proposed.Direct(b, proposed.Outgoing(b, 1, t_), bad);
+  bad = good;
+  bad.covariance(0, 0) = -1.0;
+  proposed.Direct(b, proposed.Outgoing(b, 1, t_), bad);
+  bad = good;
+  bad.covariance(1, 1) = std::nan("");
+  proposed.Direct(b, proposed.Outgoing(b, 1, t_), bad);
+  bad = proposed.Outgoing(agents_[0], 3, t_);  // the shared state (1, 3): robot 2 lacks 3
+  proposed.Direct(b, proposed.Outgoing(b, 1, t_), bad);
+  bad = good;
+  bad.time = t_ - 0.5;
+  proposed.Direct(b, proposed.Outgoing(b, 1, t_), bad);
+
+  ExpectSameBelief(b.FullBelief(), before, 0.0);
+  const std::map<std::string, long> rejected = b.rejected();
+  const auto count = [&](const std::string& key) {
+    const auto it = rejected.find(key);
+    return it == rejected.end() ? 0L : it->second;
+  };
+  EXPECT_EQ(count("rmi/sender_unknown"), 1);
+  EXPECT_EQ(count("rmi/unknown_block"), 1);
+  EXPECT_EQ(count("rmi/non_finite"), 1);
+  EXPECT_EQ(count("rmi/older_than_state"), 1);
+  EXPECT_EQ(count("consensus/sender_unknown"), 1);
+  EXPECT_EQ(count("consensus/not_positive_definite"), 1);
+  EXPECT_EQ(count("consensus/non_finite"), 1);
+  EXPECT_EQ(count("consensus/unknown_block"), 1);
+  EXPECT_EQ(count("consensus/older_than_state"), 1);
+}
+
+}  // namespace
+}  // namespace dclipse::consensus

@@ -1,0 +1,130 @@
+// MLG fusion and the shared-state bookkeeping.
+#include "consensus/fusion.h"
+
+#include <random>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "consensus/shared_state.h"
+#include "datasets/comm_graph.h"
+#include "lie/se2.h"
+
+namespace dclipse::consensus {
+namespace {
+
+using ::testing::ElementsAre;
+
+Eigen::MatrixXd RandomSpd(int n, std::mt19937_64& rng, double scale) {
+  std::normal_distribution<double> normal;
+  Eigen::MatrixXd a(n, n);
+  for (int i = 0; i < a.size(); ++i) a.data()[i] = normal(rng);
+  return scale * (a * a.transpose() / n + 0.2 * Eigen::MatrixXd::Identity(n, n));
+}
+
+filters::Belief EuclideanBelief(const Eigen::VectorXd& mean, const Eigen::MatrixXd& covariance) {
+  filters::Belief belief;
+  belief.mean.Add<lie::EuclideanX>({1, 0}, mean.head(2));
+  belief.mean.Add<lie::EuclideanX>({2, 0}, mean.tail(mean.size() - 2));
+  belief.covariance = covariance;
+  return belief;
+}
+
+// With vector blocks, fusion is the information-form product of Gaussians.
+TEST(FusionTest, EuclideanBeliefsFuseToTheGaussianProduct) {
+  std::mt19937_64 rng(1);
+  const Eigen::VectorXd a = Eigen::VectorXd::Random(5), b = Eigen::VectorXd::Random(5);
+  const Eigen::MatrixXd pa = RandomSpd(5, rng, 1.0), pb = RandomSpd(5, rng, 2.0);
+  const FusionResult result = FuseBeliefs({EuclideanBelief(a, pa), EuclideanBelief(b, pb)});
+  const Eigen::MatrixXd information = pa.inverse() + pb.inverse();
+  const Eigen::MatrixXd p = information.inverse();
+  const Eigen::VectorXd x = p * (pa.inverse() * a + pb.inverse() * b);
+  EXPECT_LT((result.fused.covariance - p).norm(), 1e-12);
+  Eigen::VectorXd fused(5);
+  fused << result.fused.mean.Get<lie::EuclideanX>({1, 0}),
+      result.fused.mean.Get<lie::EuclideanX>({2, 0});
+  EXPECT_LT((fused - x).norm(), 1e-12);
+  EXPECT_TRUE(result.converged);
+}
+
+filters::Belief Se2Belief(const std::vector<lie::SE2::Element>& poses, const Eigen::MatrixXd& p) {
+  filters::Belief belief;
+  for (size_t k = 0; k < poses.size(); ++k)
+    belief.mean.Add<lie::SE2>({static_cast<int>(k) + 1, 0}, poses[k]);
+  belief.covariance = p;
+  return belief;
+}
+
+// On SE(2): the solution is a stationary point of the fused cost (the
+// weighted residuals sum to zero), P* is the inverse of the Gauss-Newton
+// information there, and the answer does not depend on the beliefs' order
+// beyond the solver tolerance.
+TEST(FusionTest, Se2FusionIsStationaryAndOrderIndependent) {
+  std::mt19937_64 rng(2);
+  const std::vector<lie::SE2::Element> a = {lie::SE2::Make(0.3, Eigen::Vector2d(1, 2)),
+                                            lie::SE2::Make(3.0, Eigen::Vector2d(-4, 0.5))};
+  std::vector<lie::SE2::Element> b;
+  for (const auto& x : a) b.push_back(x * lie::SE2::Exp(Eigen::Vector3d(0.2, -0.3, 0.25)));
+  const Eigen::MatrixXd pa = RandomSpd(6, rng, 0.05), pb = RandomSpd(6, rng, 0.08);
+  const filters::Belief belief_a = Se2Belief(a, pa), belief_b = Se2Belief(b, pb);
+  const FusionResult ab = FuseBeliefs({belief_a, belief_b});
+  const FusionResult ba = FuseBeliefs({belief_b, belief_a});
+  EXPECT_LT(ab.fused.mean.Minus(ba.fused.mean).norm(), 1e-9);
+  EXPECT_LT((ab.fused.covariance - ba.fused.covariance).norm(), 1e-9);
+  // Stationarity: sum_n G_n^T P_n^-1 r_n = 0 with r_n = X* (-) X_n.
+  Eigen::VectorXd gradient = Eigen::VectorXd::Zero(6);
+  Eigen::MatrixXd information = Eigen::MatrixXd::Zero(6, 6);
+  for (const filters::Belief* n : {&belief_a, &belief_b}) {
+    const Eigen::VectorXd r = ab.fused.mean.Minus(n->mean);
+    const Eigen::MatrixXd g = n->mean.JrInv(r);
+    gradient += g.transpose() * n->covariance.inverse() * r;
+    information += g.transpose() * n->covariance.inverse() * g;
+  }
+  EXPECT_LT(gradient.norm(), 1e-9 * information.norm());
+  EXPECT_LT((ab.fused.covariance - information.inverse()).norm(), 1e-10);
+  // The fused belief lies between the two: smaller covariance than either.
+  EXPECT_LT(ab.fused.covariance.trace(), std::min(pa.trace(), pb.trace()));
+}
+
+TEST(FusionTest, OneBeliefIsItsOwnFusion) {
+  std::mt19937_64 rng(3);
+  const filters::Belief a =
+      Se2Belief({lie::SE2::Make(1.0, Eigen::Vector2d(2, 3))}, RandomSpd(3, rng, 0.1));
+  const FusionResult result = FuseBeliefs({a});
+  EXPECT_LT(result.fused.mean.Minus(a.mean).norm(), 1e-14);
+  EXPECT_LT((result.fused.covariance - a.covariance).norm(), 1e-12);
+}
+
+TEST(FusionTest, RejectsBadBeliefs) {
+  std::mt19937_64 rng(4);
+  const filters::Belief a = Se2Belief({lie::SE2::Identity()}, RandomSpd(3, rng, 0.1));
+  filters::Belief other_blocks = a;
+  other_blocks.mean = lie::CompositeState();
+  other_blocks.mean.Add<lie::SE2>({7, 0}, lie::SE2::Identity());
+  EXPECT_THROW(FuseBeliefs({}), std::invalid_argument);
+  EXPECT_THROW(FuseBeliefs({a, other_blocks}), std::invalid_argument);
+  filters::Belief indefinite = a;
+  indefinite.covariance(0, 0) = -1.0;
+  EXPECT_THROW(FuseBeliefs({a, indefinite}), std::invalid_argument);
+}
+
+// The paper's Fig. 1 (S2): robot 1's full state is 1-4 and robot 2's 1, 2, 4,
+// so their shared state is (1, 2, 4) and robot 1's unique state robot 3.
+TEST(SharedStateTest, PartitionsTheFullStateAsThePaper) {
+  const datasets::CommGraph graph(4, {{1, 2}, {1, 3}, {1, 4}, {2, 4}, {3, 4}});
+  const std::vector<int> shared = Intersect(graph.FullState(1), graph.FullState(2));
+  EXPECT_THAT(shared, ElementsAre(1, 2, 4));
+  lie::CompositeState full;
+  for (int r : graph.FullState(1)) full.Add<lie::SE2>({r, 0}, lie::SE2::Identity());
+  const Partition partition = MakePartition(full, shared);
+  EXPECT_THAT(partition.shared_indices, ElementsAre(0, 1, 2, 3, 4, 5, 9, 10, 11));
+  EXPECT_THAT(partition.unique_indices, ElementsAre(6, 7, 8));
+  ASSERT_EQ(partition.unique_keys.size(), 1u);
+  EXPECT_EQ(partition.unique_keys[0].robot, 3);
+  // A listener's overlap: robot 3 (full state 1, 3, 4) with the exchange (1, 2).
+  EXPECT_THAT(Intersect(graph.FullState(3), shared), ElementsAre(1, 4));
+  EXPECT_THROW(MakePartition(full, {5}), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace dclipse::consensus

@@ -1,0 +1,139 @@
+// The paper's claims on the simulation, on reduced trial counts: the
+// proposed method is consistent and closer to the centralized estimate than
+// the SoTA, passive listening keeps the neighbours' estimate of robot 1 at
+// its self-estimate while without it the gap grows with N, and the proposed
+// method's exchanges are smaller.
+#include "experiments/distributed.h"
+
+#include <cmath>
+#include <iostream>
+#include <map>
+
+#include <gtest/gtest.h>
+
+#include "experiments/centralized.h"
+#include "experiments/results.h"
+#include "experiments/study.h"
+#include "filters/chi_square.h"
+
+namespace dclipse::experiments {
+namespace {
+
+StudyResult RunS1(int num_robots, int trials, double duration_s,
+                  const std::vector<std::string>& names) {
+  StudyOptions options;
+  options.config = datasets::Scenario("S1", num_robots);
+  options.config.duration_s = duration_s;
+  options.trials = trials;
+  options.seed = 7;
+  std::vector<std::unique_ptr<Estimator2d>> estimators;
+  estimators.push_back(std::make_unique<CentralizedEkf>());
+  for (const std::string& name : names) {
+    estimators.push_back(DistributedEstimator::Make(name, consensus::CiOptions{}, {}));
+  }
+  StudyResult result = RunStudy(options, estimators);
+  std::ostringstream report;
+  PrintReport(result, report);
+  std::cout << "S1, N = " << num_robots << ", " << trials << " trials of " << duration_s << " s\n"
+            << report.str();
+  return result;
+}
+
+const EstimatorSummary& Find(const StudyResult& result, const std::string& name) {
+  for (const EstimatorSummary& estimator : result.estimators) {
+    if (estimator.name == name) return estimator;
+  }
+  throw std::logic_error("no estimator " + name);
+}
+
+struct Robot1 {
+  double self = 0.0;
+  double neighbours = 0.0;  // mean over the other observers
+};
+
+Robot1 Robot1Armse(const EstimatorSummary& estimator) {
+  Robot1 out;
+  int count = 0;
+  for (const EstimateSummary& e : estimator.estimates) {
+    if (e.target != 1) continue;
+    if (e.observer == 1) {
+      out.self = e.position_armse_m;
+    } else {
+      out.neighbours += e.position_armse_m;
+      ++count;
+    }
+  }
+  out.neighbours /= count;
+  return out;
+}
+
+TEST(DistributedTest, ProposedIsConsistentAndCloserToCentralizedThanSota) {
+  const int trials = 30;
+  const StudyResult result = RunS1(3, trials, 15.0, {"proposed", "sota"});
+  const filters::NeesBounds bounds = filters::AverageNeesBounds(trials, 3);
+  const EstimatorSummary& proposed = Find(result, "proposed");
+  const EstimatorSummary& sota = Find(result, "sota");
+  ASSERT_EQ(proposed.estimates.size(), sota.estimates.size());
+  double proposed_nees_gap = 0.0, sota_nees_gap = 0.0;
+  double proposed_w2_mean = 0.0, sota_w2_mean = 0.0, proposed_w2_cov = 0.0, sota_w2_cov = 0.0;
+  for (size_t k = 0; k < proposed.estimates.size(); ++k) {
+    const EstimateSummary& p = proposed.estimates[k];
+    const EstimateSummary& s = sota.estimates[k];
+    ASSERT_EQ(p.observer, s.observer);
+    ASSERT_EQ(p.target, s.target);
+    EXPECT_GT(p.nees, bounds.lower) << "observer " << p.observer << ", target " << p.target;
+    EXPECT_LT(p.nees, bounds.upper) << "observer " << p.observer << ", target " << p.target;
+    proposed_nees_gap += std::abs(p.nees - 1.0);
+    sota_nees_gap += std::abs(s.nees - 1.0);
+    proposed_w2_mean += *p.w2_mean;
+    sota_w2_mean += *s.w2_mean;
+    proposed_w2_cov += *p.w2_cov;
+    sota_w2_cov += *s.w2_cov;
+    // Every neighbour estimate's covariance is closer to the centralized one.
+    if (p.observer != p.target) {
+      EXPECT_LT(*p.w2_cov, *s.w2_cov) << "observer " << p.observer << ", target " << p.target;
+    }
+  }
+  std::cout << "sum |NEES - 1|: proposed " << proposed_nees_gap << ", SoTA " << sota_nees_gap
+            << "; sum W2 mean " << proposed_w2_mean << " vs " << sota_w2_mean << ", W2 cov "
+            << proposed_w2_cov << " vs " << sota_w2_cov << "; 99% bounds [" << bounds.lower << ", "
+            << bounds.upper << "]\n";
+  EXPECT_LT(proposed_nees_gap, sota_nees_gap);
+  EXPECT_LT(proposed_w2_mean, sota_w2_mean);
+  EXPECT_LT(proposed_w2_cov, sota_w2_cov);
+}
+
+TEST(DistributedTest, PassiveListeningKeepsNeighboursAtTheSelfEstimate) {
+  std::map<int, Robot1> with, without;
+  std::map<int, double> proposed_bytes, sota_bytes;
+  for (int n : {3, 9}) {
+    const StudyResult result =
+        RunS1(n, 10, 10.0, {"proposed", "proposed_no_passive", "sota", "sota_no_passive"});
+    with[n] = Robot1Armse(Find(result, "proposed"));
+    without[n] = Robot1Armse(Find(result, "proposed_no_passive"));
+    const auto per_exchange = [](const EstimatorSummary& e) {
+      return static_cast<double>(e.communication.consensus_bytes) / e.communication.exchanges;
+    };
+    proposed_bytes[n] = per_exchange(Find(result, "proposed"));
+    sota_bytes[n] = per_exchange(Find(result, "sota"));
+    std::cout << "N = " << n << ": robot 1 self " << with[n].self << " m, neighbours with passive "
+              << with[n].neighbours << " m (" << 100 * (with[n].neighbours / with[n].self - 1)
+              << "%), without " << without[n].neighbours << " m ("
+              << 100 * (without[n].neighbours / without[n].self - 1)
+              << "%); bytes per exchange: proposed " << proposed_bytes[n] << ", SoTA "
+              << sota_bytes[n] << "\n";
+    EXPECT_LT(std::abs(with[n].neighbours / with[n].self - 1.0), 0.05) << "N = " << n;
+    EXPECT_GT(without[n].neighbours, with[n].neighbours) << "N = " << n;
+    EXPECT_LT(proposed_bytes[n], sota_bytes[n]) << "N = " << n;
+  }
+  // Without passive listening the neighbours wait a whole schedule: the gap
+  // to the self-estimate grows with the team.
+  EXPECT_GT(without[9].neighbours / without[9].self, without[3].neighbours / without[3].self);
+  // The proposed exchange (robot 1 and j share robots 1 and j) does not grow
+  // with N; the SoTA's full state does.
+  EXPECT_EQ(proposed_bytes[3], proposed_bytes[9]);
+  EXPECT_GT(sota_bytes[9], 2.0 * sota_bytes[3]);
+}
+
+}  // namespace
+}  // namespace dclipse::experiments
