@@ -50,7 +50,8 @@ bool Agent::Holds(int robot) const {
 double Agent::BlockTime(int robot) const { return block_time_.at(robot); }
 
 void Agent::OnOdometry(const datasets::Odometry& odometry, double t) {
-  ekf_.Predict(model_.Propagate(ekf_.state(), id_, odometry.input, odometry.dt), t);
+  // A step the filter refuses (counted by it) is not shared either.
+  if (!ekf_.Predict(model_.Propagate(ekf_.state(), id_, odometry.input, odometry.dt), t)) return;
   preintegrator_.Integrate(odometry.input, odometry.dt);
   block_time_[id_] = t;
 }
@@ -65,9 +66,15 @@ std::optional<RmiMessage> Agent::TakeRmi(double t) {
   return message;
 }
 
-void Agent::PropagateWithRmi(int robot, const filters::Se2Rmi& rmi) {
-  ekf_.Predict(filters::ApplyRmi(ekf_.state(), robot, rmi), std::max(ekf_.time(), rmi.end_time()));
+bool Agent::PropagateWithRmi(int robot, const filters::Se2Rmi& rmi) {
+  // The filter clock is the newest block's time: a neighbour block catching
+  // up does not move it back (Predict rejects an older time).
+  if (!ekf_.Predict(filters::ApplyRmi(ekf_.state(), robot, rmi),
+                    std::max(ekf_.time(), rmi.end_time()))) {
+    return false;
+  }
   block_time_[robot] = rmi.end_time();
+  return true;
 }
 
 bool Agent::OnRmi(const RmiMessage& message) {
@@ -76,8 +83,11 @@ bool Agent::OnRmi(const RmiMessage& message) {
     problem = {"unknown_block", "agent " + std::to_string(id_) + " does not hold robot " +
                                     std::to_string(message.sender)};
   }
-  if (problem.ok() && message.rmi.end_time() < BlockTime(message.sender) - kTimeTolerance) {
-    problem = {"older_than_state", "RMI ends at " + std::to_string(message.rmi.end_time()) +
+  // An RMI covers the time since the sender's previous one: one that starts
+  // before the block's time (a repeat, or an overlap) would apply motion
+  // twice.
+  if (problem.ok() && message.rmi.start_time < BlockTime(message.sender) - kTimeTolerance) {
+    problem = {"older_than_state", "RMI starts at " + std::to_string(message.rmi.start_time) +
                                        ", the block is at " +
                                        std::to_string(BlockTime(message.sender))};
   }
@@ -91,8 +101,7 @@ bool Agent::OnRmi(const RmiMessage& message) {
                      filters::UnicyclePreintegrator::Zero(BlockTime(message.sender), gap,
                                                           options_.zero_rmi_variance_rate));
   }
-  PropagateWithRmi(message.sender, message.rmi);
-  return true;
+  return PropagateWithRmi(message.sender, message.rmi);
 }
 
 void Agent::CatchUp(double t) {

@@ -91,7 +91,8 @@ class Agent {
   std::map<std::string, long> rejected() const;
 
  private:
-  void PropagateWithRmi(int robot, const filters::Se2Rmi& rmi);
+  // False (counted by the filter) if the filter refuses the propagation.
+  bool PropagateWithRmi(int robot, const filters::Se2Rmi& rmi);
 
   int id_;
   int num_robots_;

@@ -10,6 +10,16 @@
 namespace dclipse::consensus {
 namespace {
 
+SharedStateMessage MessageOf(const Agent& sender, int partner, double t, filters::Belief belief) {
+  SharedStateMessage message;
+  message.sender = sender.id();
+  message.partner = partner;
+  message.time = t;
+  message.mean = std::move(belief.mean);
+  message.covariance = std::move(belief.covariance);
+  return message;
+}
+
 filters::Belief BeliefOf(const SharedStateMessage& message) {
   return {message.mean, message.covariance};
 }
@@ -35,14 +45,7 @@ ProposedConsensus::ProposedConsensus(datasets::CommGraph graph, CiOptions ci, Fu
 
 SharedStateMessage ProposedConsensus::Outgoing(const Agent& sender, int partner, double t) const {
   const std::vector<int> shared = Intersect(sender.robots(), graph_.FullState(partner));
-  const filters::Belief belief = sender.Marginal(shared);
-  SharedStateMessage message;
-  message.sender = sender.id();
-  message.partner = partner;
-  message.time = t;
-  message.mean = belief.mean;
-  message.covariance = belief.covariance;
-  return message;
+  return MessageOf(sender, partner, t, sender.Marginal(shared));
 }
 
 filters::Belief ProposedConsensus::PairConsensus(const SharedStateMessage& a,
@@ -108,14 +111,7 @@ SotaConsensus::SotaConsensus(double weight) : weight_(weight) {
 }
 
 SharedStateMessage SotaConsensus::Outgoing(const Agent& sender, int partner, double t) const {
-  const filters::Belief belief = sender.FullBelief();
-  SharedStateMessage message;
-  message.sender = sender.id();
-  message.partner = partner;
-  message.time = t;
-  message.mean = belief.mean;
-  message.covariance = belief.covariance;
-  return message;
+  return MessageOf(sender, partner, t, sender.FullBelief());
 }
 
 void SotaConsensus::Pseudomeasurement(Agent& agent, const SharedStateMessage& message) const {

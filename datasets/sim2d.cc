@@ -181,7 +181,9 @@ Sim2dTrial Simulate(const Sim2dConfig& config, std::uint64_t seed, int trial) {
   std::mt19937_64 motion_rng = Generator(seed, trial, 0);
   std::mt19937_64 noise_rng = Generator(seed, trial, 1);
   std::mt19937_64 belief_rng = Generator(seed, trial, 2);
-  std::normal_distribution<double> normal(0.0, 1.0);
+  // One standard normal per generator: std::normal_distribution caches the
+  // second value of each pair it draws, so sharing one would mix streams.
+  std::normal_distribution<double> motion_normal, noise_normal, belief_normal;
 
   Sim2dTrial out;
   out.config = config;
@@ -213,14 +215,14 @@ Sim2dTrial Simulate(const Sim2dConfig& config, std::uint64_t seed, int trial) {
     for (int r = 0; r < n; ++r) {
       const lie::SE2::Element& x = out.truth[r].back();
       const Eigen::Vector2d u = drivers[r].Twist(k * dt, x);
-      const double slip = config.lateral_std * normal(motion_rng);
+      const double slip = config.lateral_std * motion_normal(motion_rng);
       out.truth[r].push_back(
           lie::SE2::Project(x * lie::SE2::Exp(dt * Eigen::Vector3d(u(0), u(1), slip))));
       Odometry odometry;
       odometry.robot = r + 1;
       odometry.dt = dt;
-      const double gyro_noise = normal(noise_rng);
-      const double speed_noise = normal(noise_rng);
+      const double gyro_noise = noise_normal(noise_rng);
+      const double speed_noise = noise_normal(noise_rng);
       odometry.input =
           u - Eigen::Vector2d(config.gyro_std * gyro_noise, config.speed_std * speed_noise);
       out.events.push_back(Event{t_next, odometry});
@@ -240,7 +242,7 @@ Sim2dTrial Simulate(const Sim2dConfig& config, std::uint64_t seed, int trial) {
               range.heard_by_j = !config.ranges_initiator_only;
               const Eigen::Vector2d d = TagPosition(out.truth[i].back(), config.tag_lever_arms[a]) -
                                         TagPosition(out.truth[j].back(), config.tag_lever_arms[b]);
-              range.range = d.norm() + config.range_std * normal(noise_rng);
+              range.range = d.norm() + config.range_std * noise_normal(noise_rng);
               out.events.push_back(Event{t_next, range});
             }
           }
@@ -253,8 +255,8 @@ Sim2dTrial Simulate(const Sim2dConfig& config, std::uint64_t seed, int trial) {
         GpsMeasurement gps;
         gps.robot = r;
         gps.covariance = gps_covariance;
-        const double ex = normal(noise_rng);
-        const double ey = normal(noise_rng);
+        const double ex = noise_normal(noise_rng);
+        const double ey = noise_normal(noise_rng);
         gps.position =
             out.truth[r - 1].back().block<2, 1>(0, 2) + config.gps_std * Eigen::Vector2d(ex, ey);
         out.events.push_back(Event{t_next, gps});
@@ -273,7 +275,7 @@ Sim2dTrial Simulate(const Sim2dConfig& config, std::uint64_t seed, int trial) {
           .asDiagonal();
   for (int r = 0; r < n; ++r) {
     Eigen::Vector3d e;
-    for (int c = 0; c < 3; ++c) e(c) = normal(belief_rng);
+    for (int c = 0; c < 3; ++c) e(c) = belief_normal(belief_rng);
     e(0) *= config.initial_heading_std;
     e.tail<2>() *= config.initial_position_std;
     out.initial_mean.push_back(out.truth[r].front() * lie::SE2::Exp(-e));

@@ -20,13 +20,6 @@ using datasets::MakeRangeFactor;
 using datasets::MakeUnicycleModel;
 using datasets::PoseKey;
 
-template <class... Ts>
-struct Overloaded : Ts... {
-  using Ts::operator()...;
-};
-template <class... Ts>
-Overloaded(Ts...) -> Overloaded<Ts...>;
-
 std::vector<int> AllRobots(const datasets::Sim2dTrial& trial) {
   std::vector<int> robots(trial.config.num_robots);
   std::iota(robots.begin(), robots.end(), 1);

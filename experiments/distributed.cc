@@ -15,13 +15,6 @@ namespace {
 using consensus::Agent;
 using consensus::SharedStateMessage;
 
-template <class... Ts>
-struct Overloaded : Ts... {
-  using Ts::operator()...;
-};
-template <class... Ts>
-Overloaded(Ts...) -> Overloaded<Ts...>;
-
 constexpr double kSameTime = 1e-9;
 
 bool Overlaps(const Agent& agent, const SharedStateMessage& message) {
@@ -114,22 +107,20 @@ EstimatorOutput DistributedEstimator::RunKeepingAgents(const datasets::Sim2dTria
     b.CatchUp(t);
     // What each robot sent is what it holds; what it uses of the partner's
     // is the decoded message.
-    const SharedStateMessage sent_a = strategy->Outgoing(a, j, t);
-    const SharedStateMessage sent_b = strategy->Outgoing(b, i, t);
-    const SharedStateMessage from_a = bus.Broadcast(sent_a);
-    const SharedStateMessage from_b = bus.Broadcast(sent_b);
+    const SharedStateMessage from_a = bus.Broadcast(strategy->Outgoing(a, j, t));
+    const SharedStateMessage from_b = bus.Broadcast(strategy->Outgoing(b, i, t));
     ++out.communication.exchanges;
-    strategy->Direct(a, sent_a, from_b);
-    strategy->Direct(b, sent_b, from_a);
+    // Both robots, and the listeners, fuse the same (decoded) messages.
+    strategy->Direct(a, from_a, from_b);
+    strategy->Direct(b, from_b, from_a);
     if (!options_.passive_listening) return;
-    const std::vector<SharedStateMessage>& ordered =
-        i < j ? std::vector<SharedStateMessage>{from_a, from_b}
-              : std::vector<SharedStateMessage>{from_b, from_a};
+    const SharedStateMessage& first = i < j ? from_a : from_b;
+    const SharedStateMessage& second = i < j ? from_b : from_a;
     for (Agent& listener : agents) {
       if (listener.id() == i || listener.id() == j) continue;
       std::vector<SharedStateMessage> heard;
-      for (const SharedStateMessage& message : ordered) {
-        if (Overlaps(listener, message)) heard.push_back(message);
+      for (const SharedStateMessage* message : {&first, &second}) {
+        if (Overlaps(listener, *message)) heard.push_back(*message);
       }
       if (heard.empty()) continue;
       listener.CatchUp(t);

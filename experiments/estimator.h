@@ -64,6 +64,15 @@ void Replay(const datasets::Sim2dTrial& trial, const std::vector<double>& eval_t
             const std::function<void(const datasets::Event&)>& on_event,
             const std::function<void(int)>& on_evaluate);
 
+// std::visit over an event's data with one lambda per alternative:
+// std::visit(Overloaded{[](const datasets::Odometry&) {...}, ...}, event.data).
+template <class... Ts>
+struct Overloaded : Ts... {
+  using Ts::operator()...;
+};
+template <class... Ts>
+Overloaded(Ts...) -> Overloaded<Ts...>;
+
 }  // namespace dclipse::experiments
 
 #endif  // DCLIPSE_EXPERIMENTS_ESTIMATOR_H_

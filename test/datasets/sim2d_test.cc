@@ -168,14 +168,19 @@ TEST(Sim2dTest, SameSeedAndTrialGiveTheSameDataOthersDiffer) {
   EXPECT_FALSE(SameEvents(a, Simulate(config, 6, 3)));
 }
 
-TEST(Sim2dTest, TheTruthDoesNotDependOnTheMeasurementNoise) {
+TEST(Sim2dTest, TheTruthDoesNotDependOnTheMeasurements) {
   const Sim2dConfig config = ShortS1(3, 1.0);
-  Sim2dConfig quieter = config;
-  quieter.range_std = 0.0;
-  quieter.gyro_std = 0.0;
+  Sim2dConfig other = config;
+  other.range_std = 0.0;
+  other.gyro_std = 0.0;
+  other.gps_robots = {1, 2, 3};  // more noise draws
+  other.range_rate_hz = 20.0;    // fewer
   const Sim2dTrial a = Simulate(config, 9, 1);
-  const Sim2dTrial b = Simulate(quieter, 9, 1);
-  for (int r = 0; r < 3; ++r) EXPECT_EQ(a.truth[r].back(), b.truth[r].back());
+  const Sim2dTrial b = Simulate(other, 9, 1);
+  for (int r = 0; r < 3; ++r) {
+    for (size_t k = 0; k < a.truth[r].size(); ++k) ASSERT_EQ(a.truth[r][k], b.truth[r][k]);
+    EXPECT_EQ(a.initial_mean[r], b.initial_mean[r]);
+  }
 }
 
 // Robots stay in their cells (so they never collide) on long runs, move,

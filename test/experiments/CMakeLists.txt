@@ -11,3 +11,8 @@ set_tests_properties(plot_results_test PROPERTIES LABELS unit)
 add_test(NAME dclipse_sim_cli_test
          COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/dclipse_sim_cli_test.sh $<TARGET_FILE:dclipse_sim>)
 set_tests_properties(dclipse_sim_cli_test PROPERTIES LABELS unit)
+
+# The passive-listening table from synthetic summaries.
+add_test(NAME table_passive_test
+         COMMAND ${DCLIPSE_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/table_passive_test.py)
+set_tests_properties(table_passive_test PROPERTIES LABELS unit)
