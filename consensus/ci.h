@@ -42,12 +42,14 @@ Eigen::MatrixXd CiFusedCovariance(const Eigen::MatrixXd& p_i, const Eigen::Matri
 // section search (both objectives are convex in w: the matrix inverse is
 // operator convex and log det P(w) = log det P_i + log det P_j - log det C
 // with log det concave). The result is then clamped to
-// [kMinCiWeight, 1 - kMinCiWeight] (a fixed weight too). The search runs on
-// the pair in a canonical order, so CiWeight(P_j, P_i) equals
-// 1 - CiWeight(P_i, P_j) up to the rounding of 1 - w, and two identical
-// matrices give 0.5. Throws std::invalid_argument if the sizes differ, a
-// matrix is empty or not symmetric positive definite, the fixed weight is not
-// in (0, 1), or the tolerance is not finite and > 0.
+// [kMinCiWeight, 1 - kMinCiWeight] (a fixed weight too). For the searched
+// objectives the pair is taken in a canonical order, so CiWeight(P_j, P_i)
+// equals 1 - CiWeight(P_i, P_j) up to the rounding of 1 - w, and two
+// identical matrices give 0.5; a fixed weight is the same in both orders,
+// so callers that need both robots to agree pass the pair in one agreed
+// order (consensus/strategy: the lower robot id first). Throws std::invalid_argument if the sizes
+// differ, a matrix is empty or not symmetric positive definite, the fixed weight is not in (0, 1),
+// or the tolerance is not finite and > 0.
 double CiWeight(const Eigen::MatrixXd& p_i, const Eigen::MatrixXd& p_j, const CiOptions& options);
 
 // Parses a flag value: "trace", "logdet", or a number in (0, 1) (a fixed

@@ -5,6 +5,7 @@
 #include <string>
 
 #include <ceres/ceres.h>
+#include <glog/logging.h>
 
 #include <Eigen/Cholesky>
 
@@ -67,6 +68,10 @@ FusionResult FuseBeliefs(const std::vector<filters::Belief>& beliefs,
   }
   result.iterations = static_cast<int>(summary.iterations.size());
   result.converged = summary.termination_type == ceres::CONVERGENCE;
+  if (!result.converged) {
+    LOG_FIRST_N(WARNING, 10) << "FuseBeliefs: stopped without convergence after "
+                             << result.iterations << " iterations: " << summary.BriefReport();
+  }
 
   // P* = (sum_n G_n^T P_n^-1 G_n)^-1 at X*, with S_n G_n from the factor's
   // tangent Jacobians whitened by its square-root information S_n.

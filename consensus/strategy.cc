@@ -20,6 +20,36 @@ SharedStateMessage MessageOf(const Agent& sender, int partner, double t, filters
   return message;
 }
 
+// A partner's message of a direct exchange: valid for the agent, from the
+// robot the agent sent to, and addressed to the agent.
+MessageProblem CheckPartner(const Agent& agent, const SharedStateMessage& sent,
+                            const SharedStateMessage& received, bool require_held) {
+  MessageProblem problem = agent.Inspect(received, require_held);
+  if (problem.ok() && (received.sender != sent.partner || received.partner != agent.id())) {
+    problem = {"malformed", "message from " + std::to_string(received.sender) + " to " +
+                                std::to_string(received.partner) + " in agent " +
+                                std::to_string(agent.id()) + "'s exchange with " +
+                                std::to_string(sent.partner)};
+  }
+  return problem;
+}
+
+// The overheard messages that pass the agent's checks; the others are
+// rejected (counted).
+std::vector<const SharedStateMessage*> Usable(Agent& agent,
+                                              const std::vector<SharedStateMessage>& heard) {
+  std::vector<const SharedStateMessage*> usable;
+  for (const SharedStateMessage& message : heard) {
+    const MessageProblem problem = agent.Inspect(message, /*require_held=*/false);
+    if (problem.ok()) {
+      usable.push_back(&message);
+    } else {
+      agent.Reject("consensus", problem);
+    }
+  }
+  return usable;
+}
+
 filters::Belief BeliefOf(const SharedStateMessage& message) {
   return {message.mean, message.covariance};
 }
@@ -71,7 +101,7 @@ void ProposedConsensus::FuseInto(Agent& agent, const filters::Belief& own,
 
 void ProposedConsensus::Direct(Agent& agent, const SharedStateMessage& sent,
                                const SharedStateMessage& received) const {
-  MessageProblem problem = agent.Inspect(received, /*require_held=*/true);
+  MessageProblem problem = CheckPartner(agent, sent, received, /*require_held=*/true);
   if (problem.ok() && !received.mean.SameLayout(sent.mean)) {
     problem = {"malformed", "the partner's shared state is not the agent's"};
   }
@@ -84,20 +114,17 @@ void ProposedConsensus::Direct(Agent& agent, const SharedStateMessage& sent,
 }
 
 void ProposedConsensus::Passive(Agent& agent, const std::vector<SharedStateMessage>& heard) const {
-  std::vector<const SharedStateMessage*> usable;
-  for (const SharedStateMessage& message : heard) {
-    const MessageProblem problem = agent.Inspect(message, /*require_held=*/false);
-    if (problem.ok()) {
-      usable.push_back(&message);
-    } else {
-      agent.Reject("consensus", problem);
-    }
-  }
+  const std::vector<const SharedStateMessage*> usable = Usable(agent, heard);
   if (usable.empty()) return;
+  if (usable.size() == 2 &&
+      (!usable[0]->mean.SameLayout(usable[1]->mean) || usable[0]->partner != usable[1]->sender ||
+       usable[1]->partner != usable[0]->sender)) {
+    agent.Reject("consensus", {"malformed", "the two overheard messages are not one exchange"});
+    return;
+  }
   // Both messages of the exchange: the pair's consensus; else the one heard.
-  const filters::Belief pair = usable.size() == 2 && usable[0]->mean.SameLayout(usable[1]->mean)
-                                   ? PairConsensus(*usable[0], *usable[1])
-                                   : BeliefOf(*usable[0]);
+  const filters::Belief pair =
+      usable.size() == 2 ? PairConsensus(*usable[0], *usable[1]) : BeliefOf(*usable[0]);
   const std::vector<int> overlap = Intersect(agent.robots(), RobotsOf(*usable[0]));
   if (overlap.empty()) return;
   FuseInto(agent, agent.Marginal(overlap), MarginalOver(pair, overlap));
@@ -114,38 +141,43 @@ SharedStateMessage SotaConsensus::Outgoing(const Agent& sender, int partner, dou
   return MessageOf(sender, partner, t, sender.FullBelief());
 }
 
-void SotaConsensus::Pseudomeasurement(Agent& agent, const SharedStateMessage& message) const {
-  const std::vector<int> shared = Intersect(agent.robots(), RobotsOf(message));
-  if (shared.empty()) return;
-  const filters::Belief other = MarginalOver(BeliefOf(message), shared);
-  filters::Belief inflated = agent.FullBelief();
+void SotaConsensus::Update(Agent& agent,
+                           const std::vector<const SharedStateMessage*>& messages) const {
+  const filters::Belief before = agent.FullBelief();
+  filters::Belief inflated = before;
   inflated.covariance /= weight_;
   agent.SetBelief(inflated);
-  // y = X_jS, h(X_i) = X_iS, noise P_jS / (1 - w): the Prior factor's
-  // residual X_iS (-) y (eq. consensus, Psi = 0).
-  const factors::Prior pseudomeasurement(other.mean, other.covariance / (1.0 - weight_));
-  agent.ApplyUpdate(pseudomeasurement, message.time);
+  for (const SharedStateMessage* message : messages) {
+    const std::vector<int> shared = Intersect(agent.robots(), RobotsOf(*message));
+    if (shared.empty()) continue;
+    const filters::Belief other = MarginalOver(BeliefOf(*message), shared);
+    // y = X_jS, h(X_i) = X_iS, noise P_jS / (1 - w): the Prior factor's
+    // residual X_iS (-) y (eq. consensus, Psi = 0).
+    const factors::Prior pseudomeasurement(other.mean, other.covariance / (1.0 - weight_));
+    if (agent.ApplyUpdate(pseudomeasurement, message->time).status !=
+        filters::UpdateStatus::kApplied) {
+      // Counted by the filter; the exchange leaves the belief as it was.
+      agent.SetBelief(before);
+      return;
+    }
+  }
 }
 
-void SotaConsensus::Direct(Agent& agent, const SharedStateMessage& /*sent*/,
+void SotaConsensus::Direct(Agent& agent, const SharedStateMessage& sent,
                            const SharedStateMessage& received) const {
-  const MessageProblem problem = agent.Inspect(received, /*require_held=*/false);
+  const MessageProblem problem = CheckPartner(agent, sent, received, /*require_held=*/false);
   if (!problem.ok()) {
     agent.Reject("consensus", problem);
     return;
   }
-  Pseudomeasurement(agent, received);
+  Update(agent, {&received});
 }
 
+// One inflation per overheard exchange, as for the two robots of the pair,
+// then a pseudomeasurement per message heard.
 void SotaConsensus::Passive(Agent& agent, const std::vector<SharedStateMessage>& heard) const {
-  for (const SharedStateMessage& message : heard) {
-    const MessageProblem problem = agent.Inspect(message, /*require_held=*/false);
-    if (!problem.ok()) {
-      agent.Reject("consensus", problem);
-      continue;
-    }
-    Pseudomeasurement(agent, message);
-  }
+  const std::vector<const SharedStateMessage*> usable = Usable(agent, heard);
+  if (!usable.empty()) Update(agent, usable);
 }
 
 }  // namespace dclipse::consensus

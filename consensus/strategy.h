@@ -18,8 +18,9 @@
 // ARCHITECTURE.md step 6): robot i sends its full state. The receiver
 // inflates its whole covariance P_i <- P_i / w and applies one EKF update
 // with the pseudomeasurement y = X_jS of h(X_i) = X_iS, noise
-// P_jS / (1 - w) + Psi (Psi = 0), S = X_i ∩ X_j. A listener does the same
-// with every message it heard, over its overlap with the sender's state.
+// P_jS / (1 - w) + Psi (Psi = 0), S = X_i ∩ X_j. A listener inflates once
+// per overheard exchange and applies the pseudomeasurement of every message
+// it heard, over its overlap with the sender's state.
 #ifndef DCLIPSE_CONSENSUS_STRATEGY_H_
 #define DCLIPSE_CONSENSUS_STRATEGY_H_
 
@@ -83,7 +84,9 @@ class SotaConsensus final : public ConsensusStrategy {
   void Passive(Agent& agent, const std::vector<SharedStateMessage>& heard) const override;
 
  private:
-  void Pseudomeasurement(Agent& agent, const SharedStateMessage& message) const;
+  // P <- P / w, then the pseudomeasurement of each message's overlap with
+  // the agent's state; if the filter refuses one, the belief is restored.
+  void Update(Agent& agent, const std::vector<const SharedStateMessage*>& messages) const;
   double weight_;
 };
 

@@ -66,6 +66,17 @@ EstimatorOutput DistributedEstimator::RunKeepingAgents(const datasets::Sim2dTria
   agent_options.zero_rmi_variance_rate = Eigen::Vector3d(
       config.max_turn_rate * config.max_turn_rate, max_speed * max_speed, max_speed * max_speed);
 
+  // Neighbour blocks are current only at the ranging epochs, where every
+  // robot broadcasts its RMI: evaluate there (or at t = 0).
+  const long steps_per_epoch = std::lround(config.odometry_rate_hz / config.range_rate_hz);
+  for (double t : eval_times) {
+    if (std::lround(t * config.odometry_rate_hz) % steps_per_epoch != 0) {
+      throw std::invalid_argument(
+          name_ + ": evaluation time " + std::to_string(t) +
+          " s is not a ranging epoch; the evaluation rate must divide the ranging rate " +
+          std::to_string(config.range_rate_hz) + " Hz");
+    }
+  }
   std::vector<Agent> agents;
   agents.reserve(config.num_robots);
   for (int r = 1; r <= config.num_robots; ++r) {
@@ -105,8 +116,6 @@ EstimatorOutput DistributedEstimator::RunKeepingAgents(const datasets::Sim2dTria
     Agent& b = agents[j - 1];
     a.CatchUp(t);
     b.CatchUp(t);
-    // What each robot sent is what it holds; what it uses of the partner's
-    // is the decoded message.
     const SharedStateMessage from_a = bus.Broadcast(strategy->Outgoing(a, j, t));
     const SharedStateMessage from_b = bus.Broadcast(strategy->Outgoing(b, i, t));
     ++out.communication.exchanges;

@@ -126,7 +126,6 @@ TEST_F(AgentTest, SotaInflatesTheUniqueStatesToo) {
 TEST_F(AgentTest, BadMessagesAreRejectedCountedAndChangeNothing) {
   const ProposedConsensus proposed(graph_, CiOptions{});
   Agent& b = agents_[1];  // holds 1, 2
-  const filters::Belief before = b.FullBelief();
   const SharedStateMessage good = proposed.Outgoing(agents_[0], 2, t_);
 
   RmiMessage rmi;
@@ -146,6 +145,19 @@ TEST_F(AgentTest, BadMessagesAreRejectedCountedAndChangeNothing) {
   rmi.rmi.duration = 0.01;  // ends before the block's time
   EXPECT_FALSE(b.OnRmi(rmi));
 
+  // The same RMI twice: the second would apply the motion again.
+  RmiMessage repeat;
+  repeat.sender = 1;
+  repeat.time = t_ + 0.02;
+  repeat.rmi.start_time = b.BlockTime(1);
+  repeat.rmi.duration = 0.02;
+  repeat.rmi.covariance = 1e-6 * Eigen::Matrix3d::Identity();
+  repeat.rmi.delta = lie::SE2::Make(0.01, Eigen::Vector2d(0.02, 0.0));
+  EXPECT_TRUE(b.OnRmi(repeat));
+  const filters::Belief after_first = b.FullBelief();
+  EXPECT_FALSE(b.OnRmi(repeat));
+  ExpectSameBelief(b.FullBelief(), after_first, 0.0);
+
   SharedStateMessage bad = good;
   bad.sender = 0;
   proposed.Direct(b, proposed.Outgoing(b, 1, t_), bad);
@@ -161,7 +173,12 @@ TEST_F(AgentTest, BadMessagesAreRejectedCountedAndChangeNothing) {
   bad.time = t_ - 0.5;
   proposed.Direct(b, proposed.Outgoing(b, 1, t_), bad);
 
-  ExpectSameBelief(b.FullBelief(), before, 0.0);
+  bad = good;
+  bad.sender = 3;  // not the partner of this exchange
+  bad.time = b.time();
+  proposed.Direct(b, proposed.Outgoing(b, 1, t_), bad);
+
+  ExpectSameBelief(b.FullBelief(), after_first, 0.0);
   const std::map<std::string, long> rejected = b.rejected();
   const auto count = [&](const std::string& key) {
     const auto it = rejected.find(key);
@@ -170,12 +187,13 @@ TEST_F(AgentTest, BadMessagesAreRejectedCountedAndChangeNothing) {
   EXPECT_EQ(count("rmi/sender_unknown"), 1);
   EXPECT_EQ(count("rmi/unknown_block"), 1);
   EXPECT_EQ(count("rmi/non_finite"), 1);
-  EXPECT_EQ(count("rmi/older_than_state"), 1);
+  EXPECT_EQ(count("rmi/older_than_state"), 2);  // the early one and the repeat
   EXPECT_EQ(count("consensus/sender_unknown"), 1);
   EXPECT_EQ(count("consensus/not_positive_definite"), 1);
   EXPECT_EQ(count("consensus/non_finite"), 1);
   EXPECT_EQ(count("consensus/unknown_block"), 1);
   EXPECT_EQ(count("consensus/older_than_state"), 1);
+  EXPECT_EQ(count("consensus/malformed"), 1);
 }
 
 }  // namespace
