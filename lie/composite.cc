@@ -99,8 +99,13 @@ void CompositeState::PlusInPlace(const Eigen::VectorXd& xi) {
     std::visit(
         [&](auto& v) {
           using G = GroupOf<decltype(v)>;
-          const typename G::Tangent d = TangentSlice<G>(xi, b.offset, b.dim);
-          v.element = G::Plus(v.element, d);
+          if constexpr (G::kDof == Eigen::Dynamic) {
+            // A vector block: X (+) xi = X + xi, in place rather than through
+            // a sliced copy and a new vector.
+            v.element += xi.segment(b.offset, b.dim);
+          } else {
+            v.element = G::Plus(v.element, TangentSlice<G>(xi, b.offset, b.dim));
+          }
         },
         b.value);
   }

@@ -67,11 +67,17 @@ struct SEK3 {
 
   static Jacobian Adjoint(const Element& x) {
     const Eigen::Matrix3d c = x.template topLeftCorner<3, 3>();
-    Jacobian ad = Jacobian::Zero();
+    // Only the zero blocks above the diagonal are cleared: zeroing the whole
+    // matrix first costs a memset call as long as the rest.
+    Jacobian ad;
     ad.template topLeftCorner<3, 3>() = c;
+    ad.template topRightCorner<3, 3 * K>().setZero();
     for (int k = 0; k < K; ++k) {
       const int row = 3 + 3 * k;
       ad.template block<3, 3>(row, 0) = Skew(x.template block<3, 1>(0, 3 + k)) * c;
+      for (int l = 0; l < K; ++l) {
+        if (l != k) ad.template block<3, 3>(row, 3 + 3 * l).setZero();
+      }
       ad.template block<3, 3>(row, row) = c;
     }
     return ad;
