@@ -2,6 +2,7 @@
 
 #include <stdexcept>
 #include <string>
+#include <variant>
 
 #include <Eigen/Geometry>
 
@@ -53,29 +54,45 @@ Eigen::Matrix3d SeriesDerivative(const Eigen::Vector3d& phi, const Eigen::Vector
 }  // namespace
 
 double CoefficientG(double theta_squared) {
-  if (theta_squared < kTaylorThresholdG * kTaylorThresholdG) return TaylorG(theta_squared);
-  const lie::internal::RotationCoefficients k(theta_squared);
-  return (4.0 * k.E() - k.C()) / theta_squared;
+  return CoefficientG(lie::internal::RotationCoefficients(theta_squared));
+}
+
+double CoefficientG(const lie::internal::RotationCoefficients& k) {
+  const double t = k.theta_squared();
+  if (t < kTaylorThresholdG * kTaylorThresholdG) return TaylorG(t);
+  return (4.0 * k.E() - k.C()) / t;
 }
 
 Eigen::Matrix3d SecondOrderJacobian(const Eigen::Vector3d& phi) {
-  const lie::internal::RotationCoefficients k(phi.squaredNorm());
-  const Eigen::Matrix3d s = lie::Skew(phi);
-  Eigen::Matrix3d w = k.C() * s + k.E() * (s * s);
-  w.diagonal().array() += 0.5;
-  return w;
+  return SecondOrderJacobian(phi, lie::internal::RotationCoefficients(phi.squaredNorm()));
+}
+
+Eigen::Matrix3d SecondOrderJacobian(const Eigen::Vector3d& phi,
+                                    const lie::internal::RotationCoefficients& k) {
+  // phi^ phi^ = phi phi^T - theta^2 I, as in SO3::JlWith.
+  return lie::internal::RotationPolynomial(lie::internal::MulAdd(-k.E(), k.theta_squared(), 0.5),
+                                           k.C(), k.E(), phi);
 }
 
 Eigen::Matrix3d JlTimesVectorDerivative(const Eigen::Vector3d& phi, const Eigen::Vector3d& a) {
-  const lie::internal::RotationCoefficients k(phi.squaredNorm());
+  return JlTimesVectorDerivative(phi, a, lie::internal::RotationCoefficients(phi.squaredNorm()));
+}
+
+Eigen::Matrix3d JlTimesVectorDerivative(const Eigen::Vector3d& phi, const Eigen::Vector3d& a,
+                                        const lie::internal::RotationCoefficients& k) {
   return SeriesDerivative(phi, a, k.B(), 2.0 * k.E() - k.C(), k.C(), -2.0 * k.F());
 }
 
 Eigen::Matrix3d SecondOrderJacobianTimesVectorDerivative(const Eigen::Vector3d& phi,
                                                          const Eigen::Vector3d& a) {
-  const double t = phi.squaredNorm();
-  const lie::internal::RotationCoefficients k(t);
-  return SeriesDerivative(phi, a, k.C(), -2.0 * k.F(), k.E(), -CoefficientG(t));
+  return SecondOrderJacobianTimesVectorDerivative(
+      phi, a, lie::internal::RotationCoefficients(phi.squaredNorm()));
+}
+
+Eigen::Matrix3d SecondOrderJacobianTimesVectorDerivative(
+    const Eigen::Vector3d& phi, const Eigen::Vector3d& a,
+    const lie::internal::RotationCoefficients& k) {
+  return SeriesDerivative(phi, a, k.C(), -2.0 * k.F(), k.E(), -CoefficientG(k));
 }
 
 }  // namespace internal
@@ -92,6 +109,72 @@ void CheckState(const ImuState& x, const char* where) {
   internal::CheckFinite(x.bias, where, "state bias");
 }
 
+// One step's rotation phi = dt omega_hat and specific force a_hat, with the
+// rotation coefficients and O = Exp(phi) evaluated once for both U and J.
+struct Step {
+  Step(const ImuModel::Input& unbiased, double time_step)
+      : dt(time_step),
+        phi(time_step * unbiased.head<3>()),
+        a(unbiased.tail<3>()),
+        k(phi.squaredNorm()),
+        exp(lie::SO3::ExpWith(phi, k)) {}
+
+  double dt;
+  Eigen::Vector3d phi;
+  Eigen::Vector3d a;
+  lie::internal::RotationCoefficients k;
+  Eigen::Matrix3d exp;
+};
+
+// U = (O, dt Jl(phi) a, dt^2 W(phi) a), with Jl(phi) a = a + B Phi a + C Phi^2 a
+// and W(phi) a = a/2 + C Phi a + E Phi^2 a (Phi a = phi x a).
+lie::SE23::Element IncrementOf(const Step& s) {
+  const Eigen::Vector3d phi_a = s.phi.cross(s.a);
+  const Eigen::Vector3d phi2_a = s.phi.cross(phi_a);
+  lie::SE23::Element u = lie::SE23::Identity();
+  u.topLeftCorner<3, 3>() = s.exp;
+  u.block<3, 1>(0, 3) = s.dt * (s.a + s.k.B() * phi_a + s.k.C() * phi2_a);
+  u.block<3, 1>(0, 4) = (s.dt * s.dt) * (0.5 * s.a + s.k.C() * phi_a + s.k.E() * phi2_a);
+  return u;
+}
+
+// J = dU/du_hat, the block matrix of the file comment of imu.h.
+ImuModel::InputJacobian IncrementJacobianOf(const Step& s) {
+  const Eigen::Matrix3d ot = s.exp.transpose();
+  const Eigen::Matrix3d jr = lie::SO3::JlWith(-s.phi, s.k);  // Jr(phi) = Jl(-phi)
+  const double dt2 = s.dt * s.dt;
+  ImuModel::InputJacobian j;
+  j.block<3, 3>(0, 0) = s.dt * jr;
+  j.block<3, 3>(0, 3).setZero();
+  j.block<3, 3>(3, 0) = dt2 * (ot * internal::JlTimesVectorDerivative(s.phi, s.a, s.k));
+  j.block<3, 3>(3, 3) = s.dt * jr;
+  j.block<3, 3>(6, 0) =
+      (dt2 * s.dt) * (ot * internal::SecondOrderJacobianTimesVectorDerivative(s.phi, s.a, s.k));
+  j.block<3, 3>(6, 3) = dt2 * (ot * internal::SecondOrderJacobian(s.phi, s.k));
+  return j;
+}
+
+// A = [[Ad(U^-1) Gamma(dt), -J], [0, I]].
+template <class Derived>
+void WriteStateJacobian(const lie::SE23::Element& increment, const ImuModel::InputJacobian& j,
+                        double dt, Eigen::MatrixBase<Derived>& a) {
+  a.template topLeftCorner<9, 9>() = factors::ImuComposeJacobian(increment, dt);
+  a.template topRightCorner<9, 6>() = -j;
+  a.template bottomLeftCorner<6, 9>().setZero();
+  a.template bottomRightCorner<6, 6>().setIdentity();
+}
+
+// Sets a propagation's value to a G element, in place when it already holds
+// one (a refilled Propagation then does not allocate for its bias vector).
+template <class G, class Element>
+void SetValue(const Element& element, lie::BlockValue* value) {
+  if (auto* held = std::get_if<lie::GroupValue<G>>(value)) {
+    held->element = element;
+  } else {
+    *value = lie::GroupValue<G>{typename G::Element(element)};
+  }
+}
+
 }  // namespace
 
 ImuModel::ImuModel(const ImuNoise& noise, const Eigen::Vector3d& gravity)
@@ -105,39 +188,12 @@ ImuModel::ImuModel(const ImuNoise& noise, const Eigen::Vector3d& gravity)
 
 lie::SE23::Element ImuModel::Increment(const Input& unbiased, double dt) {
   CheckStep(unbiased, dt, "ImuModel::Increment");
-  const Eigen::Vector3d phi = dt * unbiased.head<3>();
-  const Eigen::Vector3d a = unbiased.tail<3>();
-  const lie::internal::RotationCoefficients k(phi.squaredNorm());
-  const Eigen::Matrix3d s = lie::Skew(phi);
-  const Eigen::Matrix3d s2 = s * s;
-  Eigen::Matrix3d jl = k.B() * s + k.C() * s2;
-  jl.diagonal().array() += 1.0;
-  Eigen::Matrix3d w = k.C() * s + k.E() * s2;
-  w.diagonal().array() += 0.5;
-  lie::SE23::Element u = lie::SE23::Identity();
-  u.topLeftCorner<3, 3>() = lie::SO3::ExpWith(phi, k);
-  u.block<3, 1>(0, 3) = dt * (jl * a);
-  u.block<3, 1>(0, 4) = (dt * dt) * (w * a);
-  return u;
+  return IncrementOf(Step(unbiased, dt));
 }
 
 ImuModel::InputJacobian ImuModel::IncrementJacobian(const Input& unbiased, double dt) {
   CheckStep(unbiased, dt, "ImuModel::IncrementJacobian");
-  const Eigen::Vector3d phi = dt * unbiased.head<3>();
-  const Eigen::Vector3d a = unbiased.tail<3>();
-  const lie::internal::RotationCoefficients k(phi.squaredNorm());
-  const Eigen::Matrix3d ot = lie::SO3::ExpWith(phi, k).transpose();
-  const Eigen::Matrix3d jr = ot * lie::SO3::JlWith(phi, k);  // Exp(-phi) Jl(phi) = Jr(phi)
-  const double dt2 = dt * dt;
-  InputJacobian j;
-  j.block<3, 3>(0, 0) = dt * jr;
-  j.block<3, 3>(0, 3).setZero();
-  j.block<3, 3>(3, 0) = dt2 * (ot * internal::JlTimesVectorDerivative(phi, a));
-  j.block<3, 3>(3, 3) = dt * jr;
-  j.block<3, 3>(6, 0) =
-      (dt2 * dt) * (ot * internal::SecondOrderJacobianTimesVectorDerivative(phi, a));
-  j.block<3, 3>(6, 3) = dt2 * (ot * internal::SecondOrderJacobian(phi));
-  return j;
+  return IncrementJacobianOf(Step(unbiased, dt));
 }
 
 ImuState ImuModel::Predict(const ImuState& x, const Input& u, double dt, const Noise& w) const {
@@ -153,10 +209,9 @@ ImuState ImuModel::Predict(const ImuState& x, const Input& u, double dt, const N
 ImuModel::Matrix15 ImuModel::StateJacobian(const ImuState& x, const Input& u, double dt) const {
   CheckStep(u, dt, "ImuModel::StateJacobian");
   CheckState(x, "ImuModel::StateJacobian");
-  const Input unbiased = u - x.bias;
-  Matrix15 a = Matrix15::Identity();
-  a.topLeftCorner<9, 9>() = factors::ImuComposeJacobian(Increment(unbiased, dt), dt);
-  a.topRightCorner<9, 6>() = -IncrementJacobian(unbiased, dt);
+  const Step step(u - x.bias, dt);
+  Matrix15 a;
+  WriteStateJacobian(IncrementOf(step), IncrementJacobianOf(step), dt, a);
   return a;
 }
 
@@ -165,59 +220,85 @@ ImuModel::NoiseJacobianMatrix ImuModel::NoiseJacobian(const ImuState& x, const I
   CheckStep(u, dt, "ImuModel::NoiseJacobian");
   CheckState(x, "ImuModel::NoiseJacobian");
   NoiseJacobianMatrix l = NoiseJacobianMatrix::Zero();
-  l.topLeftCorner<9, 6>() = IncrementJacobian(u - x.bias, dt);
+  l.topLeftCorner<9, 6>() = IncrementJacobianOf(Step(u - x.bias, dt));
   l.bottomRightCorner<6, 6>().setIdentity();
   return l;
 }
 
 ImuModel::DiscreteNoiseMatrix ImuModel::DiscreteNoise(double dt) const {
   internal::CheckTimeStep(dt, "ImuModel::DiscreteNoise");
-  Noise variances;
-  variances.segment<3>(0).setConstant(noise_.gyro_density * noise_.gyro_density / dt);
-  variances.segment<3>(3).setConstant(noise_.accel_density * noise_.accel_density / dt);
-  variances.segment<3>(6).setConstant(noise_.gyro_bias_walk * noise_.gyro_bias_walk * dt);
-  variances.segment<3>(9).setConstant(noise_.accel_bias_walk * noise_.accel_bias_walk * dt);
-  return variances.asDiagonal();
+  return DiscreteVariances(dt).asDiagonal();
 }
 
 ImuModel::Matrix15 ImuModel::ProcessNoise(const ImuState& x, const Input& u, double dt) const {
   CheckStep(u, dt, "ImuModel::ProcessNoise");
   CheckState(x, "ImuModel::ProcessNoise");
-  return NoiseFrom(IncrementJacobian(u - x.bias, dt), dt);
-}
-
-ImuModel::Matrix15 ImuModel::NoiseFrom(const InputJacobian& j, double dt) const {
-  // L Q_d L^T with L = [[J, 0], [0, I]] and Q_d diagonal.
-  const DiscreteNoiseMatrix qd = DiscreteNoise(dt);
-  const Eigen::Matrix<double, 9, 9> nav = j * qd.diagonal().head<6>().asDiagonal() * j.transpose();
-  Matrix15 q = Matrix15::Zero();
-  q.topLeftCorner<9, 9>() = 0.5 * (nav + nav.transpose());
-  q.bottomRightCorner<6, 6>() = qd.bottomRightCorner<6, 6>();
+  Matrix15 q;
+  WriteNoise(IncrementJacobianOf(Step(u - x.bias, dt)), dt, q);
   return q;
 }
 
+ImuModel::Noise ImuModel::DiscreteVariances(double dt) const {
+  Noise variances;
+  variances.segment<3>(0).setConstant(noise_.gyro_density * noise_.gyro_density / dt);
+  variances.segment<3>(3).setConstant(noise_.accel_density * noise_.accel_density / dt);
+  variances.segment<3>(6).setConstant(noise_.gyro_bias_walk * noise_.gyro_bias_walk * dt);
+  variances.segment<3>(9).setConstant(noise_.accel_bias_walk * noise_.accel_bias_walk * dt);
+  return variances;
+}
+
+template <class Derived>
+void ImuModel::WriteNoise(const InputJacobian& j, double dt, Eigen::MatrixBase<Derived>& q) const {
+  // L Q_d L^T with L = [[J, 0], [0, I]] and Q_d = diag(q_k). Its navigation
+  // block Q(r, c) = sum_k J(r, k) q_k J(c, k) is computed on and below the
+  // diagonal and mirrored, so that Q is exactly symmetric.
+  const Noise variances = DiscreteVariances(dt);
+  const InputJacobian jq = j * variances.head<6>().asDiagonal();
+  for (int c = 0; c < 9; ++c) {
+    for (int r = c; r < 9; ++r) {
+      const double value = jq.row(r).dot(j.row(c));
+      q(r, c) = value;
+      q(c, r) = value;
+    }
+  }
+  q.template topRightCorner<9, 6>().setZero();
+  q.template bottomLeftCorner<6, 9>().setZero();
+  q.template bottomRightCorner<6, 6>() = variances.tail<6>().asDiagonal();
+}
+
 Propagation ImuModel::Propagate(int robot, const ImuState& x, const Input& u, double dt) const {
-  CheckStep(u, dt, "ImuModel::Propagate");
-  CheckState(x, "ImuModel::Propagate");
-  const Input unbiased = u - x.bias;
-  const lie::SE23::Element increment = Increment(unbiased, dt);
-  const InputJacobian j = IncrementJacobian(unbiased, dt);
   Propagation propagation;
-  propagation.keys = {lie::BlockKey{robot, 0}, lie::BlockKey{robot, 1}};
-  propagation.values = {lie::BlockValue(lie::GroupValue<lie::SE23>{
-                            factors::ImuCompose(x.pose, increment, dt, gravity_)}),
-                        lie::BlockValue(lie::GroupValue<lie::EuclideanX>{Eigen::VectorXd(x.bias)})};
-  Matrix15 a = Matrix15::Identity();
-  a.topLeftCorner<9, 9>() = factors::ImuComposeJacobian(increment, dt);
-  a.topRightCorner<9, 6>() = -j;
-  propagation.jacobian = a;
-  propagation.noise = NoiseFrom(j, dt);
+  Propagate(robot, x, u, dt, &propagation);
   return propagation;
 }
 
 Propagation ImuModel::Propagate(const lie::CompositeState& state, int robot, const Input& u,
                                 double dt) const {
   return Propagate(robot, GetImuState(state, robot), u, dt);
+}
+
+void ImuModel::Propagate(int robot, const ImuState& x, const Input& u, double dt,
+                         Propagation* out) const {
+  CheckStep(u, dt, "ImuModel::Propagate");
+  CheckState(x, "ImuModel::Propagate");
+  const Step step(u - x.bias, dt);
+  const lie::SE23::Element increment = IncrementOf(step);
+  const InputJacobian j = IncrementJacobianOf(step);
+  out->keys.assign({lie::BlockKey{robot, 0}, lie::BlockKey{robot, 1}});
+  out->values.resize(2);
+  SetValue<lie::SE23>(factors::ImuCompose(x.pose, increment, dt, gravity_), &out->values[0]);
+  SetValue<lie::EuclideanX>(x.bias, &out->values[1]);
+  out->jacobian.resize(15, 15);
+  out->noise.resize(15, 15);
+  Eigen::Map<Matrix15> a(out->jacobian.data());
+  Eigen::Map<Matrix15> q(out->noise.data());
+  WriteStateJacobian(increment, j, dt, a);
+  WriteNoise(j, dt, q);
+}
+
+void ImuModel::Propagate(const lie::CompositeState& state, int robot, const Input& u, double dt,
+                         Propagation* out) const {
+  Propagate(robot, GetImuState(state, robot), u, dt, out);
 }
 
 ImuState GetImuState(const lie::CompositeState& state, int robot) {

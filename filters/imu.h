@@ -51,6 +51,7 @@
 
 #include "factors/relative_motion.h"
 #include "filters/propagation.h"
+#include "lie/coefficients.h"
 #include "lie/composite.h"
 #include "lie/sek3.h"
 
@@ -111,10 +112,18 @@ class ImuModel {
   Propagation Propagate(int robot, const ImuState& x, const Input& u, double dt) const;
   Propagation Propagate(const lie::CompositeState& state, int robot, const Input& u,
                         double dt) const;
+  // The same, written into *out and reusing its storage: a filter loop that
+  // keeps one Propagation does not allocate after its first step.
+  void Propagate(int robot, const ImuState& x, const Input& u, double dt, Propagation* out) const;
+  void Propagate(const lie::CompositeState& state, int robot, const Input& u, double dt,
+                 Propagation* out) const;
 
  private:
-  // L DiscreteNoise(dt) L^T for the input Jacobian J.
-  Matrix15 NoiseFrom(const InputJacobian& j, double dt) const;
+  // The diagonal of DiscreteNoise(dt).
+  Noise DiscreteVariances(double dt) const;
+  // Q = L DiscreteNoise(dt) L^T for the input Jacobian J, into a 15x15 q.
+  template <class Derived>
+  void WriteNoise(const InputJacobian& j, double dt, Eigen::MatrixBase<Derived>& q) const;
 
   ImuNoise noise_;
   Eigen::Vector3d gravity_;
@@ -129,13 +138,23 @@ namespace internal {
 // G = (4E - C)/theta^2 = -E'(theta)/theta, with a Taylor branch below
 // theta = 2, where the closed form's cancellation would cost more than
 // ~1e-14 relative.
+// Each helper also takes the coefficients at |phi|^2 when the caller has
+// them (one IMU step evaluates them once).
 double CoefficientG(double theta_squared);
+double CoefficientG(const lie::internal::RotationCoefficients& k);
 // W(phi) = I/2 + C phi^ + E phi^ phi^.
 Eigen::Matrix3d SecondOrderJacobian(const Eigen::Vector3d& phi);
+Eigen::Matrix3d SecondOrderJacobian(const Eigen::Vector3d& phi,
+                                    const lie::internal::RotationCoefficients& k);
 // d(Jl(phi) a)/dphi and d(W(phi) a)/dphi.
 Eigen::Matrix3d JlTimesVectorDerivative(const Eigen::Vector3d& phi, const Eigen::Vector3d& a);
+Eigen::Matrix3d JlTimesVectorDerivative(const Eigen::Vector3d& phi, const Eigen::Vector3d& a,
+                                        const lie::internal::RotationCoefficients& k);
 Eigen::Matrix3d SecondOrderJacobianTimesVectorDerivative(const Eigen::Vector3d& phi,
                                                          const Eigen::Vector3d& a);
+Eigen::Matrix3d SecondOrderJacobianTimesVectorDerivative(
+    const Eigen::Vector3d& phi, const Eigen::Vector3d& a,
+    const lie::internal::RotationCoefficients& k);
 
 }  // namespace internal
 }  // namespace dclipse::filters

@@ -251,6 +251,42 @@ TEST(ImuModelTest, PropagationHoldsPredictionJacobianAndNoise) {
   EXPECT_EQ(factors::DefaultGravity(), Eigen::Vector3d(0.0, 0.0, -9.80665));
 }
 
+// The overload that writes into a Propagation gives the same propagation as
+// the one that returns it, whatever the Propagation held before (another
+// model's, or this one's from the previous step, whose storage it reuses).
+TEST(ImuModelTest, PropagateIntoReusedPropagationEqualsReturnedOne) {
+  std::mt19937 rng(29);
+  const ImuModel model(kNoise);
+  lie::CompositeState state;
+  state.Add<lie::SE23>({4, 0}, lie::SE23::Identity());
+  state.Add<lie::EuclideanX>({4, 1}, Eigen::VectorXd::Zero(6));
+  Propagation reused{{{1, 0}},
+                     {lie::GroupValue<lie::SE2>{lie::SE2::Identity()}},
+                     Eigen::MatrixXd::Identity(3, 3),
+                     Eigen::MatrixXd::Identity(3, 3)};
+  for (int step = 0; step < 3; ++step) {
+    const ImuState x = RandomImuState(rng);
+    state.Set<lie::SE23>({4, 0}, x.pose);
+    state.Set<lie::EuclideanX>({4, 1}, Eigen::VectorXd(x.bias));
+    const ImuModel::Input u = InputWithAngle(0.3, 0.01, rng);
+    const Propagation expected = model.Propagate(4, x, u, 0.01);
+    const double* jacobian_storage = reused.jacobian.data();
+    model.Propagate(state, 4, u, 0.01, &reused);
+    if (step > 0) {
+      EXPECT_EQ(reused.jacobian.data(), jacobian_storage);
+    }
+    ASSERT_EQ(reused.keys.size(), 2u);
+    EXPECT_EQ(reused.keys[0], (lie::BlockKey{4, 0}));
+    EXPECT_EQ(reused.keys[1], (lie::BlockKey{4, 1}));
+    EXPECT_EQ(std::get<lie::GroupValue<lie::SE23>>(reused.values[0]).element,
+              std::get<lie::GroupValue<lie::SE23>>(expected.values[0]).element);
+    EXPECT_EQ(std::get<lie::GroupValue<lie::EuclideanX>>(reused.values[1]).element,
+              std::get<lie::GroupValue<lie::EuclideanX>>(expected.values[1]).element);
+    EXPECT_EQ(reused.jacobian, expected.jacobian);
+    EXPECT_EQ(reused.noise, expected.noise);
+  }
+}
+
 TEST(ImuModelTest, RejectsBadInput) {
   const ImuModel model(kNoise);
   const ImuState x;
