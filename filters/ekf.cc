@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <type_traits>
 #include <variant>
 
 #include <glog/logging.h>
@@ -31,10 +32,10 @@ bool AllFinite(const Eigen::DenseBase<Derived>& x) {
   return x.size() == 0 || !std::isnan((x.derived().array() * 0.0).sum());
 }
 
-// What Predict checks of a square process noise q, in one pass over the
-// pairs (q_ij, q_ji): finite, max |q_ij - q_ji| (IsSymmetric(q) is
-// asymmetry <= 1e-9 max(1e-300, scale)), max |q_ij| and the least diagonal
-// entry.
+// What Predict checks of a square process noise q: finite, max |q_ij - q_ji|
+// (IsSymmetric(q) is asymmetry <= 1e-9 max(1e-300, scale)), max |q_ij| and
+// the least diagonal entry. Only the asymmetry needs the pairs (q_ij, q_ji);
+// the rest are vectorized passes.
 struct NoiseSummary {
   bool finite = true;
   double asymmetry = 0.0;
@@ -44,42 +45,38 @@ struct NoiseSummary {
 
 NoiseSummary Summarize(const Eigen::MatrixXd& q) {
   NoiseSummary summary;
-  double nan_if_not_finite = 0.0;  // x * 0 is NaN exactly for inf and NaN
   const Index d = q.rows();
+  if (d == 0) return summary;
+  summary.finite = AllFinite(q);
+  if (!summary.finite) return summary;
+  summary.scale = q.cwiseAbs().maxCoeff();
+  summary.min_diagonal = q.diagonal().minCoeff();
+  // Over the whole square, each pair twice: inner loops of one length are
+  // predicted, the triangle's shrinking ones mispredict at every end.
   for (Index j = 0; j < d; ++j) {
-    const double* column = q.data() + j * d;
-    const double diagonal = column[j];
-    nan_if_not_finite += diagonal * 0.0;
-    summary.min_diagonal = std::min(summary.min_diagonal, diagonal);
-    summary.scale = std::max(summary.scale, std::abs(diagonal));
-    for (Index i = j + 1; i < d; ++i) {
-      const double lower = column[i];
-      const double upper = q.data()[j + i * d];
-      nan_if_not_finite += (lower + upper) * 0.0;
-      summary.asymmetry = std::max(summary.asymmetry, std::abs(lower - upper));
-      summary.scale = std::max(summary.scale, std::max(std::abs(lower), std::abs(upper)));
+    for (Index i = 0; i < d; ++i) {
+      summary.asymmetry = std::max(summary.asymmetry, std::abs(q(i, j) - q(j, i)));
     }
   }
-  summary.finite = !std::isnan(nan_if_not_finite);
   return summary;
 }
 
 // The rows of a square `a` that are not the identity's (the tangent entries
-// that a propagation does change), in order: one pass down the columns
-// counting, per row, the entries that differ from the identity's (a NaN
-// differs). `changes` is scratch.
-void FindMovedRows(const Eigen::MatrixXd& a, std::vector<double>* changes,
-                   std::vector<int>* moved) {
+// that a propagation does change), in order: row i of |A - I| sums to zero
+// exactly when every entry of it is zero, and to NaN or infinity if one is
+// not finite. One pass down the columns, which the compiler vectorizes;
+// `sums` is scratch.
+void FindMovedRows(const Eigen::MatrixXd& a, std::vector<double>* sums, std::vector<int>* moved) {
   const Index d = a.rows();
-  changes->assign(d, 0.0);
-  double* count = changes->data();
+  sums->assign(d, 0.0);
+  double* sum = sums->data();
   for (Index j = 0; j < d; ++j) {
     const double* column = a.data() + j * d;
-    for (Index i = 0; i < d; ++i) count[i] += column[i] != (i == j ? 1.0 : 0.0) ? 1.0 : 0.0;
+    for (Index i = 0; i < d; ++i) sum[i] += std::abs(column[i] - (i == j ? 1.0 : 0.0));
   }
   moved->clear();
   for (Index i = 0; i < d; ++i) {
-    if (count[i] != 0.0) moved->push_back(static_cast<int>(i));
+    if (sum[i] != 0.0) moved->push_back(static_cast<int>(i));
   }
 }
 
@@ -92,28 +89,31 @@ const lie::CompositeState::Block* FindBlock(const lie::CompositeState& x,
 }
 
 // ---------------------------------------------------------------------------
-// Y = X W^T for the small, strided operands of Predict and Update, where
-// Eigen's general product spends more time packing and dispatching than
-// multiplying (a 15-dimensional IMU step is 15 x 15 x 9), and where X's
-// columns are scattered columns of P and W's zeros come in blocks (the
-// process Jacobian of a pose is block-sparse).
+// Y = X W^T (or Y += X W^T) for the small, strided operands of Predict and
+// Update, where Eigen's general product spends more time packing and
+// dispatching than multiplying (a 15-dimensional IMU step is 15 x 15 x 9),
+// and where X's columns are scattered columns of P and W's zeros come in
+// blocks (the process Jacobian of a pose is block-sparse).
 //
 // X is rows x depth, column k at x + x_offsets[k]; W is cols x depth with
 // W(c, k) = w[w_offsets[k] + c * w_stride]; Y is column-major with leading
-// dimension ldy. Columns of Y go three at a time, and a depth index whose
-// three weights are all zero is dropped from that tile. Rows go in packets
-// of four; a row count that is not a multiple of four is covered by letting
-// the last packet overlap the one before it. The overlapping lanes compute
-// the same value in the same order, and accumulating tiles load Y before
-// storing anything, so storing a lane twice is harmless.
+// dimension ldy. Columns of Y go three at a time, and with `skip_zeros` a
+// depth index whose three weights are all zero is skipped in that tile (a
+// branch that repeats from one step to the next, so it is predicted). Rows
+// go in packets of four; a row count that is not a multiple of four is
+// covered by letting the last packet overlap the one before it. The
+// overlapping lanes compute the same value in the same order, and
+// accumulating tiles load Y before storing anything, so storing a lane twice
+// is harmless.
 
-enum class Accumulate { kAssign, kAdd, kSubtract };
+enum class Accumulate { kAssign, kAdd };
 
 // One tile: kCols columns, kPackets packets of kLanes rows at 0, kLanes, ..
 // and the last one at `last`.
 template <int kLanes, int kPackets, int kCols>
-void Tile(const double* x, const Index* x_offsets, const double* weights, int depth, double* y,
-          Index ldy, Index last, Accumulate mode) {
+void Tile(const double* x, const Index* x_offsets, const double* w, const Index* w_offsets,
+          Index w_stride, int depth, bool skip_zeros, double* y, Index ldy, Index last,
+          Accumulate mode) {
   using Chunk = Eigen::Matrix<double, kLanes, 1>;
   const auto row = [last](int p) -> Index { return p == kPackets - 1 ? last : Index{kLanes} * p; };
   Chunk acc[kCols][kPackets];
@@ -126,21 +126,18 @@ void Tile(const double* x, const Index* x_offsets, const double* weights, int de
       }
     }
   }
-  if (mode == Accumulate::kSubtract) {
-    for (int k = 0; k < depth; ++k) {
-      const double* xk = x + x_offsets[k];
-      for (int p = 0; p < kPackets; ++p) {
-        const Chunk xp = Eigen::Map<const Chunk>(xk + row(p));
-        for (int c = 0; c < kCols; ++c) acc[c][p].noalias() -= weights[kCols * k + c] * xp;
-      }
+  for (int k = 0; k < depth; ++k) {
+    double weights[kCols];
+    bool zero = true;
+    for (int c = 0; c < kCols; ++c) {
+      weights[c] = w[w_offsets[k] + c * w_stride];
+      zero &= weights[c] == 0.0;
     }
-  } else {
-    for (int k = 0; k < depth; ++k) {
-      const double* xk = x + x_offsets[k];
-      for (int p = 0; p < kPackets; ++p) {
-        const Chunk xp = Eigen::Map<const Chunk>(xk + row(p));
-        for (int c = 0; c < kCols; ++c) acc[c][p].noalias() += weights[kCols * k + c] * xp;
-      }
+    if (skip_zeros && zero) continue;
+    const double* xk = x + x_offsets[k];
+    for (int p = 0; p < kPackets; ++p) {
+      const Chunk xp = Eigen::Map<const Chunk>(xk + row(p));
+      for (int c = 0; c < kCols; ++c) acc[c][p].noalias() += weights[c] * xp;
     }
   }
   for (int c = 0; c < kCols; ++c) {
@@ -150,16 +147,24 @@ void Tile(const double* x, const Index* x_offsets, const double* weights, int de
 
 // All rows of one tile of kCols columns.
 template <int kCols>
-void TileRows(const double* x, const Index* x_offsets, int rows, const double* weights, int depth,
-              double* y, Index ldy, Accumulate mode) {
+void TileRows(const double* x, const Index* x_offsets, int rows, const double* w,
+              const Index* w_offsets, Index w_stride, int depth, bool skip_zeros, double* y,
+              Index ldy, Accumulate mode) {
+  const auto tile = [&](auto lanes, auto packets, int first, Index last) {
+    Tile<decltype(lanes)::value, decltype(packets)::value, kCols>(
+        x + first, x_offsets, w, w_offsets, w_stride, depth, skip_zeros, y + first, ldy, last,
+        mode);
+  };
+  using L1 = std::integral_constant<int, 1>;
+  using L2 = std::integral_constant<int, 2>;
+  using L3 = std::integral_constant<int, 3>;
+  using L4 = std::integral_constant<int, 4>;
   int i = 0;
   // Sixteen rows at a time while the rest can still be covered by whole or
   // overlapping packets of one tile.
-  for (; rows - i >= 20; i += 16) {
-    Tile<4, 4, kCols>(x + i, x_offsets, weights, depth, y + i, ldy, 12, mode);
-  }
+  for (; rows - i >= 20; i += 16) tile(L4{}, L4{}, i, 12);
   if (rows - i > 16) {
-    Tile<4, 2, kCols>(x + i, x_offsets, weights, depth, y + i, ldy, 4, mode);
+    tile(L4{}, L2{}, i, 4);
     i += 8;
   }
   const int rest = rows - i;
@@ -168,80 +173,47 @@ void TileRows(const double* x, const Index* x_offsets, int rows, const double* w
     case 0:
       break;
     case 1:
-      Tile<4, 1, kCols>(x + i, x_offsets, weights, depth, y + i, ldy, last, mode);
+      tile(L4{}, L1{}, i, last);
       break;
     case 2:
-      Tile<4, 2, kCols>(x + i, x_offsets, weights, depth, y + i, ldy, last, mode);
+      tile(L4{}, L2{}, i, last);
       break;
     case 3:
-      Tile<4, 3, kCols>(x + i, x_offsets, weights, depth, y + i, ldy, last, mode);
+      tile(L4{}, L3{}, i, last);
       break;
     case 4:
-      Tile<4, 4, kCols>(x + i, x_offsets, weights, depth, y + i, ldy, last, mode);
+      tile(L4{}, L4{}, i, last);
       break;
     // Fewer than four rows in all: one short chunk.
     case -1:
-      Tile<1, 1, kCols>(x, x_offsets, weights, depth, y, ldy, 0, mode);
+      tile(L1{}, L1{}, 0, 0);
       break;
     case -2:
-      Tile<2, 1, kCols>(x, x_offsets, weights, depth, y, ldy, 0, mode);
+      tile(L2{}, L1{}, 0, 0);
       break;
     case -3:
-      Tile<3, 1, kCols>(x, x_offsets, weights, depth, y, ldy, 0, mode);
+      tile(L3{}, L1{}, 0, 0);
       break;
     default:
       LOG(FATAL) << "unreachable";
   }
 }
 
-// One tile of columns [c0, c0 + kCols): packs its weights, kCols per depth
-// index, with the offsets of the columns of X they multiply, then runs it.
-// With `drop_zeros`, depth indices whose weights are all zero are dropped,
-// without branching: each slot is written, and kept only if nonzero.
-template <int kCols>
-void MultiplyTile(const double* x, const Index* x_offsets, int rows, const double* w,
-                  const Index* w_offsets, Index w_stride, int depth, bool drop_zeros, double* y,
-                  Index ldy, Accumulate mode, Index* packed_offsets, double* weights) {
-  int active = 0;
-  for (int k = 0; k < depth; ++k) {
-    const double* wk = w + w_offsets[k];
-    bool keep = !drop_zeros;
-    for (int c = 0; c < kCols; ++c) {
-      const double value = wk[c * w_stride];
-      weights[kCols * active + c] = value;
-      keep |= value != 0.0;
-    }
-    packed_offsets[active] = x_offsets[k];
-    active += keep ? 1 : 0;
-  }
-  if (active == 0 && mode != Accumulate::kAssign) return;
-  TileRows<kCols>(x, packed_offsets, rows, weights, active, y, ldy, mode);
-}
-
-// `offsets_buffer` and `weights_buffer` hold a tile's packed operands.
 void MultiplyTransposed(const double* x, const Index* x_offsets, int rows, const double* w,
                         const Index* w_offsets, Index w_stride, int cols, int depth,
-                        bool drop_zeros, double* y, Index ldy, Accumulate mode,
-                        std::vector<Index>* offsets_buffer, std::vector<double>* weights_buffer) {
-  if (offsets_buffer->size() < static_cast<size_t>(depth)) offsets_buffer->resize(depth);
-  if (weights_buffer->size() < 3 * static_cast<size_t>(depth)) weights_buffer->resize(3 * depth);
-  Index* packed_offsets = offsets_buffer->data();
-  double* weights = weights_buffer->data();
+                        bool skip_zeros, double* y, Index ldy, Accumulate mode) {
   for (int c0 = 0; c0 < cols; c0 += 3) {
     const double* wc = w + c0 * w_stride;
     double* yc = y + c0 * ldy;
     switch (std::min(3, cols - c0)) {
       case 3:
-        MultiplyTile<3>(x, x_offsets, rows, wc, w_offsets, w_stride, depth, drop_zeros, yc, ldy,
-                        mode, packed_offsets, weights);
+        TileRows<3>(x, x_offsets, rows, wc, w_offsets, w_stride, depth, skip_zeros, yc, ldy, mode);
         break;
       case 2:
-        MultiplyTile<2>(x, x_offsets, rows, wc, w_offsets, w_stride, depth, drop_zeros, yc, ldy,
-                        mode, packed_offsets, weights);
+        TileRows<2>(x, x_offsets, rows, wc, w_offsets, w_stride, depth, skip_zeros, yc, ldy, mode);
         break;
       default:
-        MultiplyTile<1>(x, x_offsets, rows, wc, w_offsets, w_stride, depth, drop_zeros, yc, ldy,
-                        mode, packed_offsets, weights);
+        TileRows<1>(x, x_offsets, rows, wc, w_offsets, w_stride, depth, skip_zeros, yc, ldy, mode);
         break;
     }
   }
@@ -336,10 +308,10 @@ bool Ekf::Predict(const Propagation& propagation, double t) {
           "Jacobian or noise is not " + std::to_string(d) + "x" + std::to_string(d));
     return false;
   }
-  // The first product reads A and P and writes scratch only, so it may run
-  // before the checks of A and Q; running it first gives its stores time to
-  // land before the second product loads them.
-  MultiplyMovedRows(a);
+  // The products read A and P and write scratch only, so they may run before
+  // the checks of A and Q; running them first gives their stores time to
+  // land before WritePropagated loads them. P changes only after the checks.
+  MultiplyCovariance(a);
   const NoiseSummary noise = Summarize(q);
   if (!AllFinite(a) || !noise.finite) {
     Count("propagation", "non_finite", "Jacobian or noise");
@@ -351,10 +323,10 @@ bool Ekf::Predict(const Propagation& propagation, double t) {
   }
   // P stays exactly symmetric only if what is added to it is.
   if (noise.asymmetry == 0.0) {
-    FinishPropagation(q);
+    WritePropagated(q);
   } else {
     scratch_.q = 0.5 * (q + q.transpose());
-    FinishPropagation(scratch_.q);
+    WritePropagated(scratch_.q);
   }
 
   for (size_t i = 0; i < propagation.keys.size(); ++i) {
@@ -372,63 +344,62 @@ bool Ekf::Predict(const Propagation& propagation, double t) {
 
 // P <- F P F^T + Q with F = I outside the propagated indices I (in the
 // propagation's order). Only the rows M of A that are not the identity's
-// change anything: with A_M those rows,
-//   P'(:, I_M) = P(:, I) A_M^T  (= PA, and its transpose for the rows I_M),
-//   P'(I_M, I_M) = A_M PA(I, :),
-// and Q is added over I x I. Both products skip A's zero blocks.
-void Ekf::MultiplyMovedRows(const Eigen::MatrixXd& a) {
+// change anything: with A_M those rows and J = I_M their state indices,
+//   PA = P(:, I) A_M^T                                  (n x m),
+//   P'(:, J) = PA,  P'(J, :) = PA^T,  P'(J, J) = A_M PA(I, :),
+// and then P'(I, I) += Q. The first product skips A's zero blocks; the
+// second is symmetric, computed below its diagonal and mirrored, so P stays
+// exactly symmetric for a symmetric Q. MultiplyCovariance computes the
+// products into scratch, WritePropagated writes P'.
+void Ekf::MultiplyCovariance(const Eigen::MatrixXd& a) {
   Scratch& s = scratch_;
   const std::vector<int>& indices = s.indices;
   const int n = x_.Dim();
   const int d = static_cast<int>(indices.size());
-  FindMovedRows(a, &s.row_changes, &s.moved);
+  FindMovedRows(a, &s.row_sums, &s.moved);
   s.moved_indices.clear();
   for (int i : s.moved) s.moved_indices.push_back(indices[i]);
   const int m = static_cast<int>(s.moved.size());
-  if (m == 0) return;
-  // A_M(c, k) = a_moved[k * a_moved_ld + c]: A itself when the moved rows
-  // are consecutive (a pose block, ahead of its biases), else a copy.
-  s.a_moved_data = a.data() + s.moved.front();
-  s.a_moved_ld = d;
-  if (s.moved.back() - s.moved.front() != m - 1) {
-    s.a_moved = a(s.moved, Eigen::all);
-    s.a_moved_data = s.a_moved.data();
-    s.a_moved_ld = m;
-  }
-  // PA = P(:, I) A_M^T, n x m.
-  s.x_offsets.resize(d);
-  s.w_offsets.resize(d);
-  for (int k = 0; k < d; ++k) {
-    s.x_offsets[k] = Index{indices[k]} * n;
-    s.w_offsets[k] = k * s.a_moved_ld;
-  }
-  s.pat.resize(n, m);
-  MultiplyTransposed(p_.data(), s.x_offsets.data(), n, s.a_moved_data, s.w_offsets.data(), 1, m, d,
-                     /*drop_zeros=*/true, s.pat.data(), n, Accumulate::kAssign, &s.kernel_offsets,
-                     &s.kernel_weights);
-}
-
-void Ekf::FinishPropagation(const Eigen::MatrixXd& q) {
-  Scratch& s = scratch_;
-  const std::vector<int>& indices = s.indices;
-  const int n = x_.Dim();
-  const int d = static_cast<int>(indices.size());
-  const int m = static_cast<int>(s.moved.size());
   if (m > 0) {
-    // The lower triangle of A_M PA(I, :), m x m, three columns at a time
-    // from the diagonal down.
+    // A_M(c, k) = a_moved[k * a_moved_ld + c]: A itself when the moved rows
+    // are consecutive (a pose block, ahead of its biases), else a copy.
+    const double* a_moved = a.data() + s.moved.front();
+    Index a_moved_ld = d;
+    if (s.moved.back() - s.moved.front() != m - 1) {
+      s.a_moved = a(s.moved, Eigen::all);
+      a_moved = s.a_moved.data();
+      a_moved_ld = m;
+    }
+    // PA = P(:, I) A_M^T.
+    s.x_offsets.resize(d);
+    s.w_offsets.resize(d);
     for (int k = 0; k < d; ++k) {
-      s.x_offsets[k] = k * s.a_moved_ld;
+      s.x_offsets[k] = Index{indices[k]} * n;
+      s.w_offsets[k] = k * a_moved_ld;
+    }
+    s.pat.resize(n, m);
+    MultiplyTransposed(p_.data(), s.x_offsets.data(), n, a_moved, s.w_offsets.data(), 1, m, d,
+                       /*skip_zeros=*/true, s.pat.data(), n, Accumulate::kAssign);
+    // A_M PA(I, :), three columns at a time from the diagonal down.
+    for (int k = 0; k < d; ++k) {
+      s.x_offsets[k] = k * a_moved_ld;
       s.w_offsets[k] = indices[k];
     }
     s.apat.resize(m, m);
     for (int c0 = 0; c0 < m; c0 += 3) {
-      MultiplyTransposed(s.a_moved_data + c0, s.x_offsets.data(), m - c0,
-                         s.pat.data() + Index{c0} * n, s.w_offsets.data(), n, std::min(3, m - c0),
-                         d, /*drop_zeros=*/false, s.apat.data() + c0 + Index{c0} * m, m,
-                         Accumulate::kAssign, &s.kernel_offsets, &s.kernel_weights);
+      MultiplyTransposed(a_moved + c0, s.x_offsets.data(), m - c0, s.pat.data() + Index{c0} * n,
+                         s.w_offsets.data(), n, std::min(3, m - c0), d, /*skip_zeros=*/false,
+                         s.apat.data() + c0 + Index{c0} * m, m, Accumulate::kAssign);
     }
+    s.apat.triangularView<Eigen::StrictlyUpper>() = s.apat.transpose();
   }
+}
+
+void Ekf::WritePropagated(const Eigen::MatrixXd& q) {
+  const Scratch& s = scratch_;
+  const std::vector<int>& indices = s.indices;
+  const int d = static_cast<int>(indices.size());
+  const int m = static_cast<int>(s.moved.size());
   const int o = d > 0 ? indices.front() : 0;
   const bool contiguous = d > 0 && indices.back() - o == d - 1 &&
                           std::is_sorted(indices.begin(), indices.end()) &&
@@ -467,9 +438,7 @@ void Ekf::WriteContiguous(const Eigen::MatrixXd& q) {
       const double* qj = q.data() + (j - o) * d;  // qj[i - o] = Q(i - o, j - o)
       for (Index i = 0; i < o; ++i) column[i] = pa[i];
       for (Index i = o; i < mo; ++i) column[i] = pa[i] + qj[i - o];
-      // A_M PA(I, :) is held as its lower triangle.
-      for (Index r = 0; r < c; ++r) column[mo + r] = apat[c + r * m] + qj[mo - o + r];
-      for (Index r = c; r < m; ++r) column[mo + r] = apat[r + c * m] + qj[mo - o + r];
+      for (Index r = 0; r < m; ++r) column[mo + r] = apat[r + c * m] + qj[mo - o + r];
       for (Index i = me; i < e; ++i) column[i] = pa[i] + qj[i - o];
       for (Index i = e; i < n; ++i) column[i] = pa[i];
     } else if (j >= o && j < e) {
@@ -490,13 +459,7 @@ void Ekf::WriteScattered(const Eigen::MatrixXd& q) {
   const int m = static_cast<int>(s.moved.size());
   for (int c = 0; c < m; ++c) p_.col(s.moved_indices[c]) = s.pat.col(c);
   for (int c = 0; c < m; ++c) p_.row(s.moved_indices[c]) = s.pat.col(c).transpose();
-  for (int c = 0; c < m; ++c) {
-    for (int r = c; r < m; ++r) {
-      const double value = s.apat(r, c);
-      p_(s.moved_indices[r], s.moved_indices[c]) = value;
-      p_(s.moved_indices[c], s.moved_indices[r]) = value;
-    }
-  }
+  p_(s.moved_indices, s.moved_indices) = s.apat;
   for (int l = 0; l < d; ++l) {
     for (int k = 0; k < d; ++k) p_(s.indices[k], s.indices[l]) += q(k, l);
   }
@@ -581,9 +544,8 @@ UpdateResult Ekf::Update(const factors::Factor& factor, double t) {
       s.w_offsets[k] = k;
     }
     MultiplyTransposed(p_.data(), s.x_offsets.data(), n, s.jacobian_ptrs[i], s.w_offsets.data(),
-                       dof, m, dof, /*drop_zeros=*/true, s.pht.data(), n,
-                       i == 0 ? Accumulate::kAssign : Accumulate::kAdd, &s.kernel_offsets,
-                       &s.kernel_weights);
+                       dof, m, dof, /*skip_zeros=*/true, s.pht.data(), n,
+                       i == 0 ? Accumulate::kAssign : Accumulate::kAdd);
   }
   // S = H P H^T + R.
   s.s = factor.noise().covariance();

@@ -15,7 +15,7 @@
 // per pair (i, j) and stores it at both places, so no symmetrization pass
 // is needed. Predict leaves the rows of A that are the identity's (blocks,
 // or parts of blocks, the propagation carries unchanged, e.g. IMU biases)
-// out of the products and skips A's zero entries; Update's P <- P - C C^T
+// out of the products and skips A's zero blocks; Update's P <- P - C C^T
 // (C = P H^T L^-T, S = L L^T) is m rank-one updates. Neither allocates once
 // the filter's scratch buffers have grown to the state's size.
 //
@@ -128,18 +128,16 @@ class Ekf {
     Scratch(const Scratch&) {}
     Scratch& operator=(const Scratch&) { return *this; }
 
-    // Predict: tangent indices of the propagated blocks, and which of A's
-    // rows are not the identity's (local and state indices).
+    // Predict: tangent indices of the propagated blocks, which of A's rows
+    // are not the identity's (local and state indices), and the products.
     std::vector<int> indices;
     std::vector<int> moved;
     std::vector<int> moved_indices;
-    std::vector<double> row_changes;
+    std::vector<double> row_sums;
     Eigen::MatrixXd a_moved;  // those rows of A, when they are not consecutive
-    const double* a_moved_data = nullptr;
-    Eigen::Index a_moved_ld = 0;
-    Eigen::MatrixXd pat;   // P(:, indices) A_moved^T
-    Eigen::MatrixXd apat;  // A_moved P(indices, indices) A_moved^T (lower)
-    Eigen::MatrixXd q;     // (Q + Q^T) / 2, when Q is not exactly symmetric
+    Eigen::MatrixXd pat;      // P(:, indices) A_moved^T
+    Eigen::MatrixXd apat;     // A_moved P(indices, indices) A_moved^T
+    Eigen::MatrixXd q;        // (Q + Q^T) / 2, when Q is not exactly symmetric
     // Update: the factor's inputs and outputs, H P^T and the innovation.
     std::vector<const double*> parameters;
     std::vector<int> offsets;
@@ -149,21 +147,18 @@ class Ekf {
     Eigen::MatrixXd pht;
     Eigen::MatrixXd s;
     Eigen::VectorXd delta;
-    // Operands of the small matrix products: column offsets, and one tile's
-    // packed offsets and weights.
+    // Operands of the small matrix products: column offsets.
     std::vector<Eigen::Index> x_offsets;
     std::vector<Eigen::Index> w_offsets;
-    std::vector<Eigen::Index> kernel_offsets;
-    std::vector<double> kernel_weights;
   };
 
   double GateThreshold(const std::string& type, int dof) const;
   void Count(const std::string& type, const std::string& reason, const std::string& detail);
-  // The covariance propagation of Predict: the product with A's changed
-  // rows (into scratch), then, after validation (q exactly symmetric), the
-  // rest and one of two ways of writing P' from the products.
-  void MultiplyMovedRows(const Eigen::MatrixXd& a);
-  void FinishPropagation(const Eigen::MatrixXd& q);
+  // The covariance propagation of Predict: the products with A's changed
+  // rows (into scratch), then, after validation (q exactly symmetric), one
+  // of two ways of writing P' from the products.
+  void MultiplyCovariance(const Eigen::MatrixXd& a);
+  void WritePropagated(const Eigen::MatrixXd& q);
   void WriteContiguous(const Eigen::MatrixXd& q);
   void WriteScattered(const Eigen::MatrixXd& q);
 

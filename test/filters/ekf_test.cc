@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <random>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -106,6 +107,80 @@ TEST(EkfTest, PredictOfContiguousBlocksEqualsTextbookPropagation) {
   f.block(2, 2, 7, 7) = a;
   g.bottomRows(7).setIdentity();
   EXPECT_LT((ekf.covariance() - (f * p0 * f.transpose() + g * q * g.transpose())).norm(), 1e-12);
+}
+
+// A whose rows are the identity's in some places (an IMU's biases, or any
+// block a propagation carries unchanged): the filter leaves those rows out of
+// its products, which must not change the result, wherever they are.
+TEST(EkfTest, PredictWithIdentityRowsEqualsTextbookPropagation) {
+  std::mt19937 rng(8);
+  const std::vector<std::vector<int>> identity_rows = {
+      {}, {0}, {6}, {4, 5, 6}, {0, 1, 2}, {1, 3, 5}, {0, 1, 2, 3, 4, 5, 6}};
+  for (const bool contiguous : {true, false}) {
+    for (const std::vector<int>& rows : identity_rows) {
+      Ekf ekf = MakeFilter(rng);
+      const Eigen::MatrixXd p0 = ekf.covariance();
+      // Blocks 2 and 3 (indices 2..8), or 3 and 1 (5..8, then 0..1) padded
+      // to 7 with block 2's first index out of the way: 3 then 2 is not
+      // contiguous in state order either.
+      const std::vector<BlockKey> keys = contiguous ? std::vector<BlockKey>{{2, 0}, {3, 0}}
+                                                    : std::vector<BlockKey>{{3, 0}, {2, 0}};
+      const std::vector<int> idx = contiguous ? std::vector<int>{2, 3, 4, 5, 6, 7, 8}
+                                              : std::vector<int>{5, 6, 7, 8, 2, 3, 4};
+      Eigen::MatrixXd a = RandomMatrix(7, 7, rng);
+      a.block(0, 4, 3, 3).setZero();  // a zero block, as in a pose's Jacobian
+      for (int r : rows) a.row(r) = Eigen::MatrixXd::Identity(7, 7).row(r);
+      const Eigen::MatrixXd q = RandomSpd(7, rng);
+      Propagation prop{keys,
+                       {lie::GroupValue<EuclideanX>{RandomMatrix(contiguous ? 3 : 4, 1, rng)},
+                        lie::GroupValue<EuclideanX>{RandomMatrix(contiguous ? 4 : 3, 1, rng)}},
+                       a,
+                       q};
+      ASSERT_TRUE(ekf.Predict(prop, 0.1));
+      Eigen::MatrixXd f = Eigen::MatrixXd::Identity(9, 9), g = Eigen::MatrixXd::Zero(9, 7);
+      for (int i = 0; i < 7; ++i) {
+        for (int j = 0; j < 7; ++j) f(idx[i], idx[j]) = a(i, j);
+        g(idx[i], i) = 1.0;
+      }
+      const Eigen::MatrixXd expected = f * p0 * f.transpose() + g * q * g.transpose();
+      EXPECT_LT((ekf.covariance() - expected).norm(), 1e-12 * expected.norm())
+          << (contiguous ? "contiguous" : "scattered") << ", " << rows.size() << " identity rows";
+      EXPECT_EQ(ekf.covariance(), ekf.covariance().transpose());
+    }
+  }
+}
+
+// A process noise that is not symmetric to 1e-9 or has a negative diagonal
+// entry, and a non-finite Jacobian, are rejected and counted; a noise
+// asymmetric only by rounding is accepted, and P stays exactly symmetric.
+TEST(EkfTest, PredictRejectsBadNoiseAndJacobian) {
+  std::mt19937 rng(9);
+  Ekf ekf = MakeFilter(rng);
+  const Eigen::MatrixXd q = RandomSpd(3, rng);
+  const auto propagation = [&](const Eigen::MatrixXd& a, const Eigen::MatrixXd& noise) {
+    return Propagation{{{2, 0}}, {lie::GroupValue<EuclideanX>{Eigen::Vector3d::Zero()}}, a, noise};
+  };
+  const Eigen::MatrixXd a = RandomMatrix(3, 3, rng);
+  ASSERT_TRUE(ekf.Predict(propagation(a, q), 0.1));
+  const Eigen::MatrixXd p_before = ekf.covariance();
+
+  Eigen::MatrixXd asymmetric = q;
+  asymmetric(0, 2) += 1e-6 * q.norm();
+  EXPECT_FALSE(ekf.Predict(propagation(a, asymmetric), 0.2));
+  Eigen::MatrixXd negative = q;
+  negative(1, 1) = -1e-3;
+  EXPECT_FALSE(ekf.Predict(propagation(a, negative), 0.2));
+  EXPECT_EQ(ekf.stats().rejected.at("propagation/bad_noise"), 2);
+  Eigen::MatrixXd bad_a = a;
+  bad_a(2, 1) = INFINITY;
+  EXPECT_FALSE(ekf.Predict(propagation(bad_a, q), 0.2));
+  EXPECT_EQ(ekf.stats().rejected.at("propagation/non_finite"), 1);
+  EXPECT_EQ(ekf.covariance(), p_before);
+
+  Eigen::MatrixXd rounded = q;
+  rounded(2, 0) = std::nextafter(q(2, 0), INFINITY);
+  ASSERT_TRUE(ekf.Predict(propagation(a, rounded), 0.3));
+  EXPECT_EQ(ekf.covariance(), ekf.covariance().transpose());
 }
 
 TEST(EkfTest, GateRejectsOutlierAndCountsIt) {
