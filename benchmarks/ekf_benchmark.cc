@@ -4,7 +4,8 @@
 //    update (two blocks of the state);
 //  - the 15-dimensional IMU state (SE23 + biases): one IMU predict (the
 //    model's A and Q, then the covariance propagation), one range update, and
-//    a "step" of one predict plus one range update.
+//    a "step" of one predict plus one range update (with the model's
+//    propagation returned, or written into one kept across steps).
 // items_per_second is the number of predicts/updates/steps per second.
 #include <random>
 
@@ -138,6 +139,24 @@ void BM_ImuStep(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations());
 }
 
+// BM_ImuStep with one Propagation refilled every step (no allocation after
+// the first), as a filter loop would keep it.
+void BM_ImuStepReusingPropagation(benchmark::State& state) {
+  Ekf ekf = MakeImuFilter();
+  const ImuModel::Input u = ImuInput();
+  const factors::RangeToAnchor<SE23> factor({1, 0}, 5.0, Eigen::Vector3d(3.0, 4.0, 0.1), 0.01,
+                                            Eigen::Vector3d(0.1, 0.0, 0.0));
+  Propagation propagation;
+  double t = 0.0;
+  for (auto _ : state) {
+    t += 0.005;
+    Imu().Propagate(ekf.state(), 1, u, 0.005, &propagation);
+    ekf.Predict(propagation, t);
+    ekf.Update(factor, t);
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+
 // The two halves of BM_ImuPredict: the model's propagation (A, Q and the new
 // values from the state and input) alone, and the filter's Predict of one
 // fixed propagation (validation and covariance propagation).
@@ -167,6 +186,7 @@ BENCHMARK(BM_ImuModelPropagate);
 BENCHMARK(BM_ImuPredictGivenPropagation);
 BENCHMARK(BM_ImuRangeUpdate);
 BENCHMARK(BM_ImuStep);
+BENCHMARK(BM_ImuStepReusingPropagation);
 
 }  // namespace
 }  // namespace dclipse::filters
