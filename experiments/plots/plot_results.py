@@ -462,6 +462,18 @@ def armse_style(name, kind, observer, index):
     return observer_color(observer), ":", alpha
 
 
+def _fit_y_to_window(ax, window):
+    """Rescales the y axis to the lines' values inside the x window, so that
+    curves close together there (the paper's zoomed S2 figure) can be told
+    apart."""
+    values = [y for line in ax.get_lines() for x, y in zip(line.get_xdata(), line.get_ydata())
+              if window[0] <= x <= window[1] and y == y]
+    if values:
+        low, high = min(values), max(values)
+        pad = 0.05 * (high - low) if high > low else 0.05 * abs(high) + 1e-12
+        ax.set_ylim(low - pad, high + pad)
+
+
 def plot_armse(results, target, window, out_dir):
     plt = _pyplot()
     fig, axes = plt.subplots(2, 1, figsize=(10.5, 6.5), sharex=True)
@@ -480,6 +492,7 @@ def plot_armse(results, target, window, out_dir):
         ax.grid(True, alpha=0.3)
         if window:
             ax.set_xlim(*window)
+            _fit_y_to_window(ax, window)
     axes[0].legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     axes[-1].set_xlabel("time [s]")
     fig.suptitle(f"aRMSE of robot {target} over {results['trials']} trials, {_title(results)}")
