@@ -16,3 +16,16 @@ set_tests_properties(dclipse_sim_cli_test PROPERTIES LABELS unit)
 add_test(NAME table_passive_test
          COMMAND ${DCLIPSE_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/table_passive_test.py)
 set_tests_properties(table_passive_test PROPERTIES LABELS unit)
+
+# The paper's claims at its trial count (200 trials of 30 s; S1 with N = 3, 5,
+# 9, 17): about 25 minutes on 2 cores, so not in the default run
+# (`ctest --preset release -L montecarlo`).
+add_executable(paper_claims_test distributed_test.cc)
+target_link_libraries(paper_claims_test PRIVATE dclipse::experiments GTest::gtest
+                                                GTest::gtest_main dclipse_options)
+target_compile_definitions(paper_claims_test PRIVATE
+  DCLIPSE_CLAIMS_TRIALS=200 DCLIPSE_CLAIMS_DURATION_S=30.0
+  DCLIPSE_PASSIVE_TRIALS=200 DCLIPSE_PASSIVE_DURATION_S=30.0
+  "DCLIPSE_PASSIVE_TEAM_SIZES=3,5,9,17")
+gtest_discover_tests(paper_claims_test TEST_PREFIX "paper_claims."
+                     PROPERTIES LABELS montecarlo TIMEOUT 7200 DISCOVERY_TIMEOUT 60)
