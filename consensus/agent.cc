@@ -95,33 +95,26 @@ bool Agent::OnRmi(const RmiMessage& message) {
     Reject("rmi", problem);
     return false;
   }
-  const double gap = message.rmi.start_time - BlockTime(message.sender);
-  if (gap > kTimeTolerance) {
-    PropagateWithRmi(message.sender,
-                     filters::UnicyclePreintegrator::Zero(BlockTime(message.sender), gap,
-                                                          options_.zero_rmi_variance_rate));
-  }
+  BringForward(message.sender, message.rmi.start_time);
   return PropagateWithRmi(message.sender, message.rmi);
 }
 
+void Agent::BringForward(int robot, double t) {
+  const double gap = t - BlockTime(robot);
+  if (robot == id_ || gap <= kTimeTolerance) return;
+  PropagateWithRmi(robot, filters::UnicyclePreintegrator::Zero(BlockTime(robot), gap,
+                                                               options_.zero_rmi_variance_rate));
+}
+
 void Agent::CatchUp(double t) {
-  for (int r : robots_) {
-    const double gap = t - block_time_[r];
-    if (r == id_ || gap <= kTimeTolerance) continue;
-    PropagateWithRmi(r, filters::UnicyclePreintegrator::Zero(block_time_[r], gap,
-                                                             options_.zero_rmi_variance_rate));
-  }
+  for (int r : robots_) BringForward(r, t);
 }
 
 void Agent::OnRange(const datasets::RangeMeasurement& range, double t) {
   const int other = range.robot_i == id_ ? range.robot_j : range.robot_i;
   if ((range.robot_i != id_ && range.robot_j != id_) || !Holds(other)) return;
   if (range.robot_j == id_ && !range.heard_by_j) return;
-  if (BlockTime(other) < t - kTimeTolerance) {
-    PropagateWithRmi(other,
-                     filters::UnicyclePreintegrator::Zero(BlockTime(other), t - BlockTime(other),
-                                                          options_.zero_rmi_variance_rate));
-  }
+  BringForward(other, t);
   ekf_.Update(datasets::MakeRangeFactor(range, sensors_), t);
 }
 

@@ -91,6 +91,9 @@ class Agent {
   std::map<std::string, long> rejected() const;
 
  private:
+  // A neighbour block brought to t with the zero RMI (nothing if it is at t
+  // already, or it is the agent's own block).
+  void BringForward(int robot, double t);
   // False (counted by the filter) if the filter refuses the propagation.
   bool PropagateWithRmi(int robot, const filters::Se2Rmi& rmi);
 

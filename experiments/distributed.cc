@@ -51,12 +51,6 @@ std::unique_ptr<DistributedEstimator> DistributedEstimator::Make(const std::stri
 
 EstimatorOutput DistributedEstimator::Run(const datasets::Sim2dTrial& trial,
                                           const std::vector<double>& eval_times) const {
-  return RunKeepingAgents(trial, eval_times, nullptr);
-}
-
-EstimatorOutput DistributedEstimator::RunKeepingAgents(const datasets::Sim2dTrial& trial,
-                                                       const std::vector<double>& eval_times,
-                                                       std::vector<Agent>* kept) const {
   const datasets::Sim2dConfig& config = trial.config;
   const datasets::CommGraph graph(config.num_robots, config.edges);
   const filters::UnicycleModel model = datasets::MakeUnicycleModel(config);
@@ -184,7 +178,6 @@ EstimatorOutput DistributedEstimator::RunKeepingAgents(const datasets::Sim2dTria
   for (const Agent& agent : agents) {
     for (const auto& [reason, count] : agent.rejected()) out.rejected[reason] += count;
   }
-  if (kept != nullptr) *kept = std::move(agents);
   return out;
 }
 

@@ -51,11 +51,6 @@ class DistributedEstimator final : public Estimator2d {
   EstimatorOutput Run(const datasets::Sim2dTrial& trial,
                       const std::vector<double>& eval_times) const override;
 
-  // The agents after a run (for tests): Run with `agents` set keeps them.
-  EstimatorOutput RunKeepingAgents(const datasets::Sim2dTrial& trial,
-                                   const std::vector<double>& eval_times,
-                                   std::vector<consensus::Agent>* agents) const;
-
  private:
   std::string name_;
   DistributedOptions options_;

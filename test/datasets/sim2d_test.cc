@@ -207,9 +207,14 @@ TEST(Sim2dTest, RobotsStayInTheirCellsAndNeverCollide) {
         }
       }
     }
-    const Eigen::Vector2d moved =
-        data.truth[0].back().block<2, 1>(0, 2) - data.truth[0].front().block<2, 1>(0, 2);
-    EXPECT_GT(moved.norm() + 1e-3, 0.0);
+    // They drive: the path length is the mean speed times the duration
+    // (the speed's sinusoid averages out to within its amplitude).
+    double path = 0.0;
+    for (int k = 1; k <= data.num_steps(); ++k) {
+      path += (data.truth[0][k].block<2, 1>(0, 2) - data.truth[0][k - 1].block<2, 1>(0, 2)).norm();
+    }
+    EXPECT_NEAR(path, config.mean_speed_mps * config.duration_s,
+                config.speed_variation * config.mean_speed_mps * config.duration_s);
   }
   EXPECT_GT(min_separation, 1.0);
 }
