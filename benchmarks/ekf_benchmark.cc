@@ -5,16 +5,22 @@
 //  - the 15-dimensional IMU state (SE23 + biases): one IMU predict (the
 //    model's A and Q, then the covariance propagation), one range update, and
 //    a "step" of one predict plus one range update (with the model's
-//    propagation returned, or written into one kept across steps).
+//    propagation returned, or written into one kept across steps);
+//  - the workload of navlie's 15-state IMU EKF example (its
+//    SimulatedInertialGPSDataset: IMU at 200 Hz, a GPS position at 5 Hz),
+//    one IMU predict per step and a position update every 40th step;
+//  - one step of IMU preintegration (the RMI a robot shares).
 // items_per_second is the number of predicts/updates/steps per second.
 #include <random>
 
 #include <benchmark/benchmark.h>
 
+#include "factors/global_position.h"
 #include "factors/inter_robot_range.h"
 #include "factors/range_to_anchor.h"
 #include "filters/ekf.h"
 #include "filters/imu.h"
+#include "filters/preintegration.h"
 #include "filters/unicycle.h"
 
 namespace dclipse::filters {
@@ -181,12 +187,55 @@ void BM_ImuPredictGivenPropagation(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations());
 }
 
+// navlie's IMU + GPS workload: a step is one IMU sample at 200 Hz, and every
+// 40th step (5 Hz) also updates with a GPS position (3D GlobalPosition).
+void BM_ImuGpsWorkload(benchmark::State& state) {
+  Ekf ekf = MakeImuFilter();
+  const ImuModel::Input u = ImuInput();
+  Propagation propagation;
+  double t = 0.0;
+  int step = 0;
+  for (auto _ : state) {
+    t += 0.005;
+    Imu().Propagate(ekf.state(), 1, u, 0.005, &propagation);
+    ekf.Predict(propagation, t);
+    if (++step == 40) {
+      step = 0;
+      const Eigen::Vector3d position = ekf.state().Get<SE23>({1, 0}).block<3, 1>(0, 4);
+      const factors::GlobalPosition<SE23> gps({1, 0}, position + Eigen::Vector3d(0.01, 0.0, 0.0),
+                                              0.01 * Eigen::Matrix3d::Identity());
+      ekf.Update(gps, t);
+    }
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+
+// One IMU preintegration step (ImuPreintegrator::Integrate), restarted every
+// 200 steps (one second) as a robot would start each RMI.
+void BM_ImuPreintegrate(benchmark::State& state) {
+  ImuPreintegrator preintegrator(Imu());
+  const ImuModel::Input u = ImuInput();
+  int steps = 0;
+  for (auto _ : state) {
+    preintegrator.Integrate(u, 0.005);
+    if (++steps == 200) {
+      state.PauseTiming();
+      preintegrator.Reset(ImuModel::Bias::Zero(), 0.0);
+      steps = 0;
+      state.ResumeTiming();
+    }
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+
 BENCHMARK(BM_ImuPredict);
 BENCHMARK(BM_ImuModelPropagate);
 BENCHMARK(BM_ImuPredictGivenPropagation);
 BENCHMARK(BM_ImuRangeUpdate);
 BENCHMARK(BM_ImuStep);
 BENCHMARK(BM_ImuStepReusingPropagation);
+BENCHMARK(BM_ImuGpsWorkload);
+BENCHMARK(BM_ImuPreintegrate);
 
 }  // namespace
 }  // namespace dclipse::filters

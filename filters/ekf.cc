@@ -51,8 +51,19 @@ NoiseSummary Summarize(const Eigen::MatrixXd& q) {
   if (!summary.finite) return summary;
   summary.scale = q.cwiseAbs().maxCoeff();
   summary.min_diagonal = q.diagonal().minCoeff();
-  // Over the whole square, each pair twice: inner loops of one length are
-  // predicted, the triangle's shrinking ones mispredict at every end.
+  // Every model writes one value per pair (i, j), so an exactly symmetric Q
+  // is the rule: look for a differing pair below the diagonal first, and
+  // measure the asymmetry only when there is one.
+  bool exactly_symmetric = true;
+  for (Index j = 0; j < d && exactly_symmetric; ++j) {
+    for (Index i = j + 1; i < d; ++i) {
+      if (q(i, j) != q(j, i)) {
+        exactly_symmetric = false;
+        break;
+      }
+    }
+  }
+  if (exactly_symmetric) return summary;
   for (Index j = 0; j < d; ++j) {
     for (Index i = 0; i < d; ++i) {
       summary.asymmetry = std::max(summary.asymmetry, std::abs(q(i, j) - q(j, i)));
@@ -69,10 +80,14 @@ NoiseSummary Summarize(const Eigen::MatrixXd& q) {
 void FindMovedRows(const Eigen::MatrixXd& a, std::vector<double>* sums, std::vector<int>* moved) {
   const Index d = a.rows();
   sums->assign(d, 0.0);
-  double* sum = sums->data();
+  // Restrict: the sums do not alias A, so the loops over a column vectorize
+  // (with aliasing possible, every += is a store-load round trip).
+  double* __restrict sum = sums->data();
   for (Index j = 0; j < d; ++j) {
-    const double* column = a.data() + j * d;
-    for (Index i = 0; i < d; ++i) sum[i] += std::abs(column[i] - (i == j ? 1.0 : 0.0));
+    const double* __restrict column = a.data() + j * d;
+    for (Index i = 0; i < j; ++i) sum[i] += std::abs(column[i]);
+    sum[j] += std::abs(column[j] - 1.0);
+    for (Index i = j + 1; i < d; ++i) sum[i] += std::abs(column[i]);
   }
   moved->clear();
   for (Index i = 0; i < d; ++i) {

@@ -155,13 +155,12 @@ ImuModel::InputJacobian IncrementJacobianOf(const Step& s) {
 }
 
 // A = [[Ad(U^-1) Gamma(dt), -J], [0, I]].
-template <class Derived>
 void WriteStateJacobian(const lie::SE23::Element& increment, const ImuModel::InputJacobian& j,
-                        double dt, Eigen::MatrixBase<Derived>& a) {
-  a.template topLeftCorner<9, 9>() = factors::ImuComposeJacobian(increment, dt);
-  a.template topRightCorner<9, 6>() = -j;
-  a.template bottomLeftCorner<6, 9>().setZero();
-  a.template bottomRightCorner<6, 6>().setIdentity();
+                        double dt, ImuModel::Matrix15Map a) {
+  a.topLeftCorner<9, 9>() = factors::ImuComposeJacobian(increment, dt);
+  a.topRightCorner<9, 6>() = -j;
+  a.bottomLeftCorner<6, 9>().setZero();
+  a.bottomRightCorner<6, 6>().setIdentity();
 }
 
 // Sets a propagation's value to a G element, in place when it already holds
@@ -209,9 +208,9 @@ ImuState ImuModel::Predict(const ImuState& x, const Input& u, double dt, const N
 ImuModel::Matrix15 ImuModel::StateJacobian(const ImuState& x, const Input& u, double dt) const {
   CheckStep(u, dt, "ImuModel::StateJacobian");
   CheckState(x, "ImuModel::StateJacobian");
-  const Step step(u - x.bias, dt);
-  Matrix15 a;
-  WriteStateJacobian(IncrementOf(step), IncrementJacobianOf(step), dt, a);
+  lie::SE23::Element increment;
+  Matrix15 a, q;
+  Linearize(u - x.bias, dt, &increment, Matrix15Map(a.data()), Matrix15Map(q.data()));
   return a;
 }
 
@@ -233,8 +232,9 @@ ImuModel::DiscreteNoiseMatrix ImuModel::DiscreteNoise(double dt) const {
 ImuModel::Matrix15 ImuModel::ProcessNoise(const ImuState& x, const Input& u, double dt) const {
   CheckStep(u, dt, "ImuModel::ProcessNoise");
   CheckState(x, "ImuModel::ProcessNoise");
-  Matrix15 q;
-  WriteNoise(IncrementJacobianOf(Step(u - x.bias, dt)), dt, q);
+  lie::SE23::Element increment;
+  Matrix15 a, q;
+  Linearize(u - x.bias, dt, &increment, Matrix15Map(a.data()), Matrix15Map(q.data()));
   return q;
 }
 
@@ -247,23 +247,28 @@ ImuModel::Noise ImuModel::DiscreteVariances(double dt) const {
   return variances;
 }
 
-template <class Derived>
-void ImuModel::WriteNoise(const InputJacobian& j, double dt, Eigen::MatrixBase<Derived>& q) const {
+void ImuModel::WriteNoise(const InputJacobian& j, double dt, Matrix15Map q) const {
   // L Q_d L^T with L = [[J, 0], [0, I]] and Q_d = diag(q_k). Its navigation
-  // block Q(r, c) = sum_k J(r, k) q_k J(c, k) is computed on and below the
-  // diagonal and mirrored, so that Q is exactly symmetric.
+  // block J diag(q_1..6) J^T is one vectorized product; its lower triangle
+  // is mirrored onto the upper, so that Q is exactly symmetric.
   const Noise variances = DiscreteVariances(dt);
   const InputJacobian jq = j * variances.head<6>().asDiagonal();
-  for (int c = 0; c < 9; ++c) {
-    for (int r = c; r < 9; ++r) {
-      const double value = jq.row(r).dot(j.row(c));
-      q(r, c) = value;
-      q(c, r) = value;
-    }
-  }
-  q.template topRightCorner<9, 6>().setZero();
-  q.template bottomLeftCorner<6, 9>().setZero();
-  q.template bottomRightCorner<6, 6>() = variances.tail<6>().asDiagonal();
+  q.topLeftCorner<9, 9>().noalias() = jq.lazyProduct(j.transpose());
+  q.topLeftCorner<9, 9>().triangularView<Eigen::StrictlyUpper>() =
+      q.topLeftCorner<9, 9>().transpose();
+  q.topRightCorner<9, 6>().setZero();
+  q.bottomLeftCorner<6, 9>().setZero();
+  q.bottomRightCorner<6, 6>() = variances.tail<6>().asDiagonal();
+}
+
+void ImuModel::Linearize(const Input& unbiased, double dt, lie::SE23::Element* increment,
+                         Matrix15Map a, Matrix15Map q) const {
+  CheckStep(unbiased, dt, "ImuModel::Linearize");
+  const Step step(unbiased, dt);
+  *increment = IncrementOf(step);
+  const InputJacobian j = IncrementJacobianOf(step);
+  WriteStateJacobian(*increment, j, dt, a);
+  WriteNoise(j, dt, q);
 }
 
 Propagation ImuModel::Propagate(int robot, const ImuState& x, const Input& u, double dt) const {
@@ -281,19 +286,15 @@ void ImuModel::Propagate(int robot, const ImuState& x, const Input& u, double dt
                          Propagation* out) const {
   CheckStep(u, dt, "ImuModel::Propagate");
   CheckState(x, "ImuModel::Propagate");
-  const Step step(u - x.bias, dt);
-  const lie::SE23::Element increment = IncrementOf(step);
-  const InputJacobian j = IncrementJacobianOf(step);
+  out->jacobian.resize(15, 15);
+  out->noise.resize(15, 15);
+  lie::SE23::Element increment;
+  Linearize(u - x.bias, dt, &increment, Matrix15Map(out->jacobian.data()),
+            Matrix15Map(out->noise.data()));
   out->keys.assign({lie::BlockKey{robot, 0}, lie::BlockKey{robot, 1}});
   out->values.resize(2);
   SetValue<lie::SE23>(factors::ImuCompose(x.pose, increment, dt, gravity_), &out->values[0]);
   SetValue<lie::EuclideanX>(x.bias, &out->values[1]);
-  out->jacobian.resize(15, 15);
-  out->noise.resize(15, 15);
-  Eigen::Map<Matrix15> a(out->jacobian.data());
-  Eigen::Map<Matrix15> q(out->noise.data());
-  WriteStateJacobian(increment, j, dt, a);
-  WriteNoise(j, dt, q);
 }
 
 void ImuModel::Propagate(const lie::CompositeState& state, int robot, const Input& u, double dt,

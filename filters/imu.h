@@ -78,6 +78,7 @@ class ImuModel {
   using Bias = Eigen::Matrix<double, 6, 1>;    // [b_g; b_a]
   using Noise = Eigen::Matrix<double, 12, 1>;  // [w_g; w_a; w_bg; w_ba]
   using Matrix15 = Eigen::Matrix<double, 15, 15>;
+  using Matrix15Map = Eigen::Map<Matrix15>;
   using NoiseJacobianMatrix = Eigen::Matrix<double, 15, 12>;
   using DiscreteNoiseMatrix = Eigen::Matrix<double, 12, 12>;
   using InputJacobian = Eigen::Matrix<double, 9, 6>;
@@ -108,6 +109,13 @@ class ImuModel {
   // Q = L DiscreteNoise(dt) L^T.
   Matrix15 ProcessNoise(const ImuState& x, const Input& u, double dt) const;
 
+  // One step at the bias-free input u_hat = u - b: the increment U(u_hat, dt),
+  // A and Q (15x15, as StateJacobian and ProcessNoise), from one evaluation
+  // of the rotation coefficients. What Propagate and ImuPreintegrator both
+  // use, writing into a Propagation's storage or a Matrix15's.
+  void Linearize(const Input& unbiased, double dt, lie::SE23::Element* increment, Matrix15Map a,
+                 Matrix15Map q) const;
+
   // The propagation of blocks (robot, 0) (SE23) and (robot, 1) (6-vector).
   Propagation Propagate(int robot, const ImuState& x, const Input& u, double dt) const;
   Propagation Propagate(const lie::CompositeState& state, int robot, const Input& u,
@@ -122,8 +130,7 @@ class ImuModel {
   // The diagonal of DiscreteNoise(dt).
   Noise DiscreteVariances(double dt) const;
   // Q = L DiscreteNoise(dt) L^T for the input Jacobian J, into a 15x15 q.
-  template <class Derived>
-  void WriteNoise(const InputJacobian& j, double dt, Eigen::MatrixBase<Derived>& q) const;
+  void WriteNoise(const InputJacobian& j, double dt, Matrix15Map q) const;
 
   ImuNoise noise_;
   Eigen::Vector3d gravity_;

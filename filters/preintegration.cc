@@ -102,22 +102,16 @@ void ImuPreintegrator::Reset(const Bias& bias, double start_time) {
 void ImuPreintegrator::Integrate(const ImuModel::Input& u, double dt) {
   internal::CheckFinite(u, "ImuPreintegrator::Integrate", "input u = [gyro; accel]");
   internal::CheckTimeStep(dt, "ImuPreintegrator::Integrate");
-  const ImuModel::Input unbiased = u - rmi_.bias;
-  const lie::SE23::Element increment = ImuModel::Increment(unbiased, dt);
-  const ImuModel::InputJacobian j = ImuModel::IncrementJacobian(unbiased, dt);
-  const Eigen::Matrix<double, 9, 9> phi = factors::ImuComposeJacobian(increment, dt);
-
-  ImuModel::Matrix15 a = ImuModel::Matrix15::Identity();
-  a.topLeftCorner<9, 9>() = phi;
-  a.topRightCorner<9, 6>() = -j;
-  ImuModel::NoiseJacobianMatrix l = ImuModel::NoiseJacobianMatrix::Zero();
-  l.topLeftCorner<9, 6>() = j;
-  l.bottomRightCorner<6, 6>().setIdentity();
-  const ImuModel::Matrix15 covariance =
-      a * rmi_.covariance * a.transpose() + l * model_.DiscreteNoise(dt) * l.transpose();
+  // The step's U, A = [[Phi, -J], [0, I]] and Q = L Q_d L^T are the
+  // process model's (one linearization for the filter and the RMI).
+  lie::SE23::Element increment;
+  ImuModel::Matrix15 a, q;
+  model_.Linearize(u - rmi_.bias, dt, &increment, ImuModel::Matrix15Map(a.data()),
+                   ImuModel::Matrix15Map(q.data()));
+  const ImuModel::Matrix15 covariance = a * rmi_.covariance * a.transpose() + q;
 
   rmi_.covariance = 0.5 * (covariance + covariance.transpose());
-  rmi_.bias_jacobian = phi * rmi_.bias_jacobian - j;
+  rmi_.bias_jacobian = a.topLeftCorner<9, 9>() * rmi_.bias_jacobian + a.topRightCorner<9, 6>();
   rmi_.delta = factors::ImuCompose(rmi_.delta, increment, dt, Eigen::Vector3d::Zero());
   rmi_.duration += dt;
   ++num_steps_;
