@@ -12,87 +12,20 @@
 #include <Eigen/Cholesky>
 
 #include "filters/chi_square.h"
+#include "filters/small_products.h"
 
 namespace dclipse::filters {
 
 namespace {
 
 using Eigen::Index;
+using internal::Accumulate;
+using internal::AllFinite;
+using internal::MultiplyTransposed;
 
 bool IsSymmetric(const Eigen::MatrixXd& p) {
   const double scale = std::max(1e-300, p.cwiseAbs().maxCoeff());
   return (p - p.transpose()).cwiseAbs().maxCoeff() <= 1e-9 * scale;
-}
-
-// True if every entry is finite. x * 0 is NaN exactly for an infinite or NaN
-// x, and NaN survives the sum, which Eigen vectorizes (allFinite() compares
-// entry by entry, several times slower on the hot path).
-template <class Derived>
-bool AllFinite(const Eigen::DenseBase<Derived>& x) {
-  return x.size() == 0 || !std::isnan((x.derived().array() * 0.0).sum());
-}
-
-// What Predict checks of a square process noise q: finite, max |q_ij - q_ji|
-// (IsSymmetric(q) is asymmetry <= 1e-9 max(1e-300, scale)), max |q_ij| and
-// the least diagonal entry. Only the asymmetry needs the pairs (q_ij, q_ji);
-// the rest are vectorized passes.
-struct NoiseSummary {
-  bool finite = true;
-  double asymmetry = 0.0;
-  double scale = 0.0;
-  double min_diagonal = std::numeric_limits<double>::infinity();
-};
-
-NoiseSummary Summarize(const Eigen::MatrixXd& q) {
-  NoiseSummary summary;
-  const Index d = q.rows();
-  if (d == 0) return summary;
-  summary.finite = AllFinite(q);
-  if (!summary.finite) return summary;
-  summary.scale = q.cwiseAbs().maxCoeff();
-  summary.min_diagonal = q.diagonal().minCoeff();
-  // Every model writes one value per pair (i, j), so an exactly symmetric Q
-  // is the rule: look for a differing pair below the diagonal first, and
-  // measure the asymmetry only when there is one.
-  bool exactly_symmetric = true;
-  for (Index j = 0; j < d && exactly_symmetric; ++j) {
-    for (Index i = j + 1; i < d; ++i) {
-      if (q(i, j) != q(j, i)) {
-        exactly_symmetric = false;
-        break;
-      }
-    }
-  }
-  if (exactly_symmetric) return summary;
-  for (Index j = 0; j < d; ++j) {
-    for (Index i = 0; i < d; ++i) {
-      summary.asymmetry = std::max(summary.asymmetry, std::abs(q(i, j) - q(j, i)));
-    }
-  }
-  return summary;
-}
-
-// The rows of a square `a` that are not the identity's (the tangent entries
-// that a propagation does change), in order: row i of |A - I| sums to zero
-// exactly when every entry of it is zero, and to NaN or infinity if one is
-// not finite. One pass down the columns, which the compiler vectorizes;
-// `sums` is scratch.
-void FindMovedRows(const Eigen::MatrixXd& a, std::vector<double>* sums, std::vector<int>* moved) {
-  const Index d = a.rows();
-  sums->assign(d, 0.0);
-  // Restrict: the sums do not alias A, so the loops over a column vectorize
-  // (with aliasing possible, every += is a store-load round trip).
-  double* __restrict sum = sums->data();
-  for (Index j = 0; j < d; ++j) {
-    const double* __restrict column = a.data() + j * d;
-    for (Index i = 0; i < j; ++i) sum[i] += std::abs(column[i]);
-    sum[j] += std::abs(column[j] - 1.0);
-    for (Index i = j + 1; i < d; ++i) sum[i] += std::abs(column[i]);
-  }
-  moved->clear();
-  for (Index i = 0; i < d; ++i) {
-    if (sum[i] != 0.0) moved->push_back(static_cast<int>(i));
-  }
 }
 
 const lie::CompositeState::Block* FindBlock(const lie::CompositeState& x,
@@ -101,137 +34,6 @@ const lie::CompositeState::Block* FindBlock(const lie::CompositeState& x,
     if (block.key == key) return &block;
   }
   return nullptr;
-}
-
-// ---------------------------------------------------------------------------
-// Y = X W^T (or Y += X W^T) for the small, strided operands of Predict and
-// Update, where Eigen's general product spends more time packing and
-// dispatching than multiplying (a 15-dimensional IMU step is 15 x 15 x 9),
-// and where X's columns are scattered columns of P and W's zeros come in
-// blocks (the process Jacobian of a pose is block-sparse).
-//
-// X is rows x depth, column k at x + x_offsets[k]; W is cols x depth with
-// W(c, k) = w[w_offsets[k] + c * w_stride]; Y is column-major with leading
-// dimension ldy. Columns of Y go three at a time, and with `skip_zeros` a
-// depth index whose three weights are all zero is skipped in that tile (a
-// branch that repeats from one step to the next, so it is predicted). Rows
-// go in packets of four; a row count that is not a multiple of four is
-// covered by letting the last packet overlap the one before it. The
-// overlapping lanes compute the same value in the same order, and
-// accumulating tiles load Y before storing anything, so storing a lane twice
-// is harmless.
-
-enum class Accumulate { kAssign, kAdd };
-
-// One tile: kCols columns, kPackets packets of kLanes rows at 0, kLanes, ..
-// and the last one at `last`.
-template <int kLanes, int kPackets, int kCols>
-void Tile(const double* x, const Index* x_offsets, const double* w, const Index* w_offsets,
-          Index w_stride, int depth, bool skip_zeros, double* y, Index ldy, Index last,
-          Accumulate mode) {
-  using Chunk = Eigen::Matrix<double, kLanes, 1>;
-  const auto row = [last](int p) -> Index { return p == kPackets - 1 ? last : Index{kLanes} * p; };
-  Chunk acc[kCols][kPackets];
-  for (int c = 0; c < kCols; ++c) {
-    for (int p = 0; p < kPackets; ++p) {
-      if (mode == Accumulate::kAssign) {
-        acc[c][p].setZero();
-      } else {
-        acc[c][p] = Eigen::Map<const Chunk>(y + c * ldy + row(p));
-      }
-    }
-  }
-  for (int k = 0; k < depth; ++k) {
-    double weights[kCols];
-    bool zero = true;
-    for (int c = 0; c < kCols; ++c) {
-      weights[c] = w[w_offsets[k] + c * w_stride];
-      zero &= weights[c] == 0.0;
-    }
-    if (skip_zeros && zero) continue;
-    const double* xk = x + x_offsets[k];
-    for (int p = 0; p < kPackets; ++p) {
-      const Chunk xp = Eigen::Map<const Chunk>(xk + row(p));
-      for (int c = 0; c < kCols; ++c) acc[c][p].noalias() += weights[c] * xp;
-    }
-  }
-  for (int c = 0; c < kCols; ++c) {
-    for (int p = 0; p < kPackets; ++p) Eigen::Map<Chunk>(y + c * ldy + row(p)) = acc[c][p];
-  }
-}
-
-// All rows of one tile of kCols columns.
-template <int kCols>
-void TileRows(const double* x, const Index* x_offsets, int rows, const double* w,
-              const Index* w_offsets, Index w_stride, int depth, bool skip_zeros, double* y,
-              Index ldy, Accumulate mode) {
-  const auto tile = [&](auto lanes, auto packets, int first, Index last) {
-    Tile<decltype(lanes)::value, decltype(packets)::value, kCols>(
-        x + first, x_offsets, w, w_offsets, w_stride, depth, skip_zeros, y + first, ldy, last,
-        mode);
-  };
-  using L1 = std::integral_constant<int, 1>;
-  using L2 = std::integral_constant<int, 2>;
-  using L3 = std::integral_constant<int, 3>;
-  using L4 = std::integral_constant<int, 4>;
-  int i = 0;
-  // Sixteen rows at a time while the rest can still be covered by whole or
-  // overlapping packets of one tile.
-  for (; rows - i >= 20; i += 16) tile(L4{}, L4{}, i, 12);
-  if (rows - i > 16) {
-    tile(L4{}, L2{}, i, 4);
-    i += 8;
-  }
-  const int rest = rows - i;
-  const Index last = rest - 4;
-  switch (rows >= 4 ? (rest + 3) / 4 : -rest) {
-    case 0:
-      break;
-    case 1:
-      tile(L4{}, L1{}, i, last);
-      break;
-    case 2:
-      tile(L4{}, L2{}, i, last);
-      break;
-    case 3:
-      tile(L4{}, L3{}, i, last);
-      break;
-    case 4:
-      tile(L4{}, L4{}, i, last);
-      break;
-    // Fewer than four rows in all: one short chunk.
-    case -1:
-      tile(L1{}, L1{}, 0, 0);
-      break;
-    case -2:
-      tile(L2{}, L1{}, 0, 0);
-      break;
-    case -3:
-      tile(L3{}, L1{}, 0, 0);
-      break;
-    default:
-      LOG(FATAL) << "unreachable";
-  }
-}
-
-void MultiplyTransposed(const double* x, const Index* x_offsets, int rows, const double* w,
-                        const Index* w_offsets, Index w_stride, int cols, int depth,
-                        bool skip_zeros, double* y, Index ldy, Accumulate mode) {
-  for (int c0 = 0; c0 < cols; c0 += 3) {
-    const double* wc = w + c0 * w_stride;
-    double* yc = y + c0 * ldy;
-    switch (std::min(3, cols - c0)) {
-      case 3:
-        TileRows<3>(x, x_offsets, rows, wc, w_offsets, w_stride, depth, skip_zeros, yc, ldy, mode);
-        break;
-      case 2:
-        TileRows<2>(x, x_offsets, rows, wc, w_offsets, w_stride, depth, skip_zeros, yc, ldy, mode);
-        break;
-      default:
-        TileRows<1>(x, x_offsets, rows, wc, w_offsets, w_stride, depth, skip_zeros, yc, ldy, mode);
-        break;
-    }
-  }
 }
 
 }  // namespace
@@ -315,33 +117,20 @@ bool Ekf::Predict(const Propagation& propagation, double t) {
     }
     for (int k = 0; k < block->dim; ++k) indices.push_back(block->offset + k);
   }
-  const int d = static_cast<int>(indices.size());
-  const Eigen::MatrixXd& a = propagation.jacobian;
-  const Eigen::MatrixXd& q = propagation.noise;
-  if (a.rows() != d || a.cols() != d || q.rows() != d || q.cols() != d) {
-    Count("propagation", "malformed",
-          "Jacobian or noise is not " + std::to_string(d) + "x" + std::to_string(d));
-    return false;
-  }
-  // The products read A and P and write scratch only, so they may run before
-  // the checks of A and Q; running them first gives their stores time to
-  // land before WritePropagated loads them. P changes only after the checks.
-  MultiplyCovariance(a);
-  const NoiseSummary noise = Summarize(q);
-  if (!AllFinite(a) || !noise.finite) {
-    Count("propagation", "non_finite", "Jacobian or noise");
-    return false;
-  }
-  if (noise.asymmetry > 1e-9 * std::max(1e-300, noise.scale) || noise.min_diagonal < 0.0) {
-    Count("propagation", "bad_noise", "process noise is not symmetric PSD");
-    return false;
-  }
-  // P stays exactly symmetric only if what is added to it is.
-  if (noise.asymmetry == 0.0) {
-    WritePropagated(q);
-  } else {
-    scratch_.q = 0.5 * (q + q.transpose());
-    WritePropagated(scratch_.q);
+  switch (propagator_.Apply(propagation.jacobian, propagation.noise, indices, p_)) {
+    case CovariancePropagator::Result::kApplied:
+      break;
+    case CovariancePropagator::Result::kMalformed:
+      Count("propagation", "malformed",
+            "Jacobian or noise is not " + std::to_string(indices.size()) + "x" +
+                std::to_string(indices.size()));
+      return false;
+    case CovariancePropagator::Result::kNonFinite:
+      Count("propagation", "non_finite", "Jacobian or noise");
+      return false;
+    case CovariancePropagator::Result::kBadNoise:
+      Count("propagation", "bad_noise", "process noise is not symmetric PSD");
+      return false;
   }
 
   for (size_t i = 0; i < propagation.keys.size(); ++i) {
@@ -355,129 +144,6 @@ bool Ekf::Predict(const Propagation& propagation, double t) {
   t_ = std::max(t_, t);
   ++stats_.predictions;
   return true;
-}
-
-// P <- F P F^T + Q with F = I outside the propagated indices I (in the
-// propagation's order). Only the rows M of A that are not the identity's
-// change anything: with A_M those rows and J = I_M their state indices,
-//   PA = P(:, I) A_M^T                                  (n x m),
-//   P'(:, J) = PA,  P'(J, :) = PA^T,  P'(J, J) = A_M PA(I, :),
-// and then P'(I, I) += Q. The first product skips A's zero blocks; the
-// second is symmetric, computed below its diagonal and mirrored, so P stays
-// exactly symmetric for a symmetric Q. MultiplyCovariance computes the
-// products into scratch, WritePropagated writes P'.
-void Ekf::MultiplyCovariance(const Eigen::MatrixXd& a) {
-  Scratch& s = scratch_;
-  const std::vector<int>& indices = s.indices;
-  const int n = x_.Dim();
-  const int d = static_cast<int>(indices.size());
-  FindMovedRows(a, &s.row_sums, &s.moved);
-  s.moved_indices.clear();
-  for (int i : s.moved) s.moved_indices.push_back(indices[i]);
-  const int m = static_cast<int>(s.moved.size());
-  if (m > 0) {
-    // A_M(c, k) = a_moved[k * a_moved_ld + c]: A itself when the moved rows
-    // are consecutive (a pose block, ahead of its biases), else a copy.
-    const double* a_moved = a.data() + s.moved.front();
-    Index a_moved_ld = d;
-    if (s.moved.back() - s.moved.front() != m - 1) {
-      s.a_moved = a(s.moved, Eigen::all);
-      a_moved = s.a_moved.data();
-      a_moved_ld = m;
-    }
-    // PA = P(:, I) A_M^T.
-    s.x_offsets.resize(d);
-    s.w_offsets.resize(d);
-    for (int k = 0; k < d; ++k) {
-      s.x_offsets[k] = Index{indices[k]} * n;
-      s.w_offsets[k] = k * a_moved_ld;
-    }
-    s.pat.resize(n, m);
-    MultiplyTransposed(p_.data(), s.x_offsets.data(), n, a_moved, s.w_offsets.data(), 1, m, d,
-                       /*skip_zeros=*/true, s.pat.data(), n, Accumulate::kAssign);
-    // A_M PA(I, :), three columns at a time from the diagonal down.
-    for (int k = 0; k < d; ++k) {
-      s.x_offsets[k] = k * a_moved_ld;
-      s.w_offsets[k] = indices[k];
-    }
-    s.apat.resize(m, m);
-    for (int c0 = 0; c0 < m; c0 += 3) {
-      MultiplyTransposed(a_moved + c0, s.x_offsets.data(), m - c0, s.pat.data() + Index{c0} * n,
-                         s.w_offsets.data(), n, std::min(3, m - c0), d, /*skip_zeros=*/false,
-                         s.apat.data() + c0 + Index{c0} * m, m, Accumulate::kAssign);
-    }
-    s.apat.triangularView<Eigen::StrictlyUpper>() = s.apat.transpose();
-  }
-}
-
-void Ekf::WritePropagated(const Eigen::MatrixXd& q) {
-  const Scratch& s = scratch_;
-  const std::vector<int>& indices = s.indices;
-  const int d = static_cast<int>(indices.size());
-  const int m = static_cast<int>(s.moved.size());
-  const int o = d > 0 ? indices.front() : 0;
-  const bool contiguous = d > 0 && indices.back() - o == d - 1 &&
-                          std::is_sorted(indices.begin(), indices.end()) &&
-                          (m == 0 || s.moved.back() - s.moved.front() == m - 1);
-  if (contiguous) {
-    WriteContiguous(q);
-  } else {
-    WriteScattered(q);
-  }
-}
-
-void Ekf::WriteContiguous(const Eigen::MatrixXd& q) {
-  // I = [o, e) in order and I_M = [mo, me) within it: P' column by column,
-  // each changed entry written once.
-  //   column in I_M: [0, o) PA; [o, mo) PA + Q; [mo, me) A_M PA(I, :) + Q;
-  //                  [me, e) PA + Q; [e, n) PA;
-  //   other column in I: [o, mo) P + Q; [mo, me) PA^T + Q; [me, e) P + Q;
-  //   column outside I: [mo, me) PA^T.
-  // Plain loops: these segments are a few entries long, where Eigen's
-  // per-expression setup would cost more than the copies.
-  const Scratch& s = scratch_;
-  const Index n = x_.Dim();
-  const Index d = static_cast<Index>(s.indices.size());
-  const Index m = static_cast<Index>(s.moved.size());
-  const Index o = s.indices.front();
-  const Index e = o + d;
-  const Index mo = m > 0 ? s.indices[s.moved.front()] : o;
-  const Index me = mo + m;
-  const double* pat = s.pat.data();
-  const double* apat = s.apat.data();
-  for (Index j = 0; j < n; ++j) {
-    double* column = p_.data() + j * n;
-    if (j >= mo && j < me) {
-      const Index c = j - mo;
-      const double* pa = pat + c * n;
-      const double* qj = q.data() + (j - o) * d;  // qj[i - o] = Q(i - o, j - o)
-      for (Index i = 0; i < o; ++i) column[i] = pa[i];
-      for (Index i = o; i < mo; ++i) column[i] = pa[i] + qj[i - o];
-      for (Index r = 0; r < m; ++r) column[mo + r] = apat[r + c * m] + qj[mo - o + r];
-      for (Index i = me; i < e; ++i) column[i] = pa[i] + qj[i - o];
-      for (Index i = e; i < n; ++i) column[i] = pa[i];
-    } else if (j >= o && j < e) {
-      const double* qj = q.data() + (j - o) * d;
-      for (Index i = o; i < mo; ++i) column[i] += qj[i - o];
-      for (Index r = 0; r < m; ++r) column[mo + r] = pat[j + r * n] + qj[mo - o + r];
-      for (Index i = me; i < e; ++i) column[i] += qj[i - o];
-    } else {
-      for (Index r = 0; r < m; ++r) column[mo + r] = pat[j + r * n];
-    }
-  }
-}
-
-void Ekf::WriteScattered(const Eigen::MatrixXd& q) {
-  // Columns, rows, the block where they cross, then Q.
-  const Scratch& s = scratch_;
-  const int d = static_cast<int>(s.indices.size());
-  const int m = static_cast<int>(s.moved.size());
-  for (int c = 0; c < m; ++c) p_.col(s.moved_indices[c]) = s.pat.col(c);
-  for (int c = 0; c < m; ++c) p_.row(s.moved_indices[c]) = s.pat.col(c).transpose();
-  p_(s.moved_indices, s.moved_indices) = s.apat;
-  for (int l = 0; l < d; ++l) {
-    for (int k = 0; k < d; ++k) p_(s.indices[k], s.indices[l]) += q(k, l);
-  }
 }
 
 double Ekf::GateThreshold(const std::string& type, int dof) const {

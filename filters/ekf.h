@@ -13,9 +13,9 @@
 //
 // The covariance is kept exactly symmetric: every step computes one value
 // per pair (i, j) and stores it at both places, so no symmetrization pass
-// is needed. Predict leaves the rows of A that are the identity's (blocks,
-// or parts of blocks, the propagation carries unchanged, e.g. IMU biases)
-// out of the products and skips A's zero blocks; Update's P <- P - C C^T
+// is needed. Predict's covariance step is filters/covariance_propagation.h
+// (A's identity rows, e.g. IMU biases, and zero blocks are left out of the
+// products); Update's P <- P - C C^T
 // (C = P H^T L^-T, S = L L^T) is m rank-one updates. Neither allocates once
 // the filter's scratch buffers have grown to the state's size.
 //
@@ -35,6 +35,7 @@
 #include <Eigen/Core>
 
 #include "factors/factor.h"
+#include "filters/covariance_propagation.h"
 #include "filters/propagation.h"
 #include "lie/composite.h"
 
@@ -128,16 +129,8 @@ class Ekf {
     Scratch(const Scratch&) {}
     Scratch& operator=(const Scratch&) { return *this; }
 
-    // Predict: tangent indices of the propagated blocks, which of A's rows
-    // are not the identity's (local and state indices), and the products.
+    // Predict: tangent indices of the propagated blocks.
     std::vector<int> indices;
-    std::vector<int> moved;
-    std::vector<int> moved_indices;
-    std::vector<double> row_sums;
-    Eigen::MatrixXd a_moved;  // those rows of A, when they are not consecutive
-    Eigen::MatrixXd pat;      // P(:, indices) A_moved^T
-    Eigen::MatrixXd apat;     // A_moved P(indices, indices) A_moved^T
-    Eigen::MatrixXd q;        // (Q + Q^T) / 2, when Q is not exactly symmetric
     // Update: the factor's inputs and outputs, H P^T and the innovation.
     std::vector<const double*> parameters;
     std::vector<int> offsets;
@@ -154,13 +147,6 @@ class Ekf {
 
   double GateThreshold(const std::string& type, int dof) const;
   void Count(const std::string& type, const std::string& reason, const std::string& detail);
-  // The covariance propagation of Predict: the products with A's changed
-  // rows (into scratch), then, after validation (q exactly symmetric), one
-  // of two ways of writing P' from the products.
-  void MultiplyCovariance(const Eigen::MatrixXd& a);
-  void WritePropagated(const Eigen::MatrixXd& q);
-  void WriteContiguous(const Eigen::MatrixXd& q);
-  void WriteScattered(const Eigen::MatrixXd& q);
 
   lie::CompositeState x_;
   Eigen::MatrixXd p_;
@@ -169,6 +155,7 @@ class Ekf {
   EkfStats stats_;
   mutable std::map<std::pair<std::string, int>, double> threshold_cache_;
   Scratch scratch_;
+  CovariancePropagator propagator_;
 };
 
 // Throws std::invalid_argument naming `what` unless p is n x n, finite,

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
+#include <vector>
 
 #include "filters/input_checks.h"
 
@@ -103,15 +104,22 @@ void ImuPreintegrator::Integrate(const ImuModel::Input& u, double dt) {
   internal::CheckFinite(u, "ImuPreintegrator::Integrate", "input u = [gyro; accel]");
   internal::CheckTimeStep(dt, "ImuPreintegrator::Integrate");
   // The step's U, A = [[Phi, -J], [0, I]] and Q = L Q_d L^T are the
-  // process model's (one linearization for the filter and the RMI).
+  // process model's, and Q_pq <- A Q_pq A^T + Q is the filter's covariance
+  // step (one implementation of each).
   lie::SE23::Element increment;
-  ImuModel::Matrix15 a, q;
-  model_.Linearize(u - rmi_.bias, dt, &increment, ImuModel::Matrix15Map(a.data()),
-                   ImuModel::Matrix15Map(q.data()));
-  const ImuModel::Matrix15 covariance = a * rmi_.covariance * a.transpose() + q;
-
-  rmi_.covariance = 0.5 * (covariance + covariance.transpose());
-  rmi_.bias_jacobian = a.topLeftCorner<9, 9>() * rmi_.bias_jacobian + a.topRightCorner<9, 6>();
+  step_jacobian_.resize(15, 15);
+  step_noise_.resize(15, 15);
+  model_.Linearize(u - rmi_.bias, dt, &increment, ImuModel::Matrix15Map(step_jacobian_.data()),
+                   ImuModel::Matrix15Map(step_noise_.data()));
+  static const std::vector<int> kAllIndices = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14};
+  if (propagator_.Apply(step_jacobian_, step_noise_, kAllIndices, rmi_.covariance) !=
+      CovariancePropagator::Result::kApplied) {
+    throw std::invalid_argument(
+        "ImuPreintegrator::Integrate: the step's Jacobian or noise is not finite (input too "
+        "large)");
+  }
+  rmi_.bias_jacobian = step_jacobian_.topLeftCorner<9, 9>() * rmi_.bias_jacobian +
+                       step_jacobian_.topRightCorner<9, 6>();
   rmi_.delta = factors::ImuCompose(rmi_.delta, increment, dt, Eigen::Vector3d::Zero());
   rmi_.duration += dt;
   ++num_steps_;

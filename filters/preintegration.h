@@ -53,6 +53,7 @@
 #include <Eigen/Core>
 
 #include "factors/relative_motion.h"
+#include "filters/covariance_propagation.h"
 #include "filters/imu.h"
 #include "filters/propagation.h"
 #include "filters/unicycle.h"
@@ -115,6 +116,11 @@ class ImuPreintegrator {
   ImuModel model_;
   ImuRmi rmi_;
   int num_steps_ = 0;
+  // One step's A and Q, and the propagation of Q_pq with them (the filter's
+  // covariance step); buffers reused from step to step.
+  Eigen::MatrixXd step_jacobian_;
+  Eigen::MatrixXd step_noise_;
+  CovariancePropagator propagator_;
 };
 
 // The propagation of block (robot, 0) from x_p with the RMI: X_q = X_p Delta,
