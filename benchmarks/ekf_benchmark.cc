@@ -9,7 +9,8 @@
 //  - the workload of navlie's 15-state IMU EKF example (its
 //    SimulatedInertialGPSDataset: IMU at 200 Hz, a GPS position at 5 Hz),
 //    one IMU predict per step and a position update every 40th step;
-//  - one step of IMU preintegration (the RMI a robot shares).
+//  - one step of IMU preintegration (the RMI a robot shares);
+//  - for comparison, the IMU covariance step with Eigen's fixed-size products.
 // items_per_second is the number of predicts/updates/steps per second.
 #include <random>
 
@@ -228,9 +229,25 @@ void BM_ImuPreintegrate(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations());
 }
 
+// For comparison with BM_ImuPredictGivenPropagation: the covariance step
+// alone, P <- A P A^T + Q with Eigen's fixed-size 15x15 products (no
+// validation, no use of A's identity rows or zero blocks).
+void BM_ImuCovarianceFixedSizeEigen(benchmark::State& state) {
+  const Propagation propagation = Imu().Propagate(MakeImuFilter().state(), 1, ImuInput(), 0.005);
+  const ImuModel::Matrix15 a = propagation.jacobian;
+  const ImuModel::Matrix15 q = propagation.noise;
+  ImuModel::Matrix15 p = 0.01 * ImuModel::Matrix15::Identity();
+  for (auto _ : state) {
+    p = a * p * a.transpose() + q;
+    benchmark::DoNotOptimize(p.data());
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+
 BENCHMARK(BM_ImuPredict);
 BENCHMARK(BM_ImuModelPropagate);
 BENCHMARK(BM_ImuPredictGivenPropagation);
+BENCHMARK(BM_ImuCovarianceFixedSizeEigen);
 BENCHMARK(BM_ImuRangeUpdate);
 BENCHMARK(BM_ImuStep);
 BENCHMARK(BM_ImuStepReusingPropagation);

@@ -17,9 +17,9 @@ using internal::AllFinite;
 using internal::MultiplyTransposed;
 
 // What Apply checks of a square process noise q: finite, max |q_ij - q_ji|
-// (IsSymmetric(q) is asymmetry <= 1e-9 max(1e-300, scale)), max |q_ij| and
-// the least diagonal entry. Only the asymmetry needs the pairs (q_ij, q_ji);
-// the rest are vectorized passes.
+// and max |q_ij| (the asymmetry must be <= 1e-9 max(1e-300, scale); both are
+// measured only when q is not exactly symmetric), and the least diagonal
+// entry.
 struct NoiseSummary {
   bool finite = true;
   double asymmetry = 0.0;
@@ -33,7 +33,6 @@ NoiseSummary Summarize(const Eigen::MatrixXd& q) {
   if (d == 0) return summary;
   summary.finite = AllFinite(q);
   if (!summary.finite) return summary;
-  summary.scale = q.cwiseAbs().maxCoeff();
   summary.min_diagonal = q.diagonal().minCoeff();
   // Every model writes one value per pair (i, j), so an exactly symmetric Q
   // is the rule: look for a differing pair below the diagonal first, and
@@ -48,6 +47,7 @@ NoiseSummary Summarize(const Eigen::MatrixXd& q) {
     }
   }
   if (exactly_symmetric) return summary;
+  summary.scale = q.cwiseAbs().maxCoeff();
   for (Index j = 0; j < d; ++j) {
     for (Index i = 0; i < d; ++i) {
       summary.asymmetry = std::max(summary.asymmetry, std::abs(q(i, j) - q(j, i)));
@@ -60,8 +60,9 @@ NoiseSummary Summarize(const Eigen::MatrixXd& q) {
 // that a propagation does change), in order: row i of |A - I| sums to zero
 // exactly when every entry of it is zero, and to NaN or infinity if one is
 // not finite. One pass down the columns, which the compiler vectorizes;
-// `sums` is scratch.
-void FindMovedRows(const Eigen::MatrixXd& a, std::vector<double>* sums, std::vector<int>* moved) {
+// `sums` is scratch. Returns whether every sum is finite, which they are
+// when A is finite unless a sum overflows.
+bool FindMovedRows(const Eigen::MatrixXd& a, std::vector<double>* sums, std::vector<int>* moved) {
   const Index d = a.rows();
   sums->assign(d, 0.0);
   // Restrict: the sums do not alias A, so the loops over a column vectorize
@@ -74,9 +75,12 @@ void FindMovedRows(const Eigen::MatrixXd& a, std::vector<double>* sums, std::vec
     for (Index i = j + 1; i < d; ++i) sum[i] += std::abs(column[i]);
   }
   moved->clear();
+  double total = 0.0;
   for (Index i = 0; i < d; ++i) {
+    total += sum[i];
     if (sum[i] != 0.0) moved->push_back(static_cast<int>(i));
   }
+  return std::isfinite(total);
 }
 
 // Throws unless the indices are distinct and in [0, n).
@@ -112,9 +116,9 @@ CovariancePropagator::Result CovariancePropagator::Apply(const Eigen::MatrixXd& 
   // The products read A and P and write scratch only, so they may run before
   // the checks of A and Q; running them first gives their stores time to
   // land before Write loads them. P changes only after the checks.
-  Multiply(a, indices, p.data(), n);
+  const bool sums_finite = Multiply(a, indices, p.data(), n);
   const NoiseSummary noise = Summarize(q);
-  if (!AllFinite(a) || !noise.finite) return Result::kNonFinite;
+  if (!(sums_finite || AllFinite(a)) || !noise.finite) return Result::kNonFinite;
   if (noise.asymmetry > 1e-9 * std::max(1e-300, noise.scale) || noise.min_diagonal < 0.0) {
     return Result::kBadNoise;
   }
@@ -137,11 +141,11 @@ CovariancePropagator::Result CovariancePropagator::Apply(const Eigen::MatrixXd& 
 // second is symmetric, computed below its diagonal and mirrored, so P stays
 // exactly symmetric for a symmetric Q. Multiply computes the products into
 // scratch, Write writes P'.
-void CovariancePropagator::Multiply(const Eigen::MatrixXd& a, const std::vector<int>& indices,
+bool CovariancePropagator::Multiply(const Eigen::MatrixXd& a, const std::vector<int>& indices,
                                     const double* p, Index n) {
   Scratch& s = scratch_;
   const int d = static_cast<int>(indices.size());
-  FindMovedRows(a, &s.row_sums, &s.moved);
+  const bool sums_finite = FindMovedRows(a, &s.row_sums, &s.moved);
   s.moved_indices.clear();
   for (int i : s.moved) s.moved_indices.push_back(indices[i]);
   const int m = static_cast<int>(s.moved.size());
@@ -179,6 +183,7 @@ void CovariancePropagator::Multiply(const Eigen::MatrixXd& a, const std::vector<
     }
     s.apat.triangularView<Eigen::StrictlyUpper>() = s.apat.transpose();
   }
+  return sums_finite;
 }
 
 void CovariancePropagator::Write(const Eigen::MatrixXd& q, const std::vector<int>& indices,

@@ -57,9 +57,9 @@ class CovariancePropagator {
     std::vector<Eigen::Index> w_offsets;
   };
 
-  // The products with A's changed rows, into scratch; then one of two ways
-  // of writing P' from them.
-  void Multiply(const Eigen::MatrixXd& a, const std::vector<int>& indices, const double* p,
+  // The products with A's changed rows, into scratch (returns false when
+  // A may not be finite); then one of two ways of writing P' from them.
+  bool Multiply(const Eigen::MatrixXd& a, const std::vector<int>& indices, const double* p,
                 Eigen::Index n);
   void Write(const Eigen::MatrixXd& q, const std::vector<int>& indices, double* p, Eigen::Index n);
   void WriteContiguous(const Eigen::MatrixXd& q, const std::vector<int>& indices, double* p,
