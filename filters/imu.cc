@@ -2,6 +2,7 @@
 
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <variant>
 
 #include <Eigen/Geometry>
@@ -205,13 +206,20 @@ ImuState ImuModel::Predict(const ImuState& x, const Input& u, double dt, const N
   return next;
 }
 
-ImuModel::Matrix15 ImuModel::StateJacobian(const ImuState& x, const Input& u, double dt) const {
-  CheckStep(u, dt, "ImuModel::StateJacobian");
-  CheckState(x, "ImuModel::StateJacobian");
+std::pair<ImuModel::Matrix15, ImuModel::Matrix15> ImuModel::LinearizeAt(const ImuState& x,
+                                                                        const Input& u, double dt,
+                                                                        const char* where) const {
+  CheckStep(u, dt, where);
+  CheckState(x, where);
   lie::SE23::Element increment;
-  Matrix15 a, q;
-  Linearize(u - x.bias, dt, &increment, Matrix15Map(a.data()), Matrix15Map(q.data()));
-  return a;
+  std::pair<Matrix15, Matrix15> a_and_q;
+  Linearize(u - x.bias, dt, &increment, Matrix15Map(a_and_q.first.data()),
+            Matrix15Map(a_and_q.second.data()));
+  return a_and_q;
+}
+
+ImuModel::Matrix15 ImuModel::StateJacobian(const ImuState& x, const Input& u, double dt) const {
+  return LinearizeAt(x, u, dt, "ImuModel::StateJacobian").first;
 }
 
 ImuModel::NoiseJacobianMatrix ImuModel::NoiseJacobian(const ImuState& x, const Input& u,
@@ -230,12 +238,7 @@ ImuModel::DiscreteNoiseMatrix ImuModel::DiscreteNoise(double dt) const {
 }
 
 ImuModel::Matrix15 ImuModel::ProcessNoise(const ImuState& x, const Input& u, double dt) const {
-  CheckStep(u, dt, "ImuModel::ProcessNoise");
-  CheckState(x, "ImuModel::ProcessNoise");
-  lie::SE23::Element increment;
-  Matrix15 a, q;
-  Linearize(u - x.bias, dt, &increment, Matrix15Map(a.data()), Matrix15Map(q.data()));
-  return q;
+  return LinearizeAt(x, u, dt, "ImuModel::ProcessNoise").second;
 }
 
 ImuModel::Noise ImuModel::DiscreteVariances(double dt) const {

@@ -47,6 +47,8 @@
 #ifndef DCLIPSE_FILTERS_IMU_H_
 #define DCLIPSE_FILTERS_IMU_H_
 
+#include <utility>
+
 #include <Eigen/Core>
 
 #include "factors/relative_motion.h"
@@ -127,6 +129,9 @@ class ImuModel {
                  Propagation* out) const;
 
  private:
+  // (A, Q) at state x, checking the input and state on behalf of `where`.
+  std::pair<Matrix15, Matrix15> LinearizeAt(const ImuState& x, const Input& u, double dt,
+                                            const char* where) const;
   // The diagonal of DiscreteNoise(dt).
   Noise DiscreteVariances(double dt) const;
   // Q = L DiscreteNoise(dt) L^T for the input Jacobian J, into a 15x15 q.
