@@ -60,9 +60,8 @@ NoiseSummary Summarize(const Eigen::MatrixXd& q) {
 // that a propagation does change), in order: row i of |A - I| sums to zero
 // exactly when every entry of it is zero, and to NaN or infinity if one is
 // not finite. One pass down the columns, which the compiler vectorizes;
-// `sums` is scratch. Returns whether every sum is finite, which they are
-// when A is finite unless a sum overflows.
-bool FindMovedRows(const Eigen::MatrixXd& a, std::vector<double>* sums, std::vector<int>* moved) {
+// `sums` is scratch.
+void FindMovedRows(const Eigen::MatrixXd& a, std::vector<double>* sums, std::vector<int>* moved) {
   const Index d = a.rows();
   sums->assign(d, 0.0);
   // Restrict: the sums do not alias A, so the loops over a column vectorize
@@ -75,12 +74,9 @@ bool FindMovedRows(const Eigen::MatrixXd& a, std::vector<double>* sums, std::vec
     for (Index i = j + 1; i < d; ++i) sum[i] += std::abs(column[i]);
   }
   moved->clear();
-  double total = 0.0;
   for (Index i = 0; i < d; ++i) {
-    total += sum[i];
     if (sum[i] != 0.0) moved->push_back(static_cast<int>(i));
   }
-  return std::isfinite(total);
 }
 
 // Throws unless the indices are distinct and in [0, n).
@@ -116,9 +112,15 @@ CovariancePropagator::Result CovariancePropagator::Apply(const Eigen::MatrixXd& 
   // The products read A and P and write scratch only, so they may run before
   // the checks of A and Q; running them first gives their stores time to
   // land before Write loads them. P changes only after the checks.
-  const bool sums_finite = Multiply(a, indices, p.data(), n);
+  Multiply(a, indices, p.data(), n);
+  // The products are finite exactly when A is (a NaN or infinite entry of
+  // A's moved rows reaches them whatever P holds, and A's identity rows are
+  // finite) and nothing overflowed: checking them rejects both, before P
+  // changes.
   const NoiseSummary noise = Summarize(q);
-  if (!(sums_finite || AllFinite(a)) || !noise.finite) return Result::kNonFinite;
+  if (!AllFinite(scratch_.pat) || !AllFinite(scratch_.apat) || !noise.finite) {
+    return Result::kNonFinite;
+  }
   if (noise.asymmetry > 1e-9 * std::max(1e-300, noise.scale) || noise.min_diagonal < 0.0) {
     return Result::kBadNoise;
   }
@@ -141,14 +143,16 @@ CovariancePropagator::Result CovariancePropagator::Apply(const Eigen::MatrixXd& 
 // second is symmetric, computed below its diagonal and mirrored, so P stays
 // exactly symmetric for a symmetric Q. Multiply computes the products into
 // scratch, Write writes P'.
-bool CovariancePropagator::Multiply(const Eigen::MatrixXd& a, const std::vector<int>& indices,
+void CovariancePropagator::Multiply(const Eigen::MatrixXd& a, const std::vector<int>& indices,
                                     const double* p, Index n) {
   Scratch& s = scratch_;
   const int d = static_cast<int>(indices.size());
-  const bool sums_finite = FindMovedRows(a, &s.row_sums, &s.moved);
+  FindMovedRows(a, &s.row_sums, &s.moved);
   s.moved_indices.clear();
   for (int i : s.moved) s.moved_indices.push_back(indices[i]);
   const int m = static_cast<int>(s.moved.size());
+  s.pat.resize(n, m);
+  s.apat.resize(m, m);
   if (m > 0) {
     // A_M(c, k) = a_moved[k * a_moved_ld + c]: A itself when the moved rows
     // are consecutive (a pose block, ahead of its biases), else a copy.
@@ -166,7 +170,6 @@ bool CovariancePropagator::Multiply(const Eigen::MatrixXd& a, const std::vector<
       s.x_offsets[k] = Index{indices[k]} * n;
       s.w_offsets[k] = k * a_moved_ld;
     }
-    s.pat.resize(n, m);
     MultiplyTransposed(p, s.x_offsets.data(), static_cast<int>(n), a_moved, s.w_offsets.data(), 1,
                        m, d,
                        /*skip_zeros=*/true, s.pat.data(), n, Accumulate::kAssign);
@@ -175,7 +178,6 @@ bool CovariancePropagator::Multiply(const Eigen::MatrixXd& a, const std::vector<
       s.x_offsets[k] = k * a_moved_ld;
       s.w_offsets[k] = indices[k];
     }
-    s.apat.resize(m, m);
     for (int c0 = 0; c0 < m; c0 += 3) {
       MultiplyTransposed(a_moved + c0, s.x_offsets.data(), m - c0, s.pat.data() + Index{c0} * n,
                          s.w_offsets.data(), n, std::min(3, m - c0), d, /*skip_zeros=*/false,
@@ -183,7 +185,6 @@ bool CovariancePropagator::Multiply(const Eigen::MatrixXd& a, const std::vector<
     }
     s.apat.triangularView<Eigen::StrictlyUpper>() = s.apat.transpose();
   }
-  return sums_finite;
 }
 
 void CovariancePropagator::Write(const Eigen::MatrixXd& q, const std::vector<int>& indices,

@@ -4,15 +4,16 @@
 //     P <- F P F^T + Q_I,   F = I_n except F(I, I) = A,   Q_I = Q on (I, I).
 //
 // Ekf::Predict applies it with a Propagation's A and Q on the propagated
-// blocks' indices, and ImuPreintegrator::Integrate with the IMU model's A and
-// Q on the whole RMI covariance: one implementation of the step.
+// blocks' indices, and the preintegrators (UnicyclePreintegrator,
+// ImuPreintegrator) with their model's A and Q on the whole RMI covariance:
+// one implementation of the step.
 //
-// Only the rows of A that are not the identity's (blocks, or parts of
-// blocks, the step carries unchanged, e.g. IMU biases) enter the products,
-// and zero blocks of A are skipped. P stays exactly symmetric: every value
-// of a pair (i, j) is computed once and stored at both places, and a Q that
-// is symmetric only to rounding is symmetrized first. Nothing allocates once
-// the scratch buffers have grown to the sizes in use.
+// A's identity rows (tangent entries the step carries unchanged, e.g. IMU
+// biases) are left out of the products, and A's zero blocks are skipped. P
+// stays exactly symmetric: every value of a pair (i, j) is computed once and
+// stored at both places, and a Q that is symmetric only to rounding is
+// symmetrized first. The scratch buffers are reused; they reallocate only
+// when the sizes change from one call to the next.
 #ifndef DCLIPSE_FILTERS_COVARIANCE_PROPAGATION_H_
 #define DCLIPSE_FILTERS_COVARIANCE_PROPAGATION_H_
 
@@ -27,14 +28,14 @@ class CovariancePropagator {
   enum class Result {
     kApplied,
     kMalformed,  // A or Q is not d x d
-    kNonFinite,  // A or Q has a non-finite entry
+    kNonFinite,  // A or Q has a non-finite entry, or the products overflow
     kBadNoise,   // Q is not symmetric (to 1e-9 relative) or has a diagonal entry < 0
   };
 
-  // P must be square, exactly symmetric and stored contiguously (outer
-  // stride = rows), and the indices distinct and in [0, n); throws
-  // std::invalid_argument otherwise. Unless the result is kApplied, P is
-  // left unchanged.
+  // P must be square and stored contiguously (outer stride = rows), and the
+  // indices distinct and in [0, n); throws std::invalid_argument otherwise.
+  // P must also be exactly symmetric (unchecked: the result is symmetric
+  // only then). Unless the result is kApplied, P is left unchanged.
   Result Apply(const Eigen::MatrixXd& a, const Eigen::MatrixXd& q, const std::vector<int>& indices,
                Eigen::Ref<Eigen::MatrixXd> p);
 
@@ -57,9 +58,9 @@ class CovariancePropagator {
     std::vector<Eigen::Index> w_offsets;
   };
 
-  // The products with A's changed rows, into scratch (returns false when
-  // A may not be finite); then one of two ways of writing P' from them.
-  bool Multiply(const Eigen::MatrixXd& a, const std::vector<int>& indices, const double* p,
+  // The products with A's changed rows, into scratch; then one of two ways
+  // of writing P' from them.
+  void Multiply(const Eigen::MatrixXd& a, const std::vector<int>& indices, const double* p,
                 Eigen::Index n);
   void Write(const Eigen::MatrixXd& q, const std::vector<int>& indices, double* p, Eigen::Index n);
   void WriteContiguous(const Eigen::MatrixXd& q, const std::vector<int>& indices, double* p,

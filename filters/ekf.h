@@ -16,8 +16,8 @@
 // is needed. Predict's covariance step is filters/covariance_propagation.h
 // (A's identity rows, e.g. IMU biases, and zero blocks are left out of the
 // products); Update's P <- P - C C^T
-// (C = P H^T L^-T, S = L L^T) is m rank-one updates. Neither allocates once
-// the filter's scratch buffers have grown to the state's size.
+// (C = P H^T L^-T, S = L L^T) is m rank-one updates. Both reuse scratch
+// buffers, which reallocate only when the sizes change between calls.
 //
 // Every update is gated on the normalized innovation squared r0^T S^-1 r0
 // against the chi-square quantile of the factor type's probability (default

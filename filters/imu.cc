@@ -110,6 +110,17 @@ void CheckState(const ImuState& x, const char* where) {
   internal::CheckFinite(x.bias, where, "state bias");
 }
 
+// u - b after checking u, dt, the state and the difference (which overflows
+// for finite but huge u and b), all on behalf of `where`.
+ImuModel::Input CheckedUnbiasedInput(const ImuState& x, const ImuModel::Input& u, double dt,
+                                     const char* where) {
+  CheckStep(u, dt, where);
+  CheckState(x, where);
+  const ImuModel::Input unbiased = u - x.bias;
+  internal::CheckFinite(unbiased, where, "u - bias");
+  return unbiased;
+}
+
 // One step's rotation phi = dt omega_hat and specific force a_hat, with the
 // rotation coefficients and O = Exp(phi) evaluated once for both U and J.
 struct Step {
@@ -209,11 +220,10 @@ ImuState ImuModel::Predict(const ImuState& x, const Input& u, double dt, const N
 std::pair<ImuModel::Matrix15, ImuModel::Matrix15> ImuModel::LinearizeAt(const ImuState& x,
                                                                         const Input& u, double dt,
                                                                         const char* where) const {
-  CheckStep(u, dt, where);
-  CheckState(x, where);
+  const Input unbiased = CheckedUnbiasedInput(x, u, dt, where);
   lie::SE23::Element increment;
   std::pair<Matrix15, Matrix15> a_and_q;
-  Linearize(u - x.bias, dt, &increment, Matrix15Map(a_and_q.first.data()),
+  Linearize(unbiased, dt, &increment, Matrix15Map(a_and_q.first.data()),
             Matrix15Map(a_and_q.second.data()));
   return a_and_q;
 }
@@ -287,12 +297,12 @@ Propagation ImuModel::Propagate(const lie::CompositeState& state, int robot, con
 
 void ImuModel::Propagate(int robot, const ImuState& x, const Input& u, double dt,
                          Propagation* out) const {
-  CheckStep(u, dt, "ImuModel::Propagate");
-  CheckState(x, "ImuModel::Propagate");
+  // Checked before *out changes, so that a refused step leaves it as it was.
+  const Input unbiased = CheckedUnbiasedInput(x, u, dt, "ImuModel::Propagate");
   out->jacobian.resize(15, 15);
   out->noise.resize(15, 15);
   lie::SE23::Element increment;
-  Linearize(u - x.bias, dt, &increment, Matrix15Map(out->jacobian.data()),
+  Linearize(unbiased, dt, &increment, Matrix15Map(out->jacobian.data()),
             Matrix15Map(out->noise.data()));
   out->keys.assign({lie::BlockKey{robot, 0}, lie::BlockKey{robot, 1}});
   out->values.resize(2);

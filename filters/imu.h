@@ -113,8 +113,10 @@ class ImuModel {
 
   // One step at the bias-free input u_hat = u - b: the increment U(u_hat, dt),
   // A and Q (15x15, as StateJacobian and ProcessNoise), from one evaluation
-  // of the rotation coefficients. What Propagate and ImuPreintegrator both
-  // use, writing into a Propagation's storage or a Matrix15's.
+  // of the rotation coefficients, written into any column-major 15x15
+  // storage (a Propagation's, a preintegrator's buffers). What Propagate and
+  // ImuPreintegrator both use. Throws std::invalid_argument, writing
+  // nothing, if u_hat is not finite or dt is not finite and > 0.
   void Linearize(const Input& unbiased, double dt, lie::SE23::Element* increment, Matrix15Map a,
                  Matrix15Map q) const;
 

@@ -1,6 +1,7 @@
 #include "filters/preintegration.h"
 
 #include <cmath>
+#include <numeric>
 #include <sstream>
 #include <stdexcept>
 #include <vector>
@@ -28,6 +29,28 @@ void CheckVarianceRate(const Eigen::MatrixBase<Derived>& rate, const char* where
   if ((rate.array() < 0.0).any()) {
     std::ostringstream message;
     message << where << ": variance_rate must be >= 0, got [" << rate.transpose() << "]";
+    throw std::invalid_argument(message.str());
+  }
+}
+
+// Q_pq <- A Q_pq A^T + Q with one step's A and Q over the whole RMI
+// covariance (the filter's covariance step). Throws std::invalid_argument,
+// leaving the covariance unchanged, when the step cannot be applied: A or Q
+// not finite (e.g. a huge input, or a dt so small that s^2 / dt overflows)
+// or the product overflowing.
+template <int N>
+void PropagateRmiCovariance(const Eigen::MatrixXd& a, const Eigen::MatrixXd& q,
+                            CovariancePropagator* propagator,
+                            Eigen::Matrix<double, N, N>* covariance, const char* where) {
+  static const std::vector<int> kAllIndices = [] {
+    std::vector<int> indices(N);
+    std::iota(indices.begin(), indices.end(), 0);
+    return indices;
+  }();
+  if (propagator->Apply(a, q, kAllIndices, *covariance) != CovariancePropagator::Result::kApplied) {
+    std::ostringstream message;
+    message << where << ": the step's Jacobian or noise is not finite, or propagating the RMI "
+            << "covariance with them overflows (input or 1/dt too large)";
     throw std::invalid_argument(message.str());
   }
 }
@@ -62,12 +85,13 @@ void UnicyclePreintegrator::Reset(double start_time) {
 }
 
 void UnicyclePreintegrator::Integrate(const UnicycleModel::Input& u, double dt) {
-  // Everything is computed (and checked) before the RMI changes.
-  const Eigen::Matrix3d a = model_.StateJacobian(u, dt);
-  const Eigen::Matrix3d q = model_.ProcessNoise(u, dt);
+  // Everything is computed (and checked) before the RMI changes; the
+  // covariance step changes it only when it succeeds.
+  step_jacobian_ = model_.StateJacobian(u, dt);
+  step_noise_ = model_.ProcessNoise(u, dt);
   const lie::SE2::Element step = lie::SE2::Exp(dt * UnicycleModel::TwistOf(u));
-  const Eigen::Matrix3d covariance = a * rmi_.covariance * a.transpose() + q;
-  rmi_.covariance = 0.5 * (covariance + covariance.transpose());
+  PropagateRmiCovariance(step_jacobian_, step_noise_, &propagator_, &rmi_.covariance,
+                         "UnicyclePreintegrator::Integrate");
   rmi_.delta = rmi_.delta * step;
   rmi_.duration += dt;
   ++num_steps_;
@@ -106,18 +130,15 @@ void ImuPreintegrator::Integrate(const ImuModel::Input& u, double dt) {
   // The step's U, A = [[Phi, -J], [0, I]] and Q = L Q_d L^T are the
   // process model's, and Q_pq <- A Q_pq A^T + Q is the filter's covariance
   // step (one implementation of each).
+  const ImuModel::Input unbiased = u - rmi_.bias;
+  internal::CheckFinite(unbiased, "ImuPreintegrator::Integrate", "u - bias");
   lie::SE23::Element increment;
   step_jacobian_.resize(15, 15);
   step_noise_.resize(15, 15);
-  model_.Linearize(u - rmi_.bias, dt, &increment, ImuModel::Matrix15Map(step_jacobian_.data()),
+  model_.Linearize(unbiased, dt, &increment, ImuModel::Matrix15Map(step_jacobian_.data()),
                    ImuModel::Matrix15Map(step_noise_.data()));
-  static const std::vector<int> kAllIndices = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14};
-  if (propagator_.Apply(step_jacobian_, step_noise_, kAllIndices, rmi_.covariance) !=
-      CovariancePropagator::Result::kApplied) {
-    throw std::invalid_argument(
-        "ImuPreintegrator::Integrate: the step's Jacobian or noise is not finite (input too "
-        "large)");
-  }
+  PropagateRmiCovariance(step_jacobian_, step_noise_, &propagator_, &rmi_.covariance,
+                         "ImuPreintegrator::Integrate");
   rmi_.bias_jacobian = step_jacobian_.topLeftCorner<9, 9>() * rmi_.bias_jacobian +
                        step_jacobian_.topRightCorner<9, 6>();
   rmi_.delta = factors::ImuCompose(rmi_.delta, increment, dt, Eigen::Vector3d::Zero());

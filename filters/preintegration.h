@@ -42,9 +42,14 @@
 // second for positions); the filter then widens the block's covariance
 // accordingly.
 //
+// Q_pq is propagated by the filter's covariance step
+// (filters/covariance_propagation.h), so it stays exactly symmetric.
+//
 // Contract: Integrate throws std::invalid_argument (naming the argument) on
-// non-finite inputs or a dt that is not finite and > 0, and leaves the RMI
-// unchanged; Reset and Zero throw on a non-finite start time, bias, duration
+// non-finite inputs (including u - b_bar), a dt that is not finite and > 0,
+// or a step whose A or Q is not finite or whose covariance propagation
+// overflows (a huge input, or a dt so small that s^2 / dt overflows), and
+// then leaves the RMI unchanged; Reset and Zero throw on a non-finite start time, bias, duration
 // < 0 or a negative or non-finite variance rate; ApplyRmi throws on
 // non-finite states or RMIs.
 #ifndef DCLIPSE_FILTERS_PREINTEGRATION_H_
@@ -86,6 +91,11 @@ class UnicyclePreintegrator {
   UnicycleModel model_;
   Se2Rmi rmi_;
   int num_steps_ = 0;
+  // One step's A and Q, and the propagation of Q_pq with them (the filter's
+  // covariance step); buffers reused from step to step.
+  Eigen::MatrixXd step_jacobian_;
+  Eigen::MatrixXd step_noise_;
+  CovariancePropagator propagator_;
 };
 
 class ImuPreintegrator {

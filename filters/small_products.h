@@ -1,6 +1,6 @@
 // Small dense kernels of the EKF's hot paths (filters/ekf.cc and
-// filters/covariance_propagation.cc); internal to filters/. Inline, so that
-// each call site is compiled with its constant arguments.
+// filters/covariance_propagation.cc); internal to filters/. Inline: each
+// call site is compiled with its own constant strides, flags and modes.
 #ifndef DCLIPSE_FILTERS_SMALL_PRODUCTS_H_
 #define DCLIPSE_FILTERS_SMALL_PRODUCTS_H_
 
@@ -21,22 +21,7 @@ bool AllFinite(const Eigen::DenseBase<Derived>& x) {
   return x.size() == 0 || !std::isnan((x.derived().array() * 0.0).sum());
 }
 
-// Y = X W^T (or Y += X W^T) for the small, strided operands of Predict and
-// Update, where Eigen's general product spends more time packing and
-// dispatching than multiplying (a 15-dimensional IMU step is 15 x 15 x 9),
-// and where X's columns are scattered columns of P and W's zeros come in
-// blocks (the process Jacobian of a pose is block-sparse).
-//
-// X is rows x depth, column k at x + x_offsets[k]; W is cols x depth with
-// W(c, k) = w[w_offsets[k] + c * w_stride]; Y is column-major with leading
-// dimension ldy. Columns of Y go three at a time, and with `skip_zeros` a
-// depth index whose three weights are all zero is skipped in that tile (a
-// branch that repeats from one step to the next, so it is predicted). Rows
-// go in packets of four; a row count that is not a multiple of four is
-// covered by letting the last packet overlap the one before it. The
-// overlapping lanes compute the same value in the same order, and
-// accumulating tiles load Y before storing anything, so storing a lane twice
-// is harmless.
+// Whether MultiplyTransposed assigns Y = X W^T or accumulates Y += X W^T.
 enum class Accumulate { kAssign, kAdd };
 
 namespace detail {
@@ -136,6 +121,22 @@ inline void TileRows(const double* x, const Index* x_offsets, int rows, const do
 
 }  // namespace detail
 
+// Y = X W^T (or Y += X W^T) for the small, strided operands of Predict and
+// Update, where Eigen's general product spends more time packing and
+// dispatching than multiplying (a 15-dimensional IMU step is 15 x 15 x 9),
+// and where X's columns are scattered columns of P and W's zeros come in
+// blocks (the process Jacobian of a pose is block-sparse).
+//
+// X is rows x depth, column k at x + x_offsets[k]; W is cols x depth with
+// W(c, k) = w[w_offsets[k] + c * w_stride]; Y is column-major with leading
+// dimension ldy. Columns of Y go three at a time, and with `skip_zeros` a
+// depth index whose three weights are all zero is skipped in that tile (a
+// branch that repeats from one step to the next, so it is predicted). Rows
+// go in packets of four; a row count that is not a multiple of four is
+// covered by letting the last packet overlap the one before it. The
+// overlapping lanes compute the same value in the same order, and
+// accumulating tiles load Y before storing anything, so storing a lane twice
+// is harmless.
 inline void MultiplyTransposed(const double* x, const Eigen::Index* x_offsets, int rows,
                                const double* w, const Eigen::Index* w_offsets,
                                Eigen::Index w_stride, int cols, int depth, bool skip_zeros,

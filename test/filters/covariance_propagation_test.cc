@@ -80,6 +80,33 @@ TEST(CovariancePropagatorTest, EqualsDenseProductAndStaysExactlySymmetric) {
   }
 }
 
+// Cases the index patterns above do not reach: moved rows that are not
+// consecutive (an identity row between them, so A's moved rows are copied
+// and P is written entry by entry), and A = I on scattered indices right
+// after a step with moved rows (the products' buffers must not keep their
+// old size). One propagator serves all, as in a long-lived filter.
+TEST(CovariancePropagatorTest, IdentityRowsAnywhereAndAfterOtherSteps) {
+  std::mt19937 rng(8);
+  CovariancePropagator propagator;
+  const auto check = [&](const std::vector<int>& indices, const Eigen::MatrixXd& a, int n,
+                         const char* name) {
+    const int d = static_cast<int>(indices.size());
+    Eigen::MatrixXd p = SymmetricSpd(n, rng);
+    const Eigen::MatrixXd q = SymmetricSpd(d, rng);
+    const Eigen::MatrixXd expected = Dense(p, a, q, indices);
+    ASSERT_EQ(propagator.Apply(a, q, indices, p), Result::kApplied) << name;
+    EXPECT_LT((p - expected).cwiseAbs().maxCoeff(), 1e-12 * expected.cwiseAbs().maxCoeff()) << name;
+    EXPECT_EQ(p, p.transpose()) << name;
+  };
+  Eigen::MatrixXd middle_identity = RandomMatrix(6, 6, rng);
+  middle_identity.row(2) = Eigen::MatrixXd::Identity(6, 6).row(2);
+  middle_identity.row(3) = Eigen::MatrixXd::Identity(6, 6).row(3);
+  check({4, 5, 6, 7, 8, 9}, middle_identity, 12, "identity rows between moved ones");
+  check({9, 1, 4}, Eigen::MatrixXd::Identity(3, 3), 12, "A = I, scattered, after moved rows");
+  check({}, Eigen::MatrixXd(0, 0), 12, "no indices");
+  check({0, 1, 2, 3, 4, 5}, middle_identity, 6, "identity rows between moved ones, again");
+}
+
 TEST(CovariancePropagatorTest, WorksOnAFixedSizeCovariance) {
   std::mt19937 rng(4);
   Eigen::Matrix<double, 15, 15> p = SymmetricSpd(15, rng);
@@ -123,12 +150,20 @@ TEST(CovariancePropagatorTest, RejectsBadJacobiansAndNoisesLeavingPUnchanged) {
   Eigen::MatrixXd a_nan = a, a_inf = a, q_nan = q, q_asymmetric = q, q_negative = q;
   a_nan(2, 0) = nan;
   a_inf(1, 1) = inf;
+  // NaN in a row that would otherwise be the identity's; finite entries whose
+  // products overflow.
+  Eigen::MatrixXd a_nan_identity_row = Eigen::MatrixXd::Identity(3, 3);
+  a_nan_identity_row(1, 2) = nan;
+  Eigen::MatrixXd a_overflow = a;
+  a_overflow.row(0).setConstant(1e308);
   q_nan(1, 1) = nan;
   q_asymmetric(0, 2) += 1e-3 * q.norm();
   q_negative(2, 2) = -1e-6;
   const std::vector<Bad> bad = {
       {"NaN in A", a_nan, q, Result::kNonFinite},
       {"inf in A", a_inf, q, Result::kNonFinite},
+      {"NaN in an identity row of A", a_nan_identity_row, q, Result::kNonFinite},
+      {"finite A whose products overflow", a_overflow, q, Result::kNonFinite},
       {"NaN in Q", a, q_nan, Result::kNonFinite},
       {"asymmetric Q", a, q_asymmetric, Result::kBadNoise},
       {"negative variance", a, q_negative, Result::kBadNoise},

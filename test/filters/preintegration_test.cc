@@ -9,10 +9,13 @@
 #include <limits>
 #include <random>
 #include <stdexcept>
+#include <utility>
 #include <vector>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include <Eigen/Cholesky>
 
 #include "motion_test_util.h"
 
@@ -331,6 +334,27 @@ TEST(PreintegratorTest, ZeroRmiCarriesNoMotionAndARandomWalkCovariance) {
   EXPECT_LT((prop3.jacobian - a).norm(), 1e-15);
 }
 
+// The RMI covariances go through the filter's covariance step, which keeps
+// them exactly symmetric (and positive definite) over a long interval.
+TEST(PreintegratorTest, RmiCovarianceStaysExactlySymmetric) {
+  std::mt19937 rng(11);
+  std::normal_distribution<double> normal;
+  UnicyclePreintegrator unicycle{UnicycleModel(kUnicycleNoise)};
+  ImuPreintegrator imu(ImuModel(kImuNoise), TestBias());
+  for (int k = 0; k < 500; ++k) {
+    unicycle.Integrate(UnicycleModel::Input(0.3 + 0.1 * normal(rng), 1.0 + 0.1 * normal(rng)),
+                       0.01);
+    ImuModel::Input u;
+    for (int i = 0; i < 6; ++i) u(i) = normal(rng);
+    u(5) += 9.81;
+    imu.Integrate(u, 0.005);
+  }
+  EXPECT_EQ(unicycle.rmi().covariance, unicycle.rmi().covariance.transpose());
+  EXPECT_EQ(imu.rmi().covariance, imu.rmi().covariance.transpose());
+  EXPECT_EQ(Eigen::LLT<Eigen::Matrix3d>(unicycle.rmi().covariance).info(), Eigen::Success);
+  EXPECT_EQ(Eigen::LLT<ImuModel::Matrix15>(imu.rmi().covariance).info(), Eigen::Success);
+}
+
 TEST(PreintegratorTest, RejectsBadInputAndKeepsTheRmi) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   UnicyclePreintegrator unicycle{UnicycleModel(kUnicycleNoise)};
@@ -362,6 +386,38 @@ TEST(PreintegratorTest, RejectsBadInputAndKeepsTheRmi) {
   EXPECT_EQ(imu.rmi().delta, before3.delta);
   EXPECT_EQ(imu.rmi().covariance, before3.covariance);
   EXPECT_EQ(imu.num_steps(), 1);
+
+  // Finite inputs whose step cannot be applied: u - b overflows, the
+  // covariance propagation overflows (a huge rate), or s^2 / dt does (a
+  // denormal dt). Each is named, and the RMI is kept bit for bit.
+  const ImuModel::Input huge = ImuModel::Input::Constant(1e308);
+  ImuPreintegrator opposite(ImuModel(kImuNoise), -huge);
+  opposite.Integrate(ImuModel::Input::Zero() - huge + ImuModel::Input::Constant(0.5), 0.01);
+  const ImuRmi before_opposite = opposite.rmi();
+  try {
+    opposite.Integrate(huge, 0.01);
+    ADD_FAILURE() << "u - b overflow accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_THAT(e.what(), HasSubstr("ImuPreintegrator::Integrate: u - bias"));
+  }
+  EXPECT_EQ(opposite.rmi().covariance, before_opposite.covariance);
+  for (const auto& [u, dt] :
+       {std::pair<ImuModel::Input, double>{huge, 0.01},
+        std::pair<ImuModel::Input, double>{ImuModel::Input::Constant(0.5), 1e-320}}) {
+    try {
+      imu.Integrate(u, dt);
+      ADD_FAILURE() << "a step that overflows was accepted (dt = " << dt << ")";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_THAT(e.what(), HasSubstr("ImuPreintegrator::Integrate"));
+    }
+    EXPECT_EQ(imu.rmi().delta, before3.delta);
+    EXPECT_EQ(imu.rmi().covariance, before3.covariance);
+    EXPECT_EQ(imu.rmi().bias_jacobian, before3.bias_jacobian);
+    EXPECT_EQ(imu.num_steps(), 1);
+  }
+  EXPECT_THROW(unicycle.Integrate(UnicycleModel::Input(1e308, 1e308), 1e300),
+               std::invalid_argument);
+  EXPECT_EQ(unicycle.rmi().covariance, before2.covariance);
 
   EXPECT_THROW(imu.Reset(ImuModel::Bias::Constant(nan), 0.0), std::invalid_argument);
   EXPECT_THROW(unicycle.Reset(nan), std::invalid_argument);
