@@ -59,8 +59,9 @@ NoiseSummary Summarize(const Eigen::MatrixXd& q) {
 // The rows of a square `a` that are not the identity's (the tangent entries
 // that a propagation does change), in order: row i of |A - I| sums to zero
 // exactly when every entry of it is zero, and to NaN or infinity if one is
-// not finite. One pass down the columns, which the compiler vectorizes;
-// `sums` is scratch.
+// not finite, so a non-finite entry always reaches the products (which Apply
+// checks). One pass down the columns, which the compiler vectorizes; `sums`
+// is scratch.
 void FindMovedRows(const Eigen::MatrixXd& a, std::vector<double>* sums, std::vector<int>* moved) {
   const Index d = a.rows();
   sums->assign(d, 0.0);
@@ -125,11 +126,15 @@ CovariancePropagator::Result CovariancePropagator::Apply(const Eigen::MatrixXd& 
     return Result::kBadNoise;
   }
   // P stays exactly symmetric only if what is added to it is.
-  if (noise.asymmetry == 0.0) {
-    Write(q, indices, p.data(), n);
+  if (noise.asymmetry != 0.0) scratch_.q = 0.5 * (q + q.transpose());
+  const Eigen::MatrixXd& added = noise.asymmetry == 0.0 ? q : scratch_.q;
+  // One run of indices whose moved rows form one run too is written column
+  // by column; anything else entry by entry.
+  const std::vector<int>& moved = scratch_.moved;
+  if (consecutive && (moved.empty() || moved.back() - moved.front() == Index(moved.size()) - 1)) {
+    WriteContiguous(added, indices, p.data(), n);
   } else {
-    scratch_.q = 0.5 * (q + q.transpose());
-    Write(scratch_.q, indices, p.data(), n);
+    WriteScattered(added, indices, p.data(), n);
   }
   return Result::kApplied;
 }
@@ -142,7 +147,7 @@ CovariancePropagator::Result CovariancePropagator::Apply(const Eigen::MatrixXd& 
 // and then P'(I, I) += Q. The first product skips A's zero blocks; the
 // second is symmetric, computed below its diagonal and mirrored, so P stays
 // exactly symmetric for a symmetric Q. Multiply computes the products into
-// scratch, Write writes P'.
+// scratch, WriteContiguous or WriteScattered writes P'.
 void CovariancePropagator::Multiply(const Eigen::MatrixXd& a, const std::vector<int>& indices,
                                     const double* p, Index n) {
   Scratch& s = scratch_;
@@ -184,22 +189,6 @@ void CovariancePropagator::Multiply(const Eigen::MatrixXd& a, const std::vector<
                          s.apat.data() + c0 + Index{c0} * m, m, Accumulate::kAssign);
     }
     s.apat.triangularView<Eigen::StrictlyUpper>() = s.apat.transpose();
-  }
-}
-
-void CovariancePropagator::Write(const Eigen::MatrixXd& q, const std::vector<int>& indices,
-                                 double* p, Index n) {
-  const Scratch& s = scratch_;
-  const int d = static_cast<int>(indices.size());
-  const int m = static_cast<int>(s.moved.size());
-  const int o = d > 0 ? indices.front() : 0;
-  const bool contiguous = d > 0 && indices.back() - o == d - 1 &&
-                          std::is_sorted(indices.begin(), indices.end()) &&
-                          (m == 0 || s.moved.back() - s.moved.front() == m - 1);
-  if (contiguous) {
-    WriteContiguous(q, indices, p, n);
-  } else {
-    WriteScattered(q, indices, p, n);
   }
 }
 

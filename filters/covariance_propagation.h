@@ -59,10 +59,9 @@ class CovariancePropagator {
   };
 
   // The products with A's changed rows, into scratch; then one of two ways
-  // of writing P' from them.
+  // of writing P' from them (and the noise to add).
   void Multiply(const Eigen::MatrixXd& a, const std::vector<int>& indices, const double* p,
                 Eigen::Index n);
-  void Write(const Eigen::MatrixXd& q, const std::vector<int>& indices, double* p, Eigen::Index n);
   void WriteContiguous(const Eigen::MatrixXd& q, const std::vector<int>& indices, double* p,
                        Eigen::Index n);
   void WriteScattered(const Eigen::MatrixXd& q, const std::vector<int>& indices, double* p,

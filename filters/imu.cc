@@ -223,8 +223,8 @@ std::pair<ImuModel::Matrix15, ImuModel::Matrix15> ImuModel::LinearizeAt(const Im
   const Input unbiased = CheckedUnbiasedInput(x, u, dt, where);
   lie::SE23::Element increment;
   std::pair<Matrix15, Matrix15> a_and_q;
-  Linearize(unbiased, dt, &increment, Matrix15Map(a_and_q.first.data()),
-            Matrix15Map(a_and_q.second.data()));
+  LinearizeUnchecked(unbiased, dt, &increment, Matrix15Map(a_and_q.first.data()),
+                     Matrix15Map(a_and_q.second.data()));
   return a_and_q;
 }
 
@@ -275,8 +275,14 @@ void ImuModel::WriteNoise(const InputJacobian& j, double dt, Matrix15Map q) cons
 }
 
 void ImuModel::Linearize(const Input& unbiased, double dt, lie::SE23::Element* increment,
-                         Matrix15Map a, Matrix15Map q) const {
-  CheckStep(unbiased, dt, "ImuModel::Linearize");
+                         Matrix15Map a, Matrix15Map q, const char* where) const {
+  internal::CheckFinite(unbiased, where, "u - bias");
+  internal::CheckTimeStep(dt, where);
+  LinearizeUnchecked(unbiased, dt, increment, a, q);
+}
+
+void ImuModel::LinearizeUnchecked(const Input& unbiased, double dt, lie::SE23::Element* increment,
+                                  Matrix15Map a, Matrix15Map q) const {
   const Step step(unbiased, dt);
   *increment = IncrementOf(step);
   const InputJacobian j = IncrementJacobianOf(step);
@@ -302,8 +308,8 @@ void ImuModel::Propagate(int robot, const ImuState& x, const Input& u, double dt
   out->jacobian.resize(15, 15);
   out->noise.resize(15, 15);
   lie::SE23::Element increment;
-  Linearize(unbiased, dt, &increment, Matrix15Map(out->jacobian.data()),
-            Matrix15Map(out->noise.data()));
+  LinearizeUnchecked(unbiased, dt, &increment, Matrix15Map(out->jacobian.data()),
+                     Matrix15Map(out->noise.data()));
   out->keys.assign({lie::BlockKey{robot, 0}, lie::BlockKey{robot, 1}});
   out->values.resize(2);
   SetValue<lie::SE23>(factors::ImuCompose(x.pose, increment, dt, gravity_), &out->values[0]);

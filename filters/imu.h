@@ -115,10 +115,10 @@ class ImuModel {
   // A and Q (15x15, as StateJacobian and ProcessNoise), from one evaluation
   // of the rotation coefficients, written into any column-major 15x15
   // storage (a Propagation's, a preintegrator's buffers). What Propagate and
-  // ImuPreintegrator both use. Throws std::invalid_argument, writing
-  // nothing, if u_hat is not finite or dt is not finite and > 0.
+  // ImuPreintegrator both use. Throws std::invalid_argument naming `where`,
+  // writing nothing, if u_hat is not finite or dt is not finite and > 0.
   void Linearize(const Input& unbiased, double dt, lie::SE23::Element* increment, Matrix15Map a,
-                 Matrix15Map q) const;
+                 Matrix15Map q, const char* where = "ImuModel::Linearize") const;
 
   // The propagation of blocks (robot, 0) (SE23) and (robot, 1) (6-vector).
   Propagation Propagate(int robot, const ImuState& x, const Input& u, double dt) const;
@@ -131,6 +131,9 @@ class ImuModel {
                  Propagation* out) const;
 
  private:
+  // Linearize without its checks, for callers that made them.
+  void LinearizeUnchecked(const Input& unbiased, double dt, lie::SE23::Element* increment,
+                          Matrix15Map a, Matrix15Map q) const;
   // (A, Q) at state x, checking the input and state on behalf of `where`.
   std::pair<Matrix15, Matrix15> LinearizeAt(const ImuState& x, const Input& u, double dt,
                                             const char* where) const;

@@ -126,17 +126,16 @@ void ImuPreintegrator::Reset(const Bias& bias, double start_time) {
 
 void ImuPreintegrator::Integrate(const ImuModel::Input& u, double dt) {
   internal::CheckFinite(u, "ImuPreintegrator::Integrate", "input u = [gyro; accel]");
-  internal::CheckTimeStep(dt, "ImuPreintegrator::Integrate");
   // The step's U, A = [[Phi, -J], [0, I]] and Q = L Q_d L^T are the
   // process model's, and Q_pq <- A Q_pq A^T + Q is the filter's covariance
   // step (one implementation of each).
-  const ImuModel::Input unbiased = u - rmi_.bias;
-  internal::CheckFinite(unbiased, "ImuPreintegrator::Integrate", "u - bias");
+  // Linearize checks u - b and dt; the RMI changes only after the
+  // covariance step has succeeded.
   lie::SE23::Element increment;
   step_jacobian_.resize(15, 15);
   step_noise_.resize(15, 15);
-  model_.Linearize(unbiased, dt, &increment, ImuModel::Matrix15Map(step_jacobian_.data()),
-                   ImuModel::Matrix15Map(step_noise_.data()));
+  model_.Linearize(u - rmi_.bias, dt, &increment, ImuModel::Matrix15Map(step_jacobian_.data()),
+                   ImuModel::Matrix15Map(step_noise_.data()), "ImuPreintegrator::Integrate");
   PropagateRmiCovariance(step_jacobian_, step_noise_, &propagator_, &rmi_.covariance,
                          "ImuPreintegrator::Integrate");
   rmi_.bias_jacobian = step_jacobian_.topLeftCorner<9, 9>() * rmi_.bias_jacobian +
