@@ -12,8 +12,9 @@ endif()
 option(DCLIPSE_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(DCLIPSE_BUILD_BENCHMARKS "Build the Google Benchmark binaries" ON)
 option(DCLIPSE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
-option(DCLIPSE_NATIVE "Optimize for this machine's CPU (-march=native)" ON)
-option(DCLIPSE_WERROR "Treat warnings as errors" OFF)
+set(DCLIPSE_MARCH "x86-64" CACHE STRING
+    "Instruction set, passed to -march (x86-64: every x86-64 CPU; x86-64-v3, native, ...)")
+option(DCLIPSE_WERROR "Treat warnings as errors (the ci presets)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(DclipseDependencies)

@@ -16,7 +16,7 @@
 // X_op = X_hat_0 (and X* = X_hat_0, P* = P_0). The answer at convergence
 // does not depend on it; the order of the beliefs only matters to rounding,
 // so two robots that must agree to the last bit pass them in the same order
-// (consensus/agent: the lower robot id first).
+// (consensus/strategy: the lower robot id first).
 #ifndef DCLIPSE_CONSENSUS_FUSION_H_
 #define DCLIPSE_CONSENSUS_FUSION_H_
 

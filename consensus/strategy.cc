@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <stdexcept>
+#include <utility>
 
 #include "consensus/recondition.h"
 #include "consensus/shared_state.h"
@@ -143,13 +144,19 @@ SharedStateMessage SotaConsensus::Outgoing(const Agent& sender, int partner, dou
 
 void SotaConsensus::Update(Agent& agent,
                            const std::vector<const SharedStateMessage*>& messages) const {
+  // The overlaps first: an agent that holds none of the messages' blocks
+  // keeps its belief, uninflated (the contract of Passive).
+  std::vector<std::pair<const SharedStateMessage*, std::vector<int>>> overlaps;
+  for (const SharedStateMessage* message : messages) {
+    std::vector<int> shared = Intersect(agent.robots(), RobotsOf(*message));
+    if (!shared.empty()) overlaps.emplace_back(message, std::move(shared));
+  }
+  if (overlaps.empty()) return;
   const filters::Belief before = agent.FullBelief();
   filters::Belief inflated = before;
   inflated.covariance /= weight_;
   agent.SetBelief(inflated);
-  for (const SharedStateMessage* message : messages) {
-    const std::vector<int> shared = Intersect(agent.robots(), RobotsOf(*message));
-    if (shared.empty()) continue;
+  for (const auto& [message, shared] : overlaps) {
     const filters::Belief other = MarginalOver(BeliefOf(*message), shared);
     // y = X_jS, h(X_i) = X_iS, noise P_jS / (1 - w): the Prior factor's
     // residual X_iS (-) y (eq. consensus, Psi = 0).

@@ -29,23 +29,9 @@ NoiseModel NoiseModel::FromCovariance(const Eigen::MatrixXd& covariance, const s
   return NoiseModel(symmetric, std::move(sqrt_information));
 }
 
-NoiseModel NoiseModel::FromStdDevs(const Eigen::VectorXd& sigmas, const std::string& what) {
-  return FromCovariance(sigmas.array().square().matrix().asDiagonal(), what);
-}
-
-NoiseModel NoiseModel::Isotropic(int dim, double sigma, const std::string& what) {
-  return FromStdDevs(Eigen::VectorXd::Constant(dim, sigma), what);
-}
-
 void NoiseModel::Whiten(double* residual) const {
   Eigen::Map<Eigen::VectorXd> r(residual, dim());
   r = sqrt_information_ * r;
-}
-
-void NoiseModel::WhitenJacobian(double* jacobian_row_major, int cols) const {
-  using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-  Eigen::Map<RowMajor> j(jacobian_row_major, dim(), cols);
-  j = sqrt_information_ * j;
 }
 
 }  // namespace dclipse::factors

@@ -16,17 +16,13 @@ class NoiseModel {
   // definite.
   static NoiseModel FromCovariance(const Eigen::MatrixXd& covariance,
                                    const std::string& what = "noise covariance");
-  static NoiseModel FromStdDevs(const Eigen::VectorXd& sigmas,
-                                const std::string& what = "noise covariance");
-  static NoiseModel Isotropic(int dim, double sigma, const std::string& what = "noise covariance");
 
   int dim() const { return static_cast<int>(covariance_.rows()); }
   const Eigen::MatrixXd& covariance() const { return covariance_; }
   const Eigen::MatrixXd& sqrt_information() const { return sqrt_information_; }
 
-  // S r and S J, in place.
+  // S r, in place.
   void Whiten(double* residual) const;
-  void WhitenJacobian(double* jacobian_row_major, int cols) const;
 
  private:
   NoiseModel(Eigen::MatrixXd covariance, Eigen::MatrixXd sqrt_information)

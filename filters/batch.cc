@@ -63,7 +63,6 @@ void BatchEstimator::AddFactor(std::shared_ptr<const factors::Factor> factor,
     blocks.push_back(lie::MutableAmbientData(it->second));
   }
   problem_->AddResidualBlock(new factors::FactorCostFunction(std::move(factor)), nullptr, blocks);
-  ++num_factors_;
 }
 
 BatchResult BatchEstimator::Solve(const BatchOptions& options) {

@@ -75,9 +75,6 @@ class BatchEstimator {
   // Adds a variable with its initial value; throws std::invalid_argument if
   // it exists or the value is not finite.
   void AddVariable(const VariableKey& key, const lie::BlockValue& initial);
-  bool HasVariable(const VariableKey& key) const { return values_.count(key) > 0; }
-  int NumVariables() const { return static_cast<int>(values_.size()); }
-  int NumFactors() const { return num_factors_; }
 
   // Adds a factor over the given variables (one per factor block, same
   // order, matching group and size); throws std::invalid_argument otherwise.
@@ -96,7 +93,6 @@ class BatchEstimator {
   std::map<VariableKey, std::unique_ptr<ceres::Manifold>> manifolds_;
   std::map<VariableKey, Eigen::MatrixXd> covariances_;
   std::unique_ptr<ceres::Problem> problem_;
-  int num_factors_ = 0;
 };
 
 }  // namespace dclipse::filters

@@ -38,12 +38,6 @@ const lie::CompositeState::Block* FindBlock(const lie::CompositeState& x,
 
 }  // namespace
 
-long EkfStats::TotalRejected() const {
-  long total = 0;
-  for (const auto& [key, count] : rejected) total += count;
-  return total;
-}
-
 void CheckCovariance(const Eigen::MatrixXd& p, int n, const std::string& what) {
   if (p.rows() != n || p.cols() != n) {
     throw std::invalid_argument(what + ": expected a " + std::to_string(n) + "x" +
@@ -72,12 +66,6 @@ void Ekf::Count(const std::string& type, const std::string& reason, const std::s
   } else {
     LOG_FIRST_N(WARNING, 20) << "Ekf: rejected " << type << " (" << reason << "): " << detail;
   }
-}
-
-bool Ekf::AdvanceTime(double t) {
-  if (!std::isfinite(t) || t < t_ - options_.time_tolerance_s) return false;
-  t_ = std::max(t_, t);
-  return true;
 }
 
 bool Ekf::Predict(const Propagation& propagation, double t) {

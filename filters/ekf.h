@@ -16,8 +16,11 @@
 // is needed. Predict's covariance step is filters/covariance_propagation.h
 // (A's identity rows, e.g. IMU biases, and zero blocks are left out of the
 // products); Update's P <- P - C C^T
-// (C = P H^T L^-T, S = L L^T) is m rank-one updates. Both reuse scratch
-// buffers, which reallocate only when the sizes change between calls.
+// (C = P H^T L^-T, S = L L^T) is m rank-one updates. Both keep their
+// matrix products in scratch buffers, which reallocate only when the sizes
+// change between calls; Update still copies the factor's type name and
+// measurement (Factor::type() and measurement() return by value) and, for
+// m > 1, the whitened innovation.
 //
 // Every update is gated on the normalized innovation squared r0^T S^-1 r0
 // against the chi-square quantile of the factor type's probability (default
@@ -66,7 +69,6 @@ struct EkfStats {
   long predictions = 0;
   long updates_applied = 0;
   std::map<std::string, long> rejected;
-  long TotalRejected() const;
 };
 
 // A marginal of the joint belief: the blocks' means and their covariance
@@ -95,10 +97,6 @@ class Ekf {
   // non-finite, or t is older than time().
   bool Predict(const Propagation& propagation, double t);
 
-  // Moves the filter time forward without changing the belief (blocks that
-  // were not propagated keep their value). Returns false if t < time().
-  bool AdvanceTime(double t);
-
   // Updates with a factor whose measurement was taken at time t, which must
   // not be older than time() (more than time_tolerance_s). Throws
   // std::invalid_argument if the factor names a block the state lacks.
@@ -121,7 +119,7 @@ class Ekf {
   void SetBelief(const lie::CompositeState& x, const Eigen::MatrixXd& p);
 
  private:
-  // Buffers reused by Predict and Update so that the hot path does not
+  // Buffers reused by Predict and Update so that their products do not
   // allocate. They carry no state between calls: a copied or moved filter
   // starts with empty ones rather than duplicating them.
   struct Scratch {

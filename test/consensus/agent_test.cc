@@ -123,6 +123,25 @@ TEST_F(AgentTest, SotaInflatesTheUniqueStatesToo) {
   EXPECT_LT(a.FullBelief().covariance.topLeftCorner(6, 6).trace(), shared_before / 0.99);
 }
 
+// strategy.h: a listener that holds none of the overheard blocks is left as
+// it was, its covariance not inflated.
+TEST_F(AgentTest, SotaListenerHoldingNoneOfTheBlocksKeepsItsBelief) {
+  Agent& listener = agents_[2];  // holds 1 and 3
+  listener.CatchUp(t_);
+  const filters::Belief before = listener.FullBelief();
+  SharedStateMessage foreign;  // robot 2's belief of itself only, sent to robot 1
+  foreign.sender = 2;
+  foreign.partner = 1;
+  foreign.time = t_;
+  const filters::Belief own_2 = agents_[1].Marginal({2});
+  foreign.mean = own_2.mean;
+  foreign.covariance = own_2.covariance;
+  const SotaConsensus sota(0.99);
+  sota.Passive(listener, {foreign});
+  ExpectSameBelief(listener.FullBelief(), before, 0.0);
+  EXPECT_EQ(listener.rejected().size(), 0u);
+}
+
 TEST_F(AgentTest, BadMessagesAreRejectedCountedAndChangeNothing) {
   const ProposedConsensus proposed(graph_, CiOptions{});
   Agent& b = agents_[1];  // holds 1, 2

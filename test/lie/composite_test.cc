@@ -2,6 +2,8 @@
 // groups' own, block-diagonal Jacobians, subsets and index maps, and errors.
 #include <random>
 #include <stdexcept>
+#include <type_traits>
+#include <variant>
 
 #include <gtest/gtest.h>
 
@@ -124,15 +126,42 @@ TEST(CompositeStateTest, BadUseThrowsWithTheOffendingBlock) {
   }
 }
 
+// Distance of a block from its group: |Exp(Log(X)) - X|, zero exactly on
+// the group (Exp lands on it) and of the order of the offset off it.
+double DistanceFromGroup(const BlockValue& value) {
+  return std::visit(
+      [](const auto& v) {
+        using G = typename std::decay_t<decltype(v)>::Group;
+        return (G::Exp(G::Log(v.element)) - v.element).norm();
+      },
+      value);
+}
+
 TEST(CompositeStateTest, ProjectKeepsEveryBlockOnItsGroup) {
   std::mt19937 rng(7);
-  CompositeState x = MakeState(rng);
-  SO3::Element c = x.Get<SO3>({3, 0});
-  c(0, 0) += 1e-6;
-  x.Set<SO3>({3, 0}, c);
-  x.Project();
-  const SO3::Element p = x.Get<SO3>({3, 0});
-  EXPECT_LT((p.transpose() * p - Eigen::Matrix3d::Identity()).norm(), 1e-14);
+  const CompositeState x = MakeState(rng);
+  // Every ambient entry of every block moved by ~1e-6, homogeneous rows too.
+  std::normal_distribution<double> normal(0.0, 1e-6);
+  CompositeState perturbed;
+  for (const CompositeState::Block& block : x.blocks()) {
+    BlockValue value = block.value;
+    double* data = MutableAmbientData(value);
+    for (int i = 0; i < AmbientSize(value); ++i) data[i] += normal(rng);
+    if (KindOf(value) != GroupKind::kEuclidean) {
+      ASSERT_GT(DistanceFromGroup(value), 1e-8) << ToString(block.key) << " is still on its group";
+    }
+    perturbed.AddValue(block.key, value);
+  }
+  perturbed.Project();
+  for (const CompositeState::Block& block : perturbed.blocks()) {
+    EXPECT_LT(DistanceFromGroup(block.value), 1e-13) << ToString(block.key);
+    // A projection, not a reset: the block stays next to the original.
+    const BlockValue& original = x.GetBlock(block.key).value;
+    const Eigen::Map<const Eigen::VectorXd> before(AmbientData(original), AmbientSize(original));
+    const Eigen::Map<const Eigen::VectorXd> after(AmbientData(block.value),
+                                                  AmbientSize(block.value));
+    EXPECT_LT((after - before).norm(), 1e-5) << ToString(block.key);
+  }
 }
 
 }  // namespace

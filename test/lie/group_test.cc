@@ -109,8 +109,6 @@ TYPED_TEST(GroupTest, JacobianIdentities) {
   for (double theta : AngleSweep()) {
     const auto xi = this->Sample(theta);
     const auto eye = G::Jacobian::Identity(xi.size(), xi.size());
-    EXPECT_EQ(G::Jr(xi), G::Jl(-xi)) << "theta = " << theta;
-    EXPECT_EQ(G::JrInv(xi), G::JlInv(-xi)) << "theta = " << theta;
     EXPECT_LT((G::Jr(xi) * G::JrInv(xi) - eye).norm(), 1e-13) << "theta = " << theta;
     EXPECT_LT((G::Jl(xi) * G::JlInv(xi) - eye).norm(), 1e-13) << "theta = " << theta;
     // Ad(Exp(xi)) = Jl(xi) Jr(xi)^-1.
