@@ -1,12 +1,15 @@
 add_library(dclipse_consensus
   agent.cc
   ci.cc
+  comm_graph.cc
   fusion.cc
   messages.cc
+  protocol.cc
   recondition.cc
+  robot_model.cc
   shared_state.cc
   strategy.cc)
 add_library(dclipse::consensus ALIAS dclipse_consensus)
 target_include_directories(dclipse_consensus PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(dclipse_consensus PUBLIC dclipse::datasets dclipse::filters glog::glog
+target_link_libraries(dclipse_consensus PUBLIC dclipse::filters glog::glog
                                                dclipse_options)

@@ -6,41 +6,37 @@
 
 #include <glog/logging.h>
 
-#include "datasets/sim2d_models.h"
-
 namespace dclipse::consensus {
 namespace {
-
-using datasets::PoseKey;
 
 // Timestamps from k / rate round differently; closer than this is the same
 // instant.
 constexpr double kTimeTolerance = 1e-9;
 
-std::vector<lie::BlockKey> Keys(const std::vector<int>& robots) {
-  std::vector<lie::BlockKey> keys;
-  for (int r : robots) keys.push_back(PoseKey(r));
-  return keys;
-}
-
 }  // namespace
 
 Agent::Agent(int id, int num_robots, std::vector<int> robots, const filters::Belief& initial,
-             const filters::UnicycleModel& model, const datasets::Sim2dConfig& sensors,
-             AgentOptions options)
+             std::shared_ptr<const RobotModel> model, AgentOptions options)
     : id_(id),
       num_robots_(num_robots),
       robots_(std::move(robots)),
       ekf_(initial.mean, initial.covariance, 0.0, options.ekf),
-      model_(model),
-      sensors_(sensors),
-      options_(std::move(options)),
-      preintegrator_(model, 0.0) {
+      model_(std::move(model)) {
+  if (model_ == nullptr) throw std::invalid_argument("Agent: no robot model");
   if (!std::is_sorted(robots_.begin(), robots_.end()) || !Holds(id_)) {
     throw std::invalid_argument("Agent " + std::to_string(id_) +
                                 ": the full state must be ascending and hold the agent");
   }
+  preintegrator_ = model_->MakePreintegrator(0.0);
   for (int r : robots_) block_time_[r] = 0.0;
+}
+
+std::vector<lie::BlockKey> Agent::Keys(const std::vector<int>& robots) const {
+  std::vector<lie::BlockKey> keys;
+  for (int r : robots) {
+    for (const lie::BlockKey& key : model_->Keys(r)) keys.push_back(key);
+  }
+  return keys;
 }
 
 bool Agent::Holds(int robot) const {
@@ -49,27 +45,27 @@ bool Agent::Holds(int robot) const {
 
 double Agent::BlockTime(int robot) const { return block_time_.at(robot); }
 
-void Agent::OnOdometry(const datasets::Odometry& odometry, double t) {
+void Agent::OnInput(const Eigen::VectorXd& u, double dt, double t) {
   // A step the filter refuses (counted by it) is not shared either.
-  if (!ekf_.Predict(model_.Propagate(ekf_.state(), id_, odometry.input, odometry.dt), t)) return;
-  preintegrator_.Integrate(odometry.input, odometry.dt);
+  if (!ekf_.Predict(model_->Propagate(ekf_.state(), id_, u, dt), t)) return;
+  preintegrator_->Integrate(u, dt);
   block_time_[id_] = t;
 }
 
 std::optional<RmiMessage> Agent::TakeRmi(double t) {
-  if (preintegrator_.num_steps() == 0) return std::nullopt;
+  if (preintegrator_->num_steps() == 0) return std::nullopt;
   RmiMessage message;
   message.sender = id_;
   message.time = t;
-  message.rmi = preintegrator_.rmi();
-  preintegrator_.Reset(t);
+  message.rmi = preintegrator_->rmi();
+  preintegrator_->Reset(ekf_.state(), id_, t);
   return message;
 }
 
-bool Agent::PropagateWithRmi(int robot, const filters::Se2Rmi& rmi) {
+bool Agent::PropagateWithRmi(int robot, const Rmi& rmi) {
   // The filter clock is the newest block's time: a neighbour block catching
   // up does not move it back (Predict rejects an older time).
-  if (!ekf_.Predict(filters::ApplyRmi(ekf_.state(), robot, rmi),
+  if (!ekf_.Predict(model_->ApplyRmi(ekf_.state(), robot, rmi),
                     std::max(ekf_.time(), rmi.end_time()))) {
     return false;
   }
@@ -102,25 +98,20 @@ bool Agent::OnRmi(const RmiMessage& message) {
 void Agent::BringForward(int robot, double t) {
   const double gap = t - BlockTime(robot);
   if (robot == id_ || gap <= kTimeTolerance) return;
-  PropagateWithRmi(robot, filters::UnicyclePreintegrator::Zero(BlockTime(robot), gap,
-                                                               options_.zero_rmi_variance_rate));
+  PropagateWithRmi(robot, model_->ZeroRmi(BlockTime(robot), gap));
 }
 
 void Agent::CatchUp(double t) {
   for (int r : robots_) BringForward(r, t);
 }
 
-void Agent::OnRange(const datasets::RangeMeasurement& range, double t) {
-  const int other = range.robot_i == id_ ? range.robot_j : range.robot_i;
-  if ((range.robot_i != id_ && range.robot_j != id_) || !Holds(other)) return;
-  if (range.robot_j == id_ && !range.heard_by_j) return;
-  BringForward(other, t);
-  ekf_.Update(datasets::MakeRangeFactor(range, sensors_), t);
-}
-
-void Agent::OnGps(const datasets::GpsMeasurement& gps, double t) {
-  if (gps.robot != id_) return;
-  ekf_.Update(datasets::MakeGpsFactor(gps), t);
+bool Agent::OnMeasurement(const factors::Factor& factor, double t) {
+  for (const factors::BlockSpec& spec : factor.blocks()) {
+    if (!Holds(spec.key.robot)) return false;
+  }
+  for (const factors::BlockSpec& spec : factor.blocks()) BringForward(spec.key.robot, t);
+  ekf_.Update(factor, t);
+  return true;
 }
 
 filters::Belief Agent::Marginal(const std::vector<int>& robots) const {

@@ -1,25 +1,29 @@
 // One robot of a distributed estimator (ARCHITECTURE.md, "Data flow"): an
 // on-manifold EKF over its full state X_i (itself and its one-hop
-// neighbours, planar SE(2) poses, blocks (r, 0)), propagated with its own
-// odometry and with the RMIs its neighbours broadcast, updated with its own
-// GPS and its inter-robot ranges with neighbours, and changed by consensus
-// (consensus/strategy.h) on scheduled and overheard exchanges.
+// neighbours, each robot's blocks as its RobotModel names them),
+// propagated with its own inputs and with the RMIs its neighbours
+// broadcast, updated with the measurements it takes (factors over its own
+// blocks and, for inter-robot measurements, a neighbour's), and changed by
+// consensus (consensus/strategy.h) on scheduled and overheard exchanges.
+// Which events reach which agent, and when RMIs are sent, is the protocol's
+// (consensus/protocol.h).
 //
-// Time: the agent's own block is at the time of its last odometry; a
-// neighbour's block at the end of the last RMI applied to it. CatchUp(t)
-// brings every neighbour block to t with the zero RMI (the paper: a block
-// brought to time t without an RMI), which the simulation needs only if an
-// RMI is missing.
+// Time: the agent's own blocks are at the time of its last input; a
+// neighbour's at the end of the last RMI applied to it. CatchUp(t) brings
+// every neighbour to t with the zero RMI (the paper: a block brought to time
+// t without an RMI), which the simulation needs only if an RMI is missing.
 //
 // Bad input: an RMI or a belief message from an id outside the team, over a
 // block the agent does not hold, with non-finite values or a covariance
 // that is not symmetric positive definite, or older than the agent's state
 // is rejected: counted in rejected() as "rmi/<reason>" or
-// "consensus/<reason>", logged, and the estimate is left unchanged.
+// "consensus/<reason>", logged, and the estimate is left unchanged. A bad
+// measurement is rejected and counted by the filter (filters/ekf.h).
 #ifndef DCLIPSE_CONSENSUS_AGENT_H_
 #define DCLIPSE_CONSENSUS_AGENT_H_
 
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -27,27 +31,23 @@
 #include <Eigen/Core>
 
 #include "consensus/messages.h"
-#include "datasets/sim2d.h"
+#include "consensus/robot_model.h"
+#include "factors/factor.h"
 #include "filters/ekf.h"
-#include "filters/preintegration.h"
-#include "filters/unicycle.h"
 
 namespace dclipse::consensus {
 
 struct AgentOptions {
   filters::EkfOptions ekf;
-  // Per-second variance of a neighbour's unknown motion for the zero RMI,
-  // tangent [heading, x, y].
-  Eigen::Vector3d zero_rmi_variance_rate = Eigen::Vector3d(4.0, 1.69, 1.69);
 };
 
 class Agent {
  public:
   // `robots`: the full state, ascending, including `id`; `initial` is the
-  // shared initial belief over exactly those robots' poses (in that order).
+  // shared initial belief over exactly those robots' blocks (in that order);
+  // every robot of the team is of the kind `model` describes.
   Agent(int id, int num_robots, std::vector<int> robots, const filters::Belief& initial,
-        const filters::UnicycleModel& model, const datasets::Sim2dConfig& sensors,
-        AgentOptions options = {});
+        std::shared_ptr<const RobotModel> model, AgentOptions options = {});
 
   int id() const { return id_; }
   int num_robots() const { return num_robots_; }
@@ -58,19 +58,21 @@ class Agent {
   double time() const { return ekf_.time(); }
   double BlockTime(int robot) const;
 
-  // Own odometry over (t - dt, t]: propagates the own block and adds the
-  // step to the RMI being preintegrated.
-  void OnOdometry(const datasets::Odometry& odometry, double t);
+  // Own input u held over (t - dt, t]: propagates the own blocks and adds
+  // the step to the RMI being preintegrated (neither if the filter refuses
+  // it, counted by the filter).
+  void OnInput(const Eigen::VectorXd& u, double dt, double t);
   // The RMI since the previous one (nothing if no step since), restarting
   // the preintegration at t.
   std::optional<RmiMessage> TakeRmi(double t);
   // A neighbour's RMI: propagates its block (after bringing it to the RMI's
   // start with the zero RMI if there is a gap). Returns false if rejected.
   bool OnRmi(const RmiMessage& message);
-  // A range this agent heard: used if it involves the agent and a robot it
-  // holds (after bringing that block to t).
-  void OnRange(const datasets::RangeMeasurement& range, double t);
-  void OnGps(const datasets::GpsMeasurement& gps, double t);
+  // A measurement the agent took at t: an EKF update with the factor, after
+  // bringing the other robots' blocks it involves to t. Returns false, and
+  // changes nothing, if it involves a robot the agent does not hold (a
+  // range to a robot outside its full state carries nothing it estimates).
+  bool OnMeasurement(const factors::Factor& factor, double t);
   void CatchUp(double t);
 
   // The belief over some held robots (ascending) and over all of them.
@@ -95,16 +97,15 @@ class Agent {
   // already, or it is the agent's own block).
   void BringForward(int robot, double t);
   // False (counted by the filter) if the filter refuses the propagation.
-  bool PropagateWithRmi(int robot, const filters::Se2Rmi& rmi);
+  bool PropagateWithRmi(int robot, const Rmi& rmi);
+  std::vector<lie::BlockKey> Keys(const std::vector<int>& robots) const;
 
   int id_;
   int num_robots_;
   std::vector<int> robots_;
   filters::Ekf ekf_;
-  filters::UnicycleModel model_;
-  datasets::Sim2dConfig sensors_;
-  AgentOptions options_;
-  filters::UnicyclePreintegrator preintegrator_;
+  std::shared_ptr<const RobotModel> model_;
+  std::unique_ptr<RmiPreintegrator> preintegrator_;
   std::map<int, double> block_time_;
   std::map<std::string, long> rejected_;
 };

@@ -1,8 +1,7 @@
-// The broadcast medium of a distributed estimator: every message is
+// The in-process transport of the distributed estimators: every message is
 // serialized once (consensus/messages.h), counted with its size, and what
 // the receivers get is the decoded copy, so that the wire format is on the
-// path of every exchange. Who receives a message is the caller's rule (the
-// partner and every listener holding part of it, ARCHITECTURE.md step 4).
+// path of every exchange.
 #ifndef DCLIPSE_CONSENSUS_BUS_H_
 #define DCLIPSE_CONSENSUS_BUS_H_
 
@@ -10,35 +9,30 @@
 #include <vector>
 
 #include "consensus/messages.h"
+#include "consensus/transport.h"
 
 namespace dclipse::consensus {
 
-class MessageBus {
+class MessageBus final : public Transport {
  public:
-  RmiMessage Broadcast(const RmiMessage& message) {
+  RmiMessage Send(const RmiMessage& message) override {
     return DeserializeRmi(Count(Serialize(message)));
   }
-  SharedStateMessage Broadcast(const SharedStateMessage& message) {
+  SharedStateMessage Send(const SharedStateMessage& message) override {
     const std::vector<std::uint8_t> bytes = Count(Serialize(message));
-    state_bytes_ += static_cast<long>(bytes.size());
+    stats_.state_bytes += static_cast<long>(bytes.size());
     return DeserializeSharedState(bytes);
   }
-
-  long messages() const { return messages_; }
-  long bytes() const { return bytes_; }
-  // Of which consensus (shared-state) messages.
-  long state_bytes() const { return state_bytes_; }
+  TransportStats stats() const override { return stats_; }
 
  private:
   std::vector<std::uint8_t> Count(std::vector<std::uint8_t> bytes) {
-    ++messages_;
-    bytes_ += static_cast<long>(bytes.size());
+    ++stats_.messages;
+    stats_.bytes += static_cast<long>(bytes.size());
     return bytes;
   }
 
-  long messages_ = 0;
-  long bytes_ = 0;
-  long state_bytes_ = 0;
+  TransportStats stats_;
 };
 
 }  // namespace dclipse::consensus

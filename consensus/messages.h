@@ -78,12 +78,16 @@
 
 namespace dclipse::consensus {
 
+// The relative motion increment robots share. Planar for now: the IMU RMI
+// (factors::ImuRmi) joins it with its wire format.
+using Rmi = factors::Se2Rmi;
+
 // A robot's preintegrated odometry since its previous broadcast
 // (Eq. (neigh_odom)), planar: its pose block X_q = X_p Delta Exp(w).
 struct RmiMessage {
   int sender = 0;     // robot id, 1..N
   double time = 0.0;  // broadcast time, s
-  factors::Se2Rmi rmi;
+  Rmi rmi;
 };
 
 // A belief over some robots' state blocks: what a robot broadcasts in a

@@ -71,7 +71,7 @@ std::vector<int> RobotsOf(const SharedStateMessage& message) {
   return robots;
 }
 
-ProposedConsensus::ProposedConsensus(datasets::CommGraph graph, CiOptions ci, FusionOptions fusion)
+ProposedConsensus::ProposedConsensus(CommGraph graph, CiOptions ci, FusionOptions fusion)
     : graph_(std::move(graph)), ci_(ci), fusion_(fusion) {}
 
 SharedStateMessage ProposedConsensus::Outgoing(const Agent& sender, int partner, double t) const {

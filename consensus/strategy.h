@@ -30,9 +30,9 @@
 
 #include "consensus/agent.h"
 #include "consensus/ci.h"
+#include "consensus/comm_graph.h"
 #include "consensus/fusion.h"
 #include "consensus/messages.h"
-#include "datasets/comm_graph.h"
 
 namespace dclipse::consensus {
 
@@ -53,7 +53,7 @@ class ConsensusStrategy {
 
 class ProposedConsensus final : public ConsensusStrategy {
  public:
-  ProposedConsensus(datasets::CommGraph graph, CiOptions ci, FusionOptions fusion = {});
+  ProposedConsensus(CommGraph graph, CiOptions ci, FusionOptions fusion = {});
   SharedStateMessage Outgoing(const Agent& sender, int partner, double t) const override;
   void Direct(Agent& agent, const SharedStateMessage& sent,
               const SharedStateMessage& received) const override;
@@ -69,7 +69,7 @@ class ProposedConsensus final : public ConsensusStrategy {
   // reconditioning of the agent's blocks outside `own`.
   void FuseInto(Agent& agent, const filters::Belief& own, const filters::Belief& other) const;
 
-  datasets::CommGraph graph_;
+  CommGraph graph_;
   CiOptions ci_;
   FusionOptions fusion_;
 };

@@ -127,7 +127,6 @@ void Validate(const Sim2dConfig& config) {
                                   " is outside 1.." + std::to_string(config.num_robots));
     }
   }
-  CommGraph(config.num_robots, config.edges);  // throws on a bad edge
   for (const Eigen::Vector2d& arm : config.tag_lever_arms) {
     if (!arm.allFinite()) throw std::invalid_argument("Sim2dConfig.tag_lever_arms: not finite");
   }
@@ -203,7 +202,6 @@ Sim2dTrial Simulate(const Sim2dConfig& config, std::uint64_t seed, int trial) {
         heading, centre + radius * Eigen::Vector2d(std::cos(angle), std::sin(angle))));
   }
 
-  const std::vector<Edge>& schedule = config.edges;
   std::vector<bool> has_gps(n + 1, false);
   for (int r : config.gps_robots) has_gps[r] = true;
   const double range_variance = config.range_std * config.range_std;
@@ -262,9 +260,8 @@ Sim2dTrial Simulate(const Sim2dConfig& config, std::uint64_t seed, int trial) {
         out.events.push_back(Event{t_next, gps});
       }
     }
-    if (step % comm_every == 0 && !schedule.empty()) {
-      const Edge& edge = schedule[(step / comm_every - 1) % schedule.size()];
-      out.events.push_back(Event{t_next, CommTick{edge.first, edge.second}});
+    if (step % comm_every == 0) {
+      out.events.push_back(Event{t_next, ExchangeSlot{step / comm_every - 1}});
     }
   }
 
@@ -292,7 +289,8 @@ Sim2dConfig Scenario(const std::string& name, int num_robots) {
     }
     config.num_robots = num_robots;
     config.gps_robots = {1};
-    config.edges = CommGraph::Star(num_robots).edges();
+    config.edges.clear();  // the star: robot 1 with every other
+    for (int j = 2; j <= num_robots; ++j) config.edges.emplace_back(1, j);
   } else if (name == "S2") {
     if (num_robots != 4) {
       throw std::invalid_argument("scenario S2 has 4 robots, got num_robots = " +

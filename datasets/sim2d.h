@@ -1,8 +1,10 @@
 // The 2D multi-robot simulator of the paper's simulation section: N unicycle
 // robots on SE(2), each with a gyroscope and a wheel odometer (100 Hz), two
 // UWB tags at known body-frame lever arms ranging all-to-all (50 Hz), GPS on
-// some robots (10 Hz), and communication ticks cycling through the schedule
-// of a CommGraph (10 Hz, whatever its length).
+// some robots (10 Hz), and exchange slots (10 Hz), the times at which the
+// distributed estimators' protocol runs the next exchange of its schedule
+// (consensus/comm_graph.h); which robots exchange is not the simulator's
+// business.
 //
 // Motion: robot r lives in its own square cell of a grid (side
 // `cell_size_m`, robots in row-major order) and drives a smooth random
@@ -33,7 +35,7 @@
 //
 // Events come out of one list, sorted by time and, at equal times, odometry
 // first (it brings the state to t), then ranges, then GPS, then the
-// communication tick, each in robot order: every estimator sees the same
+// exchange slot, each in robot order: every estimator sees the same
 // data in the same order. A trial's data depend only on (seed, trial): the
 // generator is seeded with std::seed_seq{seed, trial}.
 //
@@ -46,12 +48,12 @@
 #include <array>
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <variant>
 #include <vector>
 
 #include <Eigen/Core>
 
-#include "datasets/comm_graph.h"
 #include "lie/se2.h"
 
 namespace dclipse::datasets {
@@ -63,8 +65,11 @@ struct Sim2dConfig {
   double range_rate_hz = 50.0;
   double gps_rate_hz = 10.0;
   double comm_rate_hz = 10.0;
-  std::vector<int> gps_robots = {1};           // ids 1..N
-  std::vector<Edge> edges = {{1, 2}, {1, 3}};  // the communication schedule
+  std::vector<int> gps_robots = {1};  // ids 1..N
+  // The scenario's communication graph, in schedule order, for the
+  // distributed estimators (consensus::CommGraph checks it); the simulator
+  // does not use it.
+  std::vector<std::pair<int, int>> edges = {{1, 2}, {1, 3}};
   bool ranges_initiator_only = false;
   std::array<Eigen::Vector2d, 2> tag_lever_arms = {Eigen::Vector2d(0.25, 0.15),
                                                    Eigen::Vector2d(-0.25, -0.15)};
@@ -113,15 +118,14 @@ struct GpsMeasurement {
   Eigen::Matrix2d covariance = Eigen::Matrix2d::Identity();
 };
 
-// A scheduled exchange between the two robots of an edge.
-struct CommTick {
-  int robot_i = 0;
-  int robot_j = 0;
+// The k-th exchange slot of the trial (k = 0, 1, ..., at comm_rate_hz).
+struct ExchangeSlot {
+  long index = 0;
 };
 
 struct Event {
   double time = 0.0;
-  std::variant<Odometry, RangeMeasurement, GpsMeasurement, CommTick> data;
+  std::variant<Odometry, RangeMeasurement, GpsMeasurement, ExchangeSlot> data;
 };
 
 struct Sim2dTrial {

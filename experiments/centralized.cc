@@ -66,7 +66,7 @@ EstimatorOutput CentralizedEkf::Run(const datasets::Sim2dTrial& trial,
                    [&](const datasets::GpsMeasurement& gps) {
                      ekf.Update(MakeGpsFactor(gps), event.time);
                    },
-                   [&](const datasets::CommTick&) {},
+                   [&](const datasets::ExchangeSlot&) {},
                },
                event.data);
   };
@@ -146,7 +146,7 @@ EstimatorOutput CentralizedBatch::Run(const datasets::Sim2dTrial& trial,
                   std::make_shared<factors::GlobalPosition<lie::SE2>>(MakeGpsFactor(gps)),
                   {{gps.robot, 0, frame}});
             },
-            [&](const datasets::CommTick&) {},
+            [&](const datasets::ExchangeSlot&) {},
         },
         event.data);
   }

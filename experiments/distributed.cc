@@ -5,26 +5,52 @@
 #include <variant>
 
 #include "consensus/bus.h"
+#include "consensus/robot_model.h"
 #include "consensus/strategy.h"
-#include "datasets/comm_graph.h"
 #include "datasets/sim2d_models.h"
 
 namespace dclipse::experiments {
-namespace {
 
-using consensus::Agent;
-using consensus::SharedStateMessage;
-
-constexpr double kSameTime = 1e-9;
-
-bool Overlaps(const Agent& agent, const SharedStateMessage& message) {
-  for (int r : consensus::RobotsOf(message)) {
-    if (agent.Holds(r)) return true;
+std::vector<consensus::Agent> MakeAgents(const datasets::Sim2dTrial& trial,
+                                         const consensus::CommGraph& graph,
+                                         const consensus::AgentOptions& options) {
+  const datasets::Sim2dConfig& config = trial.config;
+  // The zero RMI's variance rate: the simulator's motion envelope.
+  const double max_speed = config.mean_speed_mps * (1.0 + config.speed_variation);
+  const auto robot_model = std::make_shared<consensus::PlanarUnicycleRobot>(
+      datasets::MakeUnicycleModel(config),
+      Eigen::Vector3d(config.max_turn_rate * config.max_turn_rate, max_speed * max_speed,
+                      max_speed * max_speed));
+  std::vector<consensus::Agent> agents;
+  agents.reserve(config.num_robots);
+  for (int r = 1; r <= config.num_robots; ++r) {
+    const std::vector<int> robots = graph.FullState(r);
+    agents.emplace_back(r, config.num_robots, robots, datasets::MakeInitialBelief(trial, robots),
+                        robot_model, options);
   }
-  return false;
+  return agents;
 }
 
-}  // namespace
+void Deliver(const datasets::Event& event, const datasets::Sim2dConfig& config,
+             consensus::Protocol& protocol) {
+  const double t = event.time;
+  std::visit(
+      Overloaded{
+          [&](const datasets::Odometry& odometry) {
+            protocol.OnInput(odometry.robot, odometry.input, odometry.dt, t);
+          },
+          [&](const datasets::RangeMeasurement& range) {
+            const auto factor = datasets::MakeRangeFactor(range, config);
+            protocol.OnMeasurement(range.robot_i, factor, t);
+            if (range.heard_by_j) protocol.OnMeasurement(range.robot_j, factor, t);
+          },
+          [&](const datasets::GpsMeasurement& gps) {
+            protocol.OnMeasurement(gps.robot, datasets::MakeGpsFactor(gps), t);
+          },
+          [&](const datasets::ExchangeSlot& slot) { protocol.OnExchangeSlot(slot.index, t); },
+      },
+      event.data);
+}
 
 DistributedEstimator::DistributedEstimator(std::string name, DistributedOptions options)
     : name_(std::move(name)), options_(std::move(options)) {
@@ -52,14 +78,6 @@ std::unique_ptr<DistributedEstimator> DistributedEstimator::Make(const std::stri
 EstimatorOutput DistributedEstimator::Run(const datasets::Sim2dTrial& trial,
                                           const std::vector<double>& eval_times) const {
   const datasets::Sim2dConfig& config = trial.config;
-  const datasets::CommGraph graph(config.num_robots, config.edges);
-  const filters::UnicycleModel model = datasets::MakeUnicycleModel(config);
-  consensus::AgentOptions agent_options;
-  agent_options.ekf = options_.ekf;
-  const double max_speed = config.mean_speed_mps * (1.0 + config.speed_variation);
-  agent_options.zero_rmi_variance_rate = Eigen::Vector3d(
-      config.max_turn_rate * config.max_turn_rate, max_speed * max_speed, max_speed * max_speed);
-
   // Neighbour blocks are current only at the ranging epochs, where every
   // robot broadcasts its RMI: evaluate there (or at t = 0).
   const long steps_per_epoch = std::lround(config.odometry_rate_hz / config.range_rate_hz);
@@ -71,97 +89,33 @@ EstimatorOutput DistributedEstimator::Run(const datasets::Sim2dTrial& trial,
           std::to_string(config.range_rate_hz) + " Hz");
     }
   }
-  std::vector<Agent> agents;
-  agents.reserve(config.num_robots);
-  for (int r = 1; r <= config.num_robots; ++r) {
-    const std::vector<int> robots = graph.FullState(r);
-    agents.emplace_back(r, config.num_robots, robots, datasets::MakeInitialBelief(trial, robots),
-                        model, config, agent_options);
-  }
+  const consensus::CommGraph graph(config.num_robots, config.edges);
   std::unique_ptr<consensus::ConsensusStrategy> strategy;
   if (options_.method == Method::kProposed) {
     strategy = std::make_unique<consensus::ProposedConsensus>(graph, options_.ci);
   } else {
     strategy = std::make_unique<consensus::SotaConsensus>(options_.sota_weight);
   }
-  consensus::MessageBus bus;
+  consensus::AgentOptions agent_options;
+  agent_options.ekf = options_.ekf;
+  consensus::ProtocolOptions protocol_options;
+  protocol_options.passive_listening = options_.passive_listening;
+  consensus::Protocol protocol(graph, MakeAgents(trial, graph, agent_options), std::move(strategy),
+                               std::make_unique<consensus::MessageBus>(), protocol_options);
+
   EstimatorOutput out;
-  double last_rmi_broadcast = -1.0;
-
-  // Every robot's RMI since its previous broadcast, to every robot that
-  // holds it.
-  const auto broadcast_rmis = [&](double t) {
-    if (std::abs(t - last_rmi_broadcast) < kSameTime) return;
-    last_rmi_broadcast = t;
-    for (Agent& sender : agents) {
-      const std::optional<consensus::RmiMessage> rmi = sender.TakeRmi(t);
-      if (!rmi) continue;
-      const consensus::RmiMessage received = bus.Broadcast(*rmi);
-      for (Agent& receiver : agents) {
-        if (receiver.id() != sender.id() && receiver.Holds(sender.id())) {
-          receiver.OnRmi(received);
-        }
-      }
-    }
-  };
-
-  const auto exchange = [&](int i, int j, double t) {
-    Agent& a = agents[i - 1];
-    Agent& b = agents[j - 1];
-    a.CatchUp(t);
-    b.CatchUp(t);
-    const SharedStateMessage from_a = bus.Broadcast(strategy->Outgoing(a, j, t));
-    const SharedStateMessage from_b = bus.Broadcast(strategy->Outgoing(b, i, t));
-    ++out.communication.exchanges;
-    // Both robots, and the listeners, fuse the same (decoded) messages.
-    strategy->Direct(a, from_a, from_b);
-    strategy->Direct(b, from_b, from_a);
-    if (!options_.passive_listening) return;
-    const SharedStateMessage& first = i < j ? from_a : from_b;
-    const SharedStateMessage& second = i < j ? from_b : from_a;
-    for (Agent& listener : agents) {
-      if (listener.id() == i || listener.id() == j) continue;
-      std::vector<SharedStateMessage> heard;
-      for (const SharedStateMessage* message : {&first, &second}) {
-        if (Overlaps(listener, *message)) heard.push_back(*message);
-      }
-      if (heard.empty()) continue;
-      listener.CatchUp(t);
-      strategy->Passive(listener, heard);
-    }
-  };
-
-  for (int r = 1; r <= config.num_robots; ++r) {
-    for (int target : agents[r - 1].robots()) {
+  for (const consensus::Agent& agent : protocol.agents()) {
+    for (int target : agent.robots()) {
       TrackedBelief belief;
-      belief.observer = r;
+      belief.observer = agent.id();
       belief.target = target;
       out.beliefs.push_back(std::move(belief));
     }
   }
-  const auto on_event = [&](const datasets::Event& event) {
-    const double t = event.time;
-    std::visit(
-        Overloaded{
-            [&](const datasets::Odometry& odometry) {
-              agents[odometry.robot - 1].OnOdometry(odometry, t);
-            },
-            [&](const datasets::RangeMeasurement& range) {
-              broadcast_rmis(t);
-              agents[range.robot_i - 1].OnRange(range, t);
-              if (range.heard_by_j) agents[range.robot_j - 1].OnRange(range, t);
-            },
-            [&](const datasets::GpsMeasurement& gps) { agents[gps.robot - 1].OnGps(gps, t); },
-            [&](const datasets::CommTick& tick) {
-              broadcast_rmis(t);
-              exchange(tick.robot_i, tick.robot_j, t);
-            },
-        },
-        event.data);
-  };
+  const auto on_event = [&](const datasets::Event& event) { Deliver(event, config, protocol); };
   const auto on_evaluate = [&](int) {
     size_t k = 0;
-    for (const Agent& agent : agents) {
+    for (const consensus::Agent& agent : protocol.agents()) {
       const lie::CompositeState& state = agent.ekf().state();
       for (int target : agent.robots()) {
         const int offset = state.Offset(datasets::PoseKey(target));
@@ -172,10 +126,12 @@ EstimatorOutput DistributedEstimator::Run(const datasets::Sim2dTrial& trial,
     }
   };
   Replay(trial, eval_times, on_event, on_evaluate);
-  out.communication.messages = bus.messages();
-  out.communication.bytes = bus.bytes();
-  out.communication.consensus_bytes = bus.state_bytes();
-  for (const Agent& agent : agents) {
+  const consensus::TransportStats sent = protocol.transport().stats();
+  out.communication.messages = sent.messages;
+  out.communication.bytes = sent.bytes;
+  out.communication.consensus_bytes = sent.state_bytes;
+  out.communication.exchanges = protocol.exchanges();
+  for (const consensus::Agent& agent : protocol.agents()) {
     for (const auto& [reason, count] : agent.rejected()) out.rejected[reason] += count;
   }
   return out;

@@ -1,16 +1,11 @@
 // The distributed estimators on the 2D simulator: one consensus::Agent per
-// robot over its full state (CommGraph::FullState), driven by the trial's
-// events:
-//   odometry        -> the robot's own agent;
-//   each 50 Hz range epoch (and each exchange) starts with every robot
-//                      broadcasting its RMI since its previous broadcast,
-//                      received by every robot that holds the sender;
-//   range           -> robot i, and robot j if it heard it;
-//   GPS             -> the equipped robot;
-//   comm tick (i,j) -> both send their consensus message (the strategy's),
-//                      direct consensus on both, and, with passive listening,
-//                      passive consensus on every other robot that holds part
-//                      of a message.
+// robot over its full state (CommGraph::FullState), all of them in one
+// consensus::Protocol (which owns the rules: RMI broadcasts, exchanges,
+// passive listening), fed the trial's events:
+//   odometry          -> the robot's own input;
+//   range             -> a measurement of robot i, and of robot j if it heard it;
+//   GPS               -> a measurement of the equipped robot;
+//   exchange slot k   -> the schedule's k-th exchange (the scenario's graph).
 // Observers 1..N report their belief of every robot of their full state.
 // Names: proposed, proposed_no_passive, sota, sota_no_passive.
 #ifndef DCLIPSE_EXPERIMENTS_DISTRIBUTED_H_
@@ -22,6 +17,8 @@
 
 #include "consensus/agent.h"
 #include "consensus/ci.h"
+#include "consensus/comm_graph.h"
+#include "consensus/protocol.h"
 #include "experiments/estimator.h"
 
 namespace dclipse::experiments {
@@ -35,6 +32,17 @@ struct DistributedOptions {
   double sota_weight = 0.99;  // SoTA: handset CI weight
   filters::EkfOptions ekf;
 };
+
+// One agent per robot of the trial's team over its full state in `graph`,
+// each starting from the trial's shared initial belief, with the planar
+// unicycle robot model of the trial's configuration.
+std::vector<consensus::Agent> MakeAgents(const datasets::Sim2dTrial& trial,
+                                         const consensus::CommGraph& graph,
+                                         const consensus::AgentOptions& options);
+
+// Hands one simulator event to the protocol (the mapping above).
+void Deliver(const datasets::Event& event, const datasets::Sim2dConfig& config,
+             consensus::Protocol& protocol);
 
 class DistributedEstimator final : public Estimator2d {
  public:

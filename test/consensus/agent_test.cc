@@ -1,5 +1,6 @@
 // Agents and the consensus strategies: agreement after a direct exchange,
 // passive listening, the SoTA's full-state inflation, and bad messages.
+// (The protocol's rules are in protocol_test.cc.)
 #include "consensus/agent.h"
 
 #include <cmath>
@@ -8,51 +9,35 @@
 #include <gtest/gtest.h>
 
 #include "consensus/bus.h"
+#include "consensus/comm_graph.h"
+#include "consensus/protocol.h"
 #include "consensus/strategy.h"
-#include "datasets/comm_graph.h"
-#include "datasets/sim2d_models.h"
+#include "datasets/sim2d.h"
+#include "experiments/distributed.h"
 
 namespace dclipse::consensus {
 namespace {
 
-// S1 with three robots; agents fed the first second of a trial except the
-// exchanges, so that their beliefs differ (robot 1 has GPS and ranges with
-// both, robots 2 and 3 only with robot 1).
+// S1 with three robots; agents that ran the protocol over the first second
+// of a trial without its exchanges, so that their beliefs differ (robot 1
+// has GPS and ranges with both, robots 2 and 3 only with robot 1).
 class AgentTest : public ::testing::Test {
  protected:
   void SetUp() override {
     config_ = datasets::Scenario("S1", 3);
     config_.duration_s = 1.0;
     trial_ = datasets::Simulate(config_, 5, 0);
-    for (int r = 1; r <= 3; ++r) {
-      const std::vector<int> robots = graph_.FullState(r);
-      AgentOptions options;
-      options.ekf.gate_probability["prior"] = 1.0;
-      agents_.emplace_back(r, 3, robots, datasets::MakeInitialBelief(trial_, robots),
-                           datasets::MakeUnicycleModel(config_), config_, options);
-    }
-    double last = -1.0;
+    AgentOptions options;
+    options.ekf.gate_probability["prior"] = 1.0;
+    Protocol protocol(graph_, experiments::MakeAgents(trial_, graph_, options),
+                      std::make_unique<ProposedConsensus>(graph_, CiOptions{}),
+                      std::make_unique<MessageBus>());
     for (const datasets::Event& event : trial_.events) {
-      if (const auto* odometry = std::get_if<datasets::Odometry>(&event.data)) {
-        agents_[odometry->robot - 1].OnOdometry(*odometry, event.time);
-      } else if (const auto* range = std::get_if<datasets::RangeMeasurement>(&event.data)) {
-        if (event.time != last) {
-          last = event.time;
-          for (Agent& sender : agents_) {
-            const auto rmi = sender.TakeRmi(event.time);
-            for (Agent& receiver : agents_) {
-              if (rmi && receiver.id() != sender.id() && receiver.Holds(sender.id())) {
-                receiver.OnRmi(bus_.Broadcast(*rmi));
-              }
-            }
-          }
-        }
-        agents_[range->robot_i - 1].OnRange(*range, event.time);
-        agents_[range->robot_j - 1].OnRange(*range, event.time);
-      } else if (const auto* gps = std::get_if<datasets::GpsMeasurement>(&event.data)) {
-        agents_[gps->robot - 1].OnGps(*gps, event.time);
+      if (!std::holds_alternative<datasets::ExchangeSlot>(event.data)) {
+        experiments::Deliver(event, config_, protocol);
       }
     }
+    agents_ = std::move(protocol).ReleaseAgents();
     t_ = trial_.events.back().time;
   }
 
@@ -63,7 +48,7 @@ class AgentTest : public ::testing::Test {
 
   datasets::Sim2dConfig config_;
   datasets::Sim2dTrial trial_;
-  datasets::CommGraph graph_ = datasets::CommGraph::Star(3);
+  CommGraph graph_ = CommGraph::Star(3);
   std::vector<Agent> agents_;
   MessageBus bus_;
   double t_ = 0.0;
@@ -78,8 +63,8 @@ TEST_F(AgentTest, AfterADirectExchangeBothRobotsHoldTheSameSharedBelief) {
   const SharedStateMessage sent_a = proposed.Outgoing(a, 2, t_);
   const SharedStateMessage sent_b = proposed.Outgoing(b, 1, t_);
   EXPECT_EQ(sent_a.mean.NumBlocks(), 2);  // the shared state (1, 2), not robot 1's full state
-  proposed.Direct(a, sent_a, bus_.Broadcast(sent_b));
-  proposed.Direct(b, sent_b, bus_.Broadcast(sent_a));
+  proposed.Direct(a, sent_a, bus_.Send(sent_b));
+  proposed.Direct(b, sent_b, bus_.Send(sent_a));
   ExpectSameBelief(a.Marginal({1, 2}), b.Marginal({1, 2}), 1e-9);
   // The consensus is the pair consensus a listener computes from the two
   // messages.

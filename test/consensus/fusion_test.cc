@@ -6,8 +6,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "consensus/comm_graph.h"
 #include "consensus/shared_state.h"
-#include "datasets/comm_graph.h"
 #include "lie/se2.h"
 
 namespace dclipse::consensus {
@@ -111,7 +111,7 @@ TEST(FusionTest, RejectsBadBeliefs) {
 // The paper's Fig. 1 (S2): robot 1's full state is 1-4 and robot 2's 1, 2, 4,
 // so their shared state is (1, 2, 4) and robot 1's unique state robot 3.
 TEST(SharedStateTest, PartitionsTheFullStateAsThePaper) {
-  const datasets::CommGraph graph(4, {{1, 2}, {1, 3}, {1, 4}, {2, 4}, {3, 4}});
+  const CommGraph graph(4, {{1, 2}, {1, 3}, {1, 4}, {2, 4}, {3, 4}});
   const std::vector<int> shared = Intersect(graph.FullState(1), graph.FullState(2));
   EXPECT_THAT(shared, ElementsAre(1, 2, 4));
   lie::CompositeState full;

@@ -7,7 +7,6 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include "datasets/comm_graph.h"
 #include "factors/global_position.h"
 #include "factors/inter_robot_range.h"
 
@@ -43,7 +42,7 @@ TEST(Sim2dTest, SensorRatesAndCountsAreAsConfigured) {
   EXPECT_EQ(Count<Odometry>(trial), 3 * 200);              // 100 Hz, every robot
   EXPECT_EQ(Count<RangeMeasurement>(trial), 100 * 3 * 4);  // 50 Hz, 3 pairs, 2x2 tags
   EXPECT_EQ(Count<GpsMeasurement>(trial), 20);             // 10 Hz, robot 1 only
-  EXPECT_EQ(Count<CommTick>(trial), 20);                   // 10 Hz
+  EXPECT_EQ(Count<ExchangeSlot>(trial), 20);               // 10 Hz
   // Sensor times on their grids, GPS on robot 1 only.
   for (const Event& event : trial.events) {
     const double steps = event.time * 100.0;
@@ -60,23 +59,24 @@ TEST(Sim2dTest, SensorRatesAndCountsAreAsConfigured) {
   }
 }
 
-TEST(Sim2dTest, TheScheduleCyclesThroughTheEdgesAtTheCommunicationRate) {
+TEST(Sim2dTest, ExchangeSlotsComeAtTheCommunicationRateAfterTheSensors) {
   Sim2dConfig config = Scenario("S2", 4);
   config.duration_s = 1.2;
   config.comm_rate_hz = 5.0;
   const Sim2dTrial trial = Simulate(config, 1, 0);
-  std::vector<std::pair<double, Edge>> ticks;
-  for (const Event& event : trial.events) {
-    if (const auto* tick = std::get_if<CommTick>(&event.data)) {
-      ticks.emplace_back(event.time, Edge(tick->robot_i, tick->robot_j));
+  std::vector<double> times;
+  for (size_t e = 0; e < trial.events.size(); ++e) {
+    const auto* slot = std::get_if<ExchangeSlot>(&trial.events[e].data);
+    if (slot == nullptr) continue;
+    EXPECT_EQ(slot->index, static_cast<long>(times.size()));
+    times.push_back(trial.events[e].time);
+    // The last event of its instant: the sensors of that time come first.
+    if (e + 1 < trial.events.size()) {
+      EXPECT_GT(trial.events[e + 1].time, times.back());
     }
   }
-  ASSERT_EQ(ticks.size(), 6u);
-  const std::vector<Edge> expected = {{1, 2}, {1, 3}, {1, 4}, {2, 4}, {3, 4}, {1, 2}};
-  for (size_t k = 0; k < ticks.size(); ++k) {
-    EXPECT_NEAR(ticks[k].first, 0.2 * (k + 1), 1e-12);
-    EXPECT_EQ(ticks[k].second, expected[k]);
-  }
+  ASSERT_EQ(times.size(), 6u);
+  for (size_t k = 0; k < times.size(); ++k) EXPECT_NEAR(times[k], 0.2 * (k + 1), 1e-12);
 }
 
 TEST(Sim2dTest, EventsAreTimeOrderedWithOdometryFirstAtEachTime) {
@@ -246,14 +246,7 @@ TEST(Sim2dTest, ScenariosHaveThePapersGraphs) {
   EXPECT_THAT(s1.edges, ElementsAre(Pair(1, 2), Pair(1, 3), Pair(1, 4), Pair(1, 5)));
   const Sim2dConfig s2 = Scenario("S2", 4);
   EXPECT_THAT(s2.gps_robots, ElementsAre(1, 4));
-  const CommGraph graph(4, s2.edges);
-  // The paper's Fig. 1: full states 1-4, {1, 2, 4}, {1, 3, 4}, 1-4.
-  EXPECT_THAT(graph.FullState(1), ElementsAre(1, 2, 3, 4));
-  EXPECT_THAT(graph.FullState(2), ElementsAre(1, 2, 4));
-  EXPECT_THAT(graph.FullState(3), ElementsAre(1, 3, 4));
-  EXPECT_THAT(graph.FullState(4), ElementsAre(1, 2, 3, 4));
-  EXPECT_TRUE(graph.Connected(4, 2));
-  EXPECT_FALSE(graph.Connected(2, 3));
+  EXPECT_THAT(s2.edges, ElementsAre(Pair(1, 2), Pair(1, 3), Pair(1, 4), Pair(2, 4), Pair(3, 4)));
 }
 
 TEST(Sim2dTest, BadConfigurationsAreRejectedNamingTheField) {
@@ -277,12 +270,6 @@ TEST(Sim2dTest, BadConfigurationsAreRejectedNamingTheField) {
   config = ShortS1(3, 1.0);
   config.duration_s = std::nan("");
   EXPECT_THAT(message(config), HasSubstr("duration_s"));
-  config = ShortS1(3, 1.0);
-  config.edges = {{1, 2}, {2, 1}};
-  EXPECT_THAT(message(config), HasSubstr("twice"));
-  config = ShortS1(3, 1.0);
-  config.edges = {{1, 5}};
-  EXPECT_THAT(message(config), HasSubstr("outside"));
   EXPECT_THROW(Scenario("S3", 3), std::invalid_argument);
   EXPECT_THROW(Scenario("S2", 5), std::invalid_argument);
   EXPECT_THROW(Scenario("S1", 1), std::invalid_argument);

@@ -1,10 +1,10 @@
-#include "datasets/comm_graph.h"
+#include "consensus/comm_graph.h"
 
 #include <algorithm>
 #include <stdexcept>
 #include <string>
 
-namespace dclipse::datasets {
+namespace dclipse::consensus {
 namespace {
 
 std::string Name(const Edge& e) {
@@ -65,4 +65,13 @@ std::vector<int> CommGraph::FullState(int i) const {
   return robots;
 }
 
-}  // namespace dclipse::datasets
+const Edge& CommGraph::EdgeOfSlot(long slot) const {
+  if (edges_.empty()) throw std::logic_error("CommGraph: no edge to schedule");
+  if (slot < 0) {
+    throw std::invalid_argument("CommGraph: exchange slot " + std::to_string(slot) +
+                                " is negative");
+  }
+  return edges_[static_cast<size_t>(slot) % edges_.size()];
+}
+
+}  // namespace dclipse::consensus

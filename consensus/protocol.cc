@@ -1,0 +1,115 @@
+#include "consensus/protocol.h"
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace dclipse::consensus {
+namespace {
+
+// Timestamps from k / rate round differently; closer than this is the same
+// instant.
+constexpr double kSameTime = 1e-9;
+
+bool Overlaps(const Agent& agent, const SharedStateMessage& message) {
+  for (int r : RobotsOf(message)) {
+    if (agent.Holds(r)) return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+Protocol::Protocol(CommGraph graph, std::vector<Agent> agents,
+                   std::unique_ptr<ConsensusStrategy> strategy,
+                   std::unique_ptr<Transport> transport, ProtocolOptions options)
+    : graph_(std::move(graph)),
+      agents_(std::move(agents)),
+      strategy_(std::move(strategy)),
+      transport_(std::move(transport)),
+      options_(options) {
+  if (strategy_ == nullptr || transport_ == nullptr) {
+    throw std::invalid_argument("Protocol: a strategy and a transport are required");
+  }
+  if (static_cast<int>(agents_.size()) != graph_.num_robots()) {
+    throw std::invalid_argument("Protocol: " + std::to_string(agents_.size()) + " agents for " +
+                                std::to_string(graph_.num_robots()) + " robots");
+  }
+  for (size_t k = 0; k < agents_.size(); ++k) {
+    if (agents_[k].id() != static_cast<int>(k) + 1) {
+      throw std::invalid_argument("Protocol: agent " + std::to_string(k + 1) + " has id " +
+                                  std::to_string(agents_[k].id()));
+    }
+  }
+}
+
+size_t Protocol::Index(int robot) const {
+  if (robot < 1 || robot > graph_.num_robots()) {
+    throw std::invalid_argument("Protocol: robot " + std::to_string(robot) + " is outside 1.." +
+                                std::to_string(graph_.num_robots()));
+  }
+  return static_cast<size_t>(robot - 1);
+}
+
+void Protocol::OnInput(int robot, const Eigen::VectorXd& u, double dt, double t) {
+  agents_[Index(robot)].OnInput(u, dt, t);
+}
+
+void Protocol::OnMeasurement(int robot, const factors::Factor& factor, double t) {
+  Agent& agent = agents_[Index(robot)];
+  for (const factors::BlockSpec& spec : factor.blocks()) {
+    if (spec.key.robot != robot) {
+      SendRmis(t);  // an inter-robot measurement: neighbours' blocks current first
+      break;
+    }
+  }
+  agent.OnMeasurement(factor, t);
+}
+
+void Protocol::OnExchangeSlot(long slot, double t) {
+  if (graph_.edges().empty()) return;
+  SendRmis(t);
+  const Edge& edge = graph_.EdgeOfSlot(slot);
+  Exchange(edge.first, edge.second, t);
+}
+
+void Protocol::SendRmis(double t) {
+  if (std::abs(t - last_rmi_time_) < kSameTime) return;
+  last_rmi_time_ = t;
+  for (Agent& sender : agents_) {
+    const std::optional<RmiMessage> rmi = sender.TakeRmi(t);
+    if (!rmi) continue;
+    const RmiMessage received = transport_->Send(*rmi);
+    for (Agent& receiver : agents_) {
+      if (receiver.id() != sender.id() && receiver.Holds(sender.id())) receiver.OnRmi(received);
+    }
+  }
+}
+
+void Protocol::Exchange(int i, int j, double t) {
+  Agent& a = agents_[Index(i)];
+  Agent& b = agents_[Index(j)];
+  a.CatchUp(t);
+  b.CatchUp(t);
+  const SharedStateMessage from_a = transport_->Send(strategy_->Outgoing(a, j, t));
+  const SharedStateMessage from_b = transport_->Send(strategy_->Outgoing(b, i, t));
+  ++exchanges_;
+  // Both robots, and the listeners, fuse the same (decoded) messages.
+  strategy_->Direct(a, from_a, from_b);
+  strategy_->Direct(b, from_b, from_a);
+  if (!options_.passive_listening) return;
+  const SharedStateMessage& first = i < j ? from_a : from_b;
+  const SharedStateMessage& second = i < j ? from_b : from_a;
+  for (Agent& listener : agents_) {
+    if (listener.id() == i || listener.id() == j) continue;
+    std::vector<SharedStateMessage> heard;
+    for (const SharedStateMessage* message : {&first, &second}) {
+      if (Overlaps(listener, *message)) heard.push_back(*message);
+    }
+    if (heard.empty()) continue;
+    listener.CatchUp(t);
+    strategy_->Passive(listener, heard);
+  }
+}
+
+}  // namespace dclipse::consensus

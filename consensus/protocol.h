@@ -1,0 +1,85 @@
+// The distributed protocol (ARCHITECTURE.md, "Data flow" and steps 4-6): the
+// team's agents, the communication graph with its schedule, the transport
+// and the consensus strategy, in one object that takes the team's
+// time-ordered events and answers the agents' beliefs. The distributed
+// estimators and the tests drive it; nothing else runs the loop.
+//
+// Events, each at a time t not older than the previous one:
+//   OnInput(r, u, dt, t)        robot r's own input over (t - dt, t];
+//   OnMeasurement(r, f, t)      robot r took measurement f (a factor over its
+//                               own blocks, or also another robot's: an
+//                               inter-robot measurement);
+//   OnExchangeSlot(k, t)        the k-th exchange slot: the schedule's edge
+//                               (CommGraph::EdgeOfSlot) exchanges.
+// The rules:
+//   - RMIs: before the first inter-robot measurement of an instant and
+//     before an exchange, every robot sends the RMI of its inputs since its
+//     previous one (nothing if it had none), received by every robot that
+//     holds the sender (the paper's simulations: at each 50 Hz ranging
+//     epoch);
+//   - an exchange (i, j): both bring their neighbours to t, each sends its
+//     strategy's message, both run direct consensus on the pair of decoded
+//     messages; with passive listening, every other robot that holds part of
+//     a message brings its neighbours to t and runs passive consensus on the
+//     messages it holds part of (lower sender first).
+//
+// Contract: the constructor throws std::invalid_argument unless there is one
+// agent per robot 1..N of the graph, in order. Events naming a robot outside
+// 1..N throw std::invalid_argument.
+#ifndef DCLIPSE_CONSENSUS_PROTOCOL_H_
+#define DCLIPSE_CONSENSUS_PROTOCOL_H_
+
+#include <memory>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "consensus/agent.h"
+#include "consensus/comm_graph.h"
+#include "consensus/strategy.h"
+#include "consensus/transport.h"
+#include "factors/factor.h"
+
+namespace dclipse::consensus {
+
+struct ProtocolOptions {
+  bool passive_listening = true;
+};
+
+class Protocol {
+ public:
+  Protocol(CommGraph graph, std::vector<Agent> agents, std::unique_ptr<ConsensusStrategy> strategy,
+           std::unique_ptr<Transport> transport, ProtocolOptions options = {});
+
+  void OnInput(int robot, const Eigen::VectorXd& u, double dt, double t);
+  void OnMeasurement(int robot, const factors::Factor& factor, double t);
+  void OnExchangeSlot(long slot, double t);
+
+  const CommGraph& graph() const { return graph_; }
+  const std::vector<Agent>& agents() const { return agents_; }
+  const Agent& agent(int robot) const { return agents_[Index(robot)]; }
+  const Transport& transport() const { return *transport_; }
+  // Exchanges run so far.
+  long exchanges() const { return exchanges_; }
+  // Ends the protocol and hands its agents out (e.g. to test a strategy on
+  // agents that ran it).
+  std::vector<Agent> ReleaseAgents() && { return std::move(agents_); }
+
+ private:
+  size_t Index(int robot) const;
+  void SendRmis(double t);
+  void Exchange(int i, int j, double t);
+
+  CommGraph graph_;
+  std::vector<Agent> agents_;
+  std::unique_ptr<ConsensusStrategy> strategy_;
+  std::unique_ptr<Transport> transport_;
+  ProtocolOptions options_;
+  double last_rmi_time_ = -1.0;
+  long exchanges_ = 0;
+};
+
+}  // namespace dclipse::consensus
+
+#endif  // DCLIPSE_CONSENSUS_PROTOCOL_H_

@@ -1,0 +1,88 @@
+// What the consensus layer needs to know about one kind of robot, so that
+// the agent (consensus/agent.h) and the protocol (consensus/protocol.h) are
+// written once for every kind:
+//
+//   Keys(r)       the blocks of robot r's state in a composite state, e.g.
+//                 (r, 0) for a planar pose;
+//   Propagate     the process model for the robot's own interoceptive input
+//                 u held over dt (ARCHITECTURE.md, "Data flow": propagation);
+//   preintegrator the RMI of its inputs since the last broadcast, Eq.
+//                 (neigh_odom), which it shares;
+//   ApplyRmi      a neighbour's blocks propagated with the RMI it sent;
+//   ZeroRmi       the RMI of a neighbour that sent none over an interval
+//                 (the paper's "zero RMI", filters/preintegration.h), from the
+//                 robot's motion envelope.
+//
+// The measurement side needs nothing here: a sensor's reading reaches the
+// agent as a factors::Factor over the blocks it involves.
+//
+// PlanarUnicycleRobot is the planar robot of the paper's simulations (an
+// SE(2) pose, gyro + wheel odometry). The RMI a robot shares is for now the
+// planar one (consensus::Rmi, messages.h).
+#ifndef DCLIPSE_CONSENSUS_ROBOT_MODEL_H_
+#define DCLIPSE_CONSENSUS_ROBOT_MODEL_H_
+
+#include <memory>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "consensus/messages.h"
+#include "filters/preintegration.h"
+#include "filters/propagation.h"
+#include "filters/unicycle.h"
+#include "lie/composite.h"
+
+namespace dclipse::consensus {
+
+// The running preintegration of one robot's own inputs.
+class RmiPreintegrator {
+ public:
+  virtual ~RmiPreintegrator() = default;
+  // Starts a new interval at t from the robot's current estimate in x.
+  virtual void Reset(const lie::CompositeState& x, int robot, double t) = 0;
+  // Appends one step of input u held over dt; throws std::invalid_argument
+  // (and changes nothing) on a bad input.
+  virtual void Integrate(const Eigen::VectorXd& u, double dt) = 0;
+  virtual int num_steps() const = 0;
+  // The RMI since the last Reset.
+  virtual const Rmi& rmi() const = 0;
+};
+
+class RobotModel {
+ public:
+  virtual ~RobotModel() = default;
+  virtual std::vector<lie::BlockKey> Keys(int robot) const = 0;
+  // Throws std::invalid_argument if u has the wrong size.
+  virtual filters::Propagation Propagate(const lie::CompositeState& x, int robot,
+                                         const Eigen::VectorXd& u, double dt) const = 0;
+  virtual std::unique_ptr<RmiPreintegrator> MakePreintegrator(double start_time) const = 0;
+  virtual filters::Propagation ApplyRmi(const lie::CompositeState& x, int robot,
+                                        const Rmi& rmi) const = 0;
+  virtual Rmi ZeroRmi(double start_time, double duration) const = 0;
+};
+
+// A planar robot: pose (r, 0) on SE(2), the unicycle process model with gyro
+// and wheel-odometry input u = [omega, v] (filters/unicycle.h).
+class PlanarUnicycleRobot final : public RobotModel {
+ public:
+  // `zero_rmi_variance_rate`: per-second variance of the robot's unknown
+  // motion, tangent [heading, x, y] (e.g. (max turn rate)^2, (max speed)^2).
+  PlanarUnicycleRobot(filters::UnicycleModel model, Eigen::Vector3d zero_rmi_variance_rate);
+
+  std::vector<lie::BlockKey> Keys(int robot) const override;
+  filters::Propagation Propagate(const lie::CompositeState& x, int robot, const Eigen::VectorXd& u,
+                                 double dt) const override;
+  std::unique_ptr<RmiPreintegrator> MakePreintegrator(double start_time) const override;
+  filters::Propagation ApplyRmi(const lie::CompositeState& x, int robot,
+                                const Rmi& rmi) const override;
+  Rmi ZeroRmi(double start_time, double duration) const override;
+
+ private:
+  filters::UnicycleModel model_;
+  Eigen::Vector3d zero_rmi_variance_rate_;
+};
+
+}  // namespace dclipse::consensus
+
+#endif  // DCLIPSE_CONSENSUS_ROBOT_MODEL_H_

@@ -1,0 +1,170 @@
+// The protocol's rules (consensus/protocol.h) on the 2D simulator's S1 with
+// three robots: when RMIs go out and to whom, the schedule of exchanges,
+// agreement of the pair, passive listening on and off, and bad arguments.
+#include "consensus/protocol.h"
+
+#include <cmath>
+#include <memory>
+#include <stdexcept>
+#include <variant>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "consensus/bus.h"
+#include "consensus/strategy.h"
+#include "datasets/sim2d.h"
+#include "experiments/distributed.h"
+
+namespace dclipse::consensus {
+namespace {
+
+// What was sent, through a MessageBus.
+struct Sent {
+  bool rmi = false;
+  int sender = 0;
+  int partner = 0;
+  double time = 0.0;
+};
+
+class RecordingTransport final : public Transport {
+ public:
+  explicit RecordingTransport(std::vector<Sent>* log) : log_(log) {}
+  RmiMessage Send(const RmiMessage& message) override {
+    log_->push_back({true, message.sender, 0, message.time});
+    return bus_.Send(message);
+  }
+  SharedStateMessage Send(const SharedStateMessage& message) override {
+    log_->push_back({false, message.sender, message.partner, message.time});
+    return bus_.Send(message);
+  }
+  TransportStats stats() const override { return bus_.stats(); }
+
+ private:
+  std::vector<Sent>* log_;
+  MessageBus bus_;
+};
+
+class ProtocolTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    config_ = datasets::Scenario("S1", 3);
+    config_.duration_s = 1.0;
+    trial_ = datasets::Simulate(config_, 3, 0);
+  }
+
+  std::unique_ptr<Protocol> Make(bool passive_listening) {
+    ProtocolOptions options;
+    options.passive_listening = passive_listening;
+    return std::make_unique<Protocol>(graph_,
+                                      experiments::MakeAgents(trial_, graph_, AgentOptions{}),
+                                      std::make_unique<ProposedConsensus>(graph_, CiOptions{}),
+                                      std::make_unique<RecordingTransport>(&sent_), options);
+  }
+
+  // Delivers the events up to time t.
+  void RunTo(Protocol& protocol, double t) {
+    for (; next_ < trial_.events.size() && trial_.events[next_].time <= t + 1e-9; ++next_) {
+      experiments::Deliver(trial_.events[next_], config_, protocol);
+    }
+  }
+  // Delivers the events before the next exchange slot; returns false if
+  // there is none.
+  bool RunToSlot(Protocol& protocol) {
+    for (; next_ < trial_.events.size(); ++next_) {
+      if (std::holds_alternative<datasets::ExchangeSlot>(trial_.events[next_].data)) return true;
+      experiments::Deliver(trial_.events[next_], config_, protocol);
+    }
+    return false;
+  }
+
+  datasets::Sim2dConfig config_;
+  datasets::Sim2dTrial trial_;
+  CommGraph graph_ = CommGraph::Star(3);
+  std::vector<Sent> sent_;
+  size_t next_ = 0;
+};
+
+TEST_F(ProtocolTest, EveryRobotSendsItsRmiOncePerRangingEpochAndBeforeEachExchange) {
+  auto protocol = Make(true);
+  RunTo(*protocol, 1.0);
+  int rmis = 0;
+  for (const Sent& s : sent_) {
+    if (!s.rmi) continue;
+    ++rmis;
+    // On the 50 Hz ranging grid (the exchange slots, 10 Hz, lie on it).
+    EXPECT_NEAR(s.time * 50.0, std::round(s.time * 50.0), 1e-9) << "RMI at " << s.time;
+  }
+  EXPECT_EQ(rmis, 50 * 3);  // 50 epochs in 1 s, every robot moved since its last
+  // No robot sends two RMIs at one instant.
+  for (size_t a = 0; a < sent_.size(); ++a) {
+    for (size_t b = a + 1; b < sent_.size(); ++b) {
+      if (sent_[a].rmi && sent_[b].rmi && sent_[a].sender == sent_[b].sender) {
+        EXPECT_GT(std::abs(sent_[a].time - sent_[b].time), 1e-9);
+      }
+    }
+  }
+}
+
+TEST_F(ProtocolTest, ExchangesFollowTheScheduleAndThePairAgrees) {
+  auto protocol = Make(true);
+  RunTo(*protocol, 0.1);  // up to and with the first slot: edge (1, 2)
+  ASSERT_EQ(protocol->exchanges(), 1);
+  std::vector<std::pair<int, int>> consensus_messages;
+  for (const Sent& s : sent_) {
+    if (!s.rmi) consensus_messages.emplace_back(s.sender, s.partner);
+  }
+  EXPECT_EQ(consensus_messages, (std::vector<std::pair<int, int>>{{1, 2}, {2, 1}}));
+  const filters::Belief a = protocol->agent(1).Marginal({1, 2});
+  const filters::Belief b = protocol->agent(2).Marginal({1, 2});
+  EXPECT_LE(a.mean.Minus(b.mean).norm(), 1e-9);
+  EXPECT_LE((a.covariance - b.covariance).cwiseAbs().maxCoeff(), 1e-9);
+
+  RunTo(*protocol, 0.3);  // slots 2 and 3: (1, 3), (1, 2)
+  EXPECT_EQ(protocol->exchanges(), 3);
+  consensus_messages.clear();
+  for (const Sent& s : sent_) {
+    if (!s.rmi) consensus_messages.emplace_back(s.sender, s.partner);
+  }
+  EXPECT_EQ(consensus_messages,
+            (std::vector<std::pair<int, int>>{{1, 2}, {2, 1}, {1, 3}, {3, 1}, {1, 2}, {2, 1}}));
+  EXPECT_EQ(protocol->transport().stats().messages, static_cast<long>(sent_.size()));
+}
+
+// Robot 3 holds robot 1, which the exchange (1, 2) is about: it listens
+// when passive listening is on, and is left alone when it is off.
+TEST_F(ProtocolTest, PassiveListeningChangesTheListenerOnlyWhenOn) {
+  for (const bool passive : {false, true}) {
+    next_ = 0;
+    auto protocol = Make(passive);
+    ASSERT_TRUE(RunToSlot(*protocol));  // every sensor up to the first slot's instant
+    const filters::Belief before = protocol->agent(3).FullBelief();
+    RunTo(*protocol, trial_.events[next_].time);  // the slot: exchange (1, 2)
+    ASSERT_EQ(protocol->exchanges(), 1);
+    const filters::Belief after = protocol->agent(3).FullBelief();
+    if (passive) {
+      // Robot 3's belief of robot 1 (its first block) tightens.
+      EXPECT_LT(after.covariance.topLeftCorner(3, 3).trace(),
+                before.covariance.topLeftCorner(3, 3).trace());
+    } else {
+      EXPECT_EQ(after.mean.Minus(before.mean).norm(), 0.0);
+      EXPECT_EQ(after.covariance, before.covariance);
+    }
+  }
+}
+
+TEST_F(ProtocolTest, BadRobotsAndTeamsAreRejected) {
+  auto protocol = Make(true);
+  EXPECT_THROW(protocol->OnInput(0, Eigen::Vector2d(0.1, 1.0), 0.01, 0.01), std::invalid_argument);
+  EXPECT_THROW(protocol->OnInput(4, Eigen::Vector2d(0.1, 1.0), 0.01, 0.01), std::invalid_argument);
+  EXPECT_THROW(protocol->OnInput(1, Eigen::Vector3d(0.1, 1.0, 0.0), 0.01, 0.01),
+               std::invalid_argument);
+  std::vector<Agent> two = experiments::MakeAgents(trial_, graph_, AgentOptions{});
+  two.pop_back();
+  EXPECT_THROW(Protocol(graph_, std::move(two), std::make_unique<SotaConsensus>(),
+                        std::make_unique<MessageBus>()),
+               std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace dclipse::consensus
