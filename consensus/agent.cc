@@ -27,7 +27,8 @@ Agent::Agent(int id, int num_robots, std::vector<int> robots, const filters::Bel
     throw std::invalid_argument("Agent " + std::to_string(id_) +
                                 ": the full state must be ascending and hold the agent");
   }
-  preintegrator_ = model_->MakePreintegrator(0.0);
+  preintegrator_ = model_->MakePreintegrator();
+  preintegrator_->Reset(ekf_.state(), id_, 0.0);
   for (int r : robots_) block_time_[r] = 0.0;
 }
 
@@ -66,10 +67,10 @@ bool Agent::PropagateWithRmi(int robot, const Rmi& rmi) {
   // The filter clock is the newest block's time: a neighbour block catching
   // up does not move it back (Predict rejects an older time).
   if (!ekf_.Predict(model_->ApplyRmi(ekf_.state(), robot, rmi),
-                    std::max(ekf_.time(), rmi.end_time()))) {
+                    std::max(ekf_.time(), EndTime(rmi)))) {
     return false;
   }
-  block_time_[robot] = rmi.end_time();
+  block_time_[robot] = EndTime(rmi);
   return true;
 }
 
@@ -79,11 +80,17 @@ bool Agent::OnRmi(const RmiMessage& message) {
     problem = {"unknown_block", "agent " + std::to_string(id_) + " does not hold robot " +
                                     std::to_string(message.sender)};
   }
+  if (problem.ok() && KindOf(message.rmi) != model_->rmi_kind()) {
+    problem = {"malformed",
+               "an RMI of kind " + std::to_string(static_cast<int>(KindOf(message.rmi))) +
+                   " for robots of kind " + std::to_string(static_cast<int>(model_->rmi_kind()))};
+  }
   // An RMI covers the time since the sender's previous one: one that starts
   // before the block's time (a repeat, or an overlap) would apply motion
   // twice.
-  if (problem.ok() && message.rmi.start_time < BlockTime(message.sender) - kTimeTolerance) {
-    problem = {"older_than_state", "RMI starts at " + std::to_string(message.rmi.start_time) +
+  const double start_time = StartTime(message.rmi);
+  if (problem.ok() && start_time < BlockTime(message.sender) - kTimeTolerance) {
+    problem = {"older_than_state", "RMI starts at " + std::to_string(start_time) +
                                        ", the block is at " +
                                        std::to_string(BlockTime(message.sender))};
   }
@@ -91,7 +98,7 @@ bool Agent::OnRmi(const RmiMessage& message) {
     Reject("rmi", problem);
     return false;
   }
-  BringForward(message.sender, message.rmi.start_time);
+  BringForward(message.sender, start_time);
   return PropagateWithRmi(message.sender, message.rmi);
 }
 

@@ -12,10 +12,16 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 
+#include "consensus/wire.h"
 #include "lie/lie.h"
 
 namespace dclipse::consensus {
 namespace {
+
+using wire::ByteReader;
+using wire::ByteWriter;
+using wire::kDoubleBytes;
+using wire::TriangleSize;
 
 using lie::BlockKey;
 using lie::BlockValue;
@@ -23,9 +29,13 @@ using lie::GroupKind;
 using lie::GroupValue;
 
 // Fixed parts of the encodings (see the header's table).
-constexpr std::size_t kDoubleBytes = 8;
-constexpr std::size_t kRmiBytes = 1 + 4 + 8 + 3 * 8 + 6 * 8 + 8 + 8;
-constexpr std::size_t kSharedStateHeaderBytes = 1 + 4 + 4 + 8 + 4 + 4;
+constexpr std::size_t kHeaderBytes = 1 + 1;                        // version, type
+constexpr std::size_t kRmiHeaderBytes = kHeaderBytes + 4 + 8 + 1;  // sender, time, kind
+constexpr std::size_t kRmiTimesBytes = 8 + 8;                      // start_time, duration
+constexpr std::size_t kPlanarRmiBytes = kRmiHeaderBytes + (3 + 6) * kDoubleBytes + kRmiTimesBytes;
+constexpr std::size_t kImuRmiBytes =
+    kRmiHeaderBytes + (10 + 120 + 54 + 6 + 3) * kDoubleBytes + kRmiTimesBytes;
+constexpr std::size_t kSharedStateHeaderBytes = kHeaderBytes + 4 + 4 + 8 + 4 + 4;
 constexpr std::size_t kBlockHeaderBytes = 4 + 4 + 1;
 constexpr std::size_t kQuaternionDoubles = 4;
 constexpr int kMaxEuclideanSize = std::numeric_limits<std::uint16_t>::max();
@@ -37,8 +47,6 @@ constexpr double kSemiDefiniteTolerance = 1e-12;
 static_assert(static_cast<int>(GroupKind::kSO2) == 0 &&
                   static_cast<int>(GroupKind::kEuclidean) == 5,
               "the wire's group kind byte is GroupKind");
-
-std::size_t TriangleSize(std::size_t n) { return n * (n + 1) / 2; }
 
 // Payload bytes of a block after its key and kind.
 std::size_t BlockPayloadBytes(const BlockValue& value) {
@@ -83,146 +91,29 @@ void RequireEncodable(const SharedStateMessage& message) {
   }
 }
 
-// Appends little-endian fields to a buffer reserved to the message's size.
-class ByteWriter {
- public:
-  explicit ByteWriter(std::size_t size) { bytes_.reserve(size); }
+// Reads the version and type bytes and throws unless they are this format's
+// version and `expected`.
+void ExpectHeader(ByteReader& in, MessageType expected, const char* expected_name) {
+  const std::uint8_t version = in.U8("format version");
+  if (version != kWireVersion) {
+    in.Fail("wire format version " + std::to_string(version) + ", this build reads version " +
+            std::to_string(kWireVersion));
+  }
+  const std::uint8_t type = in.U8("message type");
+  if (type == static_cast<std::uint8_t>(expected)) return;
+  if (type == static_cast<std::uint8_t>(MessageType::kRmi) ||
+      type == static_cast<std::uint8_t>(MessageType::kSharedState)) {
+    in.Fail("expected message type " + std::to_string(static_cast<int>(expected)) + " (" +
+            expected_name + "), got " + std::to_string(type) + " (" +
+            (type == static_cast<std::uint8_t>(MessageType::kRmi) ? "RMI" : "shared state") + ")");
+  }
+  in.Fail("unknown message type " + std::to_string(type));
+}
 
-  void U8(std::uint8_t value) { bytes_.push_back(value); }
-  void U16(std::uint16_t value) { Unsigned(value, 2); }
-  void U32(std::uint32_t value) { Unsigned(value, 4); }
-  void I32(std::int32_t value) {
-    std::uint32_t bits;
-    std::memcpy(&bits, &value, sizeof(bits));
-    Unsigned(bits, 4);
-  }
-  void F64(double value) {
-    static_assert(sizeof(double) == 8 && std::numeric_limits<double>::is_iec559,
-                  "the wire format sends IEEE-754 doubles");
-    std::uint64_t bits;
-    std::memcpy(&bits, &value, sizeof(bits));
-    Unsigned(bits, 8);
-  }
-  template <class Derived>
-  void Doubles(const Eigen::MatrixBase<Derived>& values) {
-    for (Eigen::Index i = 0; i < values.size(); ++i) F64(values(i));
-  }
-  // The upper triangle of a square matrix, row by row.
-  void UpperTriangle(const Eigen::Ref<const Eigen::MatrixXd>& p) {
-    for (Eigen::Index i = 0; i < p.rows(); ++i) {
-      for (Eigen::Index j = i; j < p.cols(); ++j) F64(p(i, j));
-    }
-  }
-
-  std::vector<std::uint8_t> Take() { return std::move(bytes_); }
-
- private:
-  void Unsigned(std::uint64_t value, int num_bytes) {
-    for (int i = 0; i < num_bytes; ++i) {
-      bytes_.push_back(static_cast<std::uint8_t>((value >> (8 * i)) & 0xffu));
-    }
-  }
-
-  std::vector<std::uint8_t> bytes_;
-};
-
-// Reads little-endian fields, checking every read against the input's end.
-class ByteReader {
- public:
-  ByteReader(const std::vector<std::uint8_t>& bytes, const char* function)
-      : bytes_(bytes), function_(function) {}
-
-  std::size_t position() const { return position_; }
-  std::size_t remaining() const { return bytes_.size() - position_; }
-
-  [[noreturn]] void Fail(const std::string& reason) const {
-    throw std::invalid_argument(std::string(function_) + ": " + reason);
-  }
-
-  // Throws unless `num_bytes` more bytes are available for `field`.
-  void Need(std::size_t num_bytes, const char* field) const {
-    if (num_bytes > remaining()) {
-      Fail("truncated at byte " + std::to_string(position_) + " reading " + field + " (" +
-           std::to_string(num_bytes) + " bytes needed, " + std::to_string(remaining()) +
-           " left of " + std::to_string(bytes_.size()) + ")");
-    }
-  }
-
-  std::uint8_t U8(const char* field) { return static_cast<std::uint8_t>(Unsigned(1, field)); }
-  std::uint16_t U16(const char* field) { return static_cast<std::uint16_t>(Unsigned(2, field)); }
-  std::uint32_t U32(const char* field) { return static_cast<std::uint32_t>(Unsigned(4, field)); }
-  std::int32_t I32(const char* field) {
-    const auto bits = static_cast<std::uint32_t>(Unsigned(4, field));
-    std::int32_t value;
-    std::memcpy(&value, &bits, sizeof(value));
-    return value;
-  }
-  double F64(const char* field) {
-    const std::uint64_t bits = Unsigned(8, field);
-    double value;
-    std::memcpy(&value, &bits, sizeof(value));
-    return value;
-  }
-  template <int N>
-  Eigen::Matrix<double, N, 1> Doubles(const char* field) {
-    Need(N * kDoubleBytes, field);
-    Eigen::Matrix<double, N, 1> values;
-    for (int i = 0; i < N; ++i) values(i) = F64(field);
-    return values;
-  }
-  // An n x n symmetric matrix from its upper triangle; checks the input holds
-  // it before allocating.
-  Eigen::MatrixXd UpperTriangle(std::uint32_t n, const char* field) {
-    const std::uint64_t entries = TriangleSize(n);  // n < 2^32: no overflow
-    if (entries > remaining() / kDoubleBytes) {
-      Fail("truncated at byte " + std::to_string(position_) + " reading " + field + ": " +
-           std::to_string(n) + "x" + std::to_string(n) + " needs " + std::to_string(entries) +
-           " doubles, " + std::to_string(remaining()) + " bytes left of " +
-           std::to_string(bytes_.size()));
-    }
-    Eigen::MatrixXd p(n, n);
-    for (Eigen::Index i = 0; i < p.rows(); ++i) {
-      for (Eigen::Index j = i; j < p.cols(); ++j) p(i, j) = p(j, i) = F64(field);
-    }
-    return p;
-  }
-
-  // Reads the type byte and throws unless it is `expected`.
-  void ExpectType(MessageType expected, const char* expected_name) {
-    const std::uint8_t type = U8("message type");
-    if (type == static_cast<std::uint8_t>(expected)) return;
-    if (type == static_cast<std::uint8_t>(MessageType::kRmi) ||
-        type == static_cast<std::uint8_t>(MessageType::kSharedState)) {
-      Fail("expected message type " + std::to_string(static_cast<int>(expected)) + " (" +
-           expected_name + "), got " + std::to_string(type) + " (" +
-           (type == static_cast<std::uint8_t>(MessageType::kRmi) ? "RMI" : "shared state") + ")");
-    }
-    Fail("unknown message type " + std::to_string(type));
-  }
-
-  void ExpectEnd() const {
-    if (remaining() != 0) {
-      Fail(std::to_string(remaining()) + " trailing bytes after byte " + std::to_string(position_) +
-           " of " + std::to_string(bytes_.size()));
-    }
-  }
-
- private:
-  std::uint64_t Unsigned(int num_bytes, const char* field) {
-    Need(static_cast<std::size_t>(num_bytes), field);
-    std::uint64_t value = 0;
-    for (int i = 0; i < num_bytes; ++i) {
-      value |= static_cast<std::uint64_t>(bytes_[position_ + static_cast<std::size_t>(i)])
-               << (8 * i);
-    }
-    position_ += static_cast<std::size_t>(num_bytes);
-    return value;
-  }
-
-  const std::vector<std::uint8_t>& bytes_;
-  const char* function_;
-  std::size_t position_ = 0;
-};
+void WriteHeader(ByteWriter& out, MessageType type) {
+  out.U8(kWireVersion);
+  out.U8(static_cast<std::uint8_t>(type));
+}
 
 double Heading(const Eigen::Matrix2d& c) { return std::atan2(c(1, 0), c(0, 0)); }
 
@@ -235,20 +126,66 @@ Eigen::Vector4d ToQuaternion(const Eigen::Matrix3d& c) {
 
 // The rotation of a wire quaternion: renormalized if finite (and then within
 // kQuaternionNormTolerance of unit), as it is otherwise (so that non-finite
-// entries reach Check).
-Eigen::Matrix3d FromQuaternion(const Eigen::Vector4d& wxyz, const BlockKey& key,
+// entries reach Check). `what` names the value in the error.
+Eigen::Matrix3d FromQuaternion(const Eigen::Vector4d& wxyz, const std::string& what,
                                const ByteReader& reader) {
   Eigen::Quaterniond q(wxyz(0), wxyz(1), wxyz(2), wxyz(3));
   if (!wxyz.allFinite()) return q.toRotationMatrix();
   const double norm = wxyz.norm();
   if (std::abs(norm - 1.0) > kQuaternionNormTolerance) {
     std::ostringstream reason;
-    reason << "quaternion of block " << lie::ToString(key) << " before byte " << reader.position()
-           << " has norm " << norm << ", not 1";
+    reason << "quaternion of " << what << " before byte " << reader.position() << " has norm "
+           << norm << ", not 1";
     reader.Fail(reason.str());
   }
   q.coeffs() /= norm;
   return q.toRotationMatrix();
+}
+
+// A group element's payload (the header's table), for blocks and RMIs alike.
+template <class G>
+void WriteElement(const typename G::Element& x, ByteWriter& out) {
+  if constexpr (std::is_same_v<G, lie::SO2>) {
+    out.F64(Heading(x));
+  } else if constexpr (std::is_same_v<G, lie::SE2>) {
+    out.F64(Heading(x.template topLeftCorner<2, 2>()));
+    out.F64(x(0, 2));
+    out.F64(x(1, 2));
+  } else if constexpr (std::is_same_v<G, lie::SO3>) {
+    out.Doubles(ToQuaternion(x));
+  } else if constexpr (std::is_same_v<G, lie::SE3> || std::is_same_v<G, lie::SE23>) {
+    out.Doubles(ToQuaternion(x.template topLeftCorner<3, 3>()));
+    for (int k = 3; k < G::kMatrixSize; ++k) out.Doubles(x.col(k).template head<3>());
+  } else {
+    out.U16(static_cast<std::uint16_t>(x.size()));
+    out.Doubles(x);
+  }
+}
+
+template <class G>
+typename G::Element ReadElement(const std::string& what, ByteReader& in) {
+  if constexpr (std::is_same_v<G, lie::SO2>) {
+    return lie::Rotation2(in.F64("SO2 angle"));
+  } else if constexpr (std::is_same_v<G, lie::SE2>) {
+    const Eigen::Vector3d pose = in.Doubles<3>("SE2 (heading, x, y)");
+    return lie::SE2::Make(pose(0), pose.tail<2>());
+  } else if constexpr (std::is_same_v<G, lie::SO3>) {
+    return FromQuaternion(in.Doubles<4>("SO3 quaternion"), what, in);
+  } else if constexpr (std::is_same_v<G, lie::SE3> || std::is_same_v<G, lie::SE23>) {
+    // A homogeneous element [[C, t_1 .. t_K], [0, I]] from C and its columns.
+    typename G::Element x = G::Identity();
+    x.template topLeftCorner<3, 3>() = FromQuaternion(in.Doubles<4>("quaternion"), what, in);
+    for (int k = 3; k < G::kMatrixSize; ++k) {
+      x.col(k).template head<3>() = in.Doubles<3>("translation");
+    }
+    return x;
+  } else {
+    const std::uint16_t size = in.U16("Euclidean size");
+    in.Need(size * kDoubleBytes, "Euclidean entries");
+    Eigen::VectorXd x(size);
+    for (Eigen::Index i = 0; i < x.size(); ++i) x(i) = in.F64("Euclidean entries");
+    return x;
+  }
 }
 
 void WriteBlock(const BlockKey& key, const BlockValue& value, ByteWriter& out) {
@@ -257,65 +194,61 @@ void WriteBlock(const BlockKey& key, const BlockValue& value, ByteWriter& out) {
   out.U8(static_cast<std::uint8_t>(lie::KindOf(value)));
   std::visit(
       [&out](const auto& v) {
-        using G = typename std::decay_t<decltype(v)>::Group;
-        const auto& x = v.element;
-        if constexpr (std::is_same_v<G, lie::SO2>) {
-          out.F64(Heading(x));
-        } else if constexpr (std::is_same_v<G, lie::SE2>) {
-          out.F64(Heading(x.template topLeftCorner<2, 2>()));
-          out.F64(x(0, 2));
-          out.F64(x(1, 2));
-        } else if constexpr (std::is_same_v<G, lie::SO3>) {
-          out.Doubles(ToQuaternion(x));
-        } else if constexpr (std::is_same_v<G, lie::SE3> || std::is_same_v<G, lie::SE23>) {
-          out.Doubles(ToQuaternion(x.template topLeftCorner<3, 3>()));
-          for (int k = 3; k < G::kMatrixSize; ++k) out.Doubles(x.col(k).template head<3>());
-        } else {
-          out.U16(static_cast<std::uint16_t>(x.size()));
-          out.Doubles(x);
-        }
+        WriteElement<typename std::decay_t<decltype(v)>::Group>(v.element, out);
       },
       value);
 }
 
-// A homogeneous element [[C, t_1 .. t_K], [0, I]] from C and its columns.
-template <class G>
-typename G::Element Homogeneous(const Eigen::Matrix3d& c, ByteReader& in) {
-  typename G::Element x = G::Identity();
-  x.template topLeftCorner<3, 3>() = c;
-  for (int k = 3; k < G::kMatrixSize; ++k) {
-    x.col(k).template head<3>() = in.Doubles<3>("translation");
-  }
-  return x;
-}
-
+// The value of a block whose key and kind were read (kind is valid).
 BlockValue ReadBlockValue(GroupKind kind, const BlockKey& key, ByteReader& in) {
+  const std::string what = "block " + lie::ToString(key);
   switch (kind) {
     case GroupKind::kSO2:
-      return GroupValue<lie::SO2>{lie::Rotation2(in.F64("SO2 angle"))};
-    case GroupKind::kSE2: {
-      const Eigen::Vector3d pose = in.Doubles<3>("SE2 (heading, x, y)");
-      return GroupValue<lie::SE2>{lie::SE2::Make(pose(0), pose.tail<2>())};
-    }
+      return GroupValue<lie::SO2>{ReadElement<lie::SO2>(what, in)};
+    case GroupKind::kSE2:
+      return GroupValue<lie::SE2>{ReadElement<lie::SE2>(what, in)};
     case GroupKind::kSO3:
-      return GroupValue<lie::SO3>{FromQuaternion(in.Doubles<4>("SO3 quaternion"), key, in)};
-    case GroupKind::kSE3: {
-      const Eigen::Matrix3d c = FromQuaternion(in.Doubles<4>("SE3 quaternion"), key, in);
-      return GroupValue<lie::SE3>{Homogeneous<lie::SE3>(c, in)};
-    }
-    case GroupKind::kSE23: {
-      const Eigen::Matrix3d c = FromQuaternion(in.Doubles<4>("SE23 quaternion"), key, in);
-      return GroupValue<lie::SE23>{Homogeneous<lie::SE23>(c, in)};
-    }
-    case GroupKind::kEuclidean: {
-      const std::uint16_t size = in.U16("Euclidean size");
-      in.Need(size * kDoubleBytes, "Euclidean entries");
-      Eigen::VectorXd x(size);
-      for (Eigen::Index i = 0; i < x.size(); ++i) x(i) = in.F64("Euclidean entries");
-      return GroupValue<lie::EuclideanX>{x};
-    }
+      return GroupValue<lie::SO3>{ReadElement<lie::SO3>(what, in)};
+    case GroupKind::kSE3:
+      return GroupValue<lie::SE3>{ReadElement<lie::SE3>(what, in)};
+    case GroupKind::kSE23:
+      return GroupValue<lie::SE23>{ReadElement<lie::SE23>(what, in)};
+    case GroupKind::kEuclidean:
+      return GroupValue<lie::EuclideanX>{ReadElement<lie::EuclideanX>(what, in)};
   }
   in.Fail("unknown group kind");  // not reached: the caller checked the byte
+}
+
+// ---- RMI codecs, one per kind ----
+
+void WriteRmiPayload(const factors::Se2Rmi& rmi, ByteWriter& out) {
+  WriteElement<lie::SE2>(rmi.delta, out);
+  out.UpperTriangle(rmi.covariance);
+}
+
+void WriteRmiPayload(const factors::ImuRmi& rmi, ByteWriter& out) {
+  WriteElement<lie::SE23>(rmi.delta, out);
+  out.UpperTriangle(rmi.covariance);
+  out.Doubles(rmi.bias_jacobian);  // column by column
+  out.Doubles(rmi.bias);
+  out.Doubles(rmi.gravity);
+}
+
+Rmi ReadRmiPayload(RmiKind kind, ByteReader& in) {
+  if (kind == RmiKind::kPlanar) {
+    factors::Se2Rmi rmi;
+    rmi.delta = ReadElement<lie::SE2>("RMI delta", in);
+    rmi.covariance = in.UpperTriangle(3, "covariance");
+    return rmi;
+  }
+  factors::ImuRmi rmi;
+  rmi.delta = ReadElement<lie::SE23>("RMI delta", in);
+  rmi.covariance = in.UpperTriangle(15, "covariance");
+  const Eigen::Matrix<double, 54, 1> h = in.Doubles<54>("bias Jacobian");
+  rmi.bias_jacobian = Eigen::Map<const factors::ImuRmi::BiasJacobian>(h.data());
+  rmi.bias = in.Doubles<6>("bias");
+  rmi.gravity = in.Doubles<3>("gravity");
+  return rmi;
 }
 
 // ---- Check helpers ----
@@ -399,7 +332,23 @@ double MinEigenvalue(const Eigen::MatrixXd& p) {
 
 }  // namespace
 
-std::size_t SerializedSize(const RmiMessage&) { return kRmiBytes; }
+RmiKind KindOf(const Rmi& rmi) {
+  return std::holds_alternative<factors::Se2Rmi>(rmi) ? RmiKind::kPlanar : RmiKind::kImu;
+}
+
+double StartTime(const Rmi& rmi) {
+  return std::visit([](const auto& r) { return r.start_time; }, rmi);
+}
+
+double Duration(const Rmi& rmi) {
+  return std::visit([](const auto& r) { return r.duration; }, rmi);
+}
+
+double EndTime(const Rmi& rmi) { return StartTime(rmi) + Duration(rmi); }
+
+std::size_t SerializedSize(const RmiMessage& message) {
+  return KindOf(message.rmi) == RmiKind::kPlanar ? kPlanarRmiBytes : kImuRmiBytes;
+}
 
 std::size_t SerializedSize(const SharedStateMessage& message) {
   RequireEncodable(message);
@@ -411,23 +360,20 @@ std::size_t SerializedSize(const SharedStateMessage& message) {
 }
 
 std::vector<std::uint8_t> Serialize(const RmiMessage& message) {
-  ByteWriter out(kRmiBytes);
-  out.U8(static_cast<std::uint8_t>(MessageType::kRmi));
+  ByteWriter out(SerializedSize(message));
+  WriteHeader(out, MessageType::kRmi);
   out.I32(message.sender);
   out.F64(message.time);
-  const lie::SE2::Element& delta = message.rmi.delta;
-  out.F64(Heading(delta.topLeftCorner<2, 2>()));
-  out.F64(delta(0, 2));
-  out.F64(delta(1, 2));
-  out.UpperTriangle(message.rmi.covariance);
-  out.F64(message.rmi.start_time);
-  out.F64(message.rmi.duration);
+  out.U8(static_cast<std::uint8_t>(KindOf(message.rmi)));
+  std::visit([&out](const auto& rmi) { WriteRmiPayload(rmi, out); }, message.rmi);
+  out.F64(StartTime(message.rmi));
+  out.F64(Duration(message.rmi));
   return out.Take();
 }
 
 std::vector<std::uint8_t> Serialize(const SharedStateMessage& message) {
   ByteWriter out(SerializedSize(message));  // checks RequireEncodable
-  out.U8(static_cast<std::uint8_t>(MessageType::kSharedState));
+  WriteHeader(out, MessageType::kSharedState);
   out.I32(message.sender);
   out.I32(message.partner);
   out.F64(message.time);
@@ -440,22 +386,33 @@ std::vector<std::uint8_t> Serialize(const SharedStateMessage& message) {
 
 RmiMessage DeserializeRmi(const std::vector<std::uint8_t>& bytes) {
   ByteReader in(bytes, "DeserializeRmi");
-  in.ExpectType(MessageType::kRmi, "RMI");
+  ExpectHeader(in, MessageType::kRmi, "RMI");
   RmiMessage message;
   message.sender = in.I32("sender");
   message.time = in.F64("time");
-  const Eigen::Vector3d pose = in.Doubles<3>("delta (heading, x, y)");
-  message.rmi.delta = lie::SE2::Make(pose(0), pose.tail<2>());
-  message.rmi.covariance = in.UpperTriangle(3, "covariance");
-  message.rmi.start_time = in.F64("start_time");
-  message.rmi.duration = in.F64("duration");
+  const std::size_t kind_position = in.position();
+  const std::uint8_t kind = in.U8("RMI kind");
+  if (kind != static_cast<std::uint8_t>(RmiKind::kPlanar) &&
+      kind != static_cast<std::uint8_t>(RmiKind::kImu)) {
+    in.Fail("unknown RMI kind " + std::to_string(kind) + " at byte " +
+            std::to_string(kind_position));
+  }
+  message.rmi = ReadRmiPayload(static_cast<RmiKind>(kind), in);
+  const double start_time = in.F64("start_time");
+  const double duration = in.F64("duration");
+  std::visit(
+      [&](auto& rmi) {
+        rmi.start_time = start_time;
+        rmi.duration = duration;
+      },
+      message.rmi);
   in.ExpectEnd();
   return message;
 }
 
 SharedStateMessage DeserializeSharedState(const std::vector<std::uint8_t>& bytes) {
   ByteReader in(bytes, "DeserializeSharedState");
-  in.ExpectType(MessageType::kSharedState, "shared state");
+  ExpectHeader(in, MessageType::kSharedState, "shared state");
   SharedStateMessage message;
   message.sender = in.I32("sender");
   message.partner = in.I32("partner");
@@ -483,26 +440,56 @@ SharedStateMessage DeserializeSharedState(const std::vector<std::uint8_t>& bytes
   return message;
 }
 
-MessageProblem Check(const RmiMessage& message, int num_robots) {
-  if (!KnownRobot(message.sender, num_robots)) {
-    return UnknownRobot("sender_unknown", "sender", message.sender, num_robots);
-  }
-  const factors::Se2Rmi& rmi = message.rmi;
-  if (!std::isfinite(message.time)) return NonFiniteTime("time", message.time);
-  if (!std::isfinite(rmi.start_time)) return NonFiniteTime("start_time", rmi.start_time);
-  if (!std::isfinite(rmi.duration)) return NonFiniteTime("duration", rmi.duration);
-  if (rmi.duration < 0.0) {
-    std::ostringstream detail;
-    detail << "duration " << rmi.duration << " is negative";
-    return Problem("malformed", detail.str());
-  }
+namespace {
+
+// The kind-specific checks of an RMI: its increment on its group and its
+// extra fields finite.
+MessageProblem CheckPayload(const factors::Se2Rmi& rmi) {
   if (!rmi.delta.allFinite()) return Problem("non_finite", "delta has non-finite entries");
   if (!rmi.covariance.allFinite()) {
     return Problem("non_finite", "covariance has non-finite entries");
   }
   const std::string group = GroupProblem(BlockValue(GroupValue<lie::SE2>{rmi.delta}));
   if (!group.empty()) return Problem("not_on_group", "delta: " + group);
-  const Eigen::MatrixXd p = rmi.covariance;
+  return {};
+}
+
+MessageProblem CheckPayload(const factors::ImuRmi& rmi) {
+  if (!rmi.delta.allFinite()) return Problem("non_finite", "delta has non-finite entries");
+  if (!rmi.covariance.allFinite()) {
+    return Problem("non_finite", "covariance has non-finite entries");
+  }
+  if (!rmi.bias_jacobian.allFinite()) {
+    return Problem("non_finite", "bias Jacobian has non-finite entries");
+  }
+  if (!rmi.bias.allFinite()) return Problem("non_finite", "bias has non-finite entries");
+  if (!rmi.gravity.allFinite()) return Problem("non_finite", "gravity has non-finite entries");
+  const std::string group = GroupProblem(BlockValue(GroupValue<lie::SE23>{rmi.delta}));
+  if (!group.empty()) return Problem("not_on_group", "delta: " + group);
+  return {};
+}
+
+}  // namespace
+
+MessageProblem Check(const RmiMessage& message, int num_robots) {
+  if (!KnownRobot(message.sender, num_robots)) {
+    return UnknownRobot("sender_unknown", "sender", message.sender, num_robots);
+  }
+  if (!std::isfinite(message.time)) return NonFiniteTime("time", message.time);
+  const double start_time = StartTime(message.rmi);
+  const double duration = Duration(message.rmi);
+  if (!std::isfinite(start_time)) return NonFiniteTime("start_time", start_time);
+  if (!std::isfinite(duration)) return NonFiniteTime("duration", duration);
+  if (duration < 0.0) {
+    std::ostringstream detail;
+    detail << "duration " << duration << " is negative";
+    return Problem("malformed", detail.str());
+  }
+  const MessageProblem payload =
+      std::visit([](const auto& rmi) { return CheckPayload(rmi); }, message.rmi);
+  if (!payload.ok()) return payload;
+  const Eigen::MatrixXd p =
+      std::visit([](const auto& rmi) { return Eigen::MatrixXd(rmi.covariance); }, message.rmi);
   const std::string symmetry = SymmetryProblem(p);
   if (!symmetry.empty()) return Problem("not_positive_definite", symmetry);
   const double min_eigenvalue = MinEigenvalue(p);

@@ -1,29 +1,46 @@
 // The messages robots exchange (ARCHITECTURE.md, "The paper's algorithm,
 // mapped to code", steps 4-6), their wire format and their validation:
 //
-//   RmiMessage          a robot's preintegrated planar odometry since its
-//                       previous broadcast, Eq. (neigh_odom): (Delta X_pq, Q_pq);
+//   RmiMessage          a robot's preintegrated interoceptive inputs since its
+//                       previous broadcast, Eq. (neigh_odom): the RMI of its
+//                       kind (planar odometry, or IMU with its bias Jacobian);
 //   SharedStateMessage  a belief (mean, tangent covariance) over some robots'
-//                       state blocks: the pair's shared state (proposed
-//                       method) or the sender's full state (SoTA).
+//                       state blocks of any group: the pair's shared state
+//                       (proposed method) or the sender's full state (SoTA).
 //
-// Wire format. All integers and doubles are little-endian (doubles as their
-// IEEE-754 bits), independent of the host. Every message starts with a 1-byte
-// message type (1: RMI, 2: shared state). Symmetric matrices are sent as
-// their upper triangle, row by row: P(0,0), P(0,1), .., P(0,n-1), P(1,1), ..,
-// P(n-1,n-1), n(n+1)/2 doubles, and mirrored on decode (the lower triangle is
-// never sent).
+// The pieces: the encoding primitives (consensus/wire.h), one codec per
+// group element and per RMI kind (messages.cc), and the semantic checks
+// (Check, below), which never depend on the encoding.
 //
-//   RMI (101 bytes)
+// Wire format, version 1. All integers and doubles are little-endian
+// (doubles as their IEEE-754 bits), independent of the host. Every message
+// starts with a 1-byte format version (kWireVersion = 1) and a 1-byte
+// message type (1: RMI, 2: shared state); a receiver rejects another version.
+// Symmetric matrices are sent as their upper triangle, row by row: P(0,0),
+// P(0,1), .., P(0,n-1), P(1,1), .., P(n-1,n-1), n(n+1)/2 doubles, and
+// mirrored on decode (the lower triangle is never sent).
+//
+//   RMI
+//     u8    version = 1
 //     u8    type = 1
 //     i32   sender
 //     f64   time
-//     f64x3 delta as SE2 (heading, x, y)
-//     f64x6 covariance, upper triangle of the 3x3 [phi, x, y] covariance
+//     u8    RMI kind: 1 planar (factors::Se2Rmi), 2 IMU (factors::ImuRmi)
+//     planar (103 bytes in all):
+//       SE2 delta (heading, x, y)                                  24 bytes
+//       f64x6    covariance, upper triangle of the 3x3 [phi, x, y]
+//     IMU (1575 bytes in all):
+//       SE23 delta (quaternion, v, r, as a block payload below)    80 bytes
+//       f64x120  covariance, upper triangle of the 15x15
+//                [delta Delta (9); b_q - b_p (6)]
+//       f64x54   bias Jacobian H = dDelta/db (9x6), column by column
+//       f64x6    bias b_bar at which it was integrated ([gyro; accel])
+//       f64x3    gravity
 //     f64   start_time
 //     f64   duration
 //
-//   Shared state (25 + sum of blocks + 8 n(n+1)/2 bytes)
+//   Shared state (26 + sum of blocks + 8 n(n+1)/2 bytes)
+//     u8    version = 1
 //     u8    type = 2
 //     i32   sender
 //     i32   partner
@@ -45,7 +62,7 @@
 // Angles are atan2(C(1,0), C(0,0)), decoded with Rotation2 / SE2::Make.
 // Quaternions are unit, with w >= 0 (q and -q are the same rotation),
 // decoded renormalized (an exact rotation to rounding). So an SE2 state of k
-// blocks takes 25 + 33 k + 8 (3k)(3k+1)/2 bytes.
+// blocks takes 26 + 33 k + 8 (3k)(3k+1)/2 bytes.
 //
 // Contract:
 //  - Serialize encodes any message, including one that Check rejects
@@ -54,11 +71,12 @@
 //    hold: a non-square covariance, a Euclidean block of more than 65535
 //    entries, more than 2^32 - 1 blocks.
 //  - Deserialize* throw std::invalid_argument with the function name and the
-//    reason ("truncated at byte 37 ...", "unknown message type 9",
-//    "unknown group kind 7 ...", "3 trailing bytes ...", "quaternion ... has
-//    norm ...", "duplicate block ...") on malformed input, and never read out
-//    of bounds or allocate more than the input's size implies. A decoded
-//    message is not validated: call Check.
+//    reason ("truncated at byte 37 ...", "wire format version 2 ...",
+//    "unknown message type 9", "unknown RMI kind 3 ...", "unknown group kind
+//    7 ...", "3 trailing bytes ...", "quaternion ... has norm ...",
+//    "duplicate block ...") on malformed input, and never read out of bounds
+//    or allocate more than the input's size implies. A decoded message is
+//    not validated: call Check.
 //  - SerializedSize(m) == Serialize(m).size(), computed without allocating;
 //    it throws where Serialize throws.
 //  - Check validates a message without knowing the receiver, returning the
@@ -69,6 +87,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <string>
+#include <variant>
 #include <vector>
 
 #include <Eigen/Core>
@@ -78,12 +97,21 @@
 
 namespace dclipse::consensus {
 
-// The relative motion increment robots share. Planar for now: the IMU RMI
-// (factors::ImuRmi) joins it with its wire format.
-using Rmi = factors::Se2Rmi;
+// The wire format's version, the first byte of every message.
+constexpr std::uint8_t kWireVersion = 1;
 
-// A robot's preintegrated odometry since its previous broadcast
-// (Eq. (neigh_odom)), planar: its pose block X_q = X_p Delta Exp(w).
+// The relative motion increment a robot shares, of its kind: planar
+// odometry (its pose block X_q = X_p Delta Exp(w)) or an IMU's (pose and
+// biases, with the bias Jacobian for the first-order correction).
+using Rmi = std::variant<factors::Se2Rmi, factors::ImuRmi>;
+enum class RmiKind : std::uint8_t { kPlanar = 1, kImu = 2 };
+RmiKind KindOf(const Rmi& rmi);
+double StartTime(const Rmi& rmi);
+double Duration(const Rmi& rmi);
+double EndTime(const Rmi& rmi);
+
+// A robot's preintegrated inputs since its previous broadcast
+// (Eq. (neigh_odom)).
 struct RmiMessage {
   int sender = 0;     // robot id, 1..N
   double time = 0.0;  // broadcast time, s
@@ -119,9 +147,12 @@ std::size_t SerializedSize(const SharedStateMessage& message);
 //   sender_unknown         sender not in 1..num_robots
 //   partner_unknown        partner not in 1..num_robots, or the sender itself
 //   robot_unknown          a mean block of a robot not in 1..num_robots
-//   non_finite             a NaN or infinity in a time, the mean or covariance
+//   non_finite             a NaN or infinity in a time, the mean or covariance,
+//                          or an IMU RMI's bias Jacobian, bias or gravity
 //   malformed              covariance of the wrong size, a negative
-//                          RMI duration, a mean of tangent dimension 0
+//                          RMI duration, a mean of tangent dimension 0,
+//                          an RMI of another kind than the receiver's
+//                          robots (counted by the agent)
 //   not_on_group           a rotation that is not orthonormal with det +1 (to
 //                          1e-6), or a homogeneous matrix whose last rows are
 //                          not [0 I]

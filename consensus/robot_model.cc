@@ -2,34 +2,62 @@
 
 #include <stdexcept>
 #include <string>
+#include <type_traits>
+#include <utility>
 
 namespace dclipse::consensus {
 namespace {
 
-filters::UnicycleModel::Input UnicycleInput(const Eigen::VectorXd& u) {
-  if (u.size() != 2) {
-    throw std::invalid_argument("PlanarUnicycleRobot: the input is [omega, v], got " +
+// The fixed-size input of a model from the layer's runtime one.
+template <class Input>
+Input SizedInput(const Eigen::VectorXd& u, const char* model, const char* names) {
+  if (u.size() != Input::RowsAtCompileTime) {
+    throw std::invalid_argument(std::string(model) + ": the input is " + names + ", got " +
                                 std::to_string(u.size()) + " values");
   }
   return u;
 }
 
-class UnicycleRmiPreintegrator final : public RmiPreintegrator {
+// The RMI of a kind, or an error naming the robot model.
+template <class R>
+const R& RmiOf(const Rmi& rmi, const char* model) {
+  const R* r = std::get_if<R>(&rmi);
+  if (r == nullptr) throw std::invalid_argument(std::string(model) + ": an RMI of another kind");
+  return *r;
+}
+
+// A filters/ preintegrator (UnicyclePreintegrator or ImuPreintegrator) as
+// the layer's RmiPreintegrator.
+template <class Preintegrator>
+class RmiPreintegratorOf final : public RmiPreintegrator {
  public:
-  UnicycleRmiPreintegrator(const filters::UnicycleModel& model, double start_time)
-      : preintegrator_(model, start_time) {}
-  void Reset(const lie::CompositeState& /*x*/, int /*robot*/, double t) override {
-    preintegrator_.Reset(t);
+  using Input = typename std::decay_t<decltype(std::declval<Preintegrator>().model())>::Input;
+
+  RmiPreintegratorOf(Preintegrator preintegrator, const char* model, const char* input_names)
+      : preintegrator_(std::move(preintegrator)), model_(model), input_names_(input_names) {}
+  void Reset(const lie::CompositeState& x, int robot, double t) override {
+    if constexpr (std::is_same_v<Preintegrator, filters::ImuPreintegrator>) {
+      preintegrator_.Reset(filters::GetImuState(x, robot).bias, t);
+    } else {
+      preintegrator_.Reset(t);
+    }
   }
   void Integrate(const Eigen::VectorXd& u, double dt) override {
-    preintegrator_.Integrate(UnicycleInput(u), dt);
+    preintegrator_.Integrate(SizedInput<Input>(u, model_, input_names_), dt);
   }
   int num_steps() const override { return preintegrator_.num_steps(); }
-  const Rmi& rmi() const override { return preintegrator_.rmi(); }
+  Rmi rmi() const override { return preintegrator_.rmi(); }
 
  private:
-  filters::UnicyclePreintegrator preintegrator_;
+  Preintegrator preintegrator_;
+  const char* model_;
+  const char* input_names_;
 };
+
+constexpr char kPlanarName[] = "PlanarUnicycleRobot";
+constexpr char kPlanarInput[] = "[omega, v]";
+constexpr char kImuName[] = "ImuRobot";
+constexpr char kImuInput[] = "[gyro (3); accel (3)]";
 
 }  // namespace
 
@@ -43,20 +71,51 @@ std::vector<lie::BlockKey> PlanarUnicycleRobot::Keys(int robot) const {
 
 filters::Propagation PlanarUnicycleRobot::Propagate(const lie::CompositeState& x, int robot,
                                                     const Eigen::VectorXd& u, double dt) const {
-  return model_.Propagate(x, robot, UnicycleInput(u), dt);
+  return model_.Propagate(
+      x, robot, SizedInput<filters::UnicycleModel::Input>(u, kPlanarName, kPlanarInput), dt);
 }
 
-std::unique_ptr<RmiPreintegrator> PlanarUnicycleRobot::MakePreintegrator(double start_time) const {
-  return std::make_unique<UnicycleRmiPreintegrator>(model_, start_time);
+std::unique_ptr<RmiPreintegrator> PlanarUnicycleRobot::MakePreintegrator() const {
+  return std::make_unique<RmiPreintegratorOf<filters::UnicyclePreintegrator>>(
+      filters::UnicyclePreintegrator(model_), kPlanarName, kPlanarInput);
 }
 
 filters::Propagation PlanarUnicycleRobot::ApplyRmi(const lie::CompositeState& x, int robot,
                                                    const Rmi& rmi) const {
-  return filters::ApplyRmi(x, robot, rmi);
+  return filters::ApplyRmi(x, robot, RmiOf<factors::Se2Rmi>(rmi, kPlanarName));
 }
 
 Rmi PlanarUnicycleRobot::ZeroRmi(double start_time, double duration) const {
   return filters::UnicyclePreintegrator::Zero(start_time, duration, zero_rmi_variance_rate_);
+}
+
+ImuRobot::ImuRobot(filters::ImuModel model,
+                   filters::ImuPreintegrator::VarianceRate zero_rmi_variance_rate)
+    : model_(std::move(model)), zero_rmi_variance_rate_(std::move(zero_rmi_variance_rate)) {}
+
+std::vector<lie::BlockKey> ImuRobot::Keys(int robot) const {
+  return {lie::BlockKey{robot, 0}, lie::BlockKey{robot, 1}};
+}
+
+filters::Propagation ImuRobot::Propagate(const lie::CompositeState& x, int robot,
+                                         const Eigen::VectorXd& u, double dt) const {
+  return model_.Propagate(x, robot, SizedInput<filters::ImuModel::Input>(u, kImuName, kImuInput),
+                          dt);
+}
+
+std::unique_ptr<RmiPreintegrator> ImuRobot::MakePreintegrator() const {
+  return std::make_unique<RmiPreintegratorOf<filters::ImuPreintegrator>>(
+      filters::ImuPreintegrator(model_), kImuName, kImuInput);
+}
+
+filters::Propagation ImuRobot::ApplyRmi(const lie::CompositeState& x, int robot,
+                                        const Rmi& rmi) const {
+  return filters::ApplyRmi(x, robot, RmiOf<factors::ImuRmi>(rmi, kImuName));
+}
+
+Rmi ImuRobot::ZeroRmi(double start_time, double duration) const {
+  return filters::ImuPreintegrator::Zero(start_time, duration, zero_rmi_variance_rate_,
+                                         model_.gravity());
 }
 
 }  // namespace dclipse::consensus

@@ -16,9 +16,10 @@
 // The measurement side needs nothing here: a sensor's reading reaches the
 // agent as a factors::Factor over the blocks it involves.
 //
-// PlanarUnicycleRobot is the planar robot of the paper's simulations (an
-// SE(2) pose, gyro + wheel odometry). The RMI a robot shares is for now the
-// planar one (consensus::Rmi, messages.h).
+// The two kinds: PlanarUnicycleRobot, the planar robot of the paper's
+// simulations (an SE(2) pose, gyro + wheel odometry, the planar RMI), and
+// ImuRobot, the quadrotor of its experiment (an SE_2(3) extended pose and
+// IMU biases, the IMU RMI with its bias Jacobian).
 #ifndef DCLIPSE_CONSENSUS_ROBOT_MODEL_H_
 #define DCLIPSE_CONSENSUS_ROBOT_MODEL_H_
 
@@ -28,6 +29,7 @@
 #include <Eigen/Core>
 
 #include "consensus/messages.h"
+#include "filters/imu.h"
 #include "filters/preintegration.h"
 #include "filters/propagation.h"
 #include "filters/unicycle.h"
@@ -39,14 +41,15 @@ namespace dclipse::consensus {
 class RmiPreintegrator {
  public:
   virtual ~RmiPreintegrator() = default;
-  // Starts a new interval at t from the robot's current estimate in x.
+  // Starts a new interval at t from the robot's current estimate in x (the
+  // IMU's: integrated at its current bias estimate).
   virtual void Reset(const lie::CompositeState& x, int robot, double t) = 0;
   // Appends one step of input u held over dt; throws std::invalid_argument
   // (and changes nothing) on a bad input.
   virtual void Integrate(const Eigen::VectorXd& u, double dt) = 0;
   virtual int num_steps() const = 0;
   // The RMI since the last Reset.
-  virtual const Rmi& rmi() const = 0;
+  virtual Rmi rmi() const = 0;
 };
 
 class RobotModel {
@@ -56,7 +59,12 @@ class RobotModel {
   // Throws std::invalid_argument if u has the wrong size.
   virtual filters::Propagation Propagate(const lie::CompositeState& x, int robot,
                                          const Eigen::VectorXd& u, double dt) const = 0;
-  virtual std::unique_ptr<RmiPreintegrator> MakePreintegrator(double start_time) const = 0;
+  // A preintegrator to Reset before its first step.
+  virtual std::unique_ptr<RmiPreintegrator> MakePreintegrator() const = 0;
+  // The kind of RMI this robot shares and accepts.
+  virtual RmiKind rmi_kind() const = 0;
+  // Throws std::invalid_argument for an RMI of another kind (callers check
+  // rmi_kind() first) or non-finite values.
   virtual filters::Propagation ApplyRmi(const lie::CompositeState& x, int robot,
                                         const Rmi& rmi) const = 0;
   virtual Rmi ZeroRmi(double start_time, double duration) const = 0;
@@ -73,7 +81,8 @@ class PlanarUnicycleRobot final : public RobotModel {
   std::vector<lie::BlockKey> Keys(int robot) const override;
   filters::Propagation Propagate(const lie::CompositeState& x, int robot, const Eigen::VectorXd& u,
                                  double dt) const override;
-  std::unique_ptr<RmiPreintegrator> MakePreintegrator(double start_time) const override;
+  std::unique_ptr<RmiPreintegrator> MakePreintegrator() const override;
+  RmiKind rmi_kind() const override { return RmiKind::kPlanar; }
   filters::Propagation ApplyRmi(const lie::CompositeState& x, int robot,
                                 const Rmi& rmi) const override;
   Rmi ZeroRmi(double start_time, double duration) const override;
@@ -81,6 +90,31 @@ class PlanarUnicycleRobot final : public RobotModel {
  private:
   filters::UnicycleModel model_;
   Eigen::Vector3d zero_rmi_variance_rate_;
+};
+
+// A robot with an IMU: extended pose (r, 0) on SE_2(3) and biases
+// [gyro; accel] (r, 1) in R^6, the IMU process model with input
+// u = [gyro; accel] (filters/imu.h), RMIs integrated at the current bias
+// estimate and applied with the first-order bias correction
+// (filters/preintegration.h).
+class ImuRobot final : public RobotModel {
+ public:
+  // `zero_rmi_variance_rate`: per-second variance of the robot's unknown
+  // motion over [phi; v; r; b_g; b_a].
+  ImuRobot(filters::ImuModel model, filters::ImuPreintegrator::VarianceRate zero_rmi_variance_rate);
+
+  std::vector<lie::BlockKey> Keys(int robot) const override;
+  filters::Propagation Propagate(const lie::CompositeState& x, int robot, const Eigen::VectorXd& u,
+                                 double dt) const override;
+  std::unique_ptr<RmiPreintegrator> MakePreintegrator() const override;
+  RmiKind rmi_kind() const override { return RmiKind::kImu; }
+  filters::Propagation ApplyRmi(const lie::CompositeState& x, int robot,
+                                const Rmi& rmi) const override;
+  Rmi ZeroRmi(double start_time, double duration) const override;
+
+ private:
+  filters::ImuModel model_;
+  filters::ImuPreintegrator::VarianceRate zero_rmi_variance_rate_;
 };
 
 }  // namespace dclipse::consensus

@@ -18,6 +18,9 @@
 namespace dclipse::consensus {
 namespace {
 
+// The planar RMI of a message (the tests' messages are planar).
+factors::Se2Rmi& Planar(RmiMessage& message) { return std::get<factors::Se2Rmi>(message.rmi); }
+
 // S1 with three robots; agents that ran the protocol over the first second
 // of a trial without its exchanges, so that their beliefs differ (robot 1
 // has GPS and ranges with both, robots 2 and 3 only with robot 1).
@@ -134,29 +137,29 @@ TEST_F(AgentTest, BadMessagesAreRejectedCountedAndChangeNothing) {
 
   RmiMessage rmi;
   rmi.time = t_;
-  rmi.rmi.start_time = b.BlockTime(1);
-  rmi.rmi.duration = 0.02;
-  rmi.rmi.covariance = 1e-6 * Eigen::Matrix3d::Identity();
+  Planar(rmi).start_time = b.BlockTime(1);
+  Planar(rmi).duration = 0.02;
+  Planar(rmi).covariance = 1e-6 * Eigen::Matrix3d::Identity();
   rmi.sender = 7;  // not in the team
   EXPECT_FALSE(b.OnRmi(rmi));
   rmi.sender = 3;  // not held by robot 2
   EXPECT_FALSE(b.OnRmi(rmi));
   rmi.sender = 1;
-  rmi.rmi.delta(0, 2) = std::nan("");
+  Planar(rmi).delta(0, 2) = std::nan("");
   EXPECT_FALSE(b.OnRmi(rmi));
-  rmi.rmi.delta = lie::SE2::Identity();
-  rmi.rmi.start_time = 0.0;
-  rmi.rmi.duration = 0.01;  // ends before the block's time
+  Planar(rmi).delta = lie::SE2::Identity();
+  Planar(rmi).start_time = 0.0;
+  Planar(rmi).duration = 0.01;  // ends before the block's time
   EXPECT_FALSE(b.OnRmi(rmi));
 
   // The same RMI twice: the second would apply the motion again.
   RmiMessage repeat;
   repeat.sender = 1;
   repeat.time = t_ + 0.02;
-  repeat.rmi.start_time = b.BlockTime(1);
-  repeat.rmi.duration = 0.02;
-  repeat.rmi.covariance = 1e-6 * Eigen::Matrix3d::Identity();
-  repeat.rmi.delta = lie::SE2::Make(0.01, Eigen::Vector2d(0.02, 0.0));
+  Planar(repeat).start_time = b.BlockTime(1);
+  Planar(repeat).duration = 0.02;
+  Planar(repeat).covariance = 1e-6 * Eigen::Matrix3d::Identity();
+  Planar(repeat).delta = lie::SE2::Make(0.01, Eigen::Vector2d(0.02, 0.0));
   EXPECT_TRUE(b.OnRmi(repeat));
   const filters::Belief after_first = b.FullBelief();
   EXPECT_FALSE(b.OnRmi(repeat));

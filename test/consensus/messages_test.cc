@@ -12,6 +12,7 @@
 #include <random>
 #include <stdexcept>
 #include <string>
+#include <variant>
 #include <vector>
 
 #include <gmock/gmock.h>
@@ -23,13 +24,19 @@
 namespace dclipse::consensus {
 namespace {
 
+// The planar RMI of a message (the tests' messages are planar).
+factors::Se2Rmi& Planar(RmiMessage& message) { return std::get<factors::Se2Rmi>(message.rmi); }
+const factors::Se2Rmi& Planar(const RmiMessage& message) {
+  return std::get<factors::Se2Rmi>(message.rmi);
+}
+
 using lie::BlockKey;
 using ::testing::HasSubstr;
 
 constexpr int kNumRobots = 4;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 // Bytes before the first block of a shared state, and per block before its payload.
-constexpr std::size_t kHeaderBytes = 25;
+constexpr std::size_t kHeaderBytes = 26;
 constexpr std::size_t kBlockHeaderBytes = 9;
 
 Eigen::MatrixXd RandomSpd(int n, std::mt19937& rng) {
@@ -75,10 +82,28 @@ RmiMessage ValidRmi() {
   RmiMessage message;
   message.sender = 3;
   message.time = 7.25;
-  message.rmi.delta = lie::SE2::Make(0.7, Eigen::Vector2d(1.5, -0.25));
-  message.rmi.covariance << 1e-4, 2e-6, -1e-6, 2e-6, 4e-3, 5e-5, -1e-6, 5e-5, 2e-3;
-  message.rmi.start_time = 6.75;
-  message.rmi.duration = 0.5;
+  Planar(message).delta = lie::SE2::Make(0.7, Eigen::Vector2d(1.5, -0.25));
+  Planar(message).covariance << 1e-4, 2e-6, -1e-6, 2e-6, 4e-3, 5e-5, -1e-6, 5e-5, 2e-3;
+  Planar(message).start_time = 6.75;
+  Planar(message).duration = 0.5;
+  return message;
+}
+
+// An IMU RMI of 40 steps at a non-zero bias, as a robot would send it.
+RmiMessage ValidImuRmi() {
+  const filters::ImuModel model(filters::ImuNoise{0.01, 0.05, 0.002, 0.02});
+  filters::ImuPreintegrator::Bias bias;
+  bias << 0.01, -0.02, 0.005, 0.1, -0.05, 0.2;
+  filters::ImuPreintegrator preintegrator(model, bias, 2.0);
+  for (int k = 0; k < 40; ++k) {
+    filters::ImuModel::Input u;
+    u << 0.3, -0.2 + 0.01 * k, 0.5, 0.4, 0.1, 9.9 - 0.02 * k;
+    preintegrator.Integrate(u, 0.005);
+  }
+  RmiMessage message;
+  message.sender = 2;
+  message.time = 2.2;
+  message.rmi = preintegrator.rmi();
   return message;
 }
 
@@ -175,16 +200,63 @@ TEST(MessagesTest, ThreeRobotSe2SharedStateRoundTrips) {
 TEST(MessagesTest, RmiRoundTrips) {
   const RmiMessage message = ValidRmi();
   const std::vector<std::uint8_t> bytes = Serialize(message);
-  EXPECT_EQ(bytes.size(), 101u);
+  EXPECT_EQ(bytes.size(), 103u);
   EXPECT_EQ(bytes.size(), SerializedSize(message));
   const RmiMessage decoded = DeserializeRmi(bytes);
   EXPECT_EQ(decoded.sender, message.sender);
   EXPECT_EQ(decoded.time, message.time);
-  EXPECT_LE((decoded.rmi.delta - message.rmi.delta).cwiseAbs().maxCoeff(), 1e-15);
-  EXPECT_TRUE(decoded.rmi.covariance == message.rmi.covariance);
-  EXPECT_EQ(decoded.rmi.start_time, message.rmi.start_time);
-  EXPECT_EQ(decoded.rmi.duration, message.rmi.duration);
+  EXPECT_LE((Planar(decoded).delta - Planar(message).delta).cwiseAbs().maxCoeff(), 1e-15);
+  EXPECT_TRUE(Planar(decoded).covariance == Planar(message).covariance);
+  EXPECT_EQ(Planar(decoded).start_time, Planar(message).start_time);
+  EXPECT_EQ(Planar(decoded).duration, Planar(message).duration);
   EXPECT_TRUE(Check(decoded, kNumRobots).ok());
+}
+
+TEST(MessagesTest, ImuRmiRoundTripsWithItsBiasJacobian) {
+  const RmiMessage message = ValidImuRmi();
+  const factors::ImuRmi& sent = std::get<factors::ImuRmi>(message.rmi);
+  ASSERT_GT(sent.bias_jacobian.cwiseAbs().maxCoeff(), 0.0);
+  const std::vector<std::uint8_t> bytes = Serialize(message);
+  EXPECT_EQ(bytes.size(), 1575u);
+  EXPECT_EQ(bytes.size(), SerializedSize(message));
+  EXPECT_EQ(bytes[14], 2);  // RmiKind::kImu
+  const RmiMessage decoded = DeserializeRmi(bytes);
+  ASSERT_EQ(KindOf(decoded.rmi), RmiKind::kImu);
+  const factors::ImuRmi& got = std::get<factors::ImuRmi>(decoded.rmi);
+  EXPECT_EQ(decoded.sender, message.sender);
+  EXPECT_EQ(decoded.time, message.time);
+  // The rotation travels as a quaternion; everything else bit for bit.
+  EXPECT_LE((got.delta - sent.delta).cwiseAbs().maxCoeff(), 1e-15);
+  EXPECT_EQ(got.delta.bottomRows(2), sent.delta.bottomRows(2));
+  EXPECT_EQ(got.delta.rightCols(2), sent.delta.rightCols(2));
+  EXPECT_TRUE(got.covariance == sent.covariance);
+  EXPECT_TRUE(got.bias_jacobian == sent.bias_jacobian);
+  EXPECT_TRUE(got.bias == sent.bias);
+  EXPECT_TRUE(got.gravity == sent.gravity);
+  EXPECT_EQ(got.start_time, sent.start_time);
+  EXPECT_EQ(got.duration, sent.duration);
+  EXPECT_TRUE(Check(decoded, kNumRobots).ok());
+  // Every truncation is reported.
+  for (std::size_t length = 0; length < bytes.size(); ++length) {
+    const std::vector<std::uint8_t> cut(bytes.begin(), bytes.begin() + length);
+    EXPECT_THAT(DeserializeError(cut, true), HasSubstr("truncated at byte ")) << length;
+  }
+}
+
+TEST(MessagesTest, OtherVersionsAndUnknownRmiKindsThrow) {
+  std::mt19937 rng(21);
+  std::vector<std::uint8_t> state = Serialize(WithCovariance(ThreeRobotSe2(rng), rng));
+  std::vector<std::uint8_t> rmi = Serialize(ValidRmi());
+  state[0] = rmi[0] = 2;
+  EXPECT_THAT(DeserializeError(state, false),
+              HasSubstr("wire format version 2, this build reads version 1"));
+  EXPECT_THAT(DeserializeError(rmi, true), HasSubstr("wire format version 2"));
+  rmi[0] = kWireVersion;
+  for (const std::uint8_t kind : std::vector<std::uint8_t>{0, 3, 255}) {
+    rmi[14] = kind;
+    EXPECT_THAT(DeserializeError(rmi, true),
+                HasSubstr("unknown RMI kind " + std::to_string(kind) + " at byte 14"));
+  }
 }
 
 TEST(MessagesTest, WireIsLittleEndian) {
@@ -192,14 +264,16 @@ TEST(MessagesTest, WireIsLittleEndian) {
   message.sender = 0x01020304;
   message.time = 1.0;  // 0x3FF0000000000000
   const std::vector<std::uint8_t> bytes = Serialize(message);
-  EXPECT_EQ(bytes[0], 1);  // MessageType::kRmi
-  EXPECT_EQ(bytes[1], 0x04);
-  EXPECT_EQ(bytes[2], 0x03);
-  EXPECT_EQ(bytes[3], 0x02);
-  EXPECT_EQ(bytes[4], 0x01);
+  EXPECT_EQ(bytes[0], kWireVersion);
+  EXPECT_EQ(bytes[1], 1);  // MessageType::kRmi
+  EXPECT_EQ(bytes[2], 0x04);
+  EXPECT_EQ(bytes[3], 0x03);
+  EXPECT_EQ(bytes[4], 0x02);
+  EXPECT_EQ(bytes[5], 0x01);
   const std::vector<std::uint8_t> one = {0, 0, 0, 0, 0, 0, 0xf0, 0x3f};
-  EXPECT_EQ(std::vector<std::uint8_t>(bytes.begin() + 5, bytes.begin() + 13), one);
-  EXPECT_DOUBLE_EQ(ReadDouble(bytes, 13), 0.7);  // heading
+  EXPECT_EQ(std::vector<std::uint8_t>(bytes.begin() + 6, bytes.begin() + 14), one);
+  EXPECT_EQ(bytes[14], 1);                       // RmiKind::kPlanar
+  EXPECT_DOUBLE_EQ(ReadDouble(bytes, 15), 0.7);  // heading
 }
 
 TEST(MessagesTest, RotationsNearPiRoundTripWithNonNegativeW) {
@@ -280,10 +354,10 @@ TEST(MessagesTest, SerializedSizeMatchesSerialize) {
 }
 
 TEST(MessagesTest, Se2StateSizeFormula) {
-  // header + k (8 + 1 + 24) + 8 n (n + 1) / 2 with n = 3k; header = 25.
+  // header + k (8 + 1 + 24) + 8 n (n + 1) / 2 with n = 3k; header = 26.
   std::mt19937 rng(8);
-  const std::size_t expected[] = {25, 25 + 33 + 8 * 6, 25 + 66 + 8 * 21, 484, 25 + 132 + 8 * 78};
-  EXPECT_EQ(expected[3], 25u + 3u * 33u + 8u * 45u);  // k = 3 (a 3-robot planar team): 484 bytes
+  const std::size_t expected[] = {26, 26 + 33 + 8 * 6, 26 + 66 + 8 * 21, 485, 26 + 132 + 8 * 78};
+  EXPECT_EQ(expected[3], 26u + 3u * 33u + 8u * 45u);  // k = 3 (a 3-robot planar team): 485 bytes
   for (int k = 0; k <= 4; ++k) {
     lie::CompositeState state;
     for (int robot = 1; robot <= k; ++robot) {
@@ -346,10 +420,10 @@ TEST(MessagesTest, EveryTruncationThrows) {
     const std::vector<std::uint8_t> cut(rmi_bytes.begin(), rmi_bytes.begin() + length);
     EXPECT_THAT(DeserializeError(cut, true), HasSubstr("truncated at byte ")) << length;
   }
-  EXPECT_THAT(DeserializeError({}, true), HasSubstr("truncated at byte 0 reading message type"));
+  EXPECT_THAT(DeserializeError({}, true), HasSubstr("truncated at byte 0 reading format version"));
   EXPECT_THAT(
-      DeserializeError(std::vector<std::uint8_t>(rmi_bytes.begin(), rmi_bytes.begin() + 37), true),
-      HasSubstr("DeserializeRmi: truncated at byte 37 reading covariance"));
+      DeserializeError(std::vector<std::uint8_t>(rmi_bytes.begin(), rmi_bytes.begin() + 39), true),
+      HasSubstr("DeserializeRmi: truncated at byte 39 reading covariance"));
 }
 
 TEST(MessagesTest, TrailingBytesThrow) {
@@ -359,7 +433,7 @@ TEST(MessagesTest, TrailingBytesThrow) {
   EXPECT_THAT(DeserializeError(bytes, false), HasSubstr("1 trailing bytes"));
   std::vector<std::uint8_t> rmi = Serialize(ValidRmi());
   rmi.insert(rmi.end(), {1, 2, 3});
-  EXPECT_THAT(DeserializeError(rmi, true), HasSubstr("3 trailing bytes after byte 101"));
+  EXPECT_THAT(DeserializeError(rmi, true), HasSubstr("3 trailing bytes after byte 103"));
 }
 
 TEST(MessagesTest, WrongOrUnknownTypeByteThrows) {
@@ -369,7 +443,7 @@ TEST(MessagesTest, WrongOrUnknownTypeByteThrows) {
   EXPECT_THAT(DeserializeError(state, true), HasSubstr("expected message type 1 (RMI), got 2"));
   EXPECT_THAT(DeserializeError(rmi, false), HasSubstr("expected message type 2"));
   for (const std::uint8_t type : std::vector<std::uint8_t>{0, 3, 9, 255}) {
-    state[0] = rmi[0] = type;
+    state[1] = rmi[1] = type;
     EXPECT_THAT(DeserializeError(state, false),
                 HasSubstr("unknown message type " + std::to_string(type)));
     EXPECT_THAT(DeserializeError(rmi, true),
@@ -383,7 +457,7 @@ TEST(MessagesTest, UnknownGroupKindThrows) {
   const std::size_t kind = kHeaderBytes + 33 + 8;  // the second block's kind byte
   bytes[kind] = 7;
   EXPECT_THAT(DeserializeError(bytes, false),
-              HasSubstr("unknown group kind 7 of block (robot 2, part 0) at byte 66"));
+              HasSubstr("unknown group kind 7 of block (robot 2, part 0) at byte 67"));
 }
 
 TEST(MessagesTest, DuplicateKeyAndBadQuaternionThrow) {
@@ -406,11 +480,11 @@ TEST(MessagesTest, HugeCountsThrowWithoutAllocating) {
   std::mt19937 rng(16);
   std::vector<std::uint8_t> bytes = Serialize(WithCovariance(ThreeRobotSe2(rng), rng));
   std::vector<std::uint8_t> blocks = bytes;
-  blocks[17] = blocks[18] = blocks[19] = blocks[20] = 0xff;  // 2^32 - 1 blocks
+  blocks[18] = blocks[19] = blocks[20] = blocks[21] = 0xff;  // 2^32 - 1 blocks
   EXPECT_THAT(DeserializeError(blocks, false), HasSubstr("DeserializeSharedState: "));
   std::vector<std::uint8_t> dim = bytes;
-  dim[21] = dim[22] = dim[23] = dim[24] = 0xff;  // a (2^32 - 1)^2 covariance
-  EXPECT_THAT(DeserializeError(dim, false), HasSubstr("truncated at byte 124 reading covariance"));
+  dim[22] = dim[23] = dim[24] = dim[25] = 0xff;  // a (2^32 - 1)^2 covariance
+  EXPECT_THAT(DeserializeError(dim, false), HasSubstr("truncated at byte 125 reading covariance"));
 }
 
 TEST(MessagesTest, GarbledBytesThrowOrDecodeNeverCrash) {
@@ -503,17 +577,50 @@ TEST(MessagesTest, CheckCatchesNonFiniteValues) {
   rmi.time = kNaN;
   EXPECT_EQ(Check(rmi, kNumRobots).reason, "non_finite");
   rmi = ValidRmi();
-  rmi.rmi.start_time = kNaN;
+  Planar(rmi).start_time = kNaN;
   EXPECT_EQ(Check(rmi, kNumRobots).reason, "non_finite");
   rmi = ValidRmi();
-  rmi.rmi.duration = std::numeric_limits<double>::infinity();
+  Planar(rmi).duration = std::numeric_limits<double>::infinity();
   EXPECT_EQ(Check(rmi, kNumRobots).reason, "non_finite");
   rmi = ValidRmi();
-  rmi.rmi.delta(0, 2) = kNaN;
+  Planar(rmi).delta(0, 2) = kNaN;
   EXPECT_EQ(Check(rmi, kNumRobots).reason, "non_finite");
   rmi = ValidRmi();
-  rmi.rmi.covariance(1, 1) = kNaN;
+  Planar(rmi).covariance(1, 1) = kNaN;
   EXPECT_EQ(Check(rmi, kNumRobots).reason, "non_finite");
+}
+
+TEST(MessagesTest, CheckCatchesBadImuRmis) {
+  const auto imu = [](RmiMessage& message) -> factors::ImuRmi& {
+    return std::get<factors::ImuRmi>(message.rmi);
+  };
+  const auto expect = [](const RmiMessage& message, const char* reason, const char* detail) {
+    const MessageProblem problem = Check(message, kNumRobots);
+    EXPECT_EQ(problem.reason, reason) << detail;
+    EXPECT_THAT(problem.detail, HasSubstr(detail));
+  };
+  RmiMessage rmi = ValidImuRmi();
+  ASSERT_TRUE(Check(rmi, kNumRobots).ok());
+  imu(rmi).bias_jacobian(4, 2) = kNaN;
+  expect(rmi, "non_finite", "bias Jacobian");
+  rmi = ValidImuRmi();
+  imu(rmi).bias(5) = kNaN;
+  expect(rmi, "non_finite", "bias has");
+  rmi = ValidImuRmi();
+  imu(rmi).gravity(2) = std::numeric_limits<double>::infinity();
+  expect(rmi, "non_finite", "gravity");
+  rmi = ValidImuRmi();
+  imu(rmi).delta(3, 4) = 0.5;  // a homogeneous row
+  expect(rmi, "not_on_group", "last rows");
+  rmi = ValidImuRmi();
+  imu(rmi).delta.topLeftCorner<3, 3>() *= 1.01;
+  expect(rmi, "not_on_group", "orthonormal");
+  rmi = ValidImuRmi();
+  imu(rmi).covariance(12, 12) = -1.0;
+  expect(rmi, "not_positive_definite", "semi-definite");
+  rmi = ValidImuRmi();
+  imu(rmi).duration = -0.01;
+  expect(rmi, "malformed", "negative");
 }
 
 TEST(MessagesTest, CheckCatchesBadCovariances) {
@@ -549,22 +656,22 @@ TEST(MessagesTest, CheckCatchesBadCovariances) {
   EXPECT_EQ(Check(empty, kNumRobots).reason, "malformed");
 
   RmiMessage rmi_asymmetric = ValidRmi();
-  rmi_asymmetric.rmi.covariance(0, 2) += 1e-6;
+  Planar(rmi_asymmetric).covariance(0, 2) += 1e-6;
   EXPECT_EQ(Check(rmi_asymmetric, kNumRobots).reason, "not_positive_definite");
   RmiMessage rmi_indefinite = ValidRmi();
-  rmi_indefinite.rmi.covariance(2, 2) = -1e-3;
+  Planar(rmi_indefinite).covariance(2, 2) = -1e-3;
   EXPECT_EQ(Check(rmi_indefinite, kNumRobots).reason, "not_positive_definite");
   EXPECT_THAT(Check(rmi_indefinite, kNumRobots).detail, HasSubstr("semi-definite"));
 }
 
 TEST(MessagesTest, CheckCatchesNegativeDurationAndElementsOffTheGroup) {
   RmiMessage negative = ValidRmi();
-  negative.rmi.duration = -0.1;
+  Planar(negative).duration = -0.1;
   EXPECT_EQ(Check(negative, kNumRobots).reason, "malformed");
   EXPECT_EQ(Check(negative, kNumRobots).detail, "duration -0.1 is negative");
 
   RmiMessage scaled = ValidRmi();
-  scaled.rmi.delta.topLeftCorner<2, 2>() *= 1.01;
+  Planar(scaled).delta.topLeftCorner<2, 2>() *= 1.01;
   EXPECT_EQ(Check(scaled, kNumRobots).reason, "not_on_group");
 
   std::mt19937 rng(22);
