@@ -47,6 +47,13 @@ bool Agent::Holds(int robot) const {
 double Agent::BlockTime(int robot) const { return block_time_.at(robot); }
 
 void Agent::OnInput(const Eigen::VectorXd& u, double dt, double t) {
+  // Checked here, so that neither the model nor the preintegrator throws on
+  // a bad sample after the other has taken it.
+  if (!u.allFinite() || !std::isfinite(dt) || !(dt > 0.0) || !std::isfinite(t)) {
+    Reject("input", {"non_finite", "input, dt = " + std::to_string(dt) + " or t = " +
+                                       std::to_string(t) + " is not finite (or dt <= 0)"});
+    return;
+  }
   // A step the filter refuses (counted by it) is not shared either.
   if (!ekf_.Predict(model_->Propagate(ekf_.state(), id_, u, dt), t)) return;
   preintegrator_->Integrate(u, dt);
@@ -59,7 +66,9 @@ std::optional<RmiMessage> Agent::TakeRmi(double t) {
   message.sender = id_;
   message.time = t;
   message.rmi = preintegrator_->rmi();
-  preintegrator_->Reset(ekf_.state(), id_, t);
+  // The next RMI starts where this one ends: at the own blocks' time (the
+  // last input), which the broadcast time t may be later than.
+  preintegrator_->Reset(ekf_.state(), id_, BlockTime(id_));
   return message;
 }
 
@@ -84,6 +93,12 @@ bool Agent::OnRmi(const RmiMessage& message) {
     problem = {"malformed",
                "an RMI of kind " + std::to_string(static_cast<int>(KindOf(message.rmi))) +
                    " for robots of kind " + std::to_string(static_cast<int>(model_->rmi_kind()))};
+  }
+  // An RMI covers inputs before its broadcast: one that ends later would
+  // carry a neighbour into the future.
+  if (problem.ok() && EndTime(message.rmi) > message.time + kTimeTolerance) {
+    problem = {"malformed", "RMI ends at " + std::to_string(EndTime(message.rmi)) +
+                                ", after its broadcast at " + std::to_string(message.time)};
   }
   // An RMI covers the time since the sender's previous one: one that starts
   // before the block's time (a repeat, or an overlap) would apply motion

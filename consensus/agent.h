@@ -15,8 +15,9 @@
 //
 // Bad input: an RMI or a belief message from an id outside the team, over a
 // block the agent does not hold, with non-finite values or a covariance
-// that is not symmetric positive definite, or older than the agent's state
-// is rejected: counted in rejected() as "rmi/<reason>" or
+// that is not symmetric positive definite, of another robot kind, ending
+// after its broadcast or older than the agent's state is rejected: counted
+// in rejected() as "rmi/<reason>" or
 // "consensus/<reason>", logged, and the estimate is left unchanged. A bad
 // measurement is rejected and counted by the filter (filters/ekf.h).
 #ifndef DCLIPSE_CONSENSUS_AGENT_H_
@@ -59,11 +60,12 @@ class Agent {
   double BlockTime(int robot) const;
 
   // Own input u held over (t - dt, t]: propagates the own blocks and adds
-  // the step to the RMI being preintegrated (neither if the filter refuses
-  // it, counted by the filter).
+  // the step to the RMI being preintegrated (neither if u, dt or t is not
+  // finite or dt <= 0, counted as "input/non_finite", nor if the filter
+  // refuses it, counted by the filter).
   void OnInput(const Eigen::VectorXd& u, double dt, double t);
-  // The RMI since the previous one (nothing if no step since), restarting
-  // the preintegration at t.
+  // The RMI since the previous one (nothing if no step since), broadcast at
+  // t; the next one starts at the own blocks' time.
   std::optional<RmiMessage> TakeRmi(double t);
   // A neighbour's RMI: propagates its block (after bringing it to the RMI's
   // start with the zero RMI if there is a gap). Returns false if rejected.

@@ -4,6 +4,8 @@
 #include <stdexcept>
 #include <string>
 
+#include <glog/logging.h>
+
 namespace dclipse::consensus {
 namespace {
 
@@ -36,19 +38,31 @@ Protocol::Protocol(CommGraph graph, std::vector<Agent> agents,
                                 std::to_string(graph_.num_robots()) + " robots");
   }
   for (size_t k = 0; k < agents_.size(); ++k) {
-    if (agents_[k].id() != static_cast<int>(k) + 1) {
+    const Agent& agent = agents_[k];
+    if (agent.id() != static_cast<int>(k) + 1) {
       throw std::invalid_argument("Protocol: agent " + std::to_string(k + 1) + " has id " +
-                                  std::to_string(agents_[k].id()));
+                                  std::to_string(agent.id()));
+    }
+    if (agent.num_robots() != graph_.num_robots() ||
+        agent.robots() != graph_.FullState(agent.id())) {
+      throw std::invalid_argument("Protocol: agent " + std::to_string(agent.id()) +
+                                  " does not hold its full state in the graph");
     }
   }
 }
 
 size_t Protocol::Index(int robot) const {
-  if (robot < 1 || robot > graph_.num_robots()) {
+  // agents_ is empty once released: every event throws then.
+  if (robot < 1 || robot > static_cast<int>(agents_.size())) {
     throw std::invalid_argument("Protocol: robot " + std::to_string(robot) + " is outside 1.." +
-                                std::to_string(graph_.num_robots()));
+                                std::to_string(agents_.size()));
   }
   return static_cast<size_t>(robot - 1);
+}
+
+void Protocol::Reject(const std::string& key, const std::string& detail) {
+  ++rejected_[key];
+  LOG_FIRST_N(WARNING, 20) << "Protocol: " << key << ": " << detail;
 }
 
 void Protocol::OnInput(int robot, const Eigen::VectorXd& u, double dt, double t) {
@@ -68,8 +82,8 @@ void Protocol::OnMeasurement(int robot, const factors::Factor& factor, double t)
 
 void Protocol::OnExchangeSlot(long slot, double t) {
   if (graph_.edges().empty()) return;
+  const Edge& edge = graph_.EdgeOfSlot(slot);  // throws before anything is sent
   SendRmis(t);
-  const Edge& edge = graph_.EdgeOfSlot(slot);
   Exchange(edge.first, edge.second, t);
 }
 
@@ -79,7 +93,13 @@ void Protocol::SendRmis(double t) {
   for (Agent& sender : agents_) {
     const std::optional<RmiMessage> rmi = sender.TakeRmi(t);
     if (!rmi) continue;
-    const RmiMessage received = transport_->Send(*rmi);
+    RmiMessage received;
+    try {
+      received = transport_->Send(*rmi);
+    } catch (const std::invalid_argument& e) {
+      Reject("rmi/undecodable", e.what());
+      continue;
+    }
     for (Agent& receiver : agents_) {
       if (receiver.id() != sender.id() && receiver.Holds(sender.id())) receiver.OnRmi(received);
     }
@@ -91,8 +111,15 @@ void Protocol::Exchange(int i, int j, double t) {
   Agent& b = agents_[Index(j)];
   a.CatchUp(t);
   b.CatchUp(t);
-  const SharedStateMessage from_a = transport_->Send(strategy_->Outgoing(a, j, t));
-  const SharedStateMessage from_b = transport_->Send(strategy_->Outgoing(b, i, t));
+  SharedStateMessage from_a, from_b;
+  try {
+    from_a = transport_->Send(strategy_->Outgoing(a, j, t));
+    from_b = transport_->Send(strategy_->Outgoing(b, i, t));
+  } catch (const std::invalid_argument& e) {
+    // A message the receivers cannot decode: nobody fuses anything.
+    Reject("consensus/undecodable", e.what());
+    return;
+  }
   ++exchanges_;
   // Both robots, and the listeners, fuse the same (decoded) messages.
   strategy_->Direct(a, from_a, from_b);

@@ -24,12 +24,20 @@
 //     messages it holds part of (lower sender first).
 //
 // Contract: the constructor throws std::invalid_argument unless there is one
-// agent per robot 1..N of the graph, in order. Events naming a robot outside
-// 1..N throw std::invalid_argument.
+// agent per robot 1..N of the graph, in order, each over its full state in
+// the graph. Events naming a robot outside 1..N (and every event after
+// ReleaseAgents) throw std::invalid_argument; a measurement over a robot the
+// agent does not hold is ignored (Agent::OnMeasurement). A message the
+// transport cannot deliver (Transport::Send throws std::invalid_argument: a
+// message its codec cannot decode) is counted in rejected() as
+// "rmi/undecodable" or "consensus/undecodable" and dropped; an exchange
+// with such a message does not happen.
 #ifndef DCLIPSE_CONSENSUS_PROTOCOL_H_
 #define DCLIPSE_CONSENSUS_PROTOCOL_H_
 
+#include <map>
 #include <memory>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -62,6 +70,8 @@ class Protocol {
   const Transport& transport() const { return *transport_; }
   // Exchanges run so far.
   long exchanges() const { return exchanges_; }
+  // The protocol's own rejections, "kind/reason" (the agents count theirs).
+  const std::map<std::string, long>& rejected() const { return rejected_; }
   // Ends the protocol and hands its agents out (e.g. to test a strategy on
   // agents that ran it).
   std::vector<Agent> ReleaseAgents() && { return std::move(agents_); }
@@ -70,6 +80,7 @@ class Protocol {
   size_t Index(int robot) const;
   void SendRmis(double t);
   void Exchange(int i, int j, double t);
+  void Reject(const std::string& key, const std::string& detail);
 
   CommGraph graph_;
   std::vector<Agent> agents_;
@@ -78,6 +89,7 @@ class Protocol {
   ProtocolOptions options_;
   double last_rmi_time_ = -1.0;
   long exchanges_ = 0;
+  std::map<std::string, long> rejected_;
 };
 
 }  // namespace dclipse::consensus

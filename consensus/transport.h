@@ -24,7 +24,9 @@ struct TransportStats {
 class Transport {
  public:
   virtual ~Transport() = default;
-  // Sends a message; returns the copy every receiver gets.
+  // Sends a message; returns the copy every receiver gets. Throws
+  // std::invalid_argument if the message cannot be delivered (a codec that
+  // cannot decode it).
   virtual RmiMessage Send(const RmiMessage& message) = 0;
   virtual SharedStateMessage Send(const SharedStateMessage& message) = 0;
   virtual TransportStats stats() const = 0;

@@ -134,6 +134,7 @@ EstimatorOutput DistributedEstimator::Run(const datasets::Sim2dTrial& trial,
   for (const consensus::Agent& agent : protocol.agents()) {
     for (const auto& [reason, count] : agent.rejected()) out.rejected[reason] += count;
   }
+  for (const auto& [reason, count] : protocol.rejected()) out.rejected[reason] += count;
   return out;
 }
 

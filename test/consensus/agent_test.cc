@@ -14,6 +14,7 @@
 #include "consensus/strategy.h"
 #include "datasets/sim2d.h"
 #include "experiments/distributed.h"
+#include "filters/preintegration.h"
 
 namespace dclipse::consensus {
 namespace {
@@ -128,6 +129,29 @@ TEST_F(AgentTest, SotaListenerHoldingNoneOfTheBlocksKeepsItsBelief) {
   sota.Passive(listener, {foreign});
   ExpectSameBelief(listener.FullBelief(), before, 0.0);
   EXPECT_EQ(listener.rejected().size(), 0u);
+}
+
+TEST_F(AgentTest, BadInputsAndRmisOfTheFutureOrAnotherKindAreCounted) {
+  Agent& b = agents_[1];  // holds 1, 2
+  const filters::Belief before = b.FullBelief();
+  b.OnInput(Eigen::Vector2d(std::nan(""), 1.0), 0.01, t_ + 0.01);
+  b.OnInput(Eigen::Vector2d(0.1, 1.0), 0.0, t_ + 0.01);
+  RmiMessage future;  // ends 0.5 s after its broadcast
+  future.sender = 1;
+  future.time = t_;
+  Planar(future).start_time = b.BlockTime(1);
+  Planar(future).duration = 0.5;
+  Planar(future).covariance = 1e-6 * Eigen::Matrix3d::Identity();
+  EXPECT_FALSE(b.OnRmi(future));
+  RmiMessage imu;  // an IMU RMI for a planar robot
+  imu.sender = 1;
+  imu.time = t_;
+  imu.rmi = filters::ImuPreintegrator::Zero(b.BlockTime(1), 0.0,
+                                            filters::ImuPreintegrator::VarianceRate::Ones());
+  EXPECT_FALSE(b.OnRmi(imu));
+  ExpectSameBelief(b.FullBelief(), before, 0.0);
+  EXPECT_EQ(b.rejected().at("input/non_finite"), 2);
+  EXPECT_EQ(b.rejected().at("rmi/malformed"), 2);
 }
 
 TEST_F(AgentTest, BadMessagesAreRejectedCountedAndChangeNothing) {

@@ -128,7 +128,9 @@ TEST_F(ProtocolTest, ExchangesFollowTheScheduleAndThePairAgrees) {
   }
   EXPECT_EQ(consensus_messages,
             (std::vector<std::pair<int, int>>{{1, 2}, {2, 1}, {1, 3}, {3, 1}, {1, 2}, {2, 1}}));
-  EXPECT_EQ(protocol->transport().stats().messages, static_cast<long>(sent_.size()));
+  // Each consensus message is the pair's shared state, two planar poses:
+  // 26 + 2 * 33 + 8 * 21 bytes (consensus/messages.h), not a full state.
+  EXPECT_EQ(protocol->transport().stats().state_bytes, 6 * 260);
 }
 
 // Robot 3 holds robot 1, which the exchange (1, 2) is about: it listens
@@ -159,11 +161,22 @@ TEST_F(ProtocolTest, BadRobotsAndTeamsAreRejected) {
   EXPECT_THROW(protocol->OnInput(4, Eigen::Vector2d(0.1, 1.0), 0.01, 0.01), std::invalid_argument);
   EXPECT_THROW(protocol->OnInput(1, Eigen::Vector3d(0.1, 1.0, 0.0), 0.01, 0.01),
                std::invalid_argument);
+  EXPECT_THROW(protocol->OnExchangeSlot(-1, 0.1), std::invalid_argument);
+  EXPECT_TRUE(sent_.empty()) << "a refused slot sent nothing";
   std::vector<Agent> two = experiments::MakeAgents(trial_, graph_, AgentOptions{});
   two.pop_back();
   EXPECT_THROW(Protocol(graph_, std::move(two), std::make_unique<SotaConsensus>(),
                         std::make_unique<MessageBus>()),
                std::invalid_argument);
+  // Agents over another graph's full states (robot 2 would hold 3 as well).
+  const CommGraph path(3, {{1, 2}, {2, 3}});
+  EXPECT_THROW(Protocol(path, experiments::MakeAgents(trial_, graph_, AgentOptions{}),
+                        std::make_unique<SotaConsensus>(), std::make_unique<MessageBus>()),
+               std::invalid_argument);
+  // A released protocol takes no more events.
+  std::vector<Agent> released = std::move(*protocol).ReleaseAgents();
+  EXPECT_EQ(released.size(), 3u);
+  EXPECT_THROW(protocol->OnInput(1, Eigen::Vector2d(0.1, 1.0), 0.01, 0.01), std::invalid_argument);
 }
 
 }  // namespace
