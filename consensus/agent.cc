@@ -7,13 +7,6 @@
 #include <glog/logging.h>
 
 namespace dclipse::consensus {
-namespace {
-
-// Timestamps from k / rate round differently; closer than this is the same
-// instant.
-constexpr double kTimeTolerance = 1e-9;
-
-}  // namespace
 
 Agent::Agent(int id, int num_robots, std::vector<int> robots, const filters::Belief& initial,
              std::shared_ptr<const RobotModel> model, AgentOptions options)
@@ -46,12 +39,13 @@ bool Agent::Holds(int robot) const {
 
 double Agent::BlockTime(int robot) const { return block_time_.at(robot); }
 
-void Agent::OnInput(const Eigen::VectorXd& u, double dt, double t) {
+void Agent::OnInput(const Input& u, double dt, double t) {
   // Checked here, so that neither the model nor the preintegrator throws on
   // a bad sample after the other has taken it.
-  if (!u.allFinite() || !std::isfinite(dt) || !(dt > 0.0) || !std::isfinite(t)) {
-    Reject("input", {"non_finite", "input, dt = " + std::to_string(dt) + " or t = " +
-                                       std::to_string(t) + " is not finite (or dt <= 0)"});
+  // (The filter checks t.)
+  if (!u.allFinite() || !std::isfinite(dt) || !(dt > 0.0)) {
+    Reject("input",
+           {"non_finite", "input or dt = " + std::to_string(dt) + " is not finite (or dt <= 0)"});
     return;
   }
   // A step the filter refuses (counted by it) is not shared either.
@@ -96,7 +90,7 @@ bool Agent::OnRmi(const RmiMessage& message) {
   }
   // An RMI covers inputs before its broadcast: one that ends later would
   // carry a neighbour into the future.
-  if (problem.ok() && EndTime(message.rmi) > message.time + kTimeTolerance) {
+  if (problem.ok() && EndTime(message.rmi) > message.time + kSameInstant) {
     problem = {"malformed", "RMI ends at " + std::to_string(EndTime(message.rmi)) +
                                 ", after its broadcast at " + std::to_string(message.time)};
   }
@@ -104,7 +98,7 @@ bool Agent::OnRmi(const RmiMessage& message) {
   // before the block's time (a repeat, or an overlap) would apply motion
   // twice.
   const double start_time = StartTime(message.rmi);
-  if (problem.ok() && start_time < BlockTime(message.sender) - kTimeTolerance) {
+  if (problem.ok() && start_time < BlockTime(message.sender) - kSameInstant) {
     problem = {"older_than_state", "RMI starts at " + std::to_string(start_time) +
                                        ", the block is at " +
                                        std::to_string(BlockTime(message.sender))};
@@ -119,7 +113,7 @@ bool Agent::OnRmi(const RmiMessage& message) {
 
 void Agent::BringForward(int robot, double t) {
   const double gap = t - BlockTime(robot);
-  if (robot == id_ || gap <= kTimeTolerance) return;
+  if (robot == id_ || gap <= kSameInstant) return;
   PropagateWithRmi(robot, model_->ZeroRmi(BlockTime(robot), gap));
 }
 
@@ -161,7 +155,7 @@ MessageProblem Agent::Inspect(const SharedStateMessage& message, bool require_he
       }
     }
   }
-  if (message.time < time() - kTimeTolerance) {
+  if (message.time < time() - kSameInstant) {
     return {"older_than_state",
             "message at " + std::to_string(message.time) + ", agent at " + std::to_string(time())};
   }

@@ -38,6 +38,10 @@
 
 namespace dclipse::consensus {
 
+// Timestamps from k / rate round differently; closer than this is the same
+// instant (the agent's and the protocol's time comparisons).
+constexpr double kSameInstant = 1e-9;
+
 struct AgentOptions {
   filters::EkfOptions ekf;
 };
@@ -60,10 +64,10 @@ class Agent {
   double BlockTime(int robot) const;
 
   // Own input u held over (t - dt, t]: propagates the own blocks and adds
-  // the step to the RMI being preintegrated (neither if u, dt or t is not
+  // the step to the RMI being preintegrated (neither if u or dt is not
   // finite or dt <= 0, counted as "input/non_finite", nor if the filter
-  // refuses it, counted by the filter).
-  void OnInput(const Eigen::VectorXd& u, double dt, double t);
+  // refuses it, e.g. a t older than its time, counted by the filter).
+  void OnInput(const Input& u, double dt, double t);
   // The RMI since the previous one (nothing if no step since), broadcast at
   // t; the next one starts at the own blocks' time.
   std::optional<RmiMessage> TakeRmi(double t);

@@ -9,10 +9,6 @@
 namespace dclipse::consensus {
 namespace {
 
-// Timestamps from k / rate round differently; closer than this is the same
-// instant.
-constexpr double kSameTime = 1e-9;
-
 bool Overlaps(const Agent& agent, const SharedStateMessage& message) {
   for (int r : RobotsOf(message)) {
     if (agent.Holds(r)) return true;
@@ -65,7 +61,7 @@ void Protocol::Reject(const std::string& key, const std::string& detail) {
   LOG_FIRST_N(WARNING, 20) << "Protocol: " << key << ": " << detail;
 }
 
-void Protocol::OnInput(int robot, const Eigen::VectorXd& u, double dt, double t) {
+void Protocol::OnInput(int robot, const Input& u, double dt, double t) {
   agents_[Index(robot)].OnInput(u, dt, t);
 }
 
@@ -88,7 +84,7 @@ void Protocol::OnExchangeSlot(long slot, double t) {
 }
 
 void Protocol::SendRmis(double t) {
-  if (std::abs(t - last_rmi_time_) < kSameTime) return;
+  if (std::abs(t - last_rmi_time_) < kSameInstant) return;
   last_rmi_time_ = t;
   for (Agent& sender : agents_) {
     const std::optional<RmiMessage> rmi = sender.TakeRmi(t);

@@ -60,7 +60,7 @@ class Protocol {
   Protocol(CommGraph graph, std::vector<Agent> agents, std::unique_ptr<ConsensusStrategy> strategy,
            std::unique_ptr<Transport> transport, ProtocolOptions options = {});
 
-  void OnInput(int robot, const Eigen::VectorXd& u, double dt, double t);
+  void OnInput(int robot, const Input& u, double dt, double t);
   void OnMeasurement(int robot, const factors::Factor& factor, double t);
   void OnExchangeSlot(long slot, double t);
 

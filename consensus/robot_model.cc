@@ -9,9 +9,9 @@ namespace dclipse::consensus {
 namespace {
 
 // The fixed-size input of a model from the layer's runtime one.
-template <class Input>
-Input SizedInput(const Eigen::VectorXd& u, const char* model, const char* names) {
-  if (u.size() != Input::RowsAtCompileTime) {
+template <class ModelInput>
+ModelInput SizedInput(const Input& u, const char* model, const char* names) {
+  if (u.size() != ModelInput::RowsAtCompileTime) {
     throw std::invalid_argument(std::string(model) + ": the input is " + names + ", got " +
                                 std::to_string(u.size()) + " values");
   }
@@ -31,7 +31,7 @@ const R& RmiOf(const Rmi& rmi, const char* model) {
 template <class Preintegrator>
 class RmiPreintegratorOf final : public RmiPreintegrator {
  public:
-  using Input = typename std::decay_t<decltype(std::declval<Preintegrator>().model())>::Input;
+  using ModelInput = typename std::decay_t<decltype(std::declval<Preintegrator>().model())>::Input;
 
   RmiPreintegratorOf(Preintegrator preintegrator, const char* model, const char* input_names)
       : preintegrator_(std::move(preintegrator)), model_(model), input_names_(input_names) {}
@@ -42,8 +42,8 @@ class RmiPreintegratorOf final : public RmiPreintegrator {
       preintegrator_.Reset(t);
     }
   }
-  void Integrate(const Eigen::VectorXd& u, double dt) override {
-    preintegrator_.Integrate(SizedInput<Input>(u, model_, input_names_), dt);
+  void Integrate(const Input& u, double dt) override {
+    preintegrator_.Integrate(SizedInput<ModelInput>(u, model_, input_names_), dt);
   }
   int num_steps() const override { return preintegrator_.num_steps(); }
   Rmi rmi() const override { return preintegrator_.rmi(); }
@@ -70,7 +70,7 @@ std::vector<lie::BlockKey> PlanarUnicycleRobot::Keys(int robot) const {
 }
 
 filters::Propagation PlanarUnicycleRobot::Propagate(const lie::CompositeState& x, int robot,
-                                                    const Eigen::VectorXd& u, double dt) const {
+                                                    const Input& u, double dt) const {
   return model_.Propagate(
       x, robot, SizedInput<filters::UnicycleModel::Input>(u, kPlanarName, kPlanarInput), dt);
 }
@@ -97,8 +97,8 @@ std::vector<lie::BlockKey> ImuRobot::Keys(int robot) const {
   return {lie::BlockKey{robot, 0}, lie::BlockKey{robot, 1}};
 }
 
-filters::Propagation ImuRobot::Propagate(const lie::CompositeState& x, int robot,
-                                         const Eigen::VectorXd& u, double dt) const {
+filters::Propagation ImuRobot::Propagate(const lie::CompositeState& x, int robot, const Input& u,
+                                         double dt) const {
   return model_.Propagate(x, robot, SizedInput<filters::ImuModel::Input>(u, kImuName, kImuInput),
                           dt);
 }

@@ -37,6 +37,10 @@
 
 namespace dclipse::consensus {
 
+// A robot's interoceptive input sample (odometry [omega, v], IMU [gyro;
+// accel]): a reference, so that a fixed-size sample passes without a copy.
+using Input = Eigen::Ref<const Eigen::VectorXd>;
+
 // The running preintegration of one robot's own inputs.
 class RmiPreintegrator {
  public:
@@ -46,7 +50,7 @@ class RmiPreintegrator {
   virtual void Reset(const lie::CompositeState& x, int robot, double t) = 0;
   // Appends one step of input u held over dt; throws std::invalid_argument
   // (and changes nothing) on a bad input.
-  virtual void Integrate(const Eigen::VectorXd& u, double dt) = 0;
+  virtual void Integrate(const Input& u, double dt) = 0;
   virtual int num_steps() const = 0;
   // The RMI since the last Reset.
   virtual Rmi rmi() const = 0;
@@ -57,8 +61,8 @@ class RobotModel {
   virtual ~RobotModel() = default;
   virtual std::vector<lie::BlockKey> Keys(int robot) const = 0;
   // Throws std::invalid_argument if u has the wrong size.
-  virtual filters::Propagation Propagate(const lie::CompositeState& x, int robot,
-                                         const Eigen::VectorXd& u, double dt) const = 0;
+  virtual filters::Propagation Propagate(const lie::CompositeState& x, int robot, const Input& u,
+                                         double dt) const = 0;
   // A preintegrator to Reset before its first step.
   virtual std::unique_ptr<RmiPreintegrator> MakePreintegrator() const = 0;
   // The kind of RMI this robot shares and accepts.
@@ -79,7 +83,7 @@ class PlanarUnicycleRobot final : public RobotModel {
   PlanarUnicycleRobot(filters::UnicycleModel model, Eigen::Vector3d zero_rmi_variance_rate);
 
   std::vector<lie::BlockKey> Keys(int robot) const override;
-  filters::Propagation Propagate(const lie::CompositeState& x, int robot, const Eigen::VectorXd& u,
+  filters::Propagation Propagate(const lie::CompositeState& x, int robot, const Input& u,
                                  double dt) const override;
   std::unique_ptr<RmiPreintegrator> MakePreintegrator() const override;
   RmiKind rmi_kind() const override { return RmiKind::kPlanar; }
@@ -104,7 +108,7 @@ class ImuRobot final : public RobotModel {
   ImuRobot(filters::ImuModel model, filters::ImuPreintegrator::VarianceRate zero_rmi_variance_rate);
 
   std::vector<lie::BlockKey> Keys(int robot) const override;
-  filters::Propagation Propagate(const lie::CompositeState& x, int robot, const Eigen::VectorXd& u,
+  filters::Propagation Propagate(const lie::CompositeState& x, int robot, const Input& u,
                                  double dt) const override;
   std::unique_ptr<RmiPreintegrator> MakePreintegrator() const override;
   RmiKind rmi_kind() const override { return RmiKind::kImu; }

@@ -356,8 +356,8 @@ TEST(MessagesTest, SerializedSizeMatchesSerialize) {
 TEST(MessagesTest, Se2StateSizeFormula) {
   // header + k (8 + 1 + 24) + 8 n (n + 1) / 2 with n = 3k; header = 26.
   std::mt19937 rng(8);
+  // k = 3 (a 3-robot planar team): 485 bytes.
   const std::size_t expected[] = {26, 26 + 33 + 8 * 6, 26 + 66 + 8 * 21, 485, 26 + 132 + 8 * 78};
-  EXPECT_EQ(expected[3], 26u + 3u * 33u + 8u * 45u);  // k = 3 (a 3-robot planar team): 485 bytes
   for (int k = 0; k <= 4; ++k) {
     lie::CompositeState state;
     for (int robot = 1; robot <= k; ++robot) {
