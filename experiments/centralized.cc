@@ -7,6 +7,7 @@
 #include <variant>
 
 #include "datasets/sim2d_models.h"
+#include "experiments/sim2d_trial.h"
 #include "factors/prior.h"
 #include "factors/relative_motion.h"
 #include "filters/preintegration.h"
@@ -15,28 +16,14 @@ namespace dclipse::experiments {
 namespace {
 
 using datasets::MakeGpsFactor;
-using datasets::MakeInitialBelief;
 using datasets::MakeRangeFactor;
 using datasets::MakeUnicycleModel;
 using datasets::PoseKey;
 
-std::vector<int> AllRobots(const datasets::Sim2dTrial& trial) {
-  std::vector<int> robots(trial.config.num_robots);
+std::vector<int> AllRobots(int num_robots) {
+  std::vector<int> robots(num_robots);
   std::iota(robots.begin(), robots.end(), 1);
   return robots;
-}
-
-std::vector<TrackedBelief> EmptyBeliefs(const std::vector<int>& robots, size_t num_times) {
-  std::vector<TrackedBelief> beliefs;
-  for (int r : robots) {
-    TrackedBelief belief;
-    belief.observer = 0;
-    belief.target = r;
-    belief.mean.reserve(num_times);
-    belief.covariance.reserve(num_times);
-    beliefs.push_back(std::move(belief));
-  }
-  return beliefs;
 }
 
 // The odometry step index of a time on the trial's grid.
@@ -44,46 +31,40 @@ long Step(const datasets::Sim2dTrial& trial, double t) { return std::lround(t / 
 
 }  // namespace
 
-EstimatorOutput CentralizedEkf::Run(const datasets::Sim2dTrial& trial,
+EstimatorOutput CentralizedEkf::Run(const Trial& trial,
                                     const std::vector<double>& eval_times) const {
-  const std::vector<int> robots = AllRobots(trial);
-  const filters::Belief initial = MakeInitialBelief(trial, robots);
+  const std::vector<int> robots = AllRobots(trial.num_robots());
+  const filters::Belief initial = trial.InitialBelief(robots);
   filters::Ekf ekf(initial.mean, initial.covariance, 0.0, options_);
-  const filters::UnicycleModel model = MakeUnicycleModel(trial.config);
+  const std::shared_ptr<const consensus::RobotModel> model = trial.robot_model();
   EstimatorOutput out;
-  out.beliefs = EmptyBeliefs(robots, eval_times.size());
+  out.beliefs = EmptyBeliefs(0, robots, eval_times.size());
 
-  const auto on_event = [&](const datasets::Event& event) {
+  const auto on_event = [&](const TeamEvent& event) {
     std::visit(Overloaded{
-                   [&](const datasets::Odometry& odometry) {
-                     ekf.Predict(
-                         model.Propagate(ekf.state(), odometry.robot, odometry.input, odometry.dt),
-                         event.time);
+                   [&](const RobotInput& input) {
+                     ekf.Predict(model->Propagate(ekf.state(), input.robot, input.u, input.dt),
+                                 event.time);
                    },
-                   [&](const datasets::RangeMeasurement& range) {
-                     ekf.Update(MakeRangeFactor(range, trial.config), event.time);
+                   [&](const RobotMeasurement& measurement) {
+                     ekf.Update(*measurement.factor, event.time);
                    },
-                   [&](const datasets::GpsMeasurement& gps) {
-                     ekf.Update(MakeGpsFactor(gps), event.time);
-                   },
-                   [&](const datasets::ExchangeSlot&) {},
+                   [&](const ExchangeSlot&) {},
                },
                event.data);
   };
   const auto on_evaluate = [&](int) {
-    for (size_t k = 0; k < robots.size(); ++k) {
-      out.beliefs[k].mean.push_back(ekf.state().Get<lie::SE2>(PoseKey(robots[k])));
-      out.beliefs[k].covariance.push_back(ekf.covariance().block<3, 3>(3 * k, 3 * k));
-    }
+    for (TrackedBelief& belief : out.beliefs) Record(ekf.state(), ekf.covariance(), belief);
   };
   Replay(trial, eval_times, on_event, on_evaluate);
   out.rejected = ekf.stats().rejected;
   return out;
 }
 
-EstimatorOutput CentralizedBatch::Run(const datasets::Sim2dTrial& trial,
+EstimatorOutput CentralizedBatch::Run(const Trial& team_trial,
                                       const std::vector<double>& eval_times) const {
-  const std::vector<int> robots = AllRobots(trial);
+  const datasets::Sim2dTrial& trial = dynamic_cast<const Sim2dTeamTrial&>(team_trial).data();
+  const std::vector<int> robots = AllRobots(trial.config.num_robots);
   const int n = trial.config.num_robots;
   const filters::UnicycleModel model = MakeUnicycleModel(trial.config);
 
@@ -159,12 +140,12 @@ EstimatorOutput CentralizedBatch::Run(const datasets::Sim2dTrial& trial,
                              result.report);
   }
   EstimatorOutput out;
-  out.beliefs = EmptyBeliefs(robots, eval_times.size());
+  out.beliefs = EmptyBeliefs(0, robots, eval_times.size());
   for (double t : eval_times) {
     const int frame = frame_of_step.at(Step(trial, t));
     for (size_t k = 0; k < robots.size(); ++k) {
       const filters::VariableKey key{robots[k], 0, frame};
-      out.beliefs[k].mean.push_back(std::get<lie::GroupValue<lie::SE2>>(batch.Value(key)).element);
+      out.beliefs[k].mean.push_back(batch.Value(key));
       out.beliefs[k].covariance.push_back(batch.Covariance(key));
     }
   }

@@ -22,27 +22,25 @@
 
 namespace dclipse::experiments {
 
-class CentralizedEkf final : public Estimator2d {
+class CentralizedEkf final : public Estimator {
  public:
   explicit CentralizedEkf(filters::EkfOptions options = {}) : options_(std::move(options)) {}
   std::string name() const override { return "centralized"; }
   std::string kind() const override { return "centralized"; }
-  EstimatorOutput Run(const datasets::Sim2dTrial& trial,
-                      const std::vector<double>& eval_times) const override;
+  EstimatorOutput Run(const Trial& trial, const std::vector<double>& eval_times) const override;
 
  private:
   filters::EkfOptions options_;
 };
 
-class CentralizedBatch final : public Estimator2d {
+class CentralizedBatch final : public Estimator {
  public:
   explicit CentralizedBatch(filters::BatchOptions options = {}) : options_(options) {}
   std::string name() const override { return "batch"; }
   std::string kind() const override { return "batch"; }
   // Throws std::runtime_error if the solver does not return a usable
   // solution with covariances.
-  EstimatorOutput Run(const datasets::Sim2dTrial& trial,
-                      const std::vector<double>& eval_times) const override;
+  EstimatorOutput Run(const Trial& trial, const std::vector<double>& eval_times) const override;
 
  private:
   filters::BatchOptions options_;

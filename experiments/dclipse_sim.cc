@@ -21,6 +21,7 @@
 #include "experiments/centralized.h"
 #include "experiments/distributed.h"
 #include "experiments/results.h"
+#include "experiments/sim2d_trial.h"
 #include "experiments/study.h"
 
 namespace {
@@ -89,7 +90,7 @@ std::vector<std::string> SplitList(const std::string& list) {
   return items;
 }
 
-std::vector<std::unique_ptr<Estimator2d>> MakeEstimators() {
+std::vector<std::unique_ptr<Estimator>> MakeEstimators() {
   const std::vector<std::string> known = {"centralized",         "batch", "proposed",
                                           "proposed_no_passive", "sota",  "sota_no_passive"};
   consensus::CiOptions ci;
@@ -98,7 +99,7 @@ std::vector<std::unique_ptr<Estimator2d>> MakeEstimators() {
   } catch (const std::invalid_argument& e) {
     throw FlagError{Show("omega", FLAGS_omega) + ": " + e.what()};
   }
-  std::vector<std::unique_ptr<Estimator2d>> estimators;
+  std::vector<std::unique_ptr<Estimator>> estimators;
   std::set<std::string> seen;
   filters::EkfOptions ekf_options;
   ekf_options.default_gate_probability = FLAGS_gate_probability;
@@ -178,7 +179,7 @@ datasets::Sim2dConfig MakeConfig() {
     throw FlagError{ConfigErrorAsFlagError(e.what())};
   }
   try {
-    EvaluationTimes(config, FLAGS_eval_rate_hz);
+    EvaluationTimes(config.duration_s, config.odometry_rate_hz, FLAGS_eval_rate_hz);
   } catch (const std::invalid_argument& e) {
     throw FlagError{Show("eval_rate_hz", FLAGS_eval_rate_hz) + ": " + e.what()};
   }
@@ -207,17 +208,17 @@ int Main() {
   if (FLAGS_trials < 1) throw FlagError{Show("trials", FLAGS_trials) + ": must be >= 1"};
   if (FLAGS_threads < 0) throw FlagError{Show("threads", FLAGS_threads) + ": must be >= 0"};
   const datasets::Sim2dConfig config = MakeConfig();
-  const std::vector<std::unique_ptr<Estimator2d>> estimators = MakeEstimators();
+  const std::vector<std::unique_ptr<Estimator>> estimators = MakeEstimators();
   const std::string output_dir = FLAGS_output_dir.empty() ? "results/" + FLAGS_scenario + "_N" +
                                                                 std::to_string(config.num_robots)
                                                           : FLAGS_output_dir;
 
   StudyOptions options;
-  options.config = config;
+  options.make_trial = Sim2dTrials(config, FLAGS_seed);
+  options.eval_times =
+      EvaluationTimes(config.duration_s, config.odometry_rate_hz, FLAGS_eval_rate_hz);
   options.trials = FLAGS_trials;
-  options.seed = FLAGS_seed;
   options.threads = FLAGS_threads;
-  options.eval_rate_hz = FLAGS_eval_rate_hz;
   options.progress = FLAGS_progress ? &std::cerr : nullptr;
   std::cerr << "dclipse_sim: " << FLAGS_scenario << " N = " << config.num_robots << ", "
             << FLAGS_trials << " trials of " << config.duration_s << " s, estimators "

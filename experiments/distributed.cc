@@ -2,52 +2,39 @@
 
 #include <cmath>
 #include <stdexcept>
+#include <string>
 #include <variant>
 
 #include "consensus/bus.h"
 #include "consensus/robot_model.h"
 #include "consensus/strategy.h"
-#include "datasets/sim2d_models.h"
 
 namespace dclipse::experiments {
 
-std::vector<consensus::Agent> MakeAgents(const datasets::Sim2dTrial& trial,
-                                         const consensus::CommGraph& graph,
+std::vector<consensus::Agent> MakeAgents(const Trial& trial, const consensus::CommGraph& graph,
                                          const consensus::AgentOptions& options) {
-  const datasets::Sim2dConfig& config = trial.config;
-  // The zero RMI's variance rate: the simulator's motion envelope.
-  const double max_speed = config.mean_speed_mps * (1.0 + config.speed_variation);
-  const auto robot_model = std::make_shared<consensus::PlanarUnicycleRobot>(
-      datasets::MakeUnicycleModel(config),
-      Eigen::Vector3d(config.max_turn_rate * config.max_turn_rate, max_speed * max_speed,
-                      max_speed * max_speed));
+  const std::shared_ptr<const consensus::RobotModel> robot_model = trial.robot_model();
   std::vector<consensus::Agent> agents;
-  agents.reserve(config.num_robots);
-  for (int r = 1; r <= config.num_robots; ++r) {
+  agents.reserve(trial.num_robots());
+  for (int r = 1; r <= trial.num_robots(); ++r) {
     const std::vector<int> robots = graph.FullState(r);
-    agents.emplace_back(r, config.num_robots, robots, datasets::MakeInitialBelief(trial, robots),
-                        robot_model, options);
+    agents.emplace_back(r, trial.num_robots(), robots, trial.InitialBelief(robots), robot_model,
+                        options);
   }
   return agents;
 }
 
-void Deliver(const datasets::Event& event, const datasets::Sim2dConfig& config,
-             consensus::Protocol& protocol) {
+void Deliver(const TeamEvent& event, consensus::Protocol& protocol) {
   const double t = event.time;
   std::visit(
       Overloaded{
-          [&](const datasets::Odometry& odometry) {
-            protocol.OnInput(odometry.robot, odometry.input, odometry.dt, t);
+          [&](const RobotInput& input) { protocol.OnInput(input.robot, input.u, input.dt, t); },
+          [&](const RobotMeasurement& measurement) {
+            for (int observer : measurement.observers) {
+              protocol.OnMeasurement(observer, *measurement.factor, t);
+            }
           },
-          [&](const datasets::RangeMeasurement& range) {
-            const auto factor = datasets::MakeRangeFactor(range, config);
-            protocol.OnMeasurement(range.robot_i, factor, t);
-            if (range.heard_by_j) protocol.OnMeasurement(range.robot_j, factor, t);
-          },
-          [&](const datasets::GpsMeasurement& gps) {
-            protocol.OnMeasurement(gps.robot, datasets::MakeGpsFactor(gps), t);
-          },
-          [&](const datasets::ExchangeSlot& slot) { protocol.OnExchangeSlot(slot.index, t); },
+          [&](const ExchangeSlot& slot) { protocol.OnExchangeSlot(slot.index, t); },
       },
       event.data);
 }
@@ -75,21 +62,9 @@ std::unique_ptr<DistributedEstimator> DistributedEstimator::Make(const std::stri
   return std::make_unique<DistributedEstimator>(name, options);
 }
 
-EstimatorOutput DistributedEstimator::Run(const datasets::Sim2dTrial& trial,
+EstimatorOutput DistributedEstimator::Run(const Trial& trial,
                                           const std::vector<double>& eval_times) const {
-  const datasets::Sim2dConfig& config = trial.config;
-  // Neighbour blocks are current only at the ranging epochs, where every
-  // robot broadcasts its RMI: evaluate there (or at t = 0).
-  const long steps_per_epoch = std::lround(config.odometry_rate_hz / config.range_rate_hz);
-  for (double t : eval_times) {
-    if (std::lround(t * config.odometry_rate_hz) % steps_per_epoch != 0) {
-      throw std::invalid_argument(
-          name_ + ": evaluation time " + std::to_string(t) +
-          " s is not a ranging epoch; the evaluation rate must divide the ranging rate " +
-          std::to_string(config.range_rate_hz) + " Hz");
-    }
-  }
-  const consensus::CommGraph graph(config.num_robots, config.edges);
+  const consensus::CommGraph graph(trial.num_robots(), trial.edges());
   std::unique_ptr<consensus::ConsensusStrategy> strategy;
   if (options_.method == Method::kProposed) {
     strategy = std::make_unique<consensus::ProposedConsensus>(graph, options_.ci);
@@ -105,23 +80,27 @@ EstimatorOutput DistributedEstimator::Run(const datasets::Sim2dTrial& trial,
 
   EstimatorOutput out;
   for (const consensus::Agent& agent : protocol.agents()) {
-    for (int target : agent.robots()) {
-      TrackedBelief belief;
-      belief.observer = agent.id();
-      belief.target = target;
-      out.beliefs.push_back(std::move(belief));
-    }
+    std::vector<TrackedBelief> beliefs =
+        EmptyBeliefs(agent.id(), agent.robots(), eval_times.size());
+    out.beliefs.insert(out.beliefs.end(), beliefs.begin(), beliefs.end());
   }
-  const auto on_event = [&](const datasets::Event& event) { Deliver(event, config, protocol); };
-  const auto on_evaluate = [&](int) {
-    size_t k = 0;
+  const auto on_event = [&](const TeamEvent& event) { Deliver(event, protocol); };
+  const auto on_evaluate = [&](int k) {
+    size_t b = 0;
     for (const consensus::Agent& agent : protocol.agents()) {
-      const lie::CompositeState& state = agent.ekf().state();
       for (int target : agent.robots()) {
-        const int offset = state.Offset(datasets::PoseKey(target));
-        out.beliefs[k].mean.push_back(state.Get<lie::SE2>(datasets::PoseKey(target)));
-        out.beliefs[k].covariance.push_back(agent.ekf().covariance().block<3, 3>(offset, offset));
-        ++k;
+        // A neighbour's block is brought forward only by its RMIs (at the
+        // inter-robot measurements and exchanges): a belief held at another
+        // time than the evaluation's would be compared with the wrong truth.
+        if (std::abs(agent.BlockTime(target) - eval_times[k]) > consensus::kSameInstant) {
+          throw std::invalid_argument(
+              name_ + ": at evaluation time " + std::to_string(eval_times[k]) + " s robot " +
+              std::to_string(agent.id()) + "'s belief of robot " + std::to_string(target) +
+              " is at " + std::to_string(agent.BlockTime(target)) +
+              " s; evaluate at times of inter-robot measurements (the evaluation rate must "
+              "divide their rate)");
+        }
+        Record(agent.ekf().state(), agent.ekf().covariance(), out.beliefs[b++]);
       }
     }
   };

@@ -1,12 +1,15 @@
-// The distributed estimators on the 2D simulator: one consensus::Agent per
-// robot over its full state (CommGraph::FullState), all of them in one
-// consensus::Protocol (which owns the rules: RMI broadcasts, exchanges,
-// passive listening), fed the trial's events:
-//   odometry          -> the robot's own input;
-//   range             -> a measurement of robot i, and of robot j if it heard it;
-//   GPS               -> a measurement of the equipped robot;
-//   exchange slot k   -> the schedule's k-th exchange (the scenario's graph).
-// Observers 1..N report their belief of every robot of their full state.
+// The distributed estimators on any trial (experiments/trial.h): one
+// consensus::Agent per robot over its full state (CommGraph::FullState of
+// the trial's graph), all of them in one consensus::Protocol (which owns the
+// rules: RMI broadcasts, exchanges, passive listening), fed the trial's
+// events:
+//   input             -> the robot's own input;
+//   measurement       -> a measurement of each robot that has it;
+//   exchange slot k   -> the schedule's k-th exchange.
+// Observers 1..N report their belief of every robot of their full state; a
+// neighbour's belief is current only where its RMI arrived (at inter-robot
+// measurements and exchanges), so Run throws std::invalid_argument if an
+// evaluation time finds a belief at another time.
 // Names: proposed, proposed_no_passive, sota, sota_no_passive.
 #ifndef DCLIPSE_EXPERIMENTS_DISTRIBUTED_H_
 #define DCLIPSE_EXPERIMENTS_DISTRIBUTED_H_
@@ -34,17 +37,15 @@ struct DistributedOptions {
 };
 
 // One agent per robot of the trial's team over its full state in `graph`,
-// each starting from the trial's shared initial belief, with the planar
-// unicycle robot model of the trial's configuration.
-std::vector<consensus::Agent> MakeAgents(const datasets::Sim2dTrial& trial,
-                                         const consensus::CommGraph& graph,
+// each starting from the trial's shared initial belief, with the trial's
+// robot model.
+std::vector<consensus::Agent> MakeAgents(const Trial& trial, const consensus::CommGraph& graph,
                                          const consensus::AgentOptions& options);
 
-// Hands one simulator event to the protocol (the mapping above).
-void Deliver(const datasets::Event& event, const datasets::Sim2dConfig& config,
-             consensus::Protocol& protocol);
+// Hands one event to the protocol (the mapping above).
+void Deliver(const TeamEvent& event, consensus::Protocol& protocol);
 
-class DistributedEstimator final : public Estimator2d {
+class DistributedEstimator final : public Estimator {
  public:
   DistributedEstimator(std::string name, DistributedOptions options);
   // The four of the paper: "proposed", "proposed_no_passive", "sota",
@@ -56,8 +57,7 @@ class DistributedEstimator final : public Estimator2d {
   std::string name() const override { return name_; }
   std::string kind() const override { return "distributed"; }
   bool communicates() const override { return true; }
-  EstimatorOutput Run(const datasets::Sim2dTrial& trial,
-                      const std::vector<double>& eval_times) const override;
+  EstimatorOutput Run(const Trial& trial, const std::vector<double>& eval_times) const override;
 
  private:
   std::string name_;

@@ -4,11 +4,54 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
+#include <variant>
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 
 namespace dclipse::experiments {
+
+const PoseComponents& ComponentsOf(lie::GroupKind kind) {
+  static const PoseComponents kSe2{
+      "SE2", {0, 1}, {0, 0}, {1, 2}, {"heading", "x", "y"}, {"rad", "m", "m"}};
+  static const PoseComponents kSe3{"SE3",
+                                   {0, 3},
+                                   {0, 0},
+                                   {3, 3},
+                                   {"phi_x", "phi_y", "phi_z", "x", "y", "z"},
+                                   {"rad", "rad", "rad", "m", "m", "m"}};
+  static const PoseComponents kSe23{"SE23",
+                                    {0, 3},
+                                    {3, 3},
+                                    {6, 3},
+                                    {"phi_x", "phi_y", "phi_z", "v_x", "v_y", "v_z", "x", "y", "z"},
+                                    {"rad", "rad", "rad", "mps", "mps", "mps", "m", "m", "m"}};
+  switch (kind) {
+    case lie::GroupKind::kSE2:
+      return kSe2;
+    case lie::GroupKind::kSE3:
+      return kSe3;
+    case lie::GroupKind::kSE23:
+      return kSe23;
+    default:
+      throw std::invalid_argument("ComponentsOf: group " + std::to_string(static_cast<int>(kind)) +
+                                  " is not a pose");
+  }
+}
+
+Eigen::VectorXd PoseError(const lie::BlockValue& truth, const lie::BlockValue& estimate) {
+  if (truth.index() != estimate.index()) {
+    throw std::invalid_argument(std::string("PoseError: truth is ") + lie::GroupName(truth) +
+                                ", estimate is " + lie::GroupName(estimate));
+  }
+  return std::visit(
+      [&](const auto& x) -> Eigen::VectorXd {
+        using Value = std::decay_t<decltype(x)>;
+        return Value::Group::Minus(x.element, std::get<Value>(estimate).element);
+      },
+      truth);
+}
 
 double MahalanobisSquared(const Eigen::VectorXd& e, const Eigen::MatrixXd& sigma) {
   if (sigma.rows() != e.size() || sigma.cols() != e.size()) {

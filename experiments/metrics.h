@@ -8,11 +8,37 @@
 #ifndef DCLIPSE_EXPERIMENTS_METRICS_H_
 #define DCLIPSE_EXPERIMENTS_METRICS_H_
 
+#include <string>
 #include <vector>
 
 #include <Eigen/Core>
 
+#include "lie/composite.h"
+
 namespace dclipse::experiments {
+
+// Where a pose block's tangent holds each physical part (ARCHITECTURE.md,
+// "Tangent ordering"): SE2 [phi, x, y], SE3 [phi; r], SE23 [phi; v; r].
+struct TangentPart {
+  int offset = 0;
+  int size = 0;  // 0: the pose has no such part
+};
+struct PoseComponents {
+  std::string group;  // "SE2", "SE3", "SE23"
+  TangentPart attitude;
+  TangentPart velocity;
+  TangentPart position;
+  // One name and unit per tangent entry, for result files: "heading" "rad",
+  // "x" "m", ...
+  std::vector<std::string> names;
+  std::vector<std::string> units;
+};
+// Throws std::invalid_argument for a group that is not a pose (SE2, SE3, SE23).
+const PoseComponents& ComponentsOf(lie::GroupKind kind);
+
+// e = X_true (-) X_hat of one pose block; throws std::invalid_argument if the
+// two are of different groups.
+Eigen::VectorXd PoseError(const lie::BlockValue& truth, const lie::BlockValue& estimate);
 
 // e^T Sigma^-1 e by a Cholesky solve; throws std::invalid_argument if Sigma
 // is not positive definite or the sizes differ.

@@ -8,6 +8,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "experiments/metrics.h"
+
 namespace dclipse::experiments {
 namespace {
 
@@ -42,24 +44,36 @@ std::string Cell(const std::optional<double>& value) {
 }
 
 void WriteTimeseries(const std::filesystem::path& path, const EstimateSummary& estimate) {
+  const PoseComponents& parts = ComponentsOf(estimate.pose_kind);
   std::ofstream out = Open(path);
-  out << "time_s,err_heading_rad,err_x_m,err_y_m,sigma3_heading_rad,sigma3_x_m,sigma3_y_m,nees,"
-         "w2_mean,w2_cov\n";
+  out << "time_s";
+  for (const char* prefix : {"err_", "sigma3_"}) {
+    for (size_t i = 0; i < parts.names.size(); ++i) {
+      out << ',' << prefix << parts.names[i] << '_' << parts.units[i];
+    }
+  }
+  out << ",nees,w2_mean,w2_cov\n";
   for (const TimeseriesRow& row : estimate.trial0) {
-    out << row.time << ',' << row.error(0) << ',' << row.error(1) << ',' << row.error(2) << ','
-        << row.sigma3(0) << ',' << row.sigma3(1) << ',' << row.sigma3(2) << ',' << row.nees << ','
-        << Cell(row.w2_mean) << ',' << Cell(row.w2_cov) << '\n';
+    out << row.time;
+    for (const Eigen::VectorXd* values : {&row.error, &row.sigma3}) {
+      for (Eigen::Index i = 0; i < values->size(); ++i) out << ',' << (*values)(i);
+    }
+    out << ',' << row.nees << ',' << Cell(row.w2_mean) << ',' << Cell(row.w2_cov) << '\n';
   }
   Close(out, path);
 }
 
 void WriteArmse(const std::filesystem::path& path, const std::vector<double>& times,
                 const EstimateSummary& estimate) {
+  const bool velocity = estimate.velocity_armse_mps.has_value();
   std::ofstream out = Open(path);
-  out << "time_s,position_armse_m,attitude_armse_rad\n";
+  out << "time_s,position_armse_m,attitude_armse_rad" << (velocity ? ",velocity_armse_mps" : "")
+      << '\n';
   for (size_t k = 0; k < times.size(); ++k) {
     out << times[k] << ',' << estimate.position_armse_series[k] << ','
-        << estimate.attitude_armse_series[k] << '\n';
+        << estimate.attitude_armse_series[k];
+    if (velocity) out << ',' << estimate.velocity_armse_series[k];
+    out << '\n';
   }
   Close(out, path);
 }
@@ -90,6 +104,10 @@ void WriteResults(const std::string& dir, const RunInfo& info, const StudyResult
   summary["wall_time_s"] = result.wall_time_s;
   summary["threads"] = result.threads;
   summary["evaluation_times"] = result.eval_times.size();
+  // Every target's pose is of one group (the team's robot model).
+  const EstimateSummary& any = result.estimators.at(0).estimates.at(0);
+  summary["pose_group"] = ComponentsOf(any.pose_kind).group;
+  summary["pose_dof"] = ComponentsOf(any.pose_kind).names.size();
   json estimators = json::array();
   for (const EstimatorSummary& estimator : result.estimators) {
     json entry;
@@ -119,16 +137,20 @@ void WriteResults(const std::string& dir, const RunInfo& info, const StudyResult
       WriteArmse(root / armse, result.eval_times, estimate);
       json nees_trials = json::array();
       for (double v : estimate.nees_trials) nees_trials.push_back(Number(v));
-      estimates.push_back({{"observer", estimate.observer},
-                           {"target", estimate.target},
-                           {"position_armse_m", Number(estimate.position_armse_m)},
-                           {"attitude_armse_rad", Number(estimate.attitude_armse_rad)},
-                           {"nees", Number(estimate.nees)},
-                           {"nees_trials", nees_trials},
-                           {"w2_mean", Number(estimate.w2_mean)},
-                           {"w2_cov", Number(estimate.w2_cov)},
-                           {"timeseries", series},
-                           {"armse_timeseries", armse}});
+      json entry_estimate = {{"observer", estimate.observer},
+                             {"target", estimate.target},
+                             {"position_armse_m", Number(estimate.position_armse_m)},
+                             {"attitude_armse_rad", Number(estimate.attitude_armse_rad)},
+                             {"nees", Number(estimate.nees)},
+                             {"nees_trials", nees_trials},
+                             {"w2_mean", Number(estimate.w2_mean)},
+                             {"w2_cov", Number(estimate.w2_cov)},
+                             {"timeseries", series},
+                             {"armse_timeseries", armse}};
+      if (estimate.velocity_armse_mps) {
+        entry_estimate["velocity_armse_mps"] = Number(estimate.velocity_armse_mps);
+      }
+      estimates.push_back(entry_estimate);
     }
     entry["estimates"] = estimates;
     estimators.push_back(entry);

@@ -16,7 +16,8 @@ using Clock = std::chrono::steady_clock;
 
 // What one trial contributes to one (estimator, observer, target).
 struct EstimateTrial {
-  std::vector<Eigen::Vector3d> errors;  // per evaluation time
+  lie::GroupKind pose_kind = lie::GroupKind::kSE2;
+  std::vector<Eigen::VectorXd> errors;  // per evaluation time
   double nees = 0.0;
   std::optional<double> w2_mean;  // time averages
   std::optional<double> w2_cov;
@@ -38,7 +39,7 @@ const TrackedBelief* FindTarget(const EstimatorOutput& output, int target) {
   return nullptr;
 }
 
-EstimateTrial Evaluate(const datasets::Sim2dTrial& trial, const std::vector<double>& times,
+EstimateTrial Evaluate(const Trial& trial, const std::vector<double>& times,
                        const TrackedBelief& belief, const TrackedBelief* reference,
                        bool keep_rows) {
   if (belief.mean.size() != times.size() || belief.covariance.size() != times.size()) {
@@ -48,18 +49,18 @@ EstimateTrial Evaluate(const datasets::Sim2dTrial& trial, const std::vector<doub
                            std::to_string(times.size()) + " evaluation times");
   }
   EstimateTrial out;
+  if (!times.empty()) out.pose_kind = lie::KindOf(belief.mean.front());
   NeesAccumulator nees;
   double w2_mean_sum = 0.0;
   double w2_cov_sum = 0.0;
   for (size_t k = 0; k < times.size(); ++k) {
-    const Eigen::Vector3d e = lie::SE2::Minus(trial.Truth(belief.target, times[k]), belief.mean[k]);
-    const Eigen::Matrix3d& p = belief.covariance[k];
+    const Eigen::VectorXd e = PoseError(trial.TruePose(belief.target, times[k]), belief.mean[k]);
+    const Eigen::MatrixXd& p = belief.covariance[k];
     out.errors.push_back(e);
     nees.Add(e, p);
     std::optional<Wasserstein2Parts> w2;
     if (reference != nullptr) {
-      w2 = Wasserstein2(lie::SE2::Minus(belief.mean[k], reference->mean[k]), p,
-                        reference->covariance[k]);
+      w2 = Wasserstein2(PoseError(belief.mean[k], reference->mean[k]), p, reference->covariance[k]);
       w2_mean_sum += w2->mean;
       w2_cov_sum += w2->covariance;
     }
@@ -68,7 +69,7 @@ EstimateTrial Evaluate(const datasets::Sim2dTrial& trial, const std::vector<doub
       row.time = times[k];
       row.error = e;
       row.sigma3 = 3.0 * p.diagonal().cwiseSqrt();
-      row.nees = MahalanobisSquared(e, p) / 3.0;
+      row.nees = MahalanobisSquared(e, p) / static_cast<double>(e.size());
       if (w2) {
         row.w2_mean = w2->mean;
         row.w2_cov = w2->covariance;
@@ -86,9 +87,25 @@ EstimateTrial Evaluate(const datasets::Sim2dTrial& trial, const std::vector<doub
 
 // Across-trial accumulation for one (estimator, observer, target).
 struct EstimateAccumulator {
-  explicit EstimateAccumulator(int num_times) : position(num_times), attitude(num_times) {}
+  explicit EstimateAccumulator(int num_times)
+      : position(num_times), attitude(num_times), velocity(num_times) {}
+  // The parts of one trial's errors at every evaluation time.
+  void AddErrors(lie::GroupKind kind, const std::vector<Eigen::VectorXd>& errors) {
+    const PoseComponents& parts = ComponentsOf(kind);
+    for (int k = 0; k < static_cast<int>(errors.size()); ++k) {
+      const Eigen::VectorXd& e = errors[k];
+      position.Add(k, e.segment(parts.position.offset, parts.position.size));
+      attitude.Add(k, e.segment(parts.attitude.offset, parts.attitude.size));
+      if (parts.velocity.size > 0) {
+        velocity.Add(k, e.segment(parts.velocity.offset, parts.velocity.size));
+      }
+    }
+    has_velocity = parts.velocity.size > 0;
+  }
   ArmseAccumulator position;
   ArmseAccumulator attitude;
+  ArmseAccumulator velocity;
+  bool has_velocity = false;
   std::vector<double> nees_trials;
   double w2_mean_sum = 0.0;
   double w2_cov_sum = 0.0;
@@ -98,7 +115,7 @@ struct EstimateAccumulator {
 }  // namespace
 
 StudyResult RunStudy(const StudyOptions& options,
-                     const std::vector<std::unique_ptr<Estimator2d>>& estimators) {
+                     const std::vector<std::unique_ptr<Estimator>>& estimators) {
   if (estimators.empty()) throw std::invalid_argument("RunStudy: no estimators");
   std::set<std::string> names;
   int centralized = -1;
@@ -113,16 +130,18 @@ StudyResult RunStudy(const StudyOptions& options,
     throw std::invalid_argument("RunStudy: trials must be >= 1, got " +
                                 std::to_string(options.trials));
   }
-  datasets::Validate(options.config);
+  if (!options.make_trial) throw std::invalid_argument("RunStudy: no trial function");
+  if (options.eval_times.empty()) throw std::invalid_argument("RunStudy: no evaluation time");
   const auto start = Clock::now();
   StudyResult result;
-  result.eval_times = EvaluationTimes(options.config, options.eval_rate_hz);
+  result.eval_times = options.eval_times;
   result.threads = ResolveThreads(options.threads);
   const std::vector<double>& times = result.eval_times;
   const int num_times = static_cast<int>(times.size());
 
   const std::function<TrialResult(int)> run = [&](int m) {
-    const datasets::Sim2dTrial trial = datasets::Simulate(options.config, options.seed, m);
+    const std::unique_ptr<Trial> trial_data = options.make_trial(m);
+    const Trial& trial = *trial_data;
     TrialResult out(estimators.size());
     // The centralized estimate first: the others' W2 is measured against it.
     std::vector<size_t> order;
@@ -158,6 +177,7 @@ StudyResult RunStudy(const StudyOptions& options,
           EstimateSummary estimate;
           estimate.observer = belief.observer;
           estimate.target = belief.target;
+          estimate.pose_kind = part.estimates[summary.estimates.size()].pose_kind;
           summary.estimates.push_back(estimate);
           accumulators[e].emplace_back(num_times);
         }
@@ -175,10 +195,7 @@ StudyResult RunStudy(const StudyOptions& options,
       for (size_t i = 0; i < part.estimates.size(); ++i) {
         EstimateTrial& estimate = part.estimates[i];
         EstimateAccumulator& acc = accumulators[e][i];
-        for (int k = 0; k < num_times; ++k) {
-          acc.position.Add(k, estimate.errors[k].tail<2>());
-          acc.attitude.Add(k, estimate.errors[k].head<1>());
-        }
+        acc.AddErrors(estimate.pose_kind, estimate.errors);
         acc.nees_trials.push_back(estimate.nees);
         if (estimate.w2_mean) {
           acc.w2_mean_sum += *estimate.w2_mean;
@@ -202,6 +219,10 @@ StudyResult RunStudy(const StudyOptions& options,
       estimate.attitude_armse_series = acc.attitude.Series();
       estimate.position_armse_m = acc.position.TimeAverage();
       estimate.attitude_armse_rad = acc.attitude.TimeAverage();
+      if (acc.has_velocity) {
+        estimate.velocity_armse_series = acc.velocity.Series();
+        estimate.velocity_armse_mps = acc.velocity.TimeAverage();
+      }
       estimate.nees_trials = acc.nees_trials;
       double sum = 0.0;
       for (double v : acc.nees_trials) sum += v;

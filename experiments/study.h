@@ -1,16 +1,18 @@
-// A Monte Carlo study on the 2D simulator: M trials of one scenario, every
-// estimator run on the same data, and the paper's metrics (ARCHITECTURE.md,
-// "Metrics") per (estimator, observer, target) over the SE(2) pose block,
-// tangent [heading, x, y], error e = X_true (-) X_hat:
-//   position aRMSE over e's (x, y) part, attitude aRMSE over its heading,
-//   per-trial NEES over the whole block (n = 3),
+// A Monte Carlo study: M trials of one scenario (any data source, through
+// experiments/trial.h), every estimator run on the same data, and the
+// paper's metrics (ARCHITECTURE.md, "Metrics") per (estimator, observer,
+// target) over the target's pose block (SE2 [heading, x, y] or SE23
+// [phi; v; r]), error e = X_true (-) X_hat:
+//   position, attitude and (SE23) velocity aRMSE over e's parts
+//   (experiments/metrics.h, PoseComponents),
+//   per-trial NEES over the whole pose block,
 //   W2 to the centralized estimate of the same target (when the study runs
 //   the centralized EKF), time averaged per trial, then over trials.
 // Trial 0 is also kept step by step for the time-series files.
 #ifndef DCLIPSE_EXPERIMENTS_STUDY_H_
 #define DCLIPSE_EXPERIMENTS_STUDY_H_
 
-#include <cstdint>
+#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
@@ -20,26 +22,27 @@
 
 #include <Eigen/Core>
 
-#include "datasets/sim2d.h"
 #include "experiments/estimator.h"
+#include "experiments/trial.h"
 
 namespace dclipse::experiments {
 
 struct StudyOptions {
-  datasets::Sim2dConfig config;
+  // Trial m of the study; its data must depend on m only (and the seed the
+  // function holds), so that results do not depend on the thread count.
+  std::function<std::unique_ptr<Trial>(int)> make_trial;
+  std::vector<double> eval_times;  // times of every trial's truth (EvaluationTimes)
   int trials = 10;
-  std::uint64_t seed = 1;
-  int threads = 0;  // 0: all cores
-  double eval_rate_hz = 50.0;
+  int threads = 0;                   // 0: all cores
   std::ostream* progress = nullptr;  // progress line, if set
 };
 
 // One evaluation time of trial 0.
 struct TimeseriesRow {
   double time = 0.0;
-  Eigen::Vector3d error = Eigen::Vector3d::Zero();   // [heading, x, y]
-  Eigen::Vector3d sigma3 = Eigen::Vector3d::Zero();  // 3 sqrt(diag(P))
-  double nees = 0.0;                                 // e^T P^-1 e / 3
+  Eigen::VectorXd error;   // e in the pose's tangent
+  Eigen::VectorXd sigma3;  // 3 sqrt(diag(P))
+  double nees = 0.0;       // e^T P^-1 e / n
   std::optional<double> w2_mean;
   std::optional<double> w2_cov;
 };
@@ -47,10 +50,13 @@ struct TimeseriesRow {
 struct EstimateSummary {
   int observer = 0;
   int target = 0;
+  lie::GroupKind pose_kind = lie::GroupKind::kSE2;
   double position_armse_m = 0.0;  // time average of aRMSE_k
   double attitude_armse_rad = 0.0;
+  std::optional<double> velocity_armse_mps;   // poses with a velocity (SE23)
   std::vector<double> position_armse_series;  // aRMSE_k
   std::vector<double> attitude_armse_series;
+  std::vector<double> velocity_armse_series;
   double nees = 0.0;  // mean over trials
   std::vector<double> nees_trials;
   std::optional<double> w2_mean;  // mean over trials of the time-averaged W2 parts
@@ -77,10 +83,10 @@ struct StudyResult {
 
 // Runs the study. The estimators are shared by the worker threads (Run is
 // const). Throws std::invalid_argument for an empty estimator list, a
-// duplicated name or an invalid configuration, and rethrows the first
-// failure of a trial.
+// duplicated name, no trial function, trials < 1 or no evaluation time, and
+// rethrows the first failure of a trial.
 StudyResult RunStudy(const StudyOptions& options,
-                     const std::vector<std::unique_ptr<Estimator2d>>& estimators);
+                     const std::vector<std::unique_ptr<Estimator>>& estimators);
 
 // The centralized EKF and batch side by side per robot ("batch vs filter"),
 // when both ran.

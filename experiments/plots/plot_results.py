@@ -6,6 +6,7 @@ Usage: plot_results.py RESULT_DIR [--out DIR] [--trial-window T0 T1]
 Input (RESULT_DIR, see ARCHITECTURE.md "Result files"):
   summary.json   {"schema": "dclipse.summary.v1", "scenario", "num_robots", "trials" (M),
                   "seed", "duration_s", "flags", "wall_time_s",
+                  "pose_group" (SE2 | SE3 | SE23, the group of every target's pose block),
                   "estimators": [{"name", "kind" (centralized|batch|distributed), "wall_time_s",
                                   "messages", "bytes", "bytes_per_exchange",
                                   "estimates": [{"observer" (0 for centralized/batch), "target",
@@ -14,15 +15,17 @@ Input (RESULT_DIR, see ARCHITECTURE.md "Result files"):
                                                  "w2_mean", "w2_cov" (null for centralized),
                                                  "timeseries", "armse_timeseries"}]}],
                   "batch_vs_filter": [{"robot", "centralized": {...}, "batch": {...}}] (optional)}
-  timeseries/<name>_obs<o>_tgt<t>.csv (trial 0), header
+  timeseries/<name>_obs<o>_tgt<t>.csv (trial 0), header (SE2)
       time_s,err_heading_rad,err_x_m,err_y_m,sigma3_heading_rad,sigma3_x_m,sigma3_y_m,nees,w2_mean,w2_cov
+      or (SE23) time_s, err_ and sigma3_ of phi_x/y/z [rad], v_x/y/z [mps], x/y/z [m], nees, w2_*
       (only the w2_* fields may be empty)
   timeseries/<name>_obs<o>_tgt<t>_armse.csv, header time_s,position_armse_m,attitude_armse_rad
+      (SE23: and velocity_armse_mps)
   Paths in summary.json are relative to RESULT_DIR.  "timeseries" is required for estimators of
   kind centralized and distributed (error figures), "armse_timeseries" for every estimate.
 
 Output (--out, default RESULT_DIR/figures):
-  errors_<estimator>.png   per centralized/distributed estimator: targets x (heading, x, y) error
+  errors_<estimator>.png   per centralized/distributed estimator: targets x (heading or yaw, x, y) error
                            of trial 0 and shaded +-3 sigma band per observer; the centralized
                            estimate (observer 0) is overlaid in black on the distributed figures;
                            y-limits per row shared by all error figures.
@@ -43,14 +46,33 @@ import sys
 
 SCHEMA = "dclipse.summary.v1"
 KINDS = ("centralized", "batch", "distributed")
-TS_HEADER = ["time_s", "err_heading_rad", "err_x_m", "err_y_m", "sigma3_heading_rad",
-             "sigma3_x_m", "sigma3_y_m", "nees", "w2_mean", "w2_cov"]
 TS_OPTIONAL = {"w2_mean", "w2_cov"}  # empty where not defined (centralized)
-ARMSE_HEADER = ["time_s", "position_armse_m", "attitude_armse_rad"]
-COMPONENTS = [("heading", "err_heading_rad", "sigma3_heading_rad", "rad"),
-              ("x", "err_x_m", "sigma3_x_m", "m"),
-              ("y", "err_y_m", "sigma3_y_m", "m")]
-NEES_DOF = 3  # SE(2) block: tangent [heading, x, y]
+
+
+class PoseGroup:
+    """The result files' columns for one pose group (the tangent ordering of ARCHITECTURE.md)."""
+
+    def __init__(self, names, units, plotted, velocity):
+        self.dof = len(names)
+        cells = [f"{n}_{u}" for n, u in zip(names, units)]
+        self.ts_header = (["time_s"] + [f"err_{c}" for c in cells] + [f"sigma3_{c}" for c in cells]
+                          + ["nees", "w2_mean", "w2_cov"])
+        self.armse_header = ["time_s", "position_armse_m", "attitude_armse_rad"] + (
+            ["velocity_armse_mps"] if velocity else [])
+        # (label, error column, 3-sigma column, unit) of the error figures' rows.
+        self.components = [(label, f"err_{name}_{unit}", f"sigma3_{name}_{unit}", unit)
+                           for label, name, unit in plotted]
+
+
+POSE_GROUPS = {
+    "SE2": PoseGroup(["heading", "x", "y"], ["rad", "m", "m"],
+                     [("heading", "heading", "rad"), ("x", "x", "m"), ("y", "y", "m")], False),
+    "SE3": PoseGroup(["phi_x", "phi_y", "phi_z", "x", "y", "z"], ["rad"] * 3 + ["m"] * 3,
+                     [("yaw", "phi_z", "rad"), ("x", "x", "m"), ("y", "y", "m")], False),
+    "SE23": PoseGroup(["phi_x", "phi_y", "phi_z", "v_x", "v_y", "v_z", "x", "y", "z"],
+                      ["rad"] * 3 + ["mps"] * 3 + ["m"] * 3,
+                      [("yaw", "phi_z", "rad"), ("x", "x", "m"), ("y", "y", "m")], True),
+}
 DPI = 150
 
 
@@ -115,7 +137,7 @@ def chi2_quantile(q, dof):
     return 0.5 * (lo + hi)
 
 
-def nees_bounds(trials, dof=NEES_DOF, confidence=0.99):
+def nees_bounds(trials, dof, confidence=0.99):
     """Two-sided bounds for the NEES averaged over `trials` runs of a dof-dimensional block."""
     n = dof * trials
     tail = 0.5 * (1.0 - confidence)
@@ -201,10 +223,15 @@ def load_results(result_dir):
     estimators = _require(summary, "estimators", path)
     if not isinstance(estimators, list) or not estimators:
         raise InputError(f"{path}: field estimators: expected a non-empty list")
+    group_name = _require(summary, "pose_group", path)
+    if group_name not in POSE_GROUPS:
+        raise InputError(f"{path}: field pose_group: expected one of {'|'.join(POSE_GROUPS)}, "
+                         f"got {json.dumps(group_name)}")
+    group = POSE_GROUPS[group_name]
 
     result = {"scenario": str(summary.get("scenario", "")),
               "num_robots": summary.get("num_robots"), "trials": trials,
-              "estimators": [], "batch_vs_filter": None}
+              "pose_group": group, "estimators": [], "batch_vs_filter": None}
     names = set()
     for i, est in enumerate(estimators):
         where = f"{path}: estimators[{i}]"
@@ -241,10 +268,10 @@ def load_results(result_dir):
                 raise InputError(f"{ew}: missing field 'timeseries'")
             if ts is not None:
                 item["series"] = _read_referenced(result_dir, ts, f"{ew}.timeseries",
-                                                  TS_HEADER, TS_OPTIONAL)
+                                                  group.ts_header, TS_OPTIONAL)
             armse = _require(e, "armse_timeseries", ew)
             item["armse"] = _read_referenced(result_dir, armse, f"{ew}.armse_timeseries",
-                                             ARMSE_HEADER)
+                                             group.armse_header)
             out["estimates"].append(item)
         result["estimators"].append(out)
 
@@ -305,7 +332,7 @@ def _title(results):
 def error_row_limits(results, window):
     """Symmetric y-limit per component row over every error figure's errors and 3-sigma."""
     limits = []
-    for _, err_col, sig_col, _ in COMPONENTS:
+    for _, err_col, sig_col, _ in results["pose_group"].components:
         peak = 0.0
         for est in results["estimators"]:
             for e in est["estimates"]:
@@ -331,7 +358,7 @@ def plot_errors(results, est, limits, window, out_dir):
                              sharex=True, squeeze=False)
     for col, target in enumerate(targets):
         mine = sorted((e for e in curves if e["target"] == target), key=lambda e: e["observer"])
-        for row, (comp, err_col, sig_col, unit) in enumerate(COMPONENTS):
+        for row, (comp, err_col, sig_col, unit) in enumerate(results["pose_group"].components):
             ax = axes[row][col]
             for e in mine:
                 s, color = e["series"], observer_color(e["observer"])
@@ -383,7 +410,7 @@ def plot_nees(results, out_dir):
     for patch, color in zip(boxes["boxes"], colors):
         patch.set_facecolor(color)
         patch.set_alpha(0.5)
-    lo, hi = nees_bounds(results["trials"])
+    lo, hi = nees_bounds(results["trials"], results["pose_group"].dof)
     for bound in (lo, hi):
         ax.axhline(bound, color="0.3", linestyle="--", linewidth=1.0)
     ax.plot([], [], color="0.3", linestyle="--",

@@ -14,6 +14,7 @@
 #include "consensus/strategy.h"
 #include "datasets/sim2d.h"
 #include "experiments/distributed.h"
+#include "experiments/sim2d_trial.h"
 #include "filters/preintegration.h"
 
 namespace dclipse::consensus {
@@ -30,19 +31,19 @@ class AgentTest : public ::testing::Test {
   void SetUp() override {
     config_ = datasets::Scenario("S1", 3);
     config_.duration_s = 1.0;
-    trial_ = datasets::Simulate(config_, 5, 0);
+    const experiments::Sim2dTeamTrial trial(datasets::Simulate(config_, 5, 0));
     AgentOptions options;
     options.ekf.gate_probability["prior"] = 1.0;
-    Protocol protocol(graph_, experiments::MakeAgents(trial_, graph_, options),
+    Protocol protocol(graph_, experiments::MakeAgents(trial, graph_, options),
                       std::make_unique<ProposedConsensus>(graph_, CiOptions{}),
                       std::make_unique<MessageBus>());
-    for (const datasets::Event& event : trial_.events) {
-      if (!std::holds_alternative<datasets::ExchangeSlot>(event.data)) {
-        experiments::Deliver(event, config_, protocol);
+    trial.ForEachEvent([&](const experiments::TeamEvent& event) {
+      if (!std::holds_alternative<experiments::ExchangeSlot>(event.data)) {
+        experiments::Deliver(event, protocol);
       }
-    }
+      t_ = event.time;
+    });
     agents_ = std::move(protocol).ReleaseAgents();
-    t_ = trial_.events.back().time;
   }
 
   static void ExpectSameBelief(const filters::Belief& a, const filters::Belief& b, double tol) {
@@ -51,7 +52,6 @@ class AgentTest : public ::testing::Test {
   }
 
   datasets::Sim2dConfig config_;
-  datasets::Sim2dTrial trial_;
   CommGraph graph_ = CommGraph::Star(3);
   std::vector<Agent> agents_;
   MessageBus bus_;

@@ -15,6 +15,7 @@
 #include "consensus/strategy.h"
 #include "datasets/sim2d.h"
 #include "experiments/distributed.h"
+#include "experiments/sim2d_trial.h"
 
 namespace dclipse::consensus {
 namespace {
@@ -50,36 +51,38 @@ class ProtocolTest : public ::testing::Test {
   void SetUp() override {
     config_ = datasets::Scenario("S1", 3);
     config_.duration_s = 1.0;
-    trial_ = datasets::Simulate(config_, 3, 0);
+    trial_ = std::make_unique<experiments::Sim2dTeamTrial>(datasets::Simulate(config_, 3, 0));
+    events_ = experiments::AllEvents(*trial_);
   }
 
   std::unique_ptr<Protocol> Make(bool passive_listening) {
     ProtocolOptions options;
     options.passive_listening = passive_listening;
     return std::make_unique<Protocol>(graph_,
-                                      experiments::MakeAgents(trial_, graph_, AgentOptions{}),
+                                      experiments::MakeAgents(*trial_, graph_, AgentOptions{}),
                                       std::make_unique<ProposedConsensus>(graph_, CiOptions{}),
                                       std::make_unique<RecordingTransport>(&sent_), options);
   }
 
   // Delivers the events up to time t.
   void RunTo(Protocol& protocol, double t) {
-    for (; next_ < trial_.events.size() && trial_.events[next_].time <= t + 1e-9; ++next_) {
-      experiments::Deliver(trial_.events[next_], config_, protocol);
+    for (; next_ < events_.size() && events_[next_].time <= t + 1e-9; ++next_) {
+      experiments::Deliver(events_[next_], protocol);
     }
   }
   // Delivers the events before the next exchange slot; returns false if
   // there is none.
   bool RunToSlot(Protocol& protocol) {
-    for (; next_ < trial_.events.size(); ++next_) {
-      if (std::holds_alternative<datasets::ExchangeSlot>(trial_.events[next_].data)) return true;
-      experiments::Deliver(trial_.events[next_], config_, protocol);
+    for (; next_ < events_.size(); ++next_) {
+      if (std::holds_alternative<experiments::ExchangeSlot>(events_[next_].data)) return true;
+      experiments::Deliver(events_[next_], protocol);
     }
     return false;
   }
 
   datasets::Sim2dConfig config_;
-  datasets::Sim2dTrial trial_;
+  std::unique_ptr<experiments::Sim2dTeamTrial> trial_;
+  std::vector<experiments::TeamEvent> events_;
   CommGraph graph_ = CommGraph::Star(3);
   std::vector<Sent> sent_;
   size_t next_ = 0;
@@ -141,7 +144,7 @@ TEST_F(ProtocolTest, PassiveListeningChangesTheListenerOnlyWhenOn) {
     auto protocol = Make(passive);
     ASSERT_TRUE(RunToSlot(*protocol));  // every sensor up to the first slot's instant
     const filters::Belief before = protocol->agent(3).FullBelief();
-    RunTo(*protocol, trial_.events[next_].time);  // the slot: exchange (1, 2)
+    RunTo(*protocol, events_[next_].time);  // the slot: exchange (1, 2)
     ASSERT_EQ(protocol->exchanges(), 1);
     const filters::Belief after = protocol->agent(3).FullBelief();
     if (passive) {
@@ -163,14 +166,14 @@ TEST_F(ProtocolTest, BadRobotsAndTeamsAreRejected) {
                std::invalid_argument);
   EXPECT_THROW(protocol->OnExchangeSlot(-1, 0.1), std::invalid_argument);
   EXPECT_TRUE(sent_.empty()) << "a refused slot sent nothing";
-  std::vector<Agent> two = experiments::MakeAgents(trial_, graph_, AgentOptions{});
+  std::vector<Agent> two = experiments::MakeAgents(*trial_, graph_, AgentOptions{});
   two.pop_back();
   EXPECT_THROW(Protocol(graph_, std::move(two), std::make_unique<SotaConsensus>(),
                         std::make_unique<MessageBus>()),
                std::invalid_argument);
   // Agents over another graph's full states (robot 2 would hold 3 as well).
   const CommGraph path(3, {{1, 2}, {2, 3}});
-  EXPECT_THROW(Protocol(path, experiments::MakeAgents(trial_, graph_, AgentOptions{}),
+  EXPECT_THROW(Protocol(path, experiments::MakeAgents(*trial_, graph_, AgentOptions{}),
                         std::make_unique<SotaConsensus>(), std::make_unique<MessageBus>()),
                std::invalid_argument);
   // A released protocol takes no more events.

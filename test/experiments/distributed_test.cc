@@ -13,6 +13,7 @@
 
 #include "experiments/centralized.h"
 #include "experiments/results.h"
+#include "experiments/sim2d_trial.h"
 #include "experiments/study.h"
 #include "filters/chi_square.h"
 
@@ -31,12 +32,13 @@ namespace {
 
 StudyResult RunS1(int num_robots, int trials, double duration_s,
                   const std::vector<std::string>& names) {
+  datasets::Sim2dConfig config = datasets::Scenario("S1", num_robots);
+  config.duration_s = duration_s;
   StudyOptions options;
-  options.config = datasets::Scenario("S1", num_robots);
-  options.config.duration_s = duration_s;
+  options.make_trial = Sim2dTrials(config, 7);
+  options.eval_times = EvaluationTimes(duration_s, config.odometry_rate_hz, 50.0);
   options.trials = trials;
-  options.seed = 7;
-  std::vector<std::unique_ptr<Estimator2d>> estimators;
+  std::vector<std::unique_ptr<Estimator>> estimators;
   estimators.push_back(std::make_unique<CentralizedEkf>());
   for (const std::string& name : names) {
     estimators.push_back(DistributedEstimator::Make(name, consensus::CiOptions{}, {}));

@@ -7,6 +7,8 @@
 
 #include <Eigen/Geometry>
 
+#include "lie/lie.h"
+
 namespace dclipse::experiments {
 namespace {
 
@@ -20,6 +22,31 @@ TEST(MetricsTest, NeesOfAKnownError) {
   nees.Add(Eigen::Vector2d::Zero(), sigma);
   EXPECT_DOUBLE_EQ(nees.Nees(), 2.0 / (2 * 2));
   EXPECT_THROW(MahalanobisSquared(e, -sigma), std::invalid_argument);
+}
+
+TEST(MetricsTest, PoseErrorIsTruthMinusEstimateInTheGroupOfThePose) {
+  // X_true = X_hat Exp(xi) for a known xi: the error is xi (right perturbation).
+  Eigen::Matrix<double, 9, 1> xi;
+  xi << 0.1, -0.2, 0.3, 1.0, 2.0, -1.0, 0.5, -0.4, 0.3;
+  const lie::SE23::Element estimate = lie::SE23::Exp(0.7 * Eigen::Matrix<double, 9, 1>::Ones());
+  const lie::BlockValue truth = lie::GroupValue<lie::SE23>{estimate * lie::SE23::Exp(xi)};
+  EXPECT_LT((PoseError(truth, lie::GroupValue<lie::SE23>{estimate}) - xi).norm(), 1e-12);
+  EXPECT_THROW(PoseError(truth, lie::GroupValue<lie::SE2>{lie::SE2::Identity()}),
+               std::invalid_argument);
+}
+
+TEST(MetricsTest, PoseComponentsFollowTheTangentOrdering) {
+  const PoseComponents& se2 = ComponentsOf(lie::GroupKind::kSE2);
+  EXPECT_EQ(se2.attitude.offset, 0);
+  EXPECT_EQ(se2.attitude.size, 1);
+  EXPECT_EQ(se2.position.offset, 1);
+  EXPECT_EQ(se2.velocity.size, 0);
+  const PoseComponents& se23 = ComponentsOf(lie::GroupKind::kSE23);
+  EXPECT_EQ(se23.velocity.offset, 3);
+  EXPECT_EQ(se23.position.offset, 6);
+  EXPECT_EQ(se23.names.size(), 9u);
+  EXPECT_EQ(se23.names[8], "z");
+  EXPECT_THROW(ComponentsOf(lie::GroupKind::kEuclidean), std::invalid_argument);
 }
 
 TEST(MetricsTest, BuresOfCommutingCovariances) {

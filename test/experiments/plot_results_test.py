@@ -77,6 +77,7 @@ def make_result_dir(root):
          "estimates": [estimate(root, "proposed", o, t, 0.012 * o) for o in (1, 2) for t in (1, 2)]},
     ]
     summary = {"schema": "dclipse.summary.v1", "scenario": "S1", "num_robots": 2,
+               "pose_group": "SE2",
                "trials": TRIALS, "seed": 1, "duration_s": 3.9, "flags": {"num_robots": "2"},
                "wall_time_s": 1.0, "estimators": estimators,
                "batch_vs_filter": [
@@ -113,7 +114,7 @@ class ChiSquareQuantileTest(unittest.TestCase):
                 self.assertAlmostEqual(chi2_quantile(q, dof) / expected, 1.0, delta=0.005)
 
     def test_nees_bounds(self):
-        lo, hi = load_module().nees_bounds(100)  # 3 dof x 100 trials
+        lo, hi = load_module().nees_bounds(100, 3)  # 3 dof x 100 trials
         self.assertAlmostEqual(lo, 240.663 / 300, delta=0.002)
         self.assertAlmostEqual(hi, 366.844 / 300, delta=0.002)
 
@@ -170,6 +171,11 @@ class PlotResultsTest(unittest.TestCase):
         self.summary["schema"] = "dclipse.summary.v0"
         write_summary(self.dir, self.summary)
         self.assert_error(run(self.dir), "summary.json", "schema")
+
+    def test_unknown_pose_group(self):
+        self.summary["pose_group"] = "SE5"
+        write_summary(self.dir, self.summary)
+        self.assert_error(run(self.dir), "summary.json", "pose_group", "SE5")
 
     def test_missing_csv(self):
         os.remove(os.path.join(self.dir, "timeseries", "proposed_obs2_tgt1.csv"))

@@ -14,8 +14,10 @@
 #include <nlohmann/json.hpp>
 
 #include "experiments/centralized.h"
+#include "experiments/distributed.h"
 #include "experiments/monte_carlo.h"
 #include "experiments/results.h"
+#include "experiments/sim2d_trial.h"
 #include "filters/chi_square.h"
 
 namespace dclipse::experiments {
@@ -23,44 +25,43 @@ namespace {
 
 using ::testing::HasSubstr;
 
-StudyOptions ShortS1(int trials, double duration_s, int threads) {
+StudyOptions ShortS1(int trials, double duration_s, int threads, std::uint64_t seed = 42) {
+  datasets::Sim2dConfig config = datasets::Scenario("S1", 3);
+  config.duration_s = duration_s;
   StudyOptions options;
-  options.config = datasets::Scenario("S1", 3);
-  options.config.duration_s = duration_s;
+  options.make_trial = Sim2dTrials(config, seed);
+  options.eval_times = EvaluationTimes(duration_s, config.odometry_rate_hz, 50.0);
   options.trials = trials;
   options.threads = threads;
-  options.seed = 42;
   return options;
 }
 
-std::vector<std::unique_ptr<Estimator2d>> Centralized(bool with_batch) {
-  std::vector<std::unique_ptr<Estimator2d>> estimators;
+std::vector<std::unique_ptr<Estimator>> Centralized(bool with_batch) {
+  std::vector<std::unique_ptr<Estimator>> estimators;
   estimators.push_back(std::make_unique<CentralizedEkf>());
   if (with_batch) estimators.push_back(std::make_unique<CentralizedBatch>());
   return estimators;
 }
 
-TEST(EvaluationTimesTest, CoverTheTrialOnTheOdometryGrid) {
-  datasets::Sim2dConfig config;
-  config.duration_s = 1.0;
-  const std::vector<double> times = EvaluationTimes(config, 10.0);
+TEST(EvaluationTimesTest, CoverTheTrialOnTheDataGrid) {
+  const std::vector<double> times = EvaluationTimes(1.0, 100.0, 10.0);
   ASSERT_EQ(times.size(), 11u);
   EXPECT_EQ(times.front(), 0.0);
   EXPECT_NEAR(times.back(), 1.0, 1e-12);
-  EXPECT_THROW(EvaluationTimes(config, 30.0), std::invalid_argument);
-  EXPECT_THROW(EvaluationTimes(config, 0.0), std::invalid_argument);
+  EXPECT_THROW(EvaluationTimes(1.0, 100.0, 30.0), std::invalid_argument);
+  EXPECT_THROW(EvaluationTimes(1.0, 100.0, 0.0), std::invalid_argument);
 }
 
 TEST(ReplayTest, EvaluatesAfterEveryEventUpToEachTime) {
   datasets::Sim2dConfig config = datasets::Scenario("S1", 2);
   config.duration_s = 0.1;
-  const datasets::Sim2dTrial trial = datasets::Simulate(config, 1, 0);
-  const std::vector<double> times = EvaluationTimes(config, 50.0);
+  const Sim2dTeamTrial trial(datasets::Simulate(config, 1, 0));
+  const std::vector<double> times = EvaluationTimes(0.1, config.odometry_rate_hz, 50.0);
   std::vector<double> last_event_before(times.size(), -1.0);
   double last = 0.0;
   int evaluations = 0;
   Replay(
-      trial, times, [&](const datasets::Event& event) { last = event.time; },
+      trial, times, [&](const TeamEvent& event) { last = event.time; },
       [&](int k) {
         EXPECT_EQ(k, evaluations++);
         EXPECT_LE(last, times[k] + 1e-12);
@@ -68,6 +69,38 @@ TEST(ReplayTest, EvaluatesAfterEveryEventUpToEachTime) {
       });
   EXPECT_EQ(evaluations, static_cast<int>(times.size()));
   for (size_t k = 1; k < times.size(); ++k) EXPECT_NEAR(last_event_before[k], times[k], 1e-12);
+}
+
+// The 2D adapter: every simulator event once, ranges observed by the robots
+// that heard them, GPS by its robot.
+TEST(Sim2dTeamTrialTest, MapsEverySimulatorEvent) {
+  datasets::Sim2dConfig config = datasets::Scenario("S1", 3);
+  config.duration_s = 0.2;
+  config.ranges_initiator_only = true;
+  const datasets::Sim2dTrial data = datasets::Simulate(config, 4, 0);
+  const Sim2dTeamTrial trial(data);
+  const std::vector<TeamEvent> events = AllEvents(trial);
+  ASSERT_EQ(events.size(), data.events.size());
+  for (size_t k = 0; k < events.size(); ++k) {
+    EXPECT_EQ(events[k].time, data.events[k].time);
+    if (const auto* range = std::get_if<datasets::RangeMeasurement>(&data.events[k].data)) {
+      const auto& measurement = std::get<RobotMeasurement>(events[k].data);
+      EXPECT_EQ(measurement.observers, std::vector<int>{range->robot_i});
+      EXPECT_EQ(measurement.factor->type(), "inter_robot_range");
+    } else if (const auto* gps = std::get_if<datasets::GpsMeasurement>(&data.events[k].data)) {
+      EXPECT_EQ(std::get<RobotMeasurement>(events[k].data).observers, std::vector<int>{gps->robot});
+    } else if (const auto* odometry = std::get_if<datasets::Odometry>(&data.events[k].data)) {
+      const auto& input = std::get<RobotInput>(events[k].data);
+      EXPECT_EQ(input.robot, odometry->robot);
+      EXPECT_EQ(Eigen::Vector2d(input.u), odometry->input);
+      EXPECT_EQ(input.dt, odometry->dt);
+    } else {
+      EXPECT_EQ(std::get<ExchangeSlot>(events[k].data).index,
+                std::get<datasets::ExchangeSlot>(data.events[k].data).index);
+    }
+  }
+  EXPECT_EQ(std::get<lie::GroupValue<lie::SE2>>(trial.TruePose(2, 0.1)).element,
+            data.Truth(2, 0.1));
 }
 
 TEST(RunTrialsTest, ReducesInTrialOrderAndRethrowsAFailure) {
@@ -108,21 +141,39 @@ TEST(StudyTest, ResultsDoNotDependOnTheThreadCount) {
     EXPECT_EQ(a[i].position_armse_series, b[i].position_armse_series);
   }
   // A different seed gives different numbers.
-  StudyOptions other = ShortS1(6, 2.0, 2);
-  other.seed = 43;
+  const StudyOptions other = ShortS1(6, 2.0, 2, 43);
   EXPECT_NE(RunStudy(other, estimators).estimators[0].estimates[0].nees_trials, a[0].nees_trials);
+}
+
+// A neighbour's belief is current only at the RMIs of the ranging epochs:
+// an evaluation between them is an error, not a comparison with the wrong
+// truth.
+TEST(StudyTest, DistributedEstimatesAreEvaluatedOnlyWhereTheyAreCurrent) {
+  StudyOptions options = ShortS1(1, 0.2, 1);
+  options.eval_times = EvaluationTimes(0.2, 100.0, 100.0);
+  std::vector<std::unique_ptr<Estimator>> estimators;
+  estimators.push_back(DistributedEstimator::Make("proposed", consensus::CiOptions{}, {}));
+  try {
+    RunStudy(options, estimators);
+    ADD_FAILURE() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_THAT(e.what(), HasSubstr("evaluation time 0.01"));
+  }
 }
 
 TEST(StudyTest, RejectsBadStudies) {
   EXPECT_THROW(RunStudy(ShortS1(1, 1.0, 1), {}), std::invalid_argument);
-  std::vector<std::unique_ptr<Estimator2d>> twice;
+  std::vector<std::unique_ptr<Estimator>> twice;
   twice.push_back(std::make_unique<CentralizedEkf>());
   twice.push_back(std::make_unique<CentralizedEkf>());
   EXPECT_THROW(RunStudy(ShortS1(1, 1.0, 1), twice), std::invalid_argument);
   EXPECT_THROW(RunStudy(ShortS1(0, 1.0, 1), Centralized(false)), std::invalid_argument);
-  StudyOptions bad_rate = ShortS1(1, 1.0, 1);
-  bad_rate.eval_rate_hz = 7.0;
-  EXPECT_THROW(RunStudy(bad_rate, Centralized(false)), std::invalid_argument);
+  StudyOptions no_times = ShortS1(1, 1.0, 1);
+  no_times.eval_times.clear();
+  EXPECT_THROW(RunStudy(no_times, Centralized(false)), std::invalid_argument);
+  StudyOptions no_trials = ShortS1(1, 1.0, 1);
+  no_trials.make_trial = nullptr;
+  EXPECT_THROW(RunStudy(no_trials, Centralized(false)), std::invalid_argument);
 }
 
 std::string ReadLine(const std::filesystem::path& path, int* lines) {

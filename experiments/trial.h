@@ -1,0 +1,109 @@
+// One trial of a team as every estimator sees it, whatever produced it (the
+// 2D or the 3D simulator, a data set): who the robots are, what kind of
+// robot they are, the scenario's communication graph, the shared initial
+// belief, the truth, and one time-ordered stream of events in the
+// estimators' own terms:
+//
+//   RobotInput        robot r's own interoceptive sample u, held over
+//                     (t - dt, t] (odometry, IMU);
+//   RobotMeasurement  a reading as a factor over the blocks it involves, and
+//                     the robots that have it (an inter-robot range is heard
+//                     by both robots, a GPS fix by its robot only);
+//   ExchangeSlot      the k-th slot of the protocol's schedule.
+//
+// A data source writes one adapter to this interface (experiments/
+// sim2d_trial.h, ...); the centralized EKF, the batch and the distributed
+// estimators are written once against it.
+//
+// Contract: ForEachEvent delivers the events in time order (ties in the
+// source's deterministic order) and every call delivers the same events; the
+// factors stay valid after the call. Keys: robot r's blocks are
+// robot_model().Keys(r), block (r, 0) is its pose (SE2 or SE23), the block
+// every metric is computed on (ARCHITECTURE.md, "Metrics").
+#ifndef DCLIPSE_EXPERIMENTS_TRIAL_H_
+#define DCLIPSE_EXPERIMENTS_TRIAL_H_
+
+#include <functional>
+#include <memory>
+#include <utility>
+#include <variant>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "consensus/robot_model.h"
+#include "factors/factor.h"
+#include "filters/ekf.h"
+#include "lie/composite.h"
+
+namespace dclipse::experiments {
+
+// An input sample of at most 6 entries ([omega, v] or [gyro; accel]),
+// stored without a heap allocation.
+using InputSample = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 6, 1>;
+
+struct RobotInput {
+  int robot = 0;
+  InputSample u;
+  double dt = 0.0;
+};
+
+struct RobotMeasurement {
+  std::shared_ptr<const factors::Factor> factor;
+  std::vector<int> observers;  // the robots that have the reading, ascending
+};
+
+struct ExchangeSlot {
+  long index = 0;
+};
+
+struct TeamEvent {
+  double time = 0.0;
+  std::variant<RobotInput, RobotMeasurement, ExchangeSlot> data;
+};
+
+// std::visit over an event's data with one lambda per alternative.
+template <class... Ts>
+struct Overloaded : Ts... {
+  using Ts::operator()...;
+};
+template <class... Ts>
+Overloaded(Ts...) -> Overloaded<Ts...>;
+
+class Trial {
+ public:
+  virtual ~Trial() = default;
+
+  virtual int num_robots() const = 0;
+  // The same model for every robot of the team.
+  virtual std::shared_ptr<const consensus::RobotModel> robot_model() const = 0;
+  // The scenario's communication graph in schedule order (consensus::CommGraph).
+  virtual std::vector<std::pair<int, int>> edges() const = 0;
+  // The shared initial belief of the given robots (ascending ids): their
+  // blocks in that order, block-diagonal covariance.
+  virtual filters::Belief InitialBelief(const std::vector<int>& robots) const = 0;
+  // Robot r's true pose block (r, 0) at time t; throws std::out_of_range if
+  // t is not a time of the truth.
+  virtual lie::BlockValue TruePose(int robot, double t) const = 0;
+  virtual void ForEachEvent(const std::function<void(const TeamEvent&)>& visit) const = 0;
+};
+
+// Evaluation times 0, 1/rate, .., duration; throws std::invalid_argument if
+// the rate is not positive or does not divide `grid_rate_hz`, the rate of the
+// data's time grid (the inputs' rate), so that every evaluation time is a
+// time of the truth.
+std::vector<double> EvaluationTimes(double duration_s, double grid_rate_hz, double rate_hz);
+
+// The trial's events as one list, for stepping through a trial by hand
+// (tests); the estimators stream them with ForEachEvent.
+std::vector<TeamEvent> AllEvents(const Trial& trial);
+
+// Feeds the trial's events to on_event in order and calls on_evaluate(k)
+// once every event with time <= eval_times[k] has been fed, for every k.
+void Replay(const Trial& trial, const std::vector<double>& eval_times,
+            const std::function<void(const TeamEvent&)>& on_event,
+            const std::function<void(int)>& on_evaluate);
+
+}  // namespace dclipse::experiments
+
+#endif  // DCLIPSE_EXPERIMENTS_TRIAL_H_
