@@ -34,6 +34,13 @@ Output (--out, default RESULT_DIR/figures):
   w2.png                   time-averaged W2 mean part and covariance (Bures) part, grouped bars.
   armse_target<t>.png      aRMSE (position, attitude) vs time of every estimate of target t.
   batch_vs_filter.md       centralized filter vs batch table, when batch_vs_filter is present.
+  passive_target<t>.png    with and without passive listening side by side (proposed and
+                           proposed_no_passive, when both ran): every observer's (heading or yaw,
+                           x, y) error of target t (--focus-target, default 1) with +-3 sigma,
+                           over --trial-window (default the first 20 s), as the paper's Fig. 6.
+  w2_observer<o>.png       the W2 mean and covariance parts over time (trial 0) of every estimate
+                           of observer o (--focus-observer, default 3), every distributed
+                           estimator, over the same window, as the paper's Fig. 7.
 
 Bad input prints one line "plot_results.py: error: <file>: <what>" to stderr and exits 2.
 """
@@ -530,6 +537,85 @@ def plot_armse(results, target, window, out_dir):
     return path
 
 
+def plot_passive(results, target, window, out_dir):
+    """Every observer's error of `target` with and without passive listening, side by side."""
+    by_name = {est["name"]: est for est in results["estimators"]}
+    pair = [by_name.get("proposed"), by_name.get("proposed_no_passive")]
+    if None in pair:
+        return None
+    plt = _pyplot()
+    components = results["pose_group"].components
+    fig, axes = plt.subplots(len(components), 2, figsize=(11.0, 7.5), sharex=True, sharey="row",
+                             squeeze=False)
+    for col, est in enumerate(pair):
+        for row, (comp, err_col, sig_col, unit) in enumerate(components):
+            ax = axes[row][col]
+            for e in sorted(est["estimates"], key=lambda e: e["observer"]):
+                if e["target"] != target:
+                    continue
+                s, color = e["series"], observer_color(e["observer"])
+                t = s["time_s"]
+                ax.fill_between(t, [-v for v in s[sig_col]], s[sig_col], color=color, alpha=0.2,
+                                linewidth=0)
+                ax.plot(t, s[err_col], color=color, linewidth=1.0,
+                        label=observer_label(e["observer"]))
+            ax.set_xlim(*window)
+            _fit_y_to_window(ax, window)
+            ax.grid(True, alpha=0.3)
+            if row == 0:
+                ax.set_title(est["name"])
+            if col == 0:
+                ax.set_ylabel(f"{comp} error [{unit}]")
+        axes[-1][col].set_xlabel("time [s]")
+    axes[0][0].legend(fontsize=8, loc="upper right")
+    fig.suptitle(f"robot {target} as estimated by every robot, ±3σ (trial 0), {_title(results)}")
+    fig.tight_layout()
+    path = os.path.join(out_dir, f"passive_target{target}.png")
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+    return path
+
+
+def plot_w2_series(results, observer, window, out_dir):
+    """The W2 parts over time of every estimate of `observer`, every distributed estimator."""
+    curves = [(index, est, e) for index, est in enumerate(results["estimators"])
+              if est["kind"] == "distributed"
+              for e in est["estimates"] if e["observer"] == observer and e["series"] is not None]
+    if not curves:
+        return None
+    plt = _pyplot()
+    targets = sorted({e["target"] for _, _, e in curves})
+    fig, axes = plt.subplots(2, len(targets), figsize=(5.5 * len(targets) + 1.0, 6.5),
+                             sharex=True, squeeze=False)
+    for col, target in enumerate(targets):
+        for index, est, e in curves:
+            if e["target"] != target:
+                continue
+            _, style, alpha = armse_style(est["name"], est["kind"], observer, index)
+            color = estimator_color(est["name"], est["kind"], index)
+            for row, key in enumerate(("w2_mean", "w2_cov")):
+                points = [(t, v) for t, v in zip(e["series"]["time_s"], e["series"][key])
+                          if v is not None]
+                axes[row][col].plot([p[0] for p in points], [p[1] for p in points], color=color,
+                                    linestyle=style, alpha=alpha, linewidth=1.2, label=est["name"])
+        for row, label in enumerate(("W2 mean part [-]", "W2 covariance part [-]")):
+            ax = axes[row][col]
+            ax.set_xlim(*window)
+            _fit_y_to_window(ax, window)
+            ax.grid(True, alpha=0.3)
+            if col == 0:
+                ax.set_ylabel(label)
+        axes[0][col].set_title(f"robot {observer}'s estimate of robot {target}")
+        axes[-1][col].set_xlabel("time [s]")
+    axes[0][0].legend(fontsize=8, loc="upper right")
+    fig.suptitle(f"2-Wasserstein parts vs centralized (trial 0), {_title(results)}")
+    fig.tight_layout()
+    path = os.path.join(out_dir, f"w2_observer{observer}.png")
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+    return path
+
+
 def _fmt(value):
     return "n/a" if value is None else f"{value:.4g}"
 
@@ -550,7 +636,7 @@ def write_batch_table(rows, out_dir):
     return path
 
 
-def make_figures(results, out_dir, window=None):
+def make_figures(results, out_dir, window=None, focus_target=1, focus_observer=3):
     """Writes every figure; returns the paths written."""
     os.makedirs(out_dir, exist_ok=True)
     written = []
@@ -565,6 +651,11 @@ def make_figures(results, out_dir, window=None):
         written.append(plot_armse(results, target, window, out_dir))
     if results["batch_vs_filter"] is not None:
         written.append(write_batch_table(results["batch_vs_filter"], out_dir))
+    focus_window = window or (0.0, 20.0)  # the paper's 20 s windows
+    for path in (plot_passive(results, focus_target, focus_window, out_dir),
+                 plot_w2_series(results, focus_observer, focus_window, out_dir)):
+        if path is not None:
+            written.append(path)
     return written
 
 
@@ -573,7 +664,12 @@ def main(argv=None):
     parser.add_argument("result_dir")
     parser.add_argument("--out", help="output directory (default RESULT_DIR/figures)")
     parser.add_argument("--trial-window", nargs=2, type=float, metavar=("T0", "T1"),
-                        help="limit the time axes of the error and aRMSE figures to [T0, T1] s")
+                        help="limit the time axes of the error and aRMSE figures to [T0, T1] s "
+                             "(the passive and W2-over-time figures: default [0, 20] s)")
+    parser.add_argument("--focus-target", type=int, default=1,
+                        help="the robot of the passive-listening figure (default 1)")
+    parser.add_argument("--focus-observer", type=int, default=3,
+                        help="the robot whose W2 parts over time are drawn (default 3)")
     args = parser.parse_args(argv)
     prog = os.path.basename(sys.argv[0]) or "plot_results.py"
     if args.trial_window and not args.trial_window[0] < args.trial_window[1]:
@@ -591,7 +687,8 @@ def main(argv=None):
               "run with an interpreter that has python3-matplotlib", file=sys.stderr)
         return 1
     out_dir = args.out or os.path.join(args.result_dir, "figures")
-    for path in make_figures(results, out_dir, args.trial_window):
+    for path in make_figures(results, out_dir, args.trial_window, args.focus_target,
+                             args.focus_observer):
         print(path)
     return 0
 

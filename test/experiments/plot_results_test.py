@@ -75,6 +75,10 @@ def make_result_dir(root):
         {"name": "proposed", "kind": "distributed", "wall_time_s": 0.2,
          "messages": 100, "bytes": 12000, "bytes_per_exchange": 120,
          "estimates": [estimate(root, "proposed", o, t, 0.012 * o) for o in (1, 2) for t in (1, 2)]},
+        {"name": "proposed_no_passive", "kind": "distributed", "wall_time_s": 0.2,
+         "messages": 90, "bytes": 11000, "bytes_per_exchange": 120,
+         "estimates": [estimate(root, "proposed_no_passive", o, t, 0.015 * o)
+                       for o in (1, 2) for t in (1, 2)]},
     ]
     summary = {"schema": "dclipse.summary.v1", "scenario": "S1", "num_robots": 2,
                "pose_group": "SE2",
@@ -146,7 +150,7 @@ class PlotResultsTest(unittest.TestCase):
         self.assertEqual(proc.returncode, 0, proc.stderr)
         figures = os.path.join(self.dir, "figures")
         for name in ("errors_centralized.png", "errors_proposed.png", "nees_boxplot.png",
-                     "w2.png", "armse_target1.png", "armse_target2.png"):
+                     "w2.png", "armse_target1.png", "armse_target2.png", "passive_target1.png"):
             self.assert_png(os.path.join(figures, name))
         self.assertFalse(os.path.exists(os.path.join(figures, "errors_batch.png")))
         with open(os.path.join(figures, "batch_vs_filter.md")) as f:
@@ -155,6 +159,15 @@ class PlotResultsTest(unittest.TestCase):
         for row, numbers in zip(rows, [("1", "0.0123", "0.0111", "0.00456", "0.00321", "1.02", "0.97"),
                                        ("2", "0.0234", "0.0222", "0.00567", "0.00432", "1.05", "0.99")]):
             self.assertEqual([c.strip() for c in row.strip("|").split("|")], list(numbers))
+
+    def test_focus_figures(self):
+        proc = run(self.dir, "--focus-target", "2", "--focus-observer", "2")
+        self.assertEqual(proc.returncode, 0, proc.stderr)
+        figures = os.path.join(self.dir, "figures")
+        self.assert_png(os.path.join(figures, "passive_target2.png"))
+        self.assert_png(os.path.join(figures, "w2_observer2.png"))
+        # No robot 3 in this run: no W2 figure of observer 3 by default.
+        self.assertFalse(os.path.exists(os.path.join(figures, "w2_observer3.png")))
 
     def test_out_dir_and_window(self):
         out = os.path.join(self.dir, "zoom")
