@@ -477,8 +477,10 @@ void TrialBuilder::EmitEvents() {
   const double imu_rate = config_.imu_rate_hz;
   const auto anchor_at = InterleavedSchedule(static_cast<int>(anchor_streams.size()),
                                              config_.anchor_range_rate_hz, imu_rate, num_steps_);
-  const auto pair_at = InterleavedSchedule(static_cast<int>(pair_streams.size()),
-                                           config_.inter_robot_range_rate_hz, imu_rate, num_steps_);
+  std::vector<bool> is_epoch(static_cast<size_t>(num_steps_) + 1, false);
+  for (int step : SampleSteps(config_.inter_robot_range_rate_hz, 1.0, imu_rate, num_steps_)) {
+    is_epoch[step] = true;
+  }
   const auto altimeter_at =
       InterleavedSchedule(config_.num_robots, config_.altimeter_rate_hz, imu_rate, num_steps_);
   const std::vector<int> slots = SampleSteps(config_.comm_rate_hz, 1.0, imu_rate, num_steps_);
@@ -489,8 +491,10 @@ void TrialBuilder::EmitEvents() {
     for (int s : anchor_at[step]) {
       out_.events.push_back({t, MeasureAnchorRange(anchor_streams[s], step)});
     }
-    for (int s : pair_at[step]) {
-      out_.events.push_back({t, MeasureInterRobotRange(pair_streams[s], step)});
+    if (is_epoch[step]) {
+      for (const RangeMeasurement& stream : pair_streams) {
+        out_.events.push_back({t, MeasureInterRobotRange(stream, step)});
+      }
     }
     for (int s : altimeter_at[step]) out_.events.push_back({t, MeasureAltitude(s + 1, step)});
     if (next_slot < slots.size() && slots[next_slot] == step) {

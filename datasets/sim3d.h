@@ -64,16 +64,23 @@
 // early outlier that passes the gate, then good ranges gated; with the
 // defaults in about 0.3%.) Rates from the same file: each (tag, anchor) pair
 // 1.41 Hz (1547 rows over 36 pairs), each inter-robot tag pair 2.87 Hz (1052
-// rows over 12 pairs). The altimeter's rate and noise are assumptions (no
+// rows over 12 pairs, 11.5 ranges per second per robot pair); the simulated
+// inter-robot ranges come in epochs of 4 Hz (16 ranges per second per pair,
+// see Sampling). The altimeter's rate and noise are assumptions (no
 // height data in the sample); its biases are MILUV's config/height/bias.yaml.
 //
 // Sampling: a sensor stream at rate f (one per (robot, tag, anchor), per
-// (pair, tag, tag), per robot for the altimeter) takes its n-th sample at the
-// IMU step nearest to (n + (s + 1/2) / S) / f, s = 0..S-1 its index among the S
-// streams of its kind, so that the streams interleave as UWB's time slots
-// do; exchange slot k is at the IMU step nearest to (k + 1) / comm_rate_hz
-// (a rate need not divide imu_rate_hz; the slots of 3 Hz are 0.335, 0.665,
-// 1.0, ... s).
+// robot for the altimeter) takes its n-th sample at the IMU step nearest to
+// (n + (s + 1/2) / S) / f, s = 0..S-1 its index among the S streams of its
+// kind, so that the streams interleave as UWB's time slots do. Inter-robot
+// ranges come in ranging epochs instead: every tag pair of every ranging pair
+// at the IMU step nearest to (n + 1) / f. At an inter-robot measurement every
+// robot broadcasts its RMI (consensus/protocol.h), so at an epoch every
+// robot's belief of every neighbour is current: the epochs are the times at
+// which the distributed estimates can be evaluated (a rate that divides
+// imu_rate_hz puts them on a regular grid). Exchange slot k is at the IMU step nearest to (k + 1) /
+// comm_rate_hz (a rate need not divide imu_rate_hz; the slots of 3 Hz are 0.335, 0.665, 1.0, ...
+// s).
 //
 // The initial belief is the same for every robot and estimator:
 // X_hat_0 = X_0 (+) (-e), e ~ N(0, P_0) per robot over [phi; v; r; b_g; b_a]
@@ -123,9 +130,9 @@ struct UwbRangeNoise {
 struct Sim3dConfig {
   int num_robots = 3;
   double duration_s = 30.0;
-  double imu_rate_hz = 200.0;               // MILUV px4_imu.yaml update_rate
-  double anchor_range_rate_hz = 1.41;       // per (tag, anchor) pair
-  double inter_robot_range_rate_hz = 2.87;  // per (tag, tag) pair
+  double imu_rate_hz = 200.0;              // MILUV px4_imu.yaml update_rate
+  double anchor_range_rate_hz = 1.41;      // per (tag, anchor) pair
+  double inter_robot_range_rate_hz = 4.0;  // ranging epochs (every tag pair of every pair)
   double altimeter_rate_hz = 10.0;
   double comm_rate_hz = 3.0;
   // The communication graph, in schedule order, for the distributed

@@ -2,7 +2,7 @@ add_library(dclipse_experiments
   metrics.cc
   estimator.cc
   trial.cc
-  sim2d_trial.cc
+  simulated_trial.cc
   centralized.cc
   distributed.cc
   monte_carlo.cc

@@ -7,7 +7,7 @@
 #include <variant>
 
 #include "datasets/sim2d_models.h"
-#include "experiments/sim2d_trial.h"
+#include "experiments/simulated_trial.h"
 #include "factors/prior.h"
 #include "factors/relative_motion.h"
 #include "filters/preintegration.h"

@@ -1,11 +1,15 @@
-// dclipse_sim: the paper's 2D simulation study (scenarios S1 and S2) as a
-// Monte Carlo run of the chosen estimators on the same data, writing
-// summary.json, time series and (with --plot) figures into --output_dir.
+// dclipse_sim: the paper's simulation studies as a Monte Carlo run of the
+// chosen estimators on the same data, writing summary.json, time series and
+// (with --plot) figures into --output_dir: the 2D scenarios S1 and S2 of its
+// simulation section (datasets/sim2d.h), and miluv_0b, the 3D quadrotor team
+// of its experiment simulated (datasets/sim3d.h).
 //
 //   dclipse_sim --scenario=S1 --num_robots=3 --trials=20 --output_dir=out
+//   dclipse_sim --scenario=miluv_0b --comm_rate_hz=2 --trials=100
 //   dclipse_sim --flagfile=saved.flags
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <iostream>
 #include <memory>
 #include <set>
@@ -18,10 +22,11 @@
 
 #include "consensus/ci.h"
 #include "datasets/sim2d.h"
+#include "datasets/sim3d.h"
 #include "experiments/centralized.h"
 #include "experiments/distributed.h"
 #include "experiments/results.h"
-#include "experiments/sim2d_trial.h"
+#include "experiments/simulated_trial.h"
 #include "experiments/study.h"
 
 namespace {
@@ -30,25 +35,34 @@ const dclipse::datasets::Sim2dConfig kDefaults;
 
 }  // namespace
 
-DEFINE_string(scenario, "S1", "S1 (GPS on robot 1, star graph) or S2 (4 robots, Fig. 1 graph)");
-DEFINE_int32(num_robots, 3, "team size N (S1: >= 2; S2: 4)");
+DEFINE_string(scenario, "S1",
+              "S1 (2D, GPS on robot 1, star graph), S2 (2D, 4 robots, Fig. 1 graph) or miluv_0b "
+              "(3D, three quadrotors as in the paper's experiment: robots 2 and 3 range to six "
+              "anchors, edges (1,2), (1,3))");
+DEFINE_int32(num_robots, 3, "team size N (S1: >= 2; S2: 4; miluv_0b: 3)");
 DEFINE_int32(trials, 10, "Monte Carlo trials M");
 DEFINE_double(duration_s, kDefaults.duration_s, "length of each trial, s");
 DEFINE_uint64(seed, 1, "seed of every random draw; trial m uses (seed, m)");
 DEFINE_string(estimators, "centralized,batch,proposed,proposed_no_passive,sota,sota_no_passive",
               "comma list of: centralized, batch, proposed, proposed_no_passive, sota, "
               "sota_no_passive");
-DEFINE_string(omega, "trace",
+DEFINE_string(omega, "",
               "CI weight of the proposed method: trace or logdet (minimize the fused "
-              "covariance's trace or log-determinant), or a fixed value in (0, 1)");
+              "covariance's trace or log-determinant), or a fixed value in (0, 1); empty: the "
+              "paper's choice for the scenario (S1, S2: trace; miluv_0b: 0.5)");
 DEFINE_int32(threads, 0, "worker threads for the trials (0: all cores)");
 DEFINE_string(output_dir, "", "result directory (default results/<scenario>_N<num_robots>)");
 DEFINE_bool(plot, true, "draw the figures with experiments/plots/plot_results.py");
 DEFINE_bool(progress, true, "print a progress line on stderr");
-DEFINE_double(eval_rate_hz, 50.0, "rate at which estimates are compared with the truth, Hz");
-DEFINE_double(comm_rate_hz, kDefaults.comm_rate_hz, "rate at which the schedule is cycled, Hz");
+DEFINE_double(eval_rate_hz, 0.0,
+              "rate at which estimates are compared with the truth, Hz; 0: the scenario's (S1, "
+              "S2: 50; miluv_0b: 10, its inter-robot ranging rate)");
+DEFINE_double(comm_rate_hz, 0.0,
+              "rate at which the schedule is cycled, Hz; 0: the scenario's (S1, S2: 10; "
+              "miluv_0b: 3, the paper's experiment also ran 2)");
 DEFINE_bool(ranges_initiator_only, kDefaults.ranges_initiator_only,
-            "each inter-robot range reaches only its initiator (the lower id)");
+            "each inter-robot range reaches only its initiator");
+// The 2D scenarios' sensors (the 3D scenario's are MILUV's, datasets/sim3d.h).
 DEFINE_double(gyro_std, kDefaults.gyro_std, "gyroscope noise std per sample, rad/s");
 DEFINE_double(speed_std, kDefaults.speed_std, "wheel-odometry speed noise std per sample, m/s");
 DEFINE_double(lateral_std, kDefaults.lateral_std, "true lateral slip std per sample, m/s");
@@ -90,14 +104,14 @@ std::vector<std::string> SplitList(const std::string& list) {
   return items;
 }
 
-std::vector<std::unique_ptr<Estimator>> MakeEstimators() {
+std::vector<std::unique_ptr<Estimator>> MakeEstimators(const std::string& omega) {
   const std::vector<std::string> known = {"centralized",         "batch", "proposed",
                                           "proposed_no_passive", "sota",  "sota_no_passive"};
   consensus::CiOptions ci;
   try {
-    ci = consensus::ParseCiOptions(FLAGS_omega);
+    ci = consensus::ParseCiOptions(omega);
   } catch (const std::invalid_argument& e) {
-    throw FlagError{Show("omega", FLAGS_omega) + ": " + e.what()};
+    throw FlagError{Show("omega", omega) + ": " + e.what()};
   }
   std::vector<std::unique_ptr<Estimator>> estimators;
   std::set<std::string> seen;
@@ -124,34 +138,68 @@ std::vector<std::unique_ptr<Estimator>> MakeEstimators() {
   return estimators;
 }
 
-// "Sim2dConfig.<field> = <value>: <why>" names a field that every flag
-// copied into the configuration shares its name with: report the flag.
+// "Sim2dConfig.<field> = <value>: <why>" (or Sim3dConfig) names a field
+// that every flag copied into the configuration shares its name with: report
+// the flag.
 std::string ConfigErrorAsFlagError(const std::string& message) {
-  const std::string prefix = "Sim2dConfig.";
-  const size_t start = message.find(prefix);
-  const size_t end = message.find(" = ", start);
-  const size_t why = message.find(": ", end);
-  if (start != std::string::npos && end != std::string::npos && why != std::string::npos) {
-    const std::string field = message.substr(start + prefix.size(), end - start - prefix.size());
-    std::string value;
-    if (gflags::GetCommandLineOption(field.c_str(), &value)) {
-      return "--" + field + "=" + value + message.substr(why);
+  for (const std::string prefix : {"Sim2dConfig.", "Sim3dConfig."}) {
+    const size_t start = message.find(prefix);
+    const size_t end = message.find(" = ", start);
+    const size_t why = message.find(": ", end);
+    if (start != std::string::npos && end != std::string::npos && why != std::string::npos) {
+      const std::string field = message.substr(start + prefix.size(), end - start - prefix.size());
+      std::string value;
+      if (gflags::GetCommandLineOption(field.c_str(), &value)) {
+        return "--" + field + "=" + value + message.substr(why);
+      }
     }
   }
   return "invalid configuration: " + message;
 }
 
-datasets::Sim2dConfig MakeConfig() {
-  if (FLAGS_scenario != "S1" && FLAGS_scenario != "S2") {
-    throw FlagError{Show("scenario", FLAGS_scenario) + ": expected S1 or S2"};
+bool IsSet(const char* flag) { return !gflags::GetCommandLineFlagInfoOrDie(flag).is_default; }
+
+// A flag whose 0 means the scenario's value.
+double OrScenarios(const char* flag, double value, double scenario_value) {
+  if (value == 0.0) return scenario_value;
+  RequirePositive(flag, value);
+  return value;
+}
+
+// What differs between the scenarios: the trials, their evaluation times,
+// the CI weight's default.
+struct Scenario {
+  std::function<std::unique_ptr<Trial>(int)> make_trial;
+  std::vector<double> eval_times;
+  int num_robots = 0;
+  double duration_s = 0.0;
+  std::string omega;
+};
+
+template <class Config>
+void ValidateAsFlags(const Config& config) {
+  try {
+    datasets::Validate(config);
+  } catch (const std::invalid_argument& e) {
+    throw FlagError{ConfigErrorAsFlagError(e.what())};
   }
+}
+
+std::vector<double> EvaluationTimesAsFlag(double duration_s, double grid_rate_hz, double rate_hz) {
+  try {
+    return EvaluationTimes(duration_s, grid_rate_hz, rate_hz);
+  } catch (const std::invalid_argument& e) {
+    throw FlagError{Show("eval_rate_hz", rate_hz) + ": " + e.what()};
+  }
+}
+
+Scenario Make2dScenario() {
   datasets::Sim2dConfig config;
   try {
     config = datasets::Scenario(FLAGS_scenario, FLAGS_num_robots);
   } catch (const std::invalid_argument& e) {
     throw FlagError{Show("num_robots", FLAGS_num_robots) + ": " + e.what()};
   }
-  RequirePositive("duration_s", FLAGS_duration_s);
   // The estimators' noise models must be positive definite.
   RequirePositive("gyro_std", FLAGS_gyro_std);
   RequirePositive("speed_std", FLAGS_speed_std);
@@ -160,11 +208,8 @@ datasets::Sim2dConfig MakeConfig() {
   RequirePositive("gps_std", FLAGS_gps_std);
   RequirePositive("initial_heading_std", FLAGS_initial_heading_std);
   RequirePositive("initial_position_std", FLAGS_initial_position_std);
-  RequirePositive("comm_rate_hz", FLAGS_comm_rate_hz);
-  RequirePositive("eval_rate_hz", FLAGS_eval_rate_hz);
-  RequirePositive("gate_probability", FLAGS_gate_probability);
   config.duration_s = FLAGS_duration_s;
-  config.comm_rate_hz = FLAGS_comm_rate_hz;
+  config.comm_rate_hz = OrScenarios("comm_rate_hz", FLAGS_comm_rate_hz, config.comm_rate_hz);
   config.ranges_initiator_only = FLAGS_ranges_initiator_only;
   config.gyro_std = FLAGS_gyro_std;
   config.speed_std = FLAGS_speed_std;
@@ -173,17 +218,51 @@ datasets::Sim2dConfig MakeConfig() {
   config.gps_std = FLAGS_gps_std;
   config.initial_heading_std = FLAGS_initial_heading_std;
   config.initial_position_std = FLAGS_initial_position_std;
-  try {
-    datasets::Validate(config);
-  } catch (const std::invalid_argument& e) {
-    throw FlagError{ConfigErrorAsFlagError(e.what())};
+  ValidateAsFlags(config);
+  Scenario scenario;
+  scenario.eval_times =
+      EvaluationTimesAsFlag(config.duration_s, config.odometry_rate_hz,
+                            OrScenarios("eval_rate_hz", FLAGS_eval_rate_hz, 50.0));
+  scenario.make_trial = SimulatedTrials(config, FLAGS_seed);
+  scenario.num_robots = config.num_robots;
+  scenario.duration_s = config.duration_s;
+  scenario.omega = "trace";  // the paper's simulations
+  return scenario;
+}
+
+Scenario Make3dScenario() {
+  for (const char* flag : {"gyro_std", "speed_std", "lateral_std", "range_std", "gps_std",
+                           "initial_heading_std", "initial_position_std"}) {
+    if (IsSet(flag)) {
+      throw FlagError{"--" + std::string(flag) + " is a sensor of the 2D scenarios S1 and S2; " +
+                      FLAGS_scenario + " has MILUV's sensors"};
+    }
   }
-  try {
-    EvaluationTimes(config.duration_s, config.odometry_rate_hz, FLAGS_eval_rate_hz);
-  } catch (const std::invalid_argument& e) {
-    throw FlagError{Show("eval_rate_hz", FLAGS_eval_rate_hz) + ": " + e.what()};
+  if (FLAGS_num_robots != 3) {
+    throw FlagError{Show("num_robots", FLAGS_num_robots) + ": " + FLAGS_scenario + " has 3 robots"};
   }
-  return config;
+  datasets::Sim3dConfig config = datasets::Scenario3d(FLAGS_scenario);
+  config.duration_s = FLAGS_duration_s;
+  config.comm_rate_hz = OrScenarios("comm_rate_hz", FLAGS_comm_rate_hz, config.comm_rate_hz);
+  config.ranges_initiator_only = FLAGS_ranges_initiator_only;
+  ValidateAsFlags(config);
+  Scenario scenario;
+  scenario.eval_times = EvaluationTimesAsFlag(
+      config.duration_s, config.imu_rate_hz,
+      OrScenarios("eval_rate_hz", FLAGS_eval_rate_hz, config.inter_robot_range_rate_hz));
+  scenario.make_trial = SimulatedTrials(config, FLAGS_seed);
+  scenario.num_robots = config.num_robots;
+  scenario.duration_s = config.duration_s;
+  scenario.omega = "0.5";  // the paper's experiments: a fixed weight
+  return scenario;
+}
+
+Scenario MakeScenario() {
+  RequirePositive("duration_s", FLAGS_duration_s);
+  RequirePositive("gate_probability", FLAGS_gate_probability);
+  if (FLAGS_scenario == "S1" || FLAGS_scenario == "S2") return Make2dScenario();
+  if (FLAGS_scenario == "miluv_0b") return Make3dScenario();
+  throw FlagError{Show("scenario", FLAGS_scenario) + ": expected S1, S2 or miluv_0b"};
 }
 
 std::map<std::string, std::string> OwnFlags() {
@@ -207,30 +286,30 @@ std::string Quote(const std::string& path) {
 int Main() {
   if (FLAGS_trials < 1) throw FlagError{Show("trials", FLAGS_trials) + ": must be >= 1"};
   if (FLAGS_threads < 0) throw FlagError{Show("threads", FLAGS_threads) + ": must be >= 0"};
-  const datasets::Sim2dConfig config = MakeConfig();
-  const std::vector<std::unique_ptr<Estimator>> estimators = MakeEstimators();
+  const Scenario scenario = MakeScenario();
+  const std::vector<std::unique_ptr<Estimator>> estimators =
+      MakeEstimators(FLAGS_omega.empty() ? scenario.omega : FLAGS_omega);
   const std::string output_dir = FLAGS_output_dir.empty() ? "results/" + FLAGS_scenario + "_N" +
-                                                                std::to_string(config.num_robots)
+                                                                std::to_string(scenario.num_robots)
                                                           : FLAGS_output_dir;
 
   StudyOptions options;
-  options.make_trial = Sim2dTrials(config, FLAGS_seed);
-  options.eval_times =
-      EvaluationTimes(config.duration_s, config.odometry_rate_hz, FLAGS_eval_rate_hz);
+  options.make_trial = scenario.make_trial;
+  options.eval_times = scenario.eval_times;
   options.trials = FLAGS_trials;
   options.threads = FLAGS_threads;
   options.progress = FLAGS_progress ? &std::cerr : nullptr;
-  std::cerr << "dclipse_sim: " << FLAGS_scenario << " N = " << config.num_robots << ", "
-            << FLAGS_trials << " trials of " << config.duration_s << " s, estimators "
+  std::cerr << "dclipse_sim: " << FLAGS_scenario << " N = " << scenario.num_robots << ", "
+            << FLAGS_trials << " trials of " << scenario.duration_s << " s, estimators "
             << FLAGS_estimators << "\n";
   const StudyResult result = RunStudy(options, estimators);
 
   RunInfo info;
   info.scenario = FLAGS_scenario;
-  info.num_robots = config.num_robots;
+  info.num_robots = scenario.num_robots;
   info.trials = FLAGS_trials;
   info.seed = FLAGS_seed;
-  info.duration_s = config.duration_s;
+  info.duration_s = scenario.duration_s;
   info.flags = OwnFlags();
   WriteResults(output_dir, info, result);
   PrintReport(result, std::cout);
@@ -253,7 +332,7 @@ int Main() {
 }  // namespace dclipse::experiments
 
 int main(int argc, char** argv) {
-  gflags::SetUsageMessage("the paper's 2D simulation study; see README.md");
+  gflags::SetUsageMessage("the paper's simulation studies (2D and 3D); see README.md");
   gflags::ParseCommandLineFlags(&argc, &argv, true);
   google::InitGoogleLogging(argv[0]);
   if (argc > 1) {

@@ -12,7 +12,7 @@
 //   ExchangeSlot      the k-th slot of the protocol's schedule.
 //
 // A data source writes one adapter to this interface (experiments/
-// sim2d_trial.h, ...); the centralized EKF, the batch and the distributed
+// simulated_trial.h, ...); the centralized EKF, the batch and the distributed
 // estimators are written once against it.
 //
 // Contract: ForEachEvent delivers the events in time order (ties in the
@@ -50,7 +50,7 @@ struct RobotInput {
 
 struct RobotMeasurement {
   std::shared_ptr<const factors::Factor> factor;
-  std::vector<int> observers;  // the robots that have the reading, ascending
+  std::vector<int> observers;  // the robots that have the reading
 };
 
 struct ExchangeSlot {
@@ -58,8 +58,9 @@ struct ExchangeSlot {
 };
 
 struct TeamEvent {
+  using Data = std::variant<RobotInput, RobotMeasurement, ExchangeSlot>;
   double time = 0.0;
-  std::variant<RobotInput, RobotMeasurement, ExchangeSlot> data;
+  Data data;
 };
 
 // std::visit over an event's data with one lambda per alternative.

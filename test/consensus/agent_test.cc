@@ -14,7 +14,7 @@
 #include "consensus/strategy.h"
 #include "datasets/sim2d.h"
 #include "experiments/distributed.h"
-#include "experiments/sim2d_trial.h"
+#include "experiments/simulated_trial.h"
 #include "filters/preintegration.h"
 
 namespace dclipse::consensus {

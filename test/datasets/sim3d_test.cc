@@ -288,12 +288,17 @@ TEST(Sim3dTest, SensorsSampleAtTheirRatesOnTheImuGrid) {
   const Sim3dTrial trial = Simulate(config, 4, 0);
   EXPECT_EQ(trial.num_steps(), 6000);
   EXPECT_EQ(All<ImuSample>(trial).size(), 3u * 6000);
-  // One stream per (robot, tag, anchor) resp. (pair, tag, tag), each with
-  // floor or ceil of rate * duration samples.
+  // One stream per (robot, tag, anchor), each with floor or ceil of rate *
+  // duration samples; the 8 (pair, tag, tag) ranges at every 4 Hz epoch.
   const auto anchors = All<AnchorRange>(trial);
   const auto inter = All<RangeMeasurement>(trial);
   EXPECT_NEAR(anchors.size(), 24 * 1.41 * 30.0, 24.0);
-  EXPECT_NEAR(inter.size(), 8 * 2.87 * 30.0, 8.0);
+  EXPECT_EQ(inter.size(), 8u * 4 * 30);
+  for (const Sim3dEvent& event : trial.events) {
+    if (std::holds_alternative<RangeMeasurement>(event.data)) {
+      EXPECT_NEAR(event.time * 4.0, std::round(event.time * 4.0), 1e-9) << "not an epoch";
+    }
+  }
   EXPECT_EQ(All<AltimeterReading>(trial).size(), 3u * 300);
   for (const Sim3dEvent& event : trial.events) {
     EXPECT_NEAR(event.time * 200.0, std::round(event.time * 200.0), 1e-9);

@@ -26,7 +26,7 @@ expect_error() {
   fi
 }
 
-expect_error "--scenario=S3: expected S1 or S2" --scenario=S3
+expect_error "--scenario=S3: expected S1, S2 or miluv_0b" --scenario=S3
 expect_error "--num_robots=5" --scenario=S2 --num_robots=5
 expect_error "--num_robots=1" --num_robots=1
 expect_error "--trials=0: must be >= 1" --trials=0

@@ -13,7 +13,7 @@
 
 #include "experiments/centralized.h"
 #include "experiments/results.h"
-#include "experiments/sim2d_trial.h"
+#include "experiments/simulated_trial.h"
 #include "experiments/study.h"
 #include "filters/chi_square.h"
 
@@ -35,7 +35,7 @@ StudyResult RunS1(int num_robots, int trials, double duration_s,
   datasets::Sim2dConfig config = datasets::Scenario("S1", num_robots);
   config.duration_s = duration_s;
   StudyOptions options;
-  options.make_trial = Sim2dTrials(config, 7);
+  options.make_trial = SimulatedTrials(config, 7);
   options.eval_times = EvaluationTimes(duration_s, config.odometry_rate_hz, 50.0);
   options.trials = trials;
   std::vector<std::unique_ptr<Estimator>> estimators;

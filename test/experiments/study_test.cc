@@ -17,7 +17,7 @@
 #include "experiments/distributed.h"
 #include "experiments/monte_carlo.h"
 #include "experiments/results.h"
-#include "experiments/sim2d_trial.h"
+#include "experiments/simulated_trial.h"
 #include "filters/chi_square.h"
 
 namespace dclipse::experiments {
@@ -29,7 +29,7 @@ StudyOptions ShortS1(int trials, double duration_s, int threads, std::uint64_t s
   datasets::Sim2dConfig config = datasets::Scenario("S1", 3);
   config.duration_s = duration_s;
   StudyOptions options;
-  options.make_trial = Sim2dTrials(config, seed);
+  options.make_trial = SimulatedTrials(config, seed);
   options.eval_times = EvaluationTimes(duration_s, config.odometry_rate_hz, 50.0);
   options.trials = trials;
   options.threads = threads;
