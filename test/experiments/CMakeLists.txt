@@ -29,3 +29,14 @@ target_compile_definitions(paper_claims_test PRIVATE
   "DCLIPSE_PASSIVE_TEAM_SIZES=3,5,9,17")
 gtest_discover_tests(paper_claims_test TEST_PREFIX "paper_claims."
                      PROPERTIES LABELS montecarlo TIMEOUT 7200 DISCOVERY_TIMEOUT 60)
+
+# The paper's experiment on the 3D simulator: 100 trials of 10 s in the
+# default run, 200 trials of 30 s with the label montecarlo.
+dclipse_add_test(experiment3d_test SOURCES experiment3d_test.cc LIBS dclipse::experiments)
+add_executable(experiment3d_montecarlo_test experiment3d_test.cc)
+target_link_libraries(experiment3d_montecarlo_test PRIVATE dclipse::experiments GTest::gtest
+                                                           GTest::gtest_main dclipse_options)
+target_compile_definitions(experiment3d_montecarlo_test PRIVATE DCLIPSE_3D_TRIALS=200
+                                                                DCLIPSE_3D_DURATION_S=30.0)
+gtest_discover_tests(experiment3d_montecarlo_test TEST_PREFIX "montecarlo."
+                     PROPERTIES LABELS montecarlo TIMEOUT 7200 DISCOVERY_TIMEOUT 60)
