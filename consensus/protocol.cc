@@ -1,5 +1,6 @@
 #include "consensus/protocol.h"
 
+#include <chrono>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -80,7 +81,10 @@ void Protocol::OnExchangeSlot(long slot, double t) {
   if (graph_.edges().empty()) return;
   const Edge& edge = graph_.EdgeOfSlot(slot);  // throws before anything is sent
   SendRmis(t);
+  const auto start = std::chrono::steady_clock::now();
   Exchange(edge.first, edge.second, t);
+  exchange_seconds_ +=
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
 void Protocol::SendRmis(double t) {

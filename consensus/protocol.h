@@ -70,6 +70,9 @@ class Protocol {
   const Transport& transport() const { return *transport_; }
   // Exchanges run so far.
   long exchanges() const { return exchanges_; }
+  // Wall time spent in them so far (catching up, messages, direct and
+  // passive fusion), s: the share of consensus in a run.
+  double exchange_seconds() const { return exchange_seconds_; }
   // The protocol's own rejections, "kind/reason" (the agents count theirs).
   const std::map<std::string, long>& rejected() const { return rejected_; }
   // Ends the protocol and hands its agents out (e.g. to test a strategy on
@@ -89,6 +92,7 @@ class Protocol {
   ProtocolOptions options_;
   double last_rmi_time_ = -1.0;
   long exchanges_ = 0;
+  double exchange_seconds_ = 0.0;
   std::map<std::string, long> rejected_;
 };
 

@@ -110,6 +110,7 @@ EstimatorOutput DistributedEstimator::Run(const Trial& trial,
   out.communication.bytes = sent.bytes;
   out.communication.consensus_bytes = sent.state_bytes;
   out.communication.exchanges = protocol.exchanges();
+  out.communication.exchange_seconds = protocol.exchange_seconds();
   for (const consensus::Agent& agent : protocol.agents()) {
     for (const auto& [reason, count] : agent.rejected()) out.rejected[reason] += count;
   }

@@ -120,6 +120,7 @@ void WriteResults(const std::string& dir, const RunInfo& info, const StudyResult
       entry["bytes"] = c.bytes;
       entry["consensus_bytes"] = c.consensus_bytes;
       entry["exchanges"] = c.exchanges;
+      entry["exchange_time_s"] = c.exchange_seconds;
       // The consensus messages of one scheduled exchange (both robots').
       entry["bytes_per_exchange"] = c.exchanges > 0
                                         ? json(static_cast<double>(c.consensus_bytes) / c.exchanges)
@@ -187,8 +188,14 @@ void PrintReport(const StudyResult& result, std::ostream& out) {
   }
   out << "\nwall time per estimator (summed over trials):";
   for (const EstimatorSummary& estimator : result.estimators) {
-    std::snprintf(line, sizeof(line), " %s %.2f s;", estimator.name.c_str(), estimator.wall_time_s);
+    std::snprintf(line, sizeof(line), " %s %.2f s", estimator.name.c_str(), estimator.wall_time_s);
     out << line;
+    if (estimator.communicates && estimator.wall_time_s > 0.0) {
+      std::snprintf(line, sizeof(line), " (%.0f%% in exchanges)",
+                    100.0 * estimator.communication.exchange_seconds / estimator.wall_time_s);
+      out << line;
+    }
+    out << ';';
   }
   out << "\n";
   const std::vector<BatchVsFilterRow> rows = BatchVsFilter(result);

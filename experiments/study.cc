@@ -191,6 +191,7 @@ StudyResult RunStudy(const StudyOptions& options,
       summary.communication.bytes += part.output.communication.bytes;
       summary.communication.consensus_bytes += part.output.communication.consensus_bytes;
       summary.communication.exchanges += part.output.communication.exchanges;
+      summary.communication.exchange_seconds += part.output.communication.exchange_seconds;
       for (const auto& [reason, count] : part.output.rejected) summary.rejected[reason] += count;
       for (size_t i = 0; i < part.estimates.size(); ++i) {
         EstimateTrial& estimate = part.estimates[i];
