@@ -5,11 +5,13 @@
 //   X* = argmin_X  sum_n |r_n(X)|^2_{P_n^-1},   r_n(X) = X (-) X_hat_n,
 //   P*  = (sum_n G_n^T P_n^-1 G_n)^-1,           G_n = dr_n/dxi = JrInv(r_n(X*)),
 //
-// solved as a Ceres problem with one parameter block per shared block (its
-// lie manifold) and one multi-block factors::Prior per belief, the residual
+// solved as a factor graph (filters/factor_graph.h) with one variable per
+// shared block and one multi-block factors::Prior per belief, the residual
 // whose whitened value is distributed as N(0, I) under each belief (the
 // right-perturbation reading of ARCHITECTURE.md's e_n = X_hat_n (-) X, to
 // first order -r_n). The P_n are the CI-inflated covariances (consensus/ci).
+// P* is the factor graph's joint marginal covariance of all the blocks at
+// X*, (J^T J)^-1 with J the stacked whitened Jacobians S_n G_n.
 //
 // Initialization (ARCHITECTURE.md): X_op = X_hat_0 (+) alpha (X_hat_1 (-)
 // X_hat_0), alpha = 0.5, i.e. towards the second belief; with one belief,
@@ -23,15 +25,18 @@
 #include <vector>
 
 #include "filters/ekf.h"
+#include "filters/factor_graph.h"
 
 namespace dclipse::consensus {
 
+// The solve of a fusion: dense linear algebra (a few blocks), and
+// tolerances tighter than a batch problem's, so that X* is converged to
+// rounding.
+filters::SolveOptions FusionSolveOptions();
+
 struct FusionOptions {
   double initialization_alpha = 0.5;
-  int max_iterations = 50;
-  double function_tolerance = 1e-16;
-  double gradient_tolerance = 1e-16;
-  double parameter_tolerance = 1e-14;
+  filters::SolveOptions solve = FusionSolveOptions();
 };
 
 struct FusionResult {

@@ -81,6 +81,12 @@ void RequireEncodable(const SharedStateMessage& message) {
     throw std::invalid_argument("Serialize(SharedStateMessage): too many blocks or dimensions");
   }
   for (const auto& block : message.mean.blocks()) {
+    if (block.key.step != 0) {
+      throw std::invalid_argument("Serialize(SharedStateMessage): block " +
+                                  lie::ToString(block.key) +
+                                  ": a shared state is about the present, step 0 (the wire "
+                                  "format carries no step)");
+    }
     if (lie::KindOf(block.value) == GroupKind::kEuclidean &&
         lie::AmbientSize(block.value) > kMaxEuclideanSize) {
       throw std::invalid_argument("Serialize(SharedStateMessage): Euclidean block " +

@@ -48,7 +48,9 @@
 //     u32   number of blocks k
 //     u32   covariance dimension n (the mean's tangent dimension when valid)
 //     k blocks, in the mean's order, each:
-//       i32 robot, i32 part     the BlockKey
+//       i32 robot, i32 part     the BlockKey; its step is 0 (a shared state
+//                               is about the present: the senders' current
+//                               blocks), so the format carries none
 //       u8  GroupKind           0 SO2, 1 SE2, 2 SO3, 3 SE3, 4 SE23, 5 Euclidean
 //       payload:
 //         SO2        f64 angle                                     8 bytes
@@ -69,7 +71,8 @@
 //    (non-finite entries travel as they are), so that receivers can report
 //    it; it throws std::invalid_argument only for what the format cannot
 //    hold: a non-square covariance, a Euclidean block of more than 65535
-//    entries, more than 2^32 - 1 blocks.
+//    entries, more than 2^32 - 1 blocks, a block whose key has a nonzero
+//    step.
 //  - Deserialize* throw std::invalid_argument with the function name and the
 //    reason ("truncated at byte 37 ...", "wire format version 2 ...",
 //    "unknown message type 9", "unknown RMI kind 3 ...", "unknown group kind

@@ -109,9 +109,8 @@ EstimatorOutput CentralizedBatch::Run(const datasets::Sim2dTrial& trial,
   for (int r : robots) {
     const lie::SE2::Element& mean = trial.initial_mean[r - 1];
     batch.AddVariable({r, 0, 0}, lie::GroupValue<lie::SE2>{mean});
-    batch.AddFactor(std::make_shared<factors::Prior>(factors::Prior::OnBlock<lie::SE2>(
-                        PoseKey(r), mean, trial.initial_covariance)),
-                    {{r, 0, 0}});
+    batch.AddFactor(std::make_shared<factors::Prior>(  // on key frame 0, PoseKey's step
+        factors::Prior::OnBlock<lie::SE2>(PoseKey(r), mean, trial.initial_covariance)));
     preintegrators.emplace_back(model, 0.0);
     dead_reckoning.push_back(mean);
   }
@@ -128,23 +127,16 @@ EstimatorOutput CentralizedBatch::Run(const datasets::Sim2dTrial& trial,
               const filters::Se2Rmi& rmi = preintegrator.rmi();
               dead_reckoning[r - 1] = lie::SE2::Project(dead_reckoning[r - 1] * rmi.delta);
               batch.AddVariable({r, 0, frame}, lie::GroupValue<lie::SE2>{dead_reckoning[r - 1]});
-              // The factor's own keys only label its two blocks (the
-              // variables are given next): "before" and "after".
-              batch.AddFactor(std::make_shared<factors::RelativeMotion>(lie::BlockKey{r, 0},
-                                                                        lie::BlockKey{r, 1}, rmi),
-                              {{r, 0, last_frame[r - 1]}, {r, 0, frame}});
+              batch.AddFactor(std::make_shared<factors::RelativeMotion>(
+                  lie::BlockKey{r, 0, last_frame[r - 1]}, lie::BlockKey{r, 0, frame}, rmi));
               last_frame[r - 1] = frame;
               preintegrator.Reset(event.time);
             },
             [&](const datasets::RangeMeasurement& range) {
-              batch.AddFactor(std::make_shared<factors::InterRobotRange<lie::SE2>>(
-                                  MakeRangeFactor(range, trial.config)),
-                              {{range.robot_i, 0, frame}, {range.robot_j, 0, frame}});
+              batch.AddFactor(MakeRangeFactor(range, trial.config).AtStep(frame));
             },
             [&](const datasets::GpsMeasurement& gps) {
-              batch.AddFactor(
-                  std::make_shared<factors::GlobalPosition<lie::SE2>>(MakeGpsFactor(gps)),
-                  {{gps.robot, 0, frame}});
+              batch.AddFactor(MakeGpsFactor(gps).AtStep(frame));
             },
             [&](const datasets::ExchangeSlot&) {},
         },
@@ -163,7 +155,7 @@ EstimatorOutput CentralizedBatch::Run(const datasets::Sim2dTrial& trial,
   for (double t : eval_times) {
     const int frame = frame_of_step.at(Step(trial, t));
     for (size_t k = 0; k < robots.size(); ++k) {
-      const filters::VariableKey key{robots[k], 0, frame};
+      const lie::BlockKey key{robots[k], 0, frame};
       out.beliefs[k].mean.push_back(std::get<lie::GroupValue<lie::SE2>>(batch.Value(key)).element);
       out.beliefs[k].covariance.push_back(batch.Covariance(key));
     }

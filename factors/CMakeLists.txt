@@ -1,4 +1,5 @@
 add_library(dclipse_factors
+  factor.cc
   noise_model.cc
   ceres_cost.cc
   prior.cc

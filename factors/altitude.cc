@@ -21,7 +21,8 @@ double Height(const typename G::Element& x, double* jacobian) {
 
 template <class G>
 Altitude<G>::Altitude(const lie::BlockKey& key, double measurement, double variance, double bias)
-    : Factor({BlockSpec::Of<G>(key)}, internal::MakeScalarNoise(variance, "altitude")),
+    : CopyableFactor<Altitude>({BlockSpec::Of<G>(key)},
+                               internal::MakeScalarNoise(variance, "altitude")),
       measurement_(measurement),
       bias_(bias) {
   internal::RequireFinite(measurement_, "altitude", "measurement");
@@ -39,8 +40,9 @@ bool Altitude<G>::Evaluate(double const* const* parameters, double* residual,
 template <class G>
 AltitudeWithBias<G>::AltitudeWithBias(const lie::BlockKey& pose_key, const lie::BlockKey& bias_key,
                                       double measurement, double variance)
-    : Factor({BlockSpec::Of<G>(pose_key), BlockSpec::Euclidean(bias_key, 1)},
-             internal::MakeScalarNoise(variance, "altitude")),
+    : CopyableFactor<AltitudeWithBias>(
+          {BlockSpec::Of<G>(pose_key), BlockSpec::Euclidean(bias_key, 1)},
+          internal::MakeScalarNoise(variance, "altitude")),
       measurement_(measurement) {
   internal::RequireFinite(measurement_, "altitude", "measurement");
   internal::RequireDistinct(pose_key, bias_key, "altitude", "pose and bias");

@@ -26,7 +26,7 @@
 namespace dclipse::factors {
 
 template <class G>
-class Altitude final : public Factor {
+class Altitude final : public CopyableFactor<Altitude<G>> {
  public:
   using Traits = PoseTraits<G>;
   static_assert(Traits::kSpaceDim == 3, "Altitude needs a 3D pose group (SE3 or SE23)");
@@ -50,7 +50,7 @@ class Altitude final : public Factor {
 
 // Blocks: (pose, bias), the bias an lie::EuclideanX block of size 1.
 template <class G>
-class AltitudeWithBias final : public Factor {
+class AltitudeWithBias final : public CopyableFactor<AltitudeWithBias<G>> {
  public:
   using Traits = PoseTraits<G>;
   static_assert(Traits::kSpaceDim == 3, "AltitudeWithBias needs a 3D pose group (SE3 or SE23)");

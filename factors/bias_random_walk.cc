@@ -23,9 +23,9 @@ int CheckedDim(const Eigen::MatrixXd& covariance) {
 
 BiasRandomWalk::BiasRandomWalk(const lie::BlockKey& previous, const lie::BlockKey& next,
                                const Eigen::MatrixXd& covariance)
-    : Factor({BlockSpec::Euclidean(previous, CheckedDim(covariance)),
-              BlockSpec::Euclidean(next, CheckedDim(covariance))},
-             internal::MakeNoise(covariance, CheckedDim(covariance), "bias_random_walk")) {
+    : CopyableFactor({BlockSpec::Euclidean(previous, CheckedDim(covariance)),
+                      BlockSpec::Euclidean(next, CheckedDim(covariance))},
+                     internal::MakeNoise(covariance, CheckedDim(covariance), "bias_random_walk")) {
   internal::RequireDistinct(previous, next, "bias_random_walk", "previous and next");
 }
 

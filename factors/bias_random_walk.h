@@ -23,7 +23,7 @@
 
 namespace dclipse::factors {
 
-class BiasRandomWalk final : public Factor {
+class BiasRandomWalk final : public CopyableFactor<BiasRandomWalk> {
  public:
   BiasRandomWalk(const lie::BlockKey& previous, const lie::BlockKey& next,
                  const Eigen::MatrixXd& covariance);

@@ -5,15 +5,24 @@
 // Each residual is written once, here, and serves three consumers:
 //   - the EKF update (filters/ekf.h) linearizes r at the estimate,
 //   - the batch estimator (filters/batch.h) and
-//   - the consensus fusion (consensus/) hand it to Ceres through
-//     FactorCostFunction (factors/ceres_cost.h), which whitens it.
+//   - the consensus fusion (consensus/) hand it to Ceres through the
+//     factor graph (filters/factor_graph.h) and FactorCostFunction
+//     (factors/ceres_cost.h), which whitens it.
 //
 // Conventions: a measurement factor's residual is prediction minus
 // measurement, r = h(X) - y; a group-valued factor's is r = Y^-1 X in the
 // tangent, e.g. Prior: r = X (-) X_bar.
+//
+// Keys: blocks()[i].key names the state block that parameters[i] holds, in
+// every consumer (the EKF finds the block in its state, the factor graph
+// binds the variable), as GTSAM's NonlinearFactor::keys(). Rekeyed places a
+// copy of a factor over other blocks of the same groups, e.g. a measurement
+// built for the current state (step 0) at key frame k of a batch problem.
+// A factor's keys are distinct.
 #ifndef DCLIPSE_FACTORS_FACTOR_H_
 #define DCLIPSE_FACTORS_FACTOR_H_
 
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -68,9 +77,35 @@ class Factor {
   // logs and by the bad-input checks.
   virtual Eigen::VectorXd measurement() const { return {}; }
 
+  // A copy of this factor over the blocks `keys` (one per block, in block
+  // order; GTSAM's rekey): the same residual, Jacobians and noise model. The
+  // new blocks must be of the same groups and sizes, which the consumer
+  // checks when it binds them. Throws std::invalid_argument, naming the
+  // factor type, if the number of keys differs from the number of blocks or
+  // a key repeats.
+  std::unique_ptr<Factor> Rekeyed(std::vector<lie::BlockKey> keys) const;
+  // Rekeyed to the same robots' and parts' blocks at `step` (a key frame).
+  std::unique_ptr<Factor> AtStep(int step) const;
+
  private:
+  // A copy of the concrete factor; CopyableFactor writes it once for all.
+  virtual std::unique_ptr<Factor> Copy() const = 0;
+
   std::vector<BlockSpec> blocks_;
   NoiseModel noise_;
+};
+
+// The base of a concrete factor class Derived (CRTP): Derived's copy, which
+// Factor::Rekeyed needs, written once. Derived must be copy-constructible.
+template <class Derived>
+class CopyableFactor : public Factor {
+ public:
+  using Factor::Factor;
+
+ private:
+  std::unique_ptr<Factor> Copy() const final {
+    return std::make_unique<Derived>(static_cast<const Derived&>(*this));
+  }
 };
 
 }  // namespace dclipse::factors

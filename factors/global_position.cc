@@ -8,7 +8,8 @@ namespace dclipse::factors {
 template <class G>
 GlobalPosition<G>::GlobalPosition(const lie::BlockKey& key, const Vector& measurement,
                                   const Eigen::MatrixXd& covariance, const Vector& lever_arm)
-    : Factor({BlockSpec::Of<G>(key)}, internal::MakeNoise(covariance, kDim, "global_position")),
+    : CopyableFactor<GlobalPosition>({BlockSpec::Of<G>(key)},
+                                     internal::MakeNoise(covariance, kDim, "global_position")),
       measurement_(measurement),
       lever_arm_(lever_arm) {
   internal::RequireFinite(measurement_, "global_position", "measurement");

@@ -23,7 +23,7 @@
 namespace dclipse::factors {
 
 template <class G>
-class GlobalPosition final : public Factor {
+class GlobalPosition final : public CopyableFactor<GlobalPosition<G>> {
  public:
   using Traits = PoseTraits<G>;
   using Vector = typename Traits::Vector;

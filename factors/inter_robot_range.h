@@ -26,7 +26,7 @@
 namespace dclipse::factors {
 
 template <class G>
-class InterRobotRange final : public Factor {
+class InterRobotRange final : public CopyableFactor<InterRobotRange<G>> {
  public:
   using Traits = PoseTraits<G>;
   using Vector = typename Traits::Vector;

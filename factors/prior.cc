@@ -43,7 +43,7 @@ NoiseModel PriorNoise(const lie::CompositeState& mean, const Eigen::MatrixXd& co
 }  // namespace
 
 Prior::Prior(lie::CompositeState mean, const Eigen::MatrixXd& covariance)
-    : Factor(BlocksOf(mean), PriorNoise(mean, covariance)), mean_(std::move(mean)) {}
+    : CopyableFactor(BlocksOf(mean), PriorNoise(mean, covariance)), mean_(std::move(mean)) {}
 
 bool Prior::Evaluate(double const* const* parameters, double* residual, double** jacobians) const {
   const int m = num_residuals();

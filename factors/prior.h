@@ -26,7 +26,7 @@
 
 namespace dclipse::factors {
 
-class Prior final : public Factor {
+class Prior final : public CopyableFactor<Prior> {
  public:
   Prior(lie::CompositeState mean, const Eigen::MatrixXd& covariance);
 
@@ -43,10 +43,9 @@ class Prior final : public Factor {
   bool Evaluate(double const* const* parameters, double* residual,
                 double** jacobians) const override;
 
-  // The mean X_bar, whose keys and groups are the factor's blocks.
-  const lie::CompositeState& mean() const { return mean_; }
-
  private:
+  // X_bar, in block order; its keys are those the prior was built with,
+  // which Rekeyed does not change (blocks() holds the factor's keys).
   lie::CompositeState mean_;
 };
 

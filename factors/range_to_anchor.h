@@ -24,7 +24,7 @@
 namespace dclipse::factors {
 
 template <class G>
-class RangeToAnchor final : public Factor {
+class RangeToAnchor final : public CopyableFactor<RangeToAnchor<G>> {
  public:
   using Traits = PoseTraits<G>;
   using Vector = typename Traits::Vector;

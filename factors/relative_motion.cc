@@ -106,8 +106,8 @@ Eigen::Matrix<double, 9, 9> ImuComposeJacobian(const lie::SE23::Element& delta, 
 
 RelativeMotion::RelativeMotion(const lie::BlockKey& key_p, const lie::BlockKey& key_q,
                                const Se2Rmi& rmi)
-    : Factor({BlockSpec::Of<lie::SE2>(key_p), BlockSpec::Of<lie::SE2>(key_q)},
-             Se2Noise(key_p, key_q, rmi)),
+    : CopyableFactor({BlockSpec::Of<lie::SE2>(key_p), BlockSpec::Of<lie::SE2>(key_q)},
+                     Se2Noise(key_p, key_q, rmi)),
       rmi_(rmi),
       delta_inverse_(lie::SE2::Inverse(rmi.delta)) {}
 
@@ -134,9 +134,9 @@ Eigen::VectorXd RelativeMotion::measurement() const { return lie::SE2::Log(rmi_.
 
 ImuRelativeMotion::ImuRelativeMotion(const lie::BlockKey& pose_p, const lie::BlockKey& bias_p,
                                      const lie::BlockKey& pose_q, const ImuRmi& rmi)
-    : Factor({BlockSpec::Of<lie::SE23>(pose_p), BlockSpec::Euclidean(bias_p, 6),
-              BlockSpec::Of<lie::SE23>(pose_q)},
-             ImuNoise(pose_p, bias_p, pose_q, rmi)),
+    : CopyableFactor({BlockSpec::Of<lie::SE23>(pose_p), BlockSpec::Euclidean(bias_p, 6),
+                      BlockSpec::Of<lie::SE23>(pose_q)},
+                     ImuNoise(pose_p, bias_p, pose_q, rmi)),
       rmi_(rmi) {}
 
 bool ImuRelativeMotion::Evaluate(double const* const* parameters, double* residual,

@@ -124,7 +124,7 @@ Eigen::Matrix<double, 9, 9> ImuComposeJacobian(const lie::SE23::Element& delta, 
 
 // Between two planar poses of one robot (the keys name the two time instants'
 // blocks, e.g. in a batch problem). Blocks: (X_p, X_q), both SE2.
-class RelativeMotion final : public Factor {
+class RelativeMotion final : public CopyableFactor<RelativeMotion> {
  public:
   RelativeMotion(const lie::BlockKey& key_p, const lie::BlockKey& key_q, const Se2Rmi& rmi);
 
@@ -143,7 +143,7 @@ class RelativeMotion final : public Factor {
 
 // Between two extended poses of one IMU robot, bias-corrected with the bias at
 // p. Blocks: (T_p SE23, b_p Euclidean(6), T_q SE23).
-class ImuRelativeMotion final : public Factor {
+class ImuRelativeMotion final : public CopyableFactor<ImuRelativeMotion> {
  public:
   ImuRelativeMotion(const lie::BlockKey& pose_p, const lie::BlockKey& bias_p,
                     const lie::BlockKey& pose_q, const ImuRmi& rmi);

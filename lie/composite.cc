@@ -1,8 +1,10 @@
 #include "lie/composite.h"
 
 #include <algorithm>
+#include <array>
 #include <stdexcept>
 #include <type_traits>
+#include <utility>
 
 namespace dclipse::lie {
 
@@ -30,15 +32,28 @@ typename G::Tangent TangentSlice(const Eigen::VectorXd& xi, int offset, int dim)
   }
 }
 
+// The groups' names in the order of BlockValue's alternatives.
+template <size_t... I>
+constexpr std::array<const char*, sizeof...(I)> GroupNames(std::index_sequence<I...>) {
+  return {std::variant_alternative_t<I, BlockValue>::Group::kName...};
+}
+
 }  // namespace
 
 std::string ToString(const BlockKey& key) {
-  return "(robot " + std::to_string(key.robot) + ", part " + std::to_string(key.part) + ")";
+  const std::string step = key.step != 0 ? ", step " + std::to_string(key.step) : "";
+  return "(robot " + std::to_string(key.robot) + ", part " + std::to_string(key.part) + step + ")";
 }
 
-const char* GroupName(const BlockValue& value) {
-  return std::visit([](const auto& v) { return GroupOf<decltype(v)>::kName; }, value);
+const char* GroupName(GroupKind kind) {
+  // BlockValue's alternatives are in GroupKind's order (KindOf).
+  static constexpr auto kNames =
+      GroupNames(std::make_index_sequence<std::variant_size_v<BlockValue>>());
+  const auto index = static_cast<size_t>(kind);
+  return index < kNames.size() ? kNames[index] : "unknown group";
 }
+
+const char* GroupName(const BlockValue& value) { return GroupName(KindOf(value)); }
 
 int TangentDim(const BlockValue& value) {
   return std::visit([](const auto& v) { return DimOf<GroupOf<decltype(v)>>(v.element); }, value);

@@ -27,21 +27,28 @@
 
 namespace dclipse::lie {
 
-// Identifies a block: which robot it belongs to and which of that robot's
-// blocks it is (part 0: its pose or extended pose, part 1: its IMU bias, ...).
+// Identifies a block: which robot it belongs to, which of that robot's
+// blocks it is (part 0: its pose or extended pose, part 1: its IMU bias, ...)
+// and which instant of that block: 0 in a filter's current state, the key
+// frame's index in a batch or sliding-window problem. Keys order by robot,
+// then part, then step, so a robot's trajectory of one block is contiguous.
 struct BlockKey {
   int robot = 0;
   int part = 0;
+  int step = 0;
 
   friend bool operator==(const BlockKey& a, const BlockKey& b) {
-    return a.robot == b.robot && a.part == b.part;
+    return a.robot == b.robot && a.part == b.part && a.step == b.step;
   }
   friend bool operator!=(const BlockKey& a, const BlockKey& b) { return !(a == b); }
   friend bool operator<(const BlockKey& a, const BlockKey& b) {
-    return a.robot != b.robot ? a.robot < b.robot : a.part < b.part;
+    if (a.robot != b.robot) return a.robot < b.robot;
+    if (a.part != b.part) return a.part < b.part;
+    return a.step < b.step;
   }
 };
 
+// "(robot 1, part 0)", or "(robot 1, part 0, step 7)" for a nonzero step.
 std::string ToString(const BlockKey& key);
 
 // A group element tagged with its group, so that groups with the same matrix
@@ -167,7 +174,8 @@ class CompositeState {
   int dim_ = 0;
 };
 
-// Name of the group a block holds ("SE2", "Euclidean", ...).
+// Name of a group ("SE2", "Euclidean", ...), and of the group a block holds.
+const char* GroupName(GroupKind kind);
 const char* GroupName(const BlockValue& value);
 // Tangent dimension of a block value.
 int TangentDim(const BlockValue& value);

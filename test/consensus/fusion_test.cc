@@ -8,7 +8,7 @@
 
 #include "consensus/comm_graph.h"
 #include "consensus/shared_state.h"
-#include "lie/se2.h"
+#include "lie/lie.h"
 
 namespace dclipse::consensus {
 namespace {
@@ -84,6 +84,38 @@ TEST(FusionTest, Se2FusionIsStationaryAndOrderIndependent) {
   EXPECT_LT((ab.fused.covariance - information.inverse()).norm(), 1e-10);
   // The fused belief lies between the two: smaller covariance than either.
   EXPECT_LT(ab.fused.covariance.trace(), std::min(pa.trace(), pb.trace()));
+}
+
+// Three beliefs over an SE(2), an SE(3) and a vector block, with joint
+// covariances: P* is the inverse Gauss-Newton information at X*,
+// (sum_n G_n^T P_n^-1 G_n)^-1 with G_n = JrInv(X* (-) X_hat_n), blocks
+// and cross-covariances alike, and exactly symmetric.
+TEST(FusionTest, FusedCovarianceIsTheInverseInformationAtTheSolution) {
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> normal;
+  lie::CompositeState center;
+  center.Add<lie::SE2>({1, 0}, lie::SE2::Make(0.4, Eigen::Vector2d(1.0, -2.0)));
+  center.Add<lie::SE3>({2, 0}, lie::SE3::Random(rng));
+  center.Add<lie::EuclideanX>({2, 1}, Eigen::Vector2d(0.3, -0.1));
+  std::vector<filters::Belief> beliefs;
+  for (double scale : {0.02, 0.05, 0.03}) {
+    Eigen::VectorXd offset(center.Dim());
+    for (int i = 0; i < offset.size(); ++i) offset(i) = 0.1 * normal(rng);
+    beliefs.push_back({center.Plus(offset), RandomSpd(center.Dim(), rng, scale)});
+  }
+  const FusionResult result = FuseBeliefs(beliefs);
+  ASSERT_TRUE(result.converged);
+  const lie::CompositeState& x = result.fused.mean;
+  Eigen::MatrixXd information = Eigen::MatrixXd::Zero(x.Dim(), x.Dim());
+  for (const filters::Belief& belief : beliefs) {
+    const Eigen::MatrixXd g = belief.mean.JrInv(x.Minus(belief.mean));
+    information += g.transpose() * belief.covariance.inverse() * g;
+  }
+  const Eigen::MatrixXd expected = information.inverse();
+  const Eigen::MatrixXd& p = result.fused.covariance;
+  EXPECT_LT((p - expected).norm(), 1e-12 * expected.norm());
+  EXPECT_GT(expected.block(0, 3, 3, 6).norm(), 1e-2 * expected.block(0, 0, 3, 3).norm());
+  EXPECT_EQ(p, p.transpose());
 }
 
 TEST(FusionTest, OneBeliefIsItsOwnFusion) {

@@ -393,6 +393,24 @@ TEST(MessagesTest, SerializeRejectsWhatTheFormatCannotHold) {
       std::invalid_argument);
 }
 
+// A shared state is about the present: a block of a key frame (step != 0)
+// is a caller's error, which the format (no step on the wire) cannot carry.
+TEST(MessagesTest, SerializeRejectsABlockOfAnotherStep) {
+  std::mt19937 rng(10);
+  lie::CompositeState mean;
+  mean.Add<lie::SE2>({1, 0}, lie::SE2::Random(rng));
+  mean.Add<lie::SE2>({2, 0, 3}, lie::SE2::Random(rng));
+  const SharedStateMessage message = WithCovariance(mean, rng);
+  try {
+    Serialize(message);
+    ADD_FAILURE() << "Serialize encoded a block of step 3";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_THAT(e.what(), HasSubstr("block (robot 2, part 0, step 3)"));
+    EXPECT_THAT(e.what(), HasSubstr("present, step 0"));
+  }
+  EXPECT_THROW(SerializedSize(message), std::invalid_argument);
+}
+
 TEST(MessagesTest, MisSizedCovarianceTravelsAndCheckRejectsIt) {
   // The wire carries the covariance's dimension, so a sender's bug reaches
   // the receiver's Check rather than shifting every later byte.

@@ -4,6 +4,7 @@
 #include "filters/batch.h"
 
 #include <memory>
+#include <optional>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -26,37 +27,44 @@ using testing::LinearFactor;
 using testing::RandomMatrix;
 using testing::RandomSpd;
 
-TEST(BatchEstimatorTest, LinearProblemMatchesWeightedLeastSquares) {
+// A trajectory of Euclidean blocks over key frames 0..3 (steps of one block
+// (1, 0)): odometry factors between consecutive frames, built over their
+// two frames, and measurements built for the current state (step 0) and
+// placed at their frame with AtStep.
+TEST(BatchEstimatorTest, LinearProblemOverKeyFramesMatchesWeightedLeastSquares) {
   std::mt19937 rng(11);
   constexpr int kSteps = 4, kDim = 2;
   BatchEstimator batch;
   for (int k = 0; k < kSteps; ++k) {
     batch.AddVariable({1, 0, k}, lie::GroupValue<EuclideanX>{RandomMatrix(kDim, 1, rng)});
   }
-  // Stacked J x = z with weights W, built alongside.
+  // Stacked J x = z with weights W, built alongside: the variable of step k
+  // is columns [k kDim, (k + 1) kDim).
   std::vector<Eigen::MatrixXd> rows_j;
   std::vector<Eigen::VectorXd> rows_z;
   std::vector<Eigen::MatrixXd> rows_w;
-  const auto add = [&](std::vector<int> steps, std::vector<Eigen::MatrixXd> h, Eigen::VectorXd y,
-                       Eigen::MatrixXd r) {
-    std::vector<lie::BlockKey> keys;
-    std::vector<VariableKey> vars;
+  // r = sum_i H_i x_i - y with random y and R over `keys`, moved to key
+  // frame `frame` if one is given.
+  const auto add = [&](std::vector<lie::BlockKey> keys, std::vector<Eigen::MatrixXd> h,
+                       std::optional<int> frame) {
+    const Eigen::VectorXd y = RandomMatrix(static_cast<int>(h[0].rows()), 1, rng);
+    const Eigen::MatrixXd r = RandomSpd(static_cast<int>(y.size()), rng);
+    std::shared_ptr<const factors::Factor> factor = std::make_shared<LinearFactor>(keys, h, y, r);
+    if (frame) factor = factor->AtStep(*frame);
     Eigen::MatrixXd j = Eigen::MatrixXd::Zero(y.size(), kSteps * kDim);
-    for (size_t i = 0; i < steps.size(); ++i) {
-      keys.push_back({1, steps[i]});
-      vars.push_back({1, 0, steps[i]});
-      j.middleCols(steps[i] * kDim, kDim) += h[i];
+    for (size_t i = 0; i < h.size(); ++i) {
+      j.middleCols(factor->blocks()[i].key.step * kDim, kDim) += h[i];
     }
-    batch.AddFactor(std::make_shared<LinearFactor>(keys, h, y, r), vars);
+    batch.AddFactor(std::move(factor));
     rows_j.push_back(j);
     rows_z.push_back(y);
     rows_w.push_back(r.inverse());
   };
   const Eigen::MatrixXd eye = Eigen::MatrixXd::Identity(kDim, kDim);
-  add({0}, {eye}, RandomMatrix(kDim, 1, rng), RandomSpd(kDim, rng));  // prior
+  add({{1, 0, 0}}, {eye}, std::nullopt);  // prior
   for (int k = 1; k < kSteps; ++k) {
-    add({k - 1, k}, {-eye, eye}, RandomMatrix(kDim, 1, rng), RandomSpd(kDim, rng));  // odometry
-    add({k}, {RandomMatrix(1, kDim, rng)}, RandomMatrix(1, 1, rng), RandomSpd(1, rng));
+    add({{1, 0, k - 1}, {1, 0, k}}, {-eye, eye}, std::nullopt);  // odometry
+    add({{1, 0}}, {RandomMatrix(1, kDim, rng)}, k);              // a measurement of frame k
   }
   const BatchResult result = batch.Solve();
   ASSERT_TRUE(result.usable) << result.report;
@@ -91,8 +99,8 @@ TEST(BatchEstimatorTest, RejectsMismatchedFactorsAndVariables) {
   const auto factor = std::make_shared<LinearFactor>(
       std::vector<lie::BlockKey>{{1, 0}}, std::vector<Eigen::MatrixXd>{RandomMatrix(1, 3, rng)},
       Eigen::VectorXd::Zero(1), Eigen::MatrixXd::Identity(1, 1));
-  EXPECT_THROW(batch.AddFactor(factor, {{1, 0, 0}}), std::invalid_argument);  // size 3 vs 2
-  EXPECT_THROW(batch.AddFactor(factor, {{2, 0, 0}}), std::invalid_argument);  // no variable
+  EXPECT_THROW(batch.AddFactor(factor), std::invalid_argument);             // size 3 vs 2
+  EXPECT_THROW(batch.AddFactor(factor->AtStep(4)), std::invalid_argument);  // no variable
   EXPECT_THROW(batch.Covariance({1, 0, 0}), std::logic_error);
 }
 
@@ -125,36 +133,32 @@ TEST(BatchEstimatorTest, MultiRobotProblemLinkedByInterRobotRanges) {
     }
   }
   const Eigen::Matrix3d tight = 1e-4 * Eigen::Matrix3d::Identity();
-  batch.AddFactor(
-      std::make_shared<factors::Prior>(factors::Prior::OnBlock<SE2>({1, 0}, truth[0][0], tight)),
-      {{1, 0, 0}});
+  batch.AddFactor(std::make_shared<factors::Prior>(
+      factors::Prior::OnBlock<SE2>({1, 0, 0}, truth[0][0], tight)));
   for (int r = 0; r < 2; ++r) {
     UnicyclePreintegrator preintegrator(model, 0.0);
     for (int k = 0; k < kSteps; ++k) {
       preintegrator.Integrate(inputs[r], kDt);
       if ((k + 1) % kEvery != 0) continue;
       batch.AddFactor(std::make_shared<factors::RelativeMotion>(
-                          lie::BlockKey{r + 1, 0}, lie::BlockKey{r + 1, 1}, preintegrator.rmi()),
-                      {{r + 1, 0, k + 1 - kEvery}, {r + 1, 0, k + 1}});
+          lie::BlockKey{r + 1, 0, k + 1 - kEvery}, lie::BlockKey{r + 1, 0, k + 1},
+          preintegrator.rmi()));
       preintegrator.Reset((k + 1) * kDt);
     }
   }
   int inter_robot = 0;
   for (int k = 0; k <= kSteps; k += kEvery) {
     batch.AddFactor(std::make_shared<factors::GlobalPosition<SE2>>(
-                        lie::BlockKey{1, 0}, truth[0][k].topRightCorner<2, 1>(),
-                        0.01 * Eigen::Matrix2d::Identity()),
-                    {{1, 0, k}});
+        lie::BlockKey{1, 0, k}, truth[0][k].topRightCorner<2, 1>(),
+        0.01 * Eigen::Matrix2d::Identity()));
     for (const Eigen::Vector2d& la : tags) {
       for (const Eigen::Vector2d& lb : tags) {
         const Eigen::Vector2d pa =
             truth[0][k].topRightCorner<2, 1>() + truth[0][k].topLeftCorner<2, 2>() * la;
         const Eigen::Vector2d pb =
             truth[1][k].topRightCorner<2, 1>() + truth[1][k].topLeftCorner<2, 2>() * lb;
-        batch.AddFactor(
-            std::make_shared<factors::InterRobotRange<SE2>>(
-                lie::BlockKey{1, 0}, lie::BlockKey{2, 0}, (pa - pb).norm(), 1e-4, la, lb),
-            {{1, 0, k}, {2, 0, k}});
+        batch.AddFactor(std::make_shared<factors::InterRobotRange<SE2>>(
+            lie::BlockKey{1, 0, k}, lie::BlockKey{2, 0, k}, (pa - pb).norm(), 1e-4, la, lb));
         ++inter_robot;
       }
     }

@@ -17,11 +17,11 @@ using lie::BlockKey;
 using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
 // r = sum_i H_i x_i - y over Euclidean blocks.
-class LinearFactor final : public factors::Factor {
+class LinearFactor final : public factors::CopyableFactor<LinearFactor> {
  public:
   LinearFactor(std::vector<BlockKey> keys, std::vector<Eigen::MatrixXd> h, Eigen::VectorXd y,
                Eigen::MatrixXd r)
-      : Factor(Specs(keys, h), factors::NoiseModel::FromCovariance(r)),
+      : CopyableFactor(Specs(keys, h), factors::NoiseModel::FromCovariance(r)),
         h_(std::move(h)),
         y_(std::move(y)) {}
 

@@ -164,9 +164,8 @@ BatchRun RunBatch(const Trial& trial) {
   BatchEstimator batch;
   const UnicycleModel model = Model();
   batch.AddVariable({1, 0, 0}, lie::GroupValue<SE2>{trial.initial_estimate});
-  batch.AddFactor(std::make_shared<factors::Prior>(factors::Prior::OnBlock<SE2>(
-                      {1, 0}, trial.initial_estimate, InitialCovariance())),
-                  {{1, 0, 0}});
+  batch.AddFactor(std::make_shared<factors::Prior>(
+      factors::Prior::OnBlock<SE2>({1, 0, 0}, trial.initial_estimate, InitialCovariance())));
   UnicyclePreintegrator preintegrator(model, 0.0);
   SE2::Element dead_reckoning = trial.initial_estimate;
   int previous = 0;
@@ -177,10 +176,9 @@ BatchRun RunBatch(const Trial& trial) {
     dead_reckoning = preintegrator.rmi().Predict(dead_reckoning);
     batch.AddVariable({1, 0, epoch.step}, lie::GroupValue<SE2>{dead_reckoning});
     batch.AddFactor(std::make_shared<factors::RelativeMotion>(
-                        lie::BlockKey{1, 0}, lie::BlockKey{1, 1}, preintegrator.rmi()),
-                    {{1, 0, previous}, {1, 0, epoch.step}});
-    for (const auto& factor : MeasurementFactors(epoch, {1, 0})) {
-      batch.AddFactor(factor, {{1, 0, epoch.step}});
+        lie::BlockKey{1, 0, previous}, lie::BlockKey{1, 0, epoch.step}, preintegrator.rmi()));
+    for (const auto& factor : MeasurementFactors(epoch, {1, 0, epoch.step})) {
+      batch.AddFactor(factor);
     }
     preintegrator.Reset(epoch.step * kDt);
     previous = epoch.step;
@@ -191,7 +189,7 @@ BatchRun RunBatch(const Trial& trial) {
   BatchRun run;
   experiments::NeesAccumulator nees;
   for (const Trial::Epoch& epoch : trial.epochs) {
-    const VariableKey key{1, 0, epoch.step};
+    const lie::BlockKey key{1, 0, epoch.step};
     const auto& x = std::get<lie::GroupValue<SE2>>(batch.Value(key)).element;
     const SE2::Tangent e = SE2::Minus(trial.truth[static_cast<size_t>(epoch.step)], x);
     run.epoch_errors.push_back(e.tail<2>());

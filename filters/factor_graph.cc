@@ -1,0 +1,262 @@
+#include "filters/factor_graph.h"
+
+#include <algorithm>
+#include <map>
+#include <set>
+#include <stdexcept>
+#include <utility>
+
+#include <ceres/covariance.h>
+#include <ceres/solver.h>
+
+#include <Eigen/Cholesky>
+
+#include "factors/ceres_cost.h"
+#include "lie/ceres_manifold.h"
+
+namespace dclipse::filters {
+namespace {
+
+ceres::Solver::Options SolverOptions(const SolveOptions& options) {
+  ceres::Solver::Options solver;
+  if (options.linear_algebra == LinearAlgebra::kSparse) {
+    solver.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+    solver.sparse_linear_algebra_library_type = ceres::SUITE_SPARSE;
+  } else {
+    solver.linear_solver_type = ceres::DENSE_QR;
+  }
+  solver.max_num_iterations = options.max_iterations;
+  solver.num_threads = options.num_threads;
+  solver.function_tolerance = options.function_tolerance;
+  solver.gradient_tolerance = options.gradient_tolerance;
+  solver.parameter_tolerance = options.parameter_tolerance;
+  solver.logging_type = ceres::SILENT;
+  solver.initial_trust_region_radius = 1e12;  // Gauss-Newton steps from the start
+  return solver;
+}
+
+// J^T J must be at least this well conditioned (reciprocal condition
+// number, ceres::Covariance's default) for its inverse to be a covariance.
+constexpr double kMinReciprocalCondition = 1e-14;
+
+// The pairs of parameter blocks the sets' joint covariances need, each pair
+// once, as ceres::Covariance requires (either order gives both).
+template <class Variable>
+std::vector<std::pair<const double*, const double*>> CovariancePairs(
+    const std::vector<std::vector<const Variable*>>& sets) {
+  std::vector<std::pair<const double*, const double*>> pairs;
+  std::set<std::pair<const double*, const double*>> requested;
+  for (const std::vector<const Variable*>& variables : sets) {
+    for (size_t j = 0; j < variables.size(); ++j) {
+      for (size_t i = 0; i <= j; ++i) {
+        const double* a = lie::AmbientData(variables[i]->value);
+        const double* b = lie::AmbientData(variables[j]->value);
+        if (requested.count({b, a}) > 0 || !requested.insert({a, b}).second) continue;
+        pairs.emplace_back(a, b);
+      }
+    }
+  }
+  return pairs;
+}
+
+// Each set's joint covariance, its variables' blocks stacked in order, from
+// block_of(a, b, rows, cols): the covariance block of variables a and b.
+template <class Variable, class BlockOf>
+std::vector<Eigen::MatrixXd> Assemble(const std::vector<std::vector<const Variable*>>& sets,
+                                      const BlockOf& block_of) {
+  std::vector<Eigen::MatrixXd> out;
+  out.reserve(sets.size());
+  for (const std::vector<const Variable*>& variables : sets) {
+    std::vector<int> dims, offsets;
+    int dim = 0;
+    for (const Variable* variable : variables) {
+      offsets.push_back(dim);
+      dims.push_back(lie::TangentDim(variable->value));
+      dim += dims.back();
+    }
+    Eigen::MatrixXd& joint = out.emplace_back(dim, dim);
+    for (size_t i = 0; i < variables.size(); ++i) {
+      for (size_t j = 0; j < variables.size(); ++j) {
+        joint.block(offsets[i], offsets[j], dims[i], dims[j]) =
+            block_of(variables[i], variables[j], dims[i], dims[j]);
+      }
+    }
+  }
+  return out;
+}
+
+// "SE2 of tangent size 3".
+std::string Describe(lie::GroupKind kind, int dof) {
+  return std::string(lie::GroupName(kind)) + " of tangent size " + std::to_string(dof);
+}
+
+}  // namespace
+
+FactorGraph::FactorGraph() {
+  ceres::Problem::Options options;
+  options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  options.cost_function_ownership = ceres::TAKE_OWNERSHIP;
+  problem_ = std::make_unique<ceres::Problem>(options);
+}
+
+FactorGraph::~FactorGraph() = default;
+
+void FactorGraph::AddVariable(const lie::BlockKey& key, const lie::BlockValue& initial) {
+  if (variables_.count(key) > 0) {
+    throw std::invalid_argument("FactorGraph::AddVariable: variable " + lie::ToString(key) +
+                                " already exists");
+  }
+  const int ambient = lie::AmbientSize(initial);
+  if (!Eigen::Map<const Eigen::VectorXd>(lie::AmbientData(initial), ambient).allFinite()) {
+    throw std::invalid_argument("FactorGraph::AddVariable: initial value of " + lie::ToString(key) +
+                                " is not finite");
+  }
+  Variable& variable = variables_[key];
+  variable.value = initial;
+  variable.manifold = lie::MakeManifold(lie::KindOf(initial), lie::TangentDim(initial));
+  problem_->AddParameterBlock(lie::MutableAmbientData(variable.value), ambient,
+                              variable.manifold.get());
+}
+
+FactorGraph::Variable& FactorGraph::BoundVariable(const factors::Factor& factor, size_t index) {
+  const factors::BlockSpec& spec = factor.blocks()[index];
+  const std::string block = factor.type() + " block " + std::to_string(index);
+  for (size_t other = 0; other < index; ++other) {
+    if (factor.blocks()[other].key == spec.key) {
+      throw std::invalid_argument("FactorGraph::AddFactor: " + block + " names " +
+                                  lie::ToString(spec.key) + ", as block " + std::to_string(other) +
+                                  " does");
+    }
+  }
+  const auto it = variables_.find(spec.key);
+  if (it == variables_.end()) {
+    throw std::invalid_argument("FactorGraph::AddFactor: " + block + " names " +
+                                lie::ToString(spec.key) + ", which is not a variable");
+  }
+  const lie::BlockValue& value = it->second.value;
+  if (lie::KindOf(value) != spec.kind || lie::TangentDim(value) != spec.dof) {
+    throw std::invalid_argument("FactorGraph::AddFactor: " + block + " is " +
+                                Describe(spec.kind, spec.dof) + ", variable " +
+                                lie::ToString(spec.key) + " is " +
+                                Describe(lie::KindOf(value), lie::TangentDim(value)));
+  }
+  return it->second;
+}
+
+void FactorGraph::AddFactor(std::shared_ptr<const factors::Factor> factor) {
+  if (factor == nullptr) throw std::invalid_argument("FactorGraph::AddFactor: no factor");
+  std::vector<Variable*> bound;
+  for (size_t i = 0; i < factor->blocks().size(); ++i) bound.push_back(&BoundVariable(*factor, i));
+  std::vector<double*> blocks;
+  for (Variable* variable : bound) {
+    ++variable->num_factors;
+    blocks.push_back(lie::MutableAmbientData(variable->value));
+  }
+  problem_->AddResidualBlock(new factors::FactorCostFunction(std::move(factor)), nullptr, blocks);
+}
+
+SolveSummary FactorGraph::Solve(const SolveOptions& options) {
+  ceres::Solver::Summary summary;
+  ceres::Solve(SolverOptions(options), problem_.get(), &summary);
+  SolveSummary out;
+  out.usable = summary.IsSolutionUsable();
+  out.converged = summary.termination_type == ceres::CONVERGENCE;
+  out.iterations = static_cast<int>(summary.iterations.size());
+  out.initial_cost = summary.initial_cost;
+  out.final_cost = summary.final_cost;
+  out.solve_time_s = summary.total_time_in_seconds;
+  out.report = summary.BriefReport();
+  return out;
+}
+
+const FactorGraph::Variable& FactorGraph::Find(const lie::BlockKey& key, const char* caller) const {
+  const auto it = variables_.find(key);
+  if (it == variables_.end()) {
+    throw std::invalid_argument(std::string("FactorGraph::") + caller + ": no variable " +
+                                lie::ToString(key));
+  }
+  return it->second;
+}
+
+const lie::BlockValue& FactorGraph::Value(const lie::BlockKey& key) const {
+  return Find(key, "Value").value;
+}
+
+std::vector<lie::BlockKey> FactorGraph::Keys() const {
+  std::vector<lie::BlockKey> keys;
+  keys.reserve(variables_.size());
+  for (const auto& entry : variables_) keys.push_back(entry.first);
+  return keys;
+}
+
+std::vector<std::vector<const FactorGraph::Variable*>> FactorGraph::SetVariables(
+    const std::vector<std::vector<lie::BlockKey>>& sets) const {
+  std::vector<std::vector<const Variable*>> out;
+  for (const std::vector<lie::BlockKey>& set : sets) {
+    std::vector<const Variable*>& variables = out.emplace_back();
+    for (const lie::BlockKey& key : set) {
+      const Variable* variable = &Find(key, "MarginalCovariances");
+      if (std::find(variables.begin(), variables.end(), variable) != variables.end()) {
+        throw std::invalid_argument("FactorGraph::MarginalCovariances: variable " +
+                                    lie::ToString(key) + " is asked for twice in one set");
+      }
+      variables.push_back(variable);
+    }
+  }
+  return out;
+}
+
+std::optional<FactorGraph::DenseCovariance> FactorGraph::ComputeDenseCovariance() {
+  DenseCovariance out;
+  ceres::Problem::EvaluateOptions evaluate;
+  int dim = 0;
+  for (auto& [key, variable] : variables_) {
+    if (variable.num_factors == 0) continue;  // not a column of J
+    evaluate.parameter_blocks.push_back(lie::MutableAmbientData(variable.value));
+    out.offsets[&variable] = dim;
+    dim += lie::TangentDim(variable.value);
+  }
+  ceres::CRSMatrix crs;
+  if (!problem_->Evaluate(evaluate, nullptr, nullptr, nullptr, &crs)) return std::nullopt;
+  Eigen::MatrixXd jacobian = Eigen::MatrixXd::Zero(crs.num_rows, crs.num_cols);
+  for (int r = 0; r < crs.num_rows; ++r) {
+    for (int k = crs.rows[r]; k < crs.rows[r + 1]; ++k) jacobian(r, crs.cols[k]) = crs.values[k];
+  }
+  const Eigen::LLT<Eigen::MatrixXd> information(jacobian.transpose() * jacobian);
+  if (information.info() != Eigen::Success || !(information.rcond() >= kMinReciprocalCondition)) {
+    return std::nullopt;
+  }
+  out.sigma = information.solve(Eigen::MatrixXd::Identity(dim, dim));
+  return out;
+}
+
+std::optional<std::vector<Eigen::MatrixXd>> FactorGraph::MarginalCovariances(
+    const std::vector<std::vector<lie::BlockKey>>& sets, const SolveOptions& options) {
+  const std::vector<std::vector<const Variable*>> set_variables = SetVariables(sets);
+  for (const auto& variables : set_variables) {
+    for (const Variable* variable : variables) {
+      if (variable->num_factors == 0) return std::nullopt;
+    }
+  }
+  if (options.linear_algebra == LinearAlgebra::kDense) {
+    const std::optional<DenseCovariance> dense = ComputeDenseCovariance();
+    if (!dense) return std::nullopt;
+    return Assemble(set_variables, [&](const Variable* a, const Variable* b, int rows, int cols) {
+      return Eigen::MatrixXd(
+          dense->sigma.block(dense->offsets.at(a), dense->offsets.at(b), rows, cols));
+    });
+  }
+  ceres::Covariance::Options covariance_options;
+  covariance_options.algorithm_type = ceres::SPARSE_QR;
+  covariance_options.num_threads = options.num_threads;
+  ceres::Covariance covariance(covariance_options);
+  if (!covariance.Compute(CovariancePairs(set_variables), problem_.get())) return std::nullopt;
+  return Assemble(set_variables, [&](const Variable* a, const Variable* b, int rows, int cols) {
+    lie::RowMajorMatrix block(rows, cols);
+    covariance.GetCovarianceBlockInTangentSpace(lie::AmbientData(a->value),
+                                                lie::AmbientData(b->value), block.data());
+    return Eigen::MatrixXd(block);
+  });
+}
+
+}  // namespace dclipse::filters

@@ -1,0 +1,162 @@
+// A factor graph over state blocks on their manifolds, and the one way from
+// it to a Ceres problem: the maximum a posteriori estimate
+//
+//   X* = argmin_X  sum_f |S_f r_f(X_f)|^2,
+//
+// where X_f are the variables factor f's keys name and S_f its
+// square-root information (factors::FactorCostFunction whitens r_f), and
+// its marginal covariances in the tangent spaces at X* (right perturbation,
+// X = X* (+) xi):
+//
+//   Sigma = (J^T J)^-1,   J = d [S_f r_f(X* (+) xi)]_f / d xi  at xi = 0,
+//
+// of which MarginalCovariances returns, for each set B of variables asked
+// for, the joint block Sigma_BB (the blocks of B stacked in B's order,
+// cross-covariances included). This is the Laplace approximation
+// X ~ X* (+) N(0, Sigma): the batch estimator's marginals (filters/batch.h),
+// the consensus fusion's P* (consensus/fusion.h).
+//
+// Variables are lie::BlockKey (robot, part, step); each carries its group's
+// lie manifold (lie/ceres_manifold.h). A factor is bound to the variables
+// its own keys name, as GTSAM's NonlinearFactor::keys(): to use a factor
+// built for other blocks (a measurement of the current state, step 0, at key
+// frame k), add factor->AtStep(k) or factor->Rekeyed(keys).
+//
+// The solver's settings are set here and nowhere else:
+//  - Levenberg-Marquardt with an initial trust region of 1e12, so that the
+//    first steps are Gauss-Newton steps: the problems are well posed and
+//    near-linear, and LM's default damping would otherwise stop on the
+//    function tolerance ~sqrt(tol) short of the optimum;
+//  - the linear algebra (SolveOptions::linear_algebra), chosen by the
+//    caller because it knows the problem's structure, and because a choice
+//    by size would change a result's rounding whenever its problem crossed
+//    the threshold:
+//      kSparse  Cholesky of the normal equations with SuiteSparse, and the
+//               covariances by SuiteSparseQR (ceres::Covariance SPARSE_QR):
+//               problems over trajectories, whose Jacobians are sparse;
+//      kDense   dense QR, and the covariances by a dense Cholesky
+//               factorization of J^T J, with J from ceres::Problem::Evaluate
+//               (tangent space, columns in key order): problems of a few
+//               blocks such as the fusion of two beliefs;
+//  - no logging.
+// The dense covariance is not ceres::Covariance's DENSE_SVD for two
+// reasons. ceres::Covariance orders J's columns by the parameter blocks'
+// addresses, so its rounding depends on the heap's history: two robots
+// fusing the same two beliefs, which must agree to the last bit
+// (consensus/fusion.h), would not. And it took 35-50% more time per fusion
+// of three to nine SE(2) blocks (README, "Benchmarks"). The sparse path has
+// the first property too: a batch's covariances can differ in the last
+// digits between runs whose allocations differ.
+//
+// Contract: AddVariable, AddFactor and MarginalCovariances throw
+// std::invalid_argument with a message naming the variable, or the factor
+// type, block index and key, for a key that is not a variable (or is
+// already one), a factor block whose group or tangent size differs from its
+// variable's, a factor that names a variable twice, and a non-finite
+// initial value. Solve never throws for a bad solve: its summary says
+// whether the solution is usable. MarginalCovariances returns std::nullopt
+// where the covariance is undefined: a variable of a set that no factor
+// involves (ceres::Covariance would report a zero covariance), J
+// rank-deficient anywhere (e.g. a variable only partly constrained; dense:
+// J^T J's reciprocal condition number below 1e-14), or a residual that
+// cannot be evaluated at the current values. Covariances are symmetric to
+// rounding, not exactly.
+#ifndef DCLIPSE_FILTERS_FACTOR_GRAPH_H_
+#define DCLIPSE_FILTERS_FACTOR_GRAPH_H_
+
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <ceres/manifold.h>
+#include <ceres/problem.h>
+
+#include <Eigen/Core>
+
+#include "factors/factor.h"
+#include "lie/composite.h"
+
+namespace dclipse::filters {
+
+// How the linear systems of a solve and of its covariances are solved (see
+// the file comment).
+enum class LinearAlgebra { kSparse, kDense };
+
+struct SolveOptions {
+  int max_iterations = 50;
+  int num_threads = 1;
+  // Convergence: relative cost change, gradient and step tolerances.
+  double function_tolerance = 1e-12;
+  double gradient_tolerance = 1e-12;
+  double parameter_tolerance = 1e-12;
+  LinearAlgebra linear_algebra = LinearAlgebra::kSparse;
+};
+
+struct SolveSummary {
+  bool usable = false;     // the solution can be used (converged or hit the iteration cap)
+  bool converged = false;  // a convergence criterion was met
+  int iterations = 0;
+  double initial_cost = 0.0;
+  double final_cost = 0.0;
+  double solve_time_s = 0.0;
+  std::string report;  // Ceres' brief report
+};
+
+class FactorGraph {
+ public:
+  FactorGraph();
+  ~FactorGraph();
+  FactorGraph(const FactorGraph&) = delete;
+  FactorGraph& operator=(const FactorGraph&) = delete;
+
+  // Adds a variable with its initial value (its group is the value's).
+  void AddVariable(const lie::BlockKey& key, const lie::BlockValue& initial);
+
+  // Adds a factor over the variables its blocks' keys name.
+  void AddFactor(std::shared_ptr<const factors::Factor> factor);
+
+  // Minimizes the cost from the variables' current values, which it leaves
+  // at the solution.
+  SolveSummary Solve(const SolveOptions& options = {});
+
+  const lie::BlockValue& Value(const lie::BlockKey& key) const;
+  // The variables' keys, in key order.
+  std::vector<lie::BlockKey> Keys() const;
+
+  // The joint tangent-space covariance of each set of variables (distinct
+  // keys) at the current values, with options.linear_algebra's
+  // factorization on options.num_threads.
+  std::optional<std::vector<Eigen::MatrixXd>> MarginalCovariances(
+      const std::vector<std::vector<lie::BlockKey>>& sets, const SolveOptions& options = {});
+
+ private:
+  struct Variable {
+    lie::BlockValue value;  // the parameter block's storage: Ceres holds its address
+    std::unique_ptr<ceres::Manifold> manifold;
+    int num_factors = 0;  // the factors that involve it
+  };
+
+  // (J^T J)^-1 over the variables that factors involve, in key order.
+  struct DenseCovariance {
+    Eigen::MatrixXd sigma;
+    std::map<const Variable*, int> offsets;  // each variable's first index in sigma
+  };
+
+  const Variable& Find(const lie::BlockKey& key, const char* caller) const;
+  Variable& BoundVariable(const factors::Factor& factor, size_t index);
+  // The sets' variables; throws for an unknown key or a key twice in a set.
+  std::vector<std::vector<const Variable*>> SetVariables(
+      const std::vector<std::vector<lie::BlockKey>>& sets) const;
+  // Empty if a residual cannot be evaluated or J^T J is not positive definite
+  // to kMinReciprocalCondition.
+  std::optional<DenseCovariance> ComputeDenseCovariance();
+
+  std::map<lie::BlockKey, Variable> variables_;  // node-stable
+  std::unique_ptr<ceres::Problem> problem_;
+};
+
+}  // namespace dclipse::filters
+
+#endif  // DCLIPSE_FILTERS_FACTOR_GRAPH_H_

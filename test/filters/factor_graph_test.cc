@@ -1,0 +1,310 @@
+// The factor graph: its bad-input errors, its marginal covariances against
+// the closed form of a linear-Gaussian problem, and factors moved to other
+// blocks with Factor::Rekeyed.
+#include "filters/factor_graph.h"
+
+#include <memory>
+#include <random>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+
+#include "factors/altitude.h"
+#include "factors/bias_random_walk.h"
+#include "factors/global_position.h"
+#include "factors/inter_robot_range.h"
+#include "factors/jacobian.h"
+#include "factors/prior.h"
+#include "factors/range_to_anchor.h"
+#include "factors/relative_motion.h"
+#include "test/filters/linear_factor.h"
+
+namespace dclipse::filters {
+namespace {
+
+using lie::BlockKey;
+using lie::EuclideanX;
+using lie::GroupValue;
+using ::testing::HasSubstr;
+using testing::LinearFactor;
+using testing::RandomMatrix;
+using testing::RandomSpd;
+
+// Runs f, which must throw std::invalid_argument saying each of `parts`.
+template <class F>
+void ExpectInvalidArgument(F&& f, const std::vector<std::string>& parts) {
+  try {
+    f();
+    ADD_FAILURE() << "no std::invalid_argument";
+  } catch (const std::invalid_argument& e) {
+    for (const std::string& part : parts) EXPECT_THAT(e.what(), HasSubstr(part));
+  }
+}
+
+lie::BlockValue Vector(const Eigen::VectorXd& x) { return GroupValue<EuclideanX>{x}; }
+
+std::shared_ptr<LinearFactor> Linear(std::vector<BlockKey> keys, std::vector<int> sizes,
+                                     std::mt19937& rng) {
+  std::vector<Eigen::MatrixXd> h;
+  for (int size : sizes) h.push_back(RandomMatrix(2, size, rng));
+  return std::make_shared<LinearFactor>(std::move(keys), std::move(h), RandomMatrix(2, 1, rng),
+                                        RandomSpd(2, rng));
+}
+
+TEST(FactorGraphTest, RejectsUnknownKeysMismatchedBlocksAndDuplicates) {
+  std::mt19937 rng(1);
+  FactorGraph graph;
+  graph.AddVariable({1, 0, 2}, Vector(Eigen::Vector2d(0.5, 1.0)));
+  ExpectInvalidArgument(
+      [&] {
+        graph.AddVariable({1, 0, 2}, Vector(Eigen::Vector2d::Zero()));
+      },
+      {"variable (robot 1, part 0, step 2) already exists"});
+  ExpectInvalidArgument(
+      [&] {
+        graph.AddVariable({1, 0, 3}, Vector(Eigen::Vector2d(NAN, 0)));
+      },
+      {"(robot 1, part 0, step 3) is not finite"});
+  // The same robot and part at another step is another variable.
+  ExpectInvalidArgument(
+      [&] {
+        graph.AddFactor(Linear({{1, 0, 0}}, {2}, rng));
+      },
+      {"linear block 0 names (robot 1, part 0), which is not a variable"});
+  ExpectInvalidArgument(
+      [&] {
+        graph.AddFactor(Linear({{1, 0, 2}}, {3}, rng));
+      },
+      {"linear block 0 is Euclidean of tangent size 3, variable (robot 1, part "
+       "0, step 2) is Euclidean of tangent size 2"});
+  ExpectInvalidArgument(
+      [&] {
+        graph.AddFactor(std::make_shared<factors::Prior>(factors::Prior::OnBlock<lie::SE2>(
+            {1, 0, 2}, lie::SE2::Identity(), Eigen::Matrix3d::Identity())));
+      },
+      {"prior block 0 is SE2 of tangent size 3, variable (robot 1, part 0, step 2) is Euclidean"});
+  ExpectInvalidArgument(
+      [&] {
+        graph.AddFactor(Linear({{1, 0, 2}, {1, 0, 2}}, {2, 2}, rng));
+      },
+      {"linear block 1 names (robot 1, part 0, step 2), as block 0 does"});
+  ExpectInvalidArgument(
+      [&] {
+        graph.MarginalCovariances({{{1, 0, 5}}});
+      },
+      {"MarginalCovariances: no variable (robot 1, part 0, step 5)"});
+  ExpectInvalidArgument(
+      [&] {
+        graph.MarginalCovariances({{{1, 0, 2}, {1, 0, 2}}});
+      },
+      {"(robot 1, part 0, step 2) is asked for twice"});
+  ExpectInvalidArgument([&] { graph.Value({2, 0, 2}); }, {"Value: no variable (robot 2, part 0"});
+  // A rejected factor left nothing behind: the one variable is unconstrained.
+  EXPECT_FALSE(graph.MarginalCovariances({{{1, 0, 2}}}).has_value());
+}
+
+// r = sum_i H_i x_i - y over Euclidean blocks is linear-Gaussian: the
+// covariance of the stacked blocks is (sum_f H_f^T R_f^-1 H_f)^-1 at any
+// point, and each set's joint covariance is its submatrix.
+TEST(FactorGraphTest, MarginalCovariancesOfALinearGaussianProblemAreTheClosedForm) {
+  const std::vector<BlockKey> keys = {{1, 0, 0}, {1, 0, 1}, {2, 1, 0}};
+  const std::vector<int> sizes = {2, 3, 1};
+  const std::vector<int> offsets = {0, 2, 5};
+  constexpr int kDim = 6;
+  for (const LinearAlgebra algebra : {LinearAlgebra::kSparse, LinearAlgebra::kDense}) {
+    std::mt19937 rng(2);
+    FactorGraph graph;
+    for (size_t i = 0; i < keys.size(); ++i) {
+      graph.AddVariable(keys[i], Vector(RandomMatrix(sizes[i], 1, rng)));
+    }
+    Eigen::MatrixXd information = Eigen::MatrixXd::Zero(kDim, kDim);
+    const auto add = [&](const std::vector<size_t>& blocks) {
+      std::vector<Eigen::MatrixXd> h;
+      std::vector<BlockKey> factor_keys;
+      Eigen::MatrixXd stacked = Eigen::MatrixXd::Zero(2, kDim);
+      for (size_t b : blocks) {
+        h.push_back(RandomMatrix(2, sizes[b], rng));
+        factor_keys.push_back(keys[b]);
+        stacked.middleCols(offsets[b], sizes[b]) = h.back();
+      }
+      const Eigen::MatrixXd r = RandomSpd(2, rng);
+      graph.AddFactor(std::make_shared<LinearFactor>(factor_keys, h, RandomMatrix(2, 1, rng), r));
+      information += stacked.transpose() * r.inverse() * stacked;
+    };
+    add({0});
+    add({0, 1});
+    add({1, 2});
+    add({2, 0});
+    add({1});
+    const Eigen::MatrixXd sigma = information.inverse();
+
+    // All blocks, two in reverse order (off-diagonal blocks both ways), one
+    // alone; the pairs the sets share are computed once.
+    SolveOptions options;
+    options.linear_algebra = algebra;
+    const auto covariances =
+        graph.MarginalCovariances({keys, {keys[2], keys[0]}, {keys[1]}}, options);
+    ASSERT_TRUE(covariances.has_value());
+    ASSERT_EQ(covariances->size(), 3u);
+    const std::vector<int> reversed = {5, 0, 1};
+    EXPECT_LT(((*covariances)[0] - sigma).norm(), 1e-12 * sigma.norm());
+    EXPECT_LT(((*covariances)[1] - sigma(reversed, reversed)).norm(), 1e-12 * sigma.norm());
+    EXPECT_LT(((*covariances)[2] - sigma.block(2, 2, 3, 3)).norm(), 1e-12 * sigma.norm());
+    EXPECT_GT(sigma.block(0, 5, 2, 1).norm(), 1e-3 * sigma.norm());  // a joint, not a diagonal
+
+    // A variable no factor involves has no covariance (the others' do not
+    // depend on it); one that a factor constrains only partly leaves J
+    // rank-deficient, and no covariance is defined.
+    graph.AddVariable({3, 0, 0}, Vector(Eigen::Vector2d::Zero()));
+    EXPECT_FALSE(graph.MarginalCovariances({{keys[0], {3, 0, 0}}}, options).has_value());
+    const auto without = graph.MarginalCovariances({{keys[1]}}, options);
+    ASSERT_TRUE(without.has_value());
+    EXPECT_LT(((*without)[0] - sigma.block(2, 2, 3, 3)).norm(), 1e-12 * sigma.norm());
+    graph.AddFactor(std::make_shared<LinearFactor>(
+        std::vector<BlockKey>{{3, 0, 0}}, std::vector<Eigen::MatrixXd>{RandomMatrix(1, 2, rng)},
+        Eigen::VectorXd::Zero(1), Eigen::MatrixXd::Identity(1, 1)));
+    EXPECT_FALSE(graph.MarginalCovariances({{keys[1]}}, options).has_value());
+  }
+}
+
+lie::BlockValue RandomValue(const factors::BlockSpec& spec, std::mt19937& rng) {
+  switch (spec.kind) {
+    case lie::GroupKind::kSO2:
+      return GroupValue<lie::SO2>{lie::SO2::Random(rng)};
+    case lie::GroupKind::kSE2:
+      return GroupValue<lie::SE2>{lie::SE2::Random(rng)};
+    case lie::GroupKind::kSO3:
+      return GroupValue<lie::SO3>{lie::SO3::Random(rng)};
+    case lie::GroupKind::kSE3:
+      return GroupValue<lie::SE3>{lie::SE3::Random(rng)};
+    case lie::GroupKind::kSE23:
+      return GroupValue<lie::SE23>{lie::SE23::Random(rng)};
+    case lie::GroupKind::kEuclidean:
+      break;
+  }
+  return GroupValue<EuclideanX>{EuclideanX::Random(rng, spec.dof)};
+}
+
+// One factor of every kind, over blocks of several groups.
+std::vector<std::shared_ptr<const factors::Factor>> EveryKindOfFactor(std::mt19937& rng) {
+  using Vector3 = Eigen::Vector3d;
+  lie::CompositeState mean;
+  mean.Add<lie::SE2>({1, 0}, lie::SE2::Random(rng));
+  mean.Add<EuclideanX>({1, 1}, EuclideanX::Random(rng, 3));
+  factors::Se2Rmi se2_rmi;
+  se2_rmi.delta = lie::SE2::Exp(Vector3(0.1, 0.5, -0.2));
+  se2_rmi.covariance = RandomSpd(3, rng);
+  se2_rmi.duration = 0.5;
+  factors::ImuRmi imu_rmi;
+  imu_rmi.delta = lie::SE23::Random(rng);
+  imu_rmi.covariance = RandomSpd(15, rng);
+  imu_rmi.bias_jacobian = RandomMatrix(9, 6, rng);
+  imu_rmi.bias = RandomMatrix(6, 1, rng);
+  imu_rmi.duration = 0.2;
+  return {
+      std::make_shared<factors::Prior>(mean, RandomSpd(6, rng)),
+      std::make_shared<factors::RangeToAnchor<lie::SE3>>(BlockKey{2, 0}, 3.0, Vector3(1, 2, 0),
+                                                         0.01, Vector3(0.1, 0, 0)),
+      std::make_shared<factors::InterRobotRange<lie::SE2>>(BlockKey{1, 0}, BlockKey{2, 0}, 2.0,
+                                                           0.01, Eigen::Vector2d(0.2, 0.1),
+                                                           Eigen::Vector2d(-0.2, 0.1)),
+      std::make_shared<factors::GlobalPosition<lie::SE23>>(BlockKey{3, 0}, Vector3(1, 2, 3),
+                                                           RandomSpd(3, rng), Vector3(0, 0, 0.1)),
+      std::make_shared<factors::AltitudeWithBias<lie::SE3>>(BlockKey{2, 0}, BlockKey{2, 1}, 1.5,
+                                                            0.04),
+      std::make_shared<factors::BiasRandomWalk>(BlockKey{3, 1}, BlockKey{3, 1, 1},
+                                                RandomSpd(6, rng)),
+      std::make_shared<factors::RelativeMotion>(BlockKey{1, 0}, BlockKey{1, 0, 1}, se2_rmi),
+      std::make_shared<factors::ImuRelativeMotion>(BlockKey{3, 0}, BlockKey{3, 1},
+                                                   BlockKey{3, 0, 1}, imu_rmi),
+  };
+}
+
+struct Evaluation {
+  bool ok = false;
+  Eigen::VectorXd residual;
+  std::vector<factors::DynamicRowMajorJacobian> jacobians;
+};
+
+Evaluation Evaluate(const factors::Factor& factor, const std::vector<lie::BlockValue>& values) {
+  Evaluation out;
+  out.residual.resize(factor.num_residuals());
+  std::vector<const double*> parameters;
+  std::vector<double*> jacobians;
+  for (size_t i = 0; i < values.size(); ++i) {
+    parameters.push_back(lie::AmbientData(values[i]));
+    out.jacobians.emplace_back(factor.num_residuals(), factor.blocks()[i].dof);
+  }
+  for (auto& jacobian : out.jacobians) jacobians.push_back(jacobian.data());
+  out.ok = factor.Evaluate(parameters.data(), out.residual.data(), jacobians.data());
+  return out;
+}
+
+// Rekeyed is the same function of other blocks: the residual, Jacobians and
+// noise of the original, to the bit, at the same values.
+TEST(FactorRekeyedTest, GivesTheSameResidualAndJacobiansOverTheNewKeys) {
+  std::mt19937 rng(3);
+  for (const auto& factor : EveryKindOfFactor(rng)) {
+    SCOPED_TRACE(factor->type());
+    std::vector<BlockKey> keys;
+    std::vector<lie::BlockValue> values;
+    for (const factors::BlockSpec& spec : factor->blocks()) {
+      keys.push_back({spec.key.robot + 10, spec.key.part, spec.key.step + 7});
+      values.push_back(RandomValue(spec, rng));
+    }
+    const std::vector<factors::BlockSpec> original_blocks = factor->blocks();
+    const std::unique_ptr<factors::Factor> moved = factor->Rekeyed(keys);
+    ASSERT_EQ(moved->blocks().size(), keys.size());
+    for (size_t i = 0; i < keys.size(); ++i) {
+      EXPECT_EQ(moved->blocks()[i].key, keys[i]);
+      EXPECT_EQ(moved->blocks()[i].kind, original_blocks[i].kind);
+      EXPECT_EQ(moved->blocks()[i].dof, original_blocks[i].dof);
+      EXPECT_EQ(moved->blocks()[i].ambient_size, original_blocks[i].ambient_size);
+      EXPECT_EQ(factor->blocks()[i].key, original_blocks[i].key);  // the original keeps its own
+    }
+    EXPECT_EQ(moved->type(), factor->type());
+    EXPECT_EQ(moved->noise().covariance(), factor->noise().covariance());
+    EXPECT_EQ(moved->measurement(), factor->measurement());
+    const Evaluation want = Evaluate(*factor, values);
+    const Evaluation got = Evaluate(*moved, values);
+    ASSERT_TRUE(want.ok);
+    ASSERT_TRUE(got.ok);
+    EXPECT_EQ(got.residual, want.residual);
+    for (size_t i = 0; i < keys.size(); ++i) EXPECT_EQ(got.jacobians[i], want.jacobians[i]);
+  }
+}
+
+TEST(FactorRekeyedTest, RejectsAWrongNumberOfKeysAndARepeatedKey) {
+  factors::Se2Rmi rmi;
+  rmi.covariance = Eigen::Matrix3d::Identity();
+  const factors::RelativeMotion factor({1, 0}, {1, 0, 1}, rmi);
+  ExpectInvalidArgument(
+      [&] {
+        factor.Rekeyed({{1, 0, 4}});
+      },
+      {"relative_motion factor: Rekeyed: 1 keys for its 2 blocks"});
+  ExpectInvalidArgument(
+      [&] {
+        factor.Rekeyed({{1, 0, 4}, {1, 0, 5}, {1, 0, 6}});
+      },
+      {"3 keys for its 2 blocks"});
+  ExpectInvalidArgument(
+      [&] {
+        factor.Rekeyed({{1, 0, 4}, {1, 0, 4}});
+      },
+      {"blocks 0 and 1 would both be (robot 1, part 0, step 4)"});
+  // AtStep moves a factor of one instant; a relative motion spans two.
+  ExpectInvalidArgument([&] { factor.AtStep(3); }, {"would both be (robot 1, part 0, step 3)"});
+  const factors::InterRobotRange<lie::SE2> range({1, 0}, {2, 0}, 1.0, 0.01);
+  const std::unique_ptr<factors::Factor> at_step = range.AtStep(3);
+  EXPECT_EQ(at_step->blocks()[0].key, (BlockKey{1, 0, 3}));
+  EXPECT_EQ(at_step->blocks()[1].key, (BlockKey{2, 0, 3}));
+}
+
+}  // namespace
+}  // namespace dclipse::filters
