@@ -39,6 +39,23 @@ void RequireFinite(const Eigen::MatrixBase<Derived>& value, const std::string& f
   }
 }
 
+// r = Log(X_hat^-1 X) for a block X and its prediction X_hat, with
+// dr/dxi_X = JrInv(r) and dr/dxi_hat = -JrInv(r) Ad(Y^-1), Y = X_hat^-1 X,
+// which the factor chains with the prediction's Jacobians (the RMI's).
+template <class G>
+struct PredictionResidual {
+  PredictionResidual(const typename G::Element& predicted, const typename G::Element& x)
+      : y(G::Inverse(predicted) * x), r(G::Log(y)) {}
+
+  typename G::Jacobian WrtBlock() const { return G::JrInv(r); }
+  typename G::Jacobian WrtPrediction(const typename G::Jacobian& wrt_block) const {
+    return -wrt_block * G::Adjoint(G::Inverse(y));
+  }
+
+  typename G::Element y;
+  typename G::Tangent r;
+};
+
 NoiseModel Se2Noise(const lie::BlockKey& key_p, const lie::BlockKey& key_q, const Se2Rmi& rmi) {
   const std::string name = "RelativeMotion";
   RequireDistinct(key_p, key_q, name);
@@ -109,24 +126,22 @@ RelativeMotion::RelativeMotion(const lie::BlockKey& key_p, const lie::BlockKey& 
     : CopyableFactor({BlockSpec::Of<lie::SE2>(key_p), BlockSpec::Of<lie::SE2>(key_q)},
                      Se2Noise(key_p, key_q, rmi)),
       rmi_(rmi),
-      delta_inverse_(lie::SE2::Inverse(rmi.delta)) {}
+      state_jacobian_(rmi.StateJacobian()) {}
 
 bool RelativeMotion::Evaluate(double const* const* parameters, double* residual,
                               double** jacobians) const {
   const Eigen::Map<const lie::SE2::Element> x_p(parameters[0]);
   const Eigen::Map<const lie::SE2::Element> x_q(parameters[1]);
-  const lie::SE2::Element relative = lie::SE2::Inverse(x_p) * x_q;  // X_p^-1 X_q
-  const lie::SE2::Tangent r = lie::SE2::Log(delta_inverse_ * relative);
+  const PredictionResidual<lie::SE2> error(rmi_.Predict(x_p), x_q);
   Eigen::Map<lie::SE2::Tangent> residual_out(residual);
-  residual_out = r;
-  if (!r.allFinite()) return false;
+  residual_out = error.r;
+  if (!error.r.allFinite()) return false;
   if (jacobians == nullptr) return true;
-  const lie::SE2::Jacobian jr_inv = lie::SE2::JrInv(r);
+  const lie::SE2::Jacobian wrt_q = error.WrtBlock();
   if (jacobians[0] != nullptr) {
-    MapJacobian<RowMajor3x3>(jacobians[0]) =
-        -jr_inv * lie::SE2::Adjoint(lie::SE2::Inverse(relative));
+    MapJacobian<RowMajor3x3>(jacobians[0]) = error.WrtPrediction(wrt_q) * state_jacobian_;
   }
-  if (jacobians[1] != nullptr) MapJacobian<RowMajor3x3>(jacobians[1]) = jr_inv;
+  if (jacobians[1] != nullptr) MapJacobian<RowMajor3x3>(jacobians[1]) = wrt_q;
   return true;
 }
 
@@ -144,27 +159,20 @@ bool ImuRelativeMotion::Evaluate(double const* const* parameters, double* residu
   const Eigen::Map<const lie::SE23::Element> t_p(parameters[0]);
   const Eigen::Map<const ImuRmi::Bias> b_p(parameters[1]);
   const Eigen::Map<const lie::SE23::Element> t_q(parameters[2]);
-  const ImuRmi::Bias bias_offset = b_p - rmi_.bias;
-  const lie::SE23::Tangent correction = rmi_.bias_jacobian * bias_offset;
-  const lie::SE23::Element corrected = rmi_.delta * lie::SE23::Exp(correction);
-  const lie::SE23::Element predicted = ImuCompose(t_p, corrected, rmi_.duration, rmi_.gravity);
-  const lie::SE23::Element y = lie::SE23::Inverse(predicted) * t_q;
-  const lie::SE23::Tangent r = lie::SE23::Log(y);
+  const PredictionResidual<lie::SE23> error(rmi_.PredictPose(t_p, b_p), t_q);
   Eigen::Map<lie::SE23::Tangent> residual_out(residual);
-  residual_out = r;
-  if (!r.allFinite()) return false;
+  residual_out = error.r;
+  if (!error.r.allFinite()) return false;
   if (jacobians == nullptr) return true;
-  const lie::SE23::Jacobian jr_inv = lie::SE23::JrInv(r);
-  if (jacobians[2] != nullptr) MapJacobian<RowMajor9x9>(jacobians[2]) = jr_inv;
+  const lie::SE23::Jacobian wrt_q = error.WrtBlock();
+  if (jacobians[2] != nullptr) MapJacobian<RowMajor9x9>(jacobians[2]) = wrt_q;
   if (jacobians[0] == nullptr && jacobians[1] == nullptr) return true;
-  const lie::SE23::Jacobian minus_jr_inv_ad = -jr_inv * lie::SE23::Adjoint(lie::SE23::Inverse(y));
+  const lie::SE23::Jacobian wrt_prediction = error.WrtPrediction(wrt_q);
   if (jacobians[0] != nullptr) {
-    MapJacobian<RowMajor9x9>(jacobians[0]) =
-        minus_jr_inv_ad * ImuComposeJacobian(corrected, rmi_.duration);
+    MapJacobian<RowMajor9x9>(jacobians[0]) = wrt_prediction * rmi_.PoseJacobian(b_p);
   }
   if (jacobians[1] != nullptr) {
-    MapJacobian<RowMajor9x6>(jacobians[1]) =
-        minus_jr_inv_ad * lie::SE23::Jr(correction) * rmi_.bias_jacobian;
+    MapJacobian<RowMajor9x6>(jacobians[1]) = wrt_prediction * rmi_.CorrectedBiasJacobian(b_p);
   }
   return true;
 }

@@ -10,10 +10,21 @@
 // filters/preintegration.h (which re-exports the types as filters::Se2Rmi and
 // filters::ImuRmi).
 //
+// Both factors compare a block with its prediction by the RMI, as
+//
+//   r = Log(X_hat_q^-1 X_q),  Y = X_hat_q^-1 X_q,
+//   dr/dxi_q = JrInv(r),  dr/dxi_hat = -JrInv(r) Ad(Y^-1),
+//
+// and chain dr/dxi_hat with the prediction's own Jacobians: the RMI's
+// Predict/StateJacobian (PredictPose/PoseJacobian/CorrectedBiasJacobian),
+// which the EKF's propagation of a neighbour (filters/preintegration.h)
+// uses too, so that the RMI's application is written and derived once.
+//
 // SE(2) (wheel odometry + gyro, filters/unicycle.h):
-//   f_pq(X_p) = X_p Delta X_pq,
-//   r = Log(Delta X_pq^-1 X_p^-1 X_q) ~ N(0, Q_pq),
-//   dr/dxi_p = -JrInv(r) Ad(X_q^-1 X_p),   dr/dxi_q = JrInv(r).
+//   f_pq(X_p) = X_p Delta X_pq,   dX_hat_q/dxi_p = Ad(Delta^-1),
+//   r = Log((X_p Delta)^-1 X_q) ~ N(0, Q_pq),
+//   dr/dxi_p = -JrInv(r) Ad(Y^-1) Ad(Delta^-1) (= -JrInv(r) Ad(X_q^-1 X_p)),
+//   dr/dxi_q = JrInv(r).
 //
 // SE_2(3) with IMU biases (filters/imu.h). The discrete IMU kinematics
 // T_k = G_{k-1} T_{k-1} U_{k-1} (navlie's IMUKinematics) compose over [p, q]
@@ -138,7 +149,7 @@ class RelativeMotion final : public CopyableFactor<RelativeMotion> {
 
  private:
   Se2Rmi rmi_;
-  lie::SE2::Element delta_inverse_;
+  Eigen::Matrix3d state_jacobian_;  // rmi_.StateJacobian(), which does not depend on X_p
 };
 
 // Between two extended poses of one IMU robot, bias-corrected with the bias at
