@@ -5,6 +5,9 @@
 #include <type_traits>
 #include <utility>
 
+#include "factors/bias_random_walk.h"
+#include "factors/relative_motion.h"
+
 namespace dclipse::consensus {
 namespace {
 
@@ -89,6 +92,13 @@ Rmi PlanarUnicycleRobot::ZeroRmi(double start_time, double duration) const {
   return filters::UnicyclePreintegrator::Zero(start_time, duration, zero_rmi_variance_rate_);
 }
 
+std::vector<std::shared_ptr<const factors::Factor>> PlanarUnicycleRobot::RmiFactors(
+    int robot, int step_p, int step_q, const Rmi& rmi) const {
+  return {std::make_shared<factors::RelativeMotion>(lie::BlockKey{robot, 0, step_p},
+                                                    lie::BlockKey{robot, 0, step_q},
+                                                    RmiOf<factors::Se2Rmi>(rmi, kPlanarName))};
+}
+
 ImuRobot::ImuRobot(filters::ImuModel model,
                    filters::ImuPreintegrator::VarianceRate zero_rmi_variance_rate)
     : model_(std::move(model)), zero_rmi_variance_rate_(std::move(zero_rmi_variance_rate)) {}
@@ -116,6 +126,17 @@ filters::Propagation ImuRobot::ApplyRmi(const lie::CompositeState& x, int robot,
 Rmi ImuRobot::ZeroRmi(double start_time, double duration) const {
   return filters::ImuPreintegrator::Zero(start_time, duration, zero_rmi_variance_rate_,
                                          model_.gravity());
+}
+
+std::vector<std::shared_ptr<const factors::Factor>> ImuRobot::RmiFactors(int robot, int step_p,
+                                                                     int step_q,
+                                                                     const Rmi& rmi) const {
+  const factors::ImuRmi& imu = RmiOf<factors::ImuRmi>(rmi, kImuName);
+  const lie::BlockKey pose_p{robot, 0, step_p}, bias_p{robot, 1, step_p};
+  const lie::BlockKey pose_q{robot, 0, step_q}, bias_q{robot, 1, step_q};
+  return {std::make_shared<factors::ImuRelativeMotion>(pose_p, bias_p, pose_q, imu),
+          std::make_shared<factors::BiasRandomWalk>(bias_p, bias_q,
+                                                    imu.covariance.bottomRightCorner<6, 6>())};
 }
 
 }  // namespace dclipse::consensus

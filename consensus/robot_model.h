@@ -11,7 +11,9 @@
 //   ApplyRmi      a neighbour's blocks propagated with the RMI it sent;
 //   ZeroRmi       the RMI of a neighbour that sent none over an interval
 //                 (the paper's "zero RMI", filters/preintegration.h), from the
-//                 robot's motion envelope.
+//                 robot's motion envelope;
+//   RmiFactors    the factors an RMI puts between the robot's blocks at two
+//                 key frames of a batch or window problem.
 //
 // The measurement side needs nothing here: a sensor's reading reaches the
 // agent as a factors::Factor over the blocks it involves.
@@ -29,6 +31,7 @@
 #include <Eigen/Core>
 
 #include "consensus/messages.h"
+#include "factors/factor.h"
 #include "filters/imu.h"
 #include "filters/preintegration.h"
 #include "filters/propagation.h"
@@ -72,6 +75,12 @@ class RobotModel {
   virtual filters::Propagation ApplyRmi(const lie::CompositeState& x, int robot,
                                         const Rmi& rmi) const = 0;
   virtual Rmi ZeroRmi(double start_time, double duration) const = 0;
+  // The factors of an RMI between the robot's blocks at key frames step_p
+  // and step_q (lie::BlockKey::step); throws std::invalid_argument for an
+  // RMI of another kind.
+  virtual std::vector<std::shared_ptr<const factors::Factor>> RmiFactors(int robot, int step_p,
+                                                                         int step_q,
+                                                                         const Rmi& rmi) const = 0;
 };
 
 // A planar robot: pose (r, 0) on SE(2), the unicycle process model with gyro
@@ -90,6 +99,9 @@ class PlanarUnicycleRobot final : public RobotModel {
   filters::Propagation ApplyRmi(const lie::CompositeState& x, int robot,
                                 const Rmi& rmi) const override;
   Rmi ZeroRmi(double start_time, double duration) const override;
+  // factors::RelativeMotion between the poses.
+  std::vector<std::shared_ptr<const factors::Factor>> RmiFactors(int robot, int step_p, int step_q,
+                                                                 const Rmi& rmi) const override;
 
  private:
   filters::UnicycleModel model_;
@@ -115,6 +127,10 @@ class ImuRobot final : public RobotModel {
   filters::Propagation ApplyRmi(const lie::CompositeState& x, int robot,
                                 const Rmi& rmi) const override;
   Rmi ZeroRmi(double start_time, double duration) const override;
+  // factors::ImuRelativeMotion over (pose p, bias p, pose q) and
+  // factors::BiasRandomWalk between the biases with the RMI's bias block.
+  std::vector<std::shared_ptr<const factors::Factor>> RmiFactors(int robot, int step_p, int step_q,
+                                                                 const Rmi& rmi) const override;
 
  private:
   filters::ImuModel model_;

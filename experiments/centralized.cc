@@ -1,24 +1,16 @@
 #include "experiments/centralized.h"
 
-#include <cmath>
+#include <algorithm>
 #include <memory>
 #include <numeric>
 #include <stdexcept>
 #include <variant>
 
-#include "datasets/sim2d_models.h"
-#include "experiments/simulated_trial.h"
+#include "consensus/agent.h"
 #include "factors/prior.h"
-#include "factors/relative_motion.h"
-#include "filters/preintegration.h"
 
 namespace dclipse::experiments {
 namespace {
-
-using datasets::MakeGpsFactor;
-using datasets::MakeRangeFactor;
-using datasets::MakeUnicycleModel;
-using datasets::PoseKey;
 
 std::vector<int> AllRobots(int num_robots) {
   std::vector<int> robots(num_robots);
@@ -26,8 +18,79 @@ std::vector<int> AllRobots(int num_robots) {
   return robots;
 }
 
-// The odometry step index of a time on the trial's grid.
-long Step(const datasets::Sim2dTrial& trial, double t) { return std::lround(t / trial.truth_dt); }
+// The key frames of each robot's trajectory in the batch: t = 0, every
+// evaluation time and the time of every measurement that involves the
+// robot, ascending (a robot gets no variable where nothing observes it).
+class KeyFrames {
+ public:
+  KeyFrames(const Trial& trial, const std::vector<double>& eval_times)
+      : times_(static_cast<size_t>(trial.num_robots()), eval_times) {
+    for (std::vector<double>& times : times_) times.push_back(0.0);
+    trial.ForEachEvent([&](const TeamEvent& event) {
+      const auto* measurement = std::get_if<RobotMeasurement>(&event.data);
+      if (measurement == nullptr) return;
+      for (const factors::BlockSpec& block : measurement->factor->blocks()) {
+        times_.at(static_cast<size_t>(block.key.robot - 1)).push_back(event.time);
+      }
+    });
+    for (std::vector<double>& times : times_) {
+      std::sort(times.begin(), times.end());
+      times.erase(std::unique(times.begin(), times.end(),
+                              [](double a, double b) { return b - a < consensus::kSameInstant; }),
+                  times.end());
+    }
+  }
+  // Robot r's frame at t, or -1 if t is not one of its key frames' times.
+  int FrameOf(int robot, double t) const {
+    const std::vector<double>& times = times_.at(static_cast<size_t>(robot - 1));
+    const auto it = std::lower_bound(times.begin(), times.end(), t - consensus::kSameInstant);
+    if (it == times.end() || *it - t > consensus::kSameInstant) return -1;
+    return static_cast<int>(it - times.begin());
+  }
+  // A measurement factor at time t over its blocks' key frames.
+  std::shared_ptr<const factors::Factor> AtFrames(const factors::Factor& factor, double t) const {
+    std::vector<lie::BlockKey> keys;
+    for (const factors::BlockSpec& block : factor.blocks()) {
+      keys.push_back({block.key.robot, block.key.part, FrameOf(block.key.robot, t)});
+    }
+    return factor.Rekeyed(std::move(keys));
+  }
+
+ private:
+  std::vector<std::vector<double>> times_;  // per robot, index r - 1
+};
+
+// One robot's part of the batch: its dead-reckoned state (the variables'
+// initial values), the preintegration since its last key frame, that frame.
+struct Trajectory {
+  lie::CompositeState state;
+  std::unique_ptr<consensus::RmiPreintegrator> preintegrator;
+  int last_frame = 0;
+};
+
+void AddVariables(const lie::CompositeState& state, int frame, filters::BatchEstimator& batch) {
+  for (const lie::CompositeState::Block& block : state.blocks()) {
+    batch.AddVariable(lie::BlockKey{block.key.robot, block.key.part, frame}, block.value);
+  }
+}
+
+// Closes robot r's preintegration at key frame `frame` (time t): the next
+// variables, dead-reckoned, and the RMI's factors from the last frame.
+void AddMotion(const consensus::RobotModel& model, int robot, int frame, double t,
+               Trajectory& trajectory, filters::BatchEstimator& batch) {
+  const consensus::Rmi rmi = trajectory.preintegrator->rmi();
+  const filters::Propagation step = model.ApplyRmi(trajectory.state, robot, rmi);
+  lie::CompositeState next;
+  for (size_t i = 0; i < step.keys.size(); ++i) next.AddValue(step.keys[i], step.values[i]);
+  next.Project();
+  trajectory.state = std::move(next);
+  AddVariables(trajectory.state, frame, batch);
+  for (auto& factor : model.RmiFactors(robot, trajectory.last_frame, frame, rmi)) {
+    batch.AddFactor(std::move(factor));
+  }
+  trajectory.last_frame = frame;
+  trajectory.preintegrator->Reset(trajectory.state, robot, t);
+}
 
 }  // namespace
 
@@ -61,76 +124,39 @@ EstimatorOutput CentralizedEkf::Run(const Trial& trial,
   return out;
 }
 
-EstimatorOutput CentralizedBatch::Run(const Trial& team_trial,
+EstimatorOutput CentralizedBatch::Run(const Trial& trial,
                                       const std::vector<double>& eval_times) const {
-  const datasets::Sim2dTrial& trial = dynamic_cast<const Sim2dTeamTrial&>(team_trial).data();
-  const std::vector<int> robots = AllRobots(trial.config.num_robots);
-  const int n = trial.config.num_robots;
-  const filters::UnicycleModel model = MakeUnicycleModel(trial.config);
-
-  // Key frames: step 0, every measurement time and every evaluation time.
-  std::vector<int> frame_of_step(trial.num_steps() + 1, -1);
-  frame_of_step[0] = 0;
-  for (double t : eval_times) frame_of_step.at(Step(trial, t)) = 0;
-  for (const datasets::Event& event : trial.events) {
-    if (std::holds_alternative<datasets::RangeMeasurement>(event.data) ||
-        std::holds_alternative<datasets::GpsMeasurement>(event.data)) {
-      frame_of_step.at(Step(trial, event.time)) = 0;
-    }
-  }
-  int num_frames = 0;
-  for (int& frame : frame_of_step) {
-    if (frame == 0) frame = num_frames++;
-  }
+  const std::vector<int> robots = AllRobots(trial.num_robots());
+  const std::shared_ptr<const consensus::RobotModel> model = trial.robot_model();
+  const KeyFrames frames(trial, eval_times);
 
   filters::BatchEstimator batch;
-  std::vector<filters::UnicyclePreintegrator> preintegrators;
-  std::vector<lie::SE2::Element> dead_reckoning;
-  std::vector<int> last_frame(n, 0);
+  std::vector<Trajectory> trajectories;
   for (int r : robots) {
-    const lie::SE2::Element& mean = trial.initial_mean[r - 1];
-    batch.AddVariable({r, 0, 0}, lie::GroupValue<lie::SE2>{mean});
-    batch.AddFactor(std::make_shared<factors::Prior>(factors::Prior::OnBlock<lie::SE2>(
-                        PoseKey(r), mean, trial.initial_covariance)),
-                    {{r, 0, 0}});
-    preintegrators.emplace_back(model, 0.0);
-    dead_reckoning.push_back(mean);
+    const filters::Belief initial = trial.InitialBelief({r});
+    AddVariables(initial.mean, 0, batch);
+    batch.AddFactor(std::make_shared<factors::Prior>(initial.mean, initial.covariance));
+    Trajectory trajectory{initial.mean, model->MakePreintegrator(), 0};
+    trajectory.preintegrator->Reset(trajectory.state, r, 0.0);
+    trajectories.push_back(std::move(trajectory));
   }
-
-  for (const datasets::Event& event : trial.events) {
-    const int frame = frame_of_step.at(Step(trial, event.time));
-    std::visit(
-        Overloaded{
-            [&](const datasets::Odometry& odometry) {
-              const int r = odometry.robot;
-              filters::UnicyclePreintegrator& preintegrator = preintegrators[r - 1];
-              preintegrator.Integrate(odometry.input, odometry.dt);
-              if (frame < 0) return;
-              const filters::Se2Rmi& rmi = preintegrator.rmi();
-              dead_reckoning[r - 1] = lie::SE2::Project(dead_reckoning[r - 1] * rmi.delta);
-              batch.AddVariable({r, 0, frame}, lie::GroupValue<lie::SE2>{dead_reckoning[r - 1]});
-              // The factor's own keys only label its two blocks (the
-              // variables are given next): "before" and "after".
-              batch.AddFactor(std::make_shared<factors::RelativeMotion>(lie::BlockKey{r, 0},
-                                                                        lie::BlockKey{r, 1}, rmi),
-                              {{r, 0, last_frame[r - 1]}, {r, 0, frame}});
-              last_frame[r - 1] = frame;
-              preintegrator.Reset(event.time);
-            },
-            [&](const datasets::RangeMeasurement& range) {
-              batch.AddFactor(std::make_shared<factors::InterRobotRange<lie::SE2>>(
-                                  MakeRangeFactor(range, trial.config)),
-                              {{range.robot_i, 0, frame}, {range.robot_j, 0, frame}});
-            },
-            [&](const datasets::GpsMeasurement& gps) {
-              batch.AddFactor(
-                  std::make_shared<factors::GlobalPosition<lie::SE2>>(MakeGpsFactor(gps)),
-                  {{gps.robot, 0, frame}});
-            },
-            [&](const datasets::ExchangeSlot&) {},
-        },
-        event.data);
-  }
+  trial.ForEachEvent([&](const TeamEvent& event) {
+    std::visit(Overloaded{
+                   [&](const RobotInput& input) {
+                     Trajectory& trajectory = trajectories.at(input.robot - 1);
+                     trajectory.preintegrator->Integrate(input.u, input.dt);
+                     const int frame = frames.FrameOf(input.robot, event.time);
+                     if (frame > 0) {
+                       AddMotion(*model, input.robot, frame, event.time, trajectory, batch);
+                     }
+                   },
+                   [&](const RobotMeasurement& measurement) {
+                     batch.AddFactor(frames.AtFrames(*measurement.factor, event.time));
+                   },
+                   [&](const ExchangeSlot&) {},
+               },
+               event.data);
+  });
 
   filters::BatchOptions options = options_;
   options.compute_covariances = true;
@@ -142,11 +168,10 @@ EstimatorOutput CentralizedBatch::Run(const Trial& team_trial,
   EstimatorOutput out;
   out.beliefs = EmptyBeliefs(0, robots, eval_times.size());
   for (double t : eval_times) {
-    const int frame = frame_of_step.at(Step(trial, t));
-    for (size_t k = 0; k < robots.size(); ++k) {
-      const filters::VariableKey key{robots[k], 0, frame};
-      out.beliefs[k].mean.push_back(batch.Value(key));
-      out.beliefs[k].covariance.push_back(batch.Covariance(key));
+    for (TrackedBelief& belief : out.beliefs) {
+      const lie::BlockKey key{belief.target, 0, frames.FrameOf(belief.target, t)};
+      belief.mean.push_back(batch.Value(key));
+      belief.covariance.push_back(batch.Covariance(key));
     }
   }
   return out;
