@@ -129,9 +129,17 @@ Rmi ImuRobot::ZeroRmi(double start_time, double duration) const {
 }
 
 std::vector<std::shared_ptr<const factors::Factor>> ImuRobot::RmiFactors(int robot, int step_p,
-                                                                     int step_q,
-                                                                     const Rmi& rmi) const {
-  const factors::ImuRmi& imu = RmiOf<factors::ImuRmi>(rmi, kImuName);
+                                                                         int step_q,
+                                                                         const Rmi& rmi) const {
+  // The discrete IMU model puts no noise of its own on the position (it
+  // enters through the velocity), so a one-step RMI's navigation covariance
+  // has rank 6; a factor needs it positive definite. As GTSAM's
+  // PreintegrationParams::integrationCovariance, a position integration
+  // variance of 1e-8 m^2 per second of the interval is added, ~1e-6 of the
+  // accelerometer's contribution over one 200 Hz step.
+  constexpr double kIntegrationVarianceRate = 1e-8;  // m^2/s
+  factors::ImuRmi imu = RmiOf<factors::ImuRmi>(rmi, kImuName);
+  imu.covariance.block<3, 3>(6, 6).diagonal().array() += kIntegrationVarianceRate * imu.duration;
   const lie::BlockKey pose_p{robot, 0, step_p}, bias_p{robot, 1, step_p};
   const lie::BlockKey pose_q{robot, 0, step_q}, bias_q{robot, 1, step_q};
   return {std::make_shared<factors::ImuRelativeMotion>(pose_p, bias_p, pose_q, imu),

@@ -160,6 +160,9 @@ EstimatorOutput CentralizedBatch::Run(const Trial& trial,
 
   filters::BatchOptions options = options_;
   options.compute_covariances = true;
+  for (double t : eval_times) {
+    for (int r : robots) options.covariance_keys.push_back({r, 0, frames.FrameOf(r, t)});
+  }
   const filters::BatchResult result = batch.Solve(options);
   if (!result.usable || !result.covariances_computed) {
     throw std::runtime_error("CentralizedBatch: the solver returned no usable solution: " +

@@ -12,7 +12,8 @@ BatchResult BatchEstimator::Solve(const BatchOptions& options) {
   covariances_.clear();
   if (!options.compute_covariances || !result.usable) return result;
 
-  const std::vector<lie::BlockKey> keys = graph_.Keys();
+  const std::vector<lie::BlockKey> keys =
+      options.covariance_keys.empty() ? graph_.Keys() : options.covariance_keys;
   std::vector<std::vector<lie::BlockKey>> each;
   each.reserve(keys.size());
   for (const lie::BlockKey& key : keys) each.push_back({key});

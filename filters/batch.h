@@ -26,6 +26,9 @@ namespace dclipse::filters {
 
 struct BatchOptions : SolveOptions {
   bool compute_covariances = true;
+  // The variables whose marginal covariances Solve computes; all if empty.
+  // (Their cost grows with the number asked for: ask for the ones needed.)
+  std::vector<lie::BlockKey> covariance_keys;
 };
 
 struct BatchResult : SolveSummary {
