@@ -18,6 +18,38 @@ std::vector<int> AllRobots(int num_robots) {
   return robots;
 }
 
+// The centralized EKF over every robot's state: what CentralizedEkf
+// reports, and the batch's initial values.
+class CentralizedFilter {
+ public:
+  CentralizedFilter(const Trial& trial, const filters::EkfOptions& options)
+      : model_(trial.robot_model()), ekf_(MakeEkf(trial, options)) {}
+
+  void OnEvent(const TeamEvent& event) {
+    std::visit(Overloaded{
+                   [&](const RobotInput& input) {
+                     ekf_.Predict(model_->Propagate(ekf_.state(), input.robot, input.u, input.dt),
+                                  event.time);
+                   },
+                   [&](const RobotMeasurement& measurement) {
+                     ekf_.Update(*measurement.factor, event.time);
+                   },
+                   [&](const ExchangeSlot&) {},
+               },
+               event.data);
+  }
+  const filters::Ekf& ekf() const { return ekf_; }
+
+ private:
+  static filters::Ekf MakeEkf(const Trial& trial, const filters::EkfOptions& options) {
+    const filters::Belief initial = trial.InitialBelief(AllRobots(trial.num_robots()));
+    return filters::Ekf(initial.mean, initial.covariance, 0.0, options);
+  }
+
+  std::shared_ptr<const consensus::RobotModel> model_;
+  filters::Ekf ekf_;
+};
+
 // The key frames of each robot's trajectory in the batch: t = 0, every
 // evaluation time and the time of every measurement that involves the
 // robot, ascending (a robot gets no variable where nothing observes it).
@@ -60,10 +92,9 @@ class KeyFrames {
   std::vector<std::vector<double>> times_;  // per robot, index r - 1
 };
 
-// One robot's part of the batch: its dead-reckoned state (the variables'
-// initial values), the preintegration since its last key frame, that frame.
+// One robot's part of the batch: the preintegration since its last key
+// frame, that frame.
 struct Trajectory {
-  lie::CompositeState state;
   std::unique_ptr<consensus::RmiPreintegrator> preintegrator;
   int last_frame = 0;
 };
@@ -75,52 +106,36 @@ void AddVariables(const lie::CompositeState& state, int frame, filters::BatchEst
 }
 
 // Closes robot r's preintegration at key frame `frame` (time t): the next
-// variables, dead-reckoned, and the RMI's factors from the last frame.
-void AddMotion(const consensus::RobotModel& model, int robot, int frame, double t,
-               Trajectory& trajectory, filters::BatchEstimator& batch) {
+// variables, initialized at the centralized filter's estimate `x` (dead
+// reckoning drifts metres in seconds with IMU biases, and a range-only
+// robot's problem is not convex), and the RMI's factors from the last
+// frame; the next RMI is integrated at the filter's bias.
+void AddMotion(const consensus::RobotModel& model, const lie::CompositeState& x, int robot,
+               int frame, double t, Trajectory& trajectory, filters::BatchEstimator& batch) {
   const consensus::Rmi rmi = trajectory.preintegrator->rmi();
-  const filters::Propagation step = model.ApplyRmi(trajectory.state, robot, rmi);
-  lie::CompositeState next;
-  for (size_t i = 0; i < step.keys.size(); ++i) next.AddValue(step.keys[i], step.values[i]);
-  next.Project();
-  trajectory.state = std::move(next);
-  AddVariables(trajectory.state, frame, batch);
+  AddVariables(x.SubsetByRobots({robot}), frame, batch);
   for (auto& factor : model.RmiFactors(robot, trajectory.last_frame, frame, rmi)) {
     batch.AddFactor(std::move(factor));
   }
   trajectory.last_frame = frame;
-  trajectory.preintegrator->Reset(trajectory.state, robot, t);
+  trajectory.preintegrator->Reset(x, robot, t);
 }
 
 }  // namespace
 
 EstimatorOutput CentralizedEkf::Run(const Trial& trial,
                                     const std::vector<double>& eval_times) const {
-  const std::vector<int> robots = AllRobots(trial.num_robots());
-  const filters::Belief initial = trial.InitialBelief(robots);
-  filters::Ekf ekf(initial.mean, initial.covariance, 0.0, options_);
-  const std::shared_ptr<const consensus::RobotModel> model = trial.robot_model();
+  CentralizedFilter filter(trial, options_);
   EstimatorOutput out;
-  out.beliefs = EmptyBeliefs(0, robots, eval_times.size());
-
-  const auto on_event = [&](const TeamEvent& event) {
-    std::visit(Overloaded{
-                   [&](const RobotInput& input) {
-                     ekf.Predict(model->Propagate(ekf.state(), input.robot, input.u, input.dt),
-                                 event.time);
-                   },
-                   [&](const RobotMeasurement& measurement) {
-                     ekf.Update(*measurement.factor, event.time);
-                   },
-                   [&](const ExchangeSlot&) {},
-               },
-               event.data);
-  };
+  out.beliefs = EmptyBeliefs(0, AllRobots(trial.num_robots()), eval_times.size());
+  const auto on_event = [&](const TeamEvent& event) { filter.OnEvent(event); };
   const auto on_evaluate = [&](int) {
-    for (TrackedBelief& belief : out.beliefs) Record(ekf.state(), ekf.covariance(), belief);
+    for (TrackedBelief& belief : out.beliefs) {
+      Record(filter.ekf().state(), filter.ekf().covariance(), belief);
+    }
   };
   Replay(trial, eval_times, on_event, on_evaluate);
-  out.rejected = ekf.stats().rejected;
+  out.rejected = filter.ekf().stats().rejected;
   return out;
 }
 
@@ -136,22 +151,25 @@ EstimatorOutput CentralizedBatch::Run(const Trial& trial,
     const filters::Belief initial = trial.InitialBelief({r});
     AddVariables(initial.mean, 0, batch);
     batch.AddFactor(std::make_shared<factors::Prior>(initial.mean, initial.covariance));
-    Trajectory trajectory{initial.mean, model->MakePreintegrator(), 0};
-    trajectory.preintegrator->Reset(trajectory.state, r, 0.0);
+    Trajectory trajectory{model->MakePreintegrator(), 0};
+    trajectory.preintegrator->Reset(initial.mean, r, 0.0);
     trajectories.push_back(std::move(trajectory));
   }
+  CentralizedFilter filter(trial, filters::EkfOptions{});
   trial.ForEachEvent([&](const TeamEvent& event) {
+    filter.OnEvent(event);
     std::visit(Overloaded{
                    [&](const RobotInput& input) {
                      Trajectory& trajectory = trajectories.at(input.robot - 1);
                      trajectory.preintegrator->Integrate(input.u, input.dt);
                      const int frame = frames.FrameOf(input.robot, event.time);
                      if (frame > 0) {
-                       AddMotion(*model, input.robot, frame, event.time, trajectory, batch);
+                       AddMotion(*model, filter.ekf().state(), input.robot, frame, event.time,
+                                 trajectory, batch);
                      }
                    },
                    [&](const RobotMeasurement& measurement) {
-                     batch.AddFactor(frames.AtFrames(*measurement.factor, event.time));
+                     batch.AddMeasurement(frames.AtFrames(*measurement.factor, event.time));
                    },
                    [&](const ExchangeSlot&) {},
                },
@@ -169,6 +187,7 @@ EstimatorOutput CentralizedBatch::Run(const Trial& trial,
                              result.report);
   }
   EstimatorOutput out;
+  out.rejected = result.gated;
   out.beliefs = EmptyBeliefs(0, robots, eval_times.size());
   for (double t : eval_times) {
     for (TrackedBelief& belief : out.beliefs) {

@@ -1,15 +1,19 @@
-// The centralized baselines on the 2D simulator (observer 0, every target):
+// The centralized baselines on any trial (observer 0, every target):
 //
-// - CentralizedEkf: one filters::Ekf over all robots' poses with every
-//   measurement (each inter-robot range once, every GPS fix), propagated
-//   with every robot's odometry.
+// - CentralizedEkf: one filters::Ekf over all robots' states with every
+//   measurement once (an inter-robot range heard by both robots too),
+//   propagated with every robot's own inputs (the trial's robot model).
 // - CentralizedBatch: the MAP estimate of all trajectories at once
-//   (filters::BatchEstimator): one variable per robot per key frame (every
-//   measurement time and every evaluation time), odometry preintegrated
-//   between key frames into RelativeMotion factors, the same range and GPS
-//   factors as the EKF, anchored by the shared initial belief as a prior on
-//   each robot's first pose. It is initialized by dead reckoning from that
-//   belief and reports the marginal covariances of its solution.
+//   (filters::BatchEstimator): one variable per robot block per key frame
+//   of that robot (t = 0, every evaluation time and the time of every
+//   measurement that involves it), its inputs preintegrated between its key
+//   frames into the robot model's RMI factors (RobotModel::RmiFactors: the
+//   planar RelativeMotion; the IMU's bias-corrected ImuRelativeMotion and
+//   the bias random walk), the same measurement factors as the EKF, placed
+//   at their key frames, and the EKF's outlier gate; anchored by the shared
+//   initial belief as a prior on each robot's first state, initialized by
+//   dead reckoning from it, reporting the marginal covariances of the poses
+//   at the evaluation times and the gated measurements per type.
 #ifndef DCLIPSE_EXPERIMENTS_CENTRALIZED_H_
 #define DCLIPSE_EXPERIMENTS_CENTRALIZED_H_
 
@@ -35,7 +39,17 @@ class CentralizedEkf final : public Estimator {
 
 class CentralizedBatch final : public Estimator {
  public:
-  explicit CentralizedBatch(filters::BatchOptions options = {}) : options_(options) {}
+  // The default gate drops gross outliers only (p = 0.9999, 3.9 sigma for a
+  // range): it tests residuals at the batch's own first solution, where
+  // dropping the EKF's 1% tail (p = 0.99) of good measurements removes the
+  // information that corrects the largest errors (on S1 the batch's
+  // position aRMSE grew by 20%).
+  explicit CentralizedBatch(filters::BatchOptions options = Gated(0.9999)) : options_(options) {}
+  static filters::BatchOptions Gated(double gate_probability) {
+    filters::BatchOptions options;
+    options.gate_probability = gate_probability;
+    return options;
+  }
   std::string name() const override { return "batch"; }
   std::string kind() const override { return "batch"; }
   // Throws std::runtime_error if the solver does not return a usable

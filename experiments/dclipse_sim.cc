@@ -74,6 +74,9 @@ DEFINE_double(initial_position_std, kDefaults.initial_position_std,
               "initial belief position std per axis, m");
 DEFINE_double(gate_probability, 0.99,
               "chi-square gate probability of the EKF updates (>= 1 disables gating)");
+DEFINE_double(batch_gate_probability, 0.9999,
+              "chi-square gate probability of the batch's measurements, tested at its first "
+              "solution (>= 1 disables it; see experiments/centralized.h)");
 
 namespace dclipse::experiments {
 namespace {
@@ -124,7 +127,8 @@ std::vector<std::unique_ptr<Estimator>> MakeEstimators(const std::string& omega)
     if (name == "centralized") {
       estimators.push_back(std::make_unique<CentralizedEkf>(ekf_options));
     } else if (name == "batch") {
-      estimators.push_back(std::make_unique<CentralizedBatch>());
+      estimators.push_back(std::make_unique<CentralizedBatch>(
+          CentralizedBatch::Gated(FLAGS_batch_gate_probability)));
     } else if (std::find(known.begin(), known.end(), name) != known.end()) {
       estimators.push_back(DistributedEstimator::Make(name, ci, ekf_options));
     } else {
@@ -260,6 +264,7 @@ Scenario Make3dScenario() {
 Scenario MakeScenario() {
   RequirePositive("duration_s", FLAGS_duration_s);
   RequirePositive("gate_probability", FLAGS_gate_probability);
+  RequirePositive("batch_gate_probability", FLAGS_batch_gate_probability);
   if (FLAGS_scenario == "S1" || FLAGS_scenario == "S2") return Make2dScenario();
   if (FLAGS_scenario == "miluv_0b") return Make3dScenario();
   throw FlagError{Show("scenario", FLAGS_scenario) + ": expected S1, S2 or miluv_0b"};

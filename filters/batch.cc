@@ -5,20 +5,86 @@
 #include <string>
 #include <vector>
 
+#include "filters/chi_square.h"
+
 namespace dclipse::filters {
 
+void BatchEstimator::AddVariable(const lie::BlockKey& key, const lie::BlockValue& initial) {
+  graph_->AddVariable(key, initial);
+  keys_.push_back(key);
+}
+
+void BatchEstimator::AddFactor(std::shared_ptr<const factors::Factor> factor) {
+  graph_->AddFactor(factor);
+  factors_.push_back({std::move(factor), false});
+}
+
+void BatchEstimator::AddMeasurement(std::shared_ptr<const factors::Factor> factor) {
+  graph_->AddFactor(factor);
+  factors_.push_back({std::move(factor), true});
+}
+
+std::vector<bool> BatchEstimator::GateFailures(const BatchOptions& options) const {
+  std::vector<bool> fails(factors_.size(), false);
+  std::map<int, double> threshold;  // by residual dimension
+  for (size_t f = 0; f < factors_.size(); ++f) {
+    if (!factors_[f].measurement) continue;
+    const factors::Factor& factor = *factors_[f].factor;
+    std::vector<const double*> parameters;
+    for (const factors::BlockSpec& block : factor.blocks()) {
+      parameters.push_back(lie::AmbientData(graph_->Value(block.key)));
+    }
+    Eigen::VectorXd r(factor.num_residuals());
+    if (!factor.Evaluate(parameters.data(), r.data(), nullptr)) continue;
+    const int dim = factor.num_residuals();
+    if (threshold.count(dim) == 0) {
+      threshold[dim] = ChiSquareQuantile(options.gate_probability, dim);
+    }
+    fails[f] = (factor.noise().sqrt_information() * r).squaredNorm() > threshold[dim];
+  }
+  return fails;
+}
+
+void BatchEstimator::Rebuild(const std::vector<bool>& dropped) {
+  auto graph = std::make_unique<FactorGraph>();
+  for (const lie::BlockKey& key : keys_) graph->AddVariable(key, graph_->Value(key));
+  std::vector<Entry> kept;
+  for (size_t f = 0; f < factors_.size(); ++f) {
+    if (dropped[f]) continue;
+    graph->AddFactor(factors_[f].factor);
+    kept.push_back(factors_[f]);
+  }
+  graph_ = std::move(graph);
+  factors_ = std::move(kept);
+}
+
 BatchResult BatchEstimator::Solve(const BatchOptions& options) {
-  BatchResult result{graph_.Solve(options)};
+  BatchResult result;
+  static_cast<SolveSummary&>(result) = graph_->Solve(options);
   covariances_.clear();
+  if (result.usable && options.gate_probability < 1.0) {
+    const std::vector<bool> fails = GateFailures(options);
+    long dropped = 0;
+    for (size_t f = 0; f < fails.size(); ++f) {
+      if (fails[f]) {
+        ++result.gated[factors_[f].factor->type() + "/gated"];
+        ++dropped;
+      }
+    }
+    if (dropped > 0) {
+      Rebuild(fails);
+      static_cast<SolveSummary&>(result) = graph_->Solve(options);
+    }
+  }
   if (!options.compute_covariances || !result.usable) return result;
 
   const std::vector<lie::BlockKey> keys =
-      options.covariance_keys.empty() ? graph_.Keys() : options.covariance_keys;
+      options.covariance_keys.empty() ? graph_->Keys() : options.covariance_keys;
   std::vector<std::vector<lie::BlockKey>> each;
   each.reserve(keys.size());
   for (const lie::BlockKey& key : keys) each.push_back({key});
   std::optional<std::vector<Eigen::MatrixXd>> covariances =
-      graph_.MarginalCovariances(each, options);
+      graph_->MarginalCovariances(each, options);
   if (!covariances) return result;
   for (size_t i = 0; i < keys.size(); ++i) {
     covariances_.emplace(keys[i], std::move((*covariances)[i]));

@@ -8,13 +8,22 @@
 //
 // Solve() minimizes sum |S_f r_f|^2 with the factor graph's sparse linear
 // algebra by default and, if asked, computes the marginal covariance of
-// every variable in its tangent space, the batch counterpart of the EKF's
-// covariance.
+// the variables asked for in their tangent spaces, the batch counterpart of
+// the EKF's covariance.
+//
+// Outliers, the counterpart of the EKF's NIS gate: with a gate, a first
+// solve is followed by a test of every measurement factor (AddMeasurement)
+// at the solution, |S_f r_f(X*)|^2 > ChiSquareQuantile(p, dim r_f); the
+// factors that fail it are dropped (counted per type, "<type>/gated") and
+// the problem is solved again from the first solution. Process factors
+// (priors, RMIs: AddFactor) are never gated.
 #ifndef DCLIPSE_FILTERS_BATCH_H_
 #define DCLIPSE_FILTERS_BATCH_H_
 
 #include <map>
 #include <memory>
+#include <string>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -29,36 +38,48 @@ struct BatchOptions : SolveOptions {
   // The variables whose marginal covariances Solve computes; all if empty.
   // (Their cost grows with the number asked for: ask for the ones needed.)
   std::vector<lie::BlockKey> covariance_keys;
+  // The gate's probability; >= 1 disables it.
+  double gate_probability = 1.0;
 };
 
 struct BatchResult : SolveSummary {
   bool covariances_computed = false;
+  std::map<std::string, long> gated;  // "<type>/gated": factors dropped by the gate
 };
 
 class BatchEstimator {
  public:
   // Adds a variable with its initial value; throws std::invalid_argument if
   // it exists or the value is not finite.
-  void AddVariable(const lie::BlockKey& key, const lie::BlockValue& initial) {
-    graph_.AddVariable(key, initial);
-  }
+  void AddVariable(const lie::BlockKey& key, const lie::BlockValue& initial);
 
   // Adds a factor over the variables its keys name; throws
   // std::invalid_argument if one is not a variable of the block's group and
   // size (FactorGraph::AddFactor).
-  void AddFactor(std::shared_ptr<const factors::Factor> factor) {
-    graph_.AddFactor(std::move(factor));
-  }
+  void AddFactor(std::shared_ptr<const factors::Factor> factor);
+  // The same for a measurement's factor, which the gate tests.
+  void AddMeasurement(std::shared_ptr<const factors::Factor> factor);
 
   BatchResult Solve(const BatchOptions& options = {});
 
-  const lie::BlockValue& Value(const lie::BlockKey& key) const { return graph_.Value(key); }
+  const lie::BlockValue& Value(const lie::BlockKey& key) const { return graph_->Value(key); }
   // Tangent-space marginal covariance of a variable; throws std::logic_error
   // if Solve() did not compute covariances.
   const Eigen::MatrixXd& Covariance(const lie::BlockKey& key) const;
 
  private:
-  FactorGraph graph_;
+  // The factors that fail the gate at the current solution.
+  std::vector<bool> GateFailures(const BatchOptions& options) const;
+  // The graph again, at the current solution, without the dropped factors.
+  void Rebuild(const std::vector<bool>& dropped);
+
+  std::unique_ptr<FactorGraph> graph_ = std::make_unique<FactorGraph>();
+  std::vector<lie::BlockKey> keys_;  // in the order added
+  struct Entry {
+    std::shared_ptr<const factors::Factor> factor;
+    bool measurement = false;
+  };
+  std::vector<Entry> factors_;
   std::map<lie::BlockKey, Eigen::MatrixXd> covariances_;
 };
 

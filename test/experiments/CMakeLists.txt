@@ -37,6 +37,7 @@ add_executable(experiment3d_montecarlo_test experiment3d_test.cc)
 target_link_libraries(experiment3d_montecarlo_test PRIVATE dclipse::experiments GTest::gtest
                                                            GTest::gtest_main dclipse_options)
 target_compile_definitions(experiment3d_montecarlo_test PRIVATE DCLIPSE_3D_TRIALS=200
+                                                                DCLIPSE_3D_BATCH_TRIALS=100
                                                                 DCLIPSE_3D_DURATION_S=30.0)
 gtest_discover_tests(experiment3d_montecarlo_test TEST_PREFIX "montecarlo."
                      PROPERTIES LABELS montecarlo TIMEOUT 7200 DISCOVERY_TIMEOUT 60)

@@ -38,6 +38,10 @@ expect_error "--duration_s=nan" --duration_s=nan
 expect_error "--comm_rate_hz=3: must divide odometry_rate_hz" --comm_rate_hz=3
 expect_error "--eval_rate_hz=7" --eval_rate_hz=7
 expect_error "--threads=-1" --threads=-1
+expect_error "--batch_gate_probability=0" --batch_gate_probability=0
+expect_error "--gyro_std is a sensor of the 2D scenarios" --scenario=miluv_0b --gyro_std=0.1
+expect_error "--num_robots=4: miluv_0b has 3 robots" --scenario=miluv_0b --num_robots=4
+expect_error "--comm_rate_hz=-2" --scenario=miluv_0b --comm_rate_hz=-2
 expect_error "unknown command line flag 'no_such_flag'" --no_such_flag=1
 
 # A saved configuration, with figures.

@@ -21,10 +21,11 @@
 #include "experiments/study.h"
 #include "filters/chi_square.h"
 
-// The default run: 100 trials of 10 s; the `montecarlo` build of this file
-// (experiment3d_montecarlo_test): 200 trials of 30 s.
+// The default run: 100 trials of 10 s (the batch: 30); the `montecarlo`
+// build of this file (experiment3d_montecarlo_test): 200 trials of 30 s.
 #ifndef DCLIPSE_3D_TRIALS
 #define DCLIPSE_3D_TRIALS 100
+#define DCLIPSE_3D_BATCH_TRIALS 30
 #define DCLIPSE_3D_DURATION_S 10.0
 #endif
 
@@ -35,24 +36,31 @@ constexpr int kTrials = DCLIPSE_3D_TRIALS;
 constexpr double kDuration = DCLIPSE_3D_DURATION_S;
 constexpr int kPoseDof = 9;  // SE_2(3)
 
-StudyResult Run3d(double comm_rate_hz, const std::vector<std::string>& names) {
+// The centralized EKF and the named estimators ("batch", distributed ones
+// with the paper's experimental w = 0.5) on the same trials.
+StudyResult Run3d(double comm_rate_hz, const std::vector<std::string>& names,
+                  int trials = kTrials) {
   datasets::Sim3dConfig config = datasets::Scenario3d("miluv_0b", comm_rate_hz);
   config.duration_s = kDuration;
   StudyOptions options;
   options.make_trial = SimulatedTrials(config, 11);
   options.eval_times =
       EvaluationTimes(kDuration, config.imu_rate_hz, config.inter_robot_range_rate_hz);
-  options.trials = kTrials;
+  options.trials = trials;
   std::vector<std::unique_ptr<Estimator>> estimators;
   estimators.push_back(std::make_unique<CentralizedEkf>());
   for (const std::string& name : names) {
-    estimators.push_back(
-        DistributedEstimator::Make(name, consensus::ParseCiOptions("0.5"), filters::EkfOptions{}));
+    if (name == "batch") {
+      estimators.push_back(std::make_unique<CentralizedBatch>());
+    } else {
+      estimators.push_back(DistributedEstimator::Make(name, consensus::ParseCiOptions("0.5"),
+                                                      filters::EkfOptions{}));
+    }
   }
   StudyResult result = RunStudy(options, estimators);
   std::ostringstream report;
   PrintReport(result, report);
-  std::cout << "miluv_0b at " << comm_rate_hz << " Hz, " << kTrials << " trials of " << kDuration
+  std::cout << "miluv_0b at " << comm_rate_hz << " Hz, " << trials << " trials of " << kDuration
             << " s\n"
             << report.str();
   return result;
@@ -141,6 +149,20 @@ TEST(Experiment3dTest, At2HzPassiveListeningKeepsRobot1Consistent) {
     if (p.observer != 1) {
       EXPECT_LT(p.position_armse_m, q.position_armse_m) << Pair(p);
     }
+  }
+}
+
+// The batch (MAP over whole trajectories, IMU RMIs with bias correction and
+// the bias random walk) is at least as accurate as the EKF in position, the
+// part the ranges observe, and not overconfident.
+TEST(Experiment3dTest, BatchIsAtLeastAsAccurateAsTheEkf) {
+  constexpr int kBatchTrials = DCLIPSE_3D_BATCH_TRIALS;
+  const StudyResult result = Run3d(3.0, {"batch"}, kBatchTrials);
+  const filters::NeesBounds bounds = filters::AverageNeesBounds(kBatchTrials, kPoseDof);
+  for (const BatchVsFilterRow& row : BatchVsFilter(result)) {
+    EXPECT_LE(row.batch->position_armse_m, row.centralized->position_armse_m)
+        << "robot " << row.robot;
+    EXPECT_LT(row.batch->nees, bounds.upper) << "robot " << row.robot;
   }
 }
 
