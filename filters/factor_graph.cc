@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <map>
+#include <optional>
 #include <set>
 #include <stdexcept>
 #include <utility>
@@ -85,6 +86,32 @@ std::vector<Eigen::MatrixXd> Assemble(const std::vector<std::vector<const Variab
   return out;
 }
 
+// S_f J_f: the factor's whitened Jacobian at its variables' values w.r.t.
+// all of J's columns (each variable's at its offset, of `dim`); empty if
+// the factor cannot be evaluated there.
+template <class Variable>
+std::optional<Eigen::MatrixXd> WhitenedJacobian(const factors::Factor& factor,
+                                                const std::vector<const Variable*>& variables,
+                                                const std::map<const Variable*, int>& offsets,
+                                                int dim) {
+  const int m = factor.num_residuals();
+  std::vector<const double*> parameters;
+  std::vector<lie::RowMajorMatrix> blocks;
+  std::vector<double*> block_data;
+  for (size_t i = 0; i < variables.size(); ++i) {
+    parameters.push_back(lie::AmbientData(variables[i]->value));
+    blocks.emplace_back(m, factor.blocks()[i].dof);
+  }
+  for (lie::RowMajorMatrix& block : blocks) block_data.push_back(block.data());
+  Eigen::VectorXd residual(m);
+  if (!factor.Evaluate(parameters.data(), residual.data(), block_data.data())) return std::nullopt;
+  Eigen::MatrixXd jacobian = Eigen::MatrixXd::Zero(m, dim);
+  for (size_t i = 0; i < variables.size(); ++i) {
+    jacobian.middleCols(offsets.at(variables[i]), blocks[i].cols()) = blocks[i];
+  }
+  return Eigen::MatrixXd(factor.noise().sqrt_information() * jacobian);
+}
+
 // "SE2 of tangent size 3".
 std::string Describe(lie::GroupKind kind, int dof) {
   return std::string(lie::GroupName(kind)) + " of tangent size " + std::to_string(dof);
@@ -112,6 +139,7 @@ void FactorGraph::AddVariable(const lie::BlockKey& key, const lie::BlockValue& i
                                 " is not finite");
   }
   Variable& variable = variables_[key];
+  insertion_order_.push_back(&variable);
   variable.value = initial;
   variable.manifold = lie::MakeManifold(lie::KindOf(initial), lie::TangentDim(initial));
   problem_->AddParameterBlock(lie::MutableAmbientData(variable.value), ambient,
@@ -152,7 +180,8 @@ void FactorGraph::AddFactor(std::shared_ptr<const factors::Factor> factor) {
     ++variable->num_factors;
     blocks.push_back(lie::MutableAmbientData(variable->value));
   }
-  problem_->AddResidualBlock(new factors::FactorCostFunction(std::move(factor)), nullptr, blocks);
+  problem_->AddResidualBlock(new factors::FactorCostFunction(factor), nullptr, blocks);
+  factors_.push_back({std::move(factor), std::vector<const Variable*>(bound.begin(), bound.end())});
 }
 
 SolveSummary FactorGraph::Solve(const SolveOptions& options) {
@@ -206,27 +235,26 @@ std::vector<std::vector<const FactorGraph::Variable*>> FactorGraph::SetVariables
   return out;
 }
 
-std::optional<FactorGraph::DenseCovariance> FactorGraph::ComputeDenseCovariance() {
+std::optional<FactorGraph::DenseCovariance> FactorGraph::ComputeDenseCovariance() const {
   DenseCovariance out;
-  ceres::Problem::EvaluateOptions evaluate;
   int dim = 0;
-  for (auto& [key, variable] : variables_) {
-    if (variable.num_factors == 0) continue;  // not a column of J
-    evaluate.parameter_blocks.push_back(lie::MutableAmbientData(variable.value));
-    out.offsets[&variable] = dim;
-    dim += lie::TangentDim(variable.value);
+  for (const Variable* variable : insertion_order_) {
+    if (variable->num_factors == 0) continue;  // not a column of J
+    out.offsets[variable] = dim;
+    dim += lie::TangentDim(variable->value);
   }
-  ceres::CRSMatrix crs;
-  if (!problem_->Evaluate(evaluate, nullptr, nullptr, nullptr, &crs)) return std::nullopt;
-  Eigen::MatrixXd jacobian = Eigen::MatrixXd::Zero(crs.num_rows, crs.num_cols);
-  for (int r = 0; r < crs.num_rows; ++r) {
-    for (int k = crs.rows[r]; k < crs.rows[r + 1]; ++k) jacobian(r, crs.cols[k]) = crs.values[k];
+  Eigen::MatrixXd information = Eigen::MatrixXd::Zero(dim, dim);
+  for (const BoundFactor& bound : factors_) {
+    const std::optional<Eigen::MatrixXd> whitened =
+        WhitenedJacobian(*bound.factor, bound.variables, out.offsets, dim);
+    if (!whitened) return std::nullopt;
+    information.noalias() += whitened->transpose() * *whitened;
   }
-  const Eigen::LLT<Eigen::MatrixXd> information(jacobian.transpose() * jacobian);
-  if (information.info() != Eigen::Success || !(information.rcond() >= kMinReciprocalCondition)) {
+  const Eigen::LLT<Eigen::MatrixXd> llt(information);
+  if (llt.info() != Eigen::Success || !(llt.rcond() >= kMinReciprocalCondition)) {
     return std::nullopt;
   }
-  out.sigma = information.solve(Eigen::MatrixXd::Identity(dim, dim));
+  out.sigma = llt.solve(Eigen::MatrixXd::Identity(dim, dim));
   return out;
 }
 

@@ -35,18 +35,19 @@
 //               covariances by SuiteSparseQR (ceres::Covariance SPARSE_QR):
 //               problems over trajectories, whose Jacobians are sparse;
 //      kDense   dense QR, and the covariances by a dense Cholesky
-//               factorization of J^T J, with J from ceres::Problem::Evaluate
-//               (tangent space, columns in key order): problems of a few
-//               blocks such as the fusion of two beliefs;
+//               factorization of J^T J, J assembled from the factors' own
+//               tangent Jacobians whitened by S_f (columns in the order
+//               the variables were added): problems of a few blocks such
+//               as the fusion of two beliefs;
 //  - no logging.
 // The dense covariance is not ceres::Covariance's DENSE_SVD for two
 // reasons. ceres::Covariance orders J's columns by the parameter blocks'
-// addresses, so its rounding depends on the heap's history: two robots
+// addresses, so its rounding depends on the heap's history, and two robots
 // fusing the same two beliefs, which must agree to the last bit
-// (consensus/fusion.h), would not. And it took 35-50% more time per fusion
-// of three to nine SE(2) blocks (README, "Benchmarks"). The sparse path has
-// the first property too: a batch's covariances can differ in the last
-// digits between runs whose allocations differ.
+// (consensus/fusion.h), could not rely on it. And it took about 40% and 50%
+// more time per fusion of three and nine SE(2) blocks (consensus_benchmark).
+// The sparse path has the first property too: a batch's covariances can
+// differ in their last digits between runs whose allocations differ.
 //
 // Contract: AddVariable, AddFactor and MarginalCovariances throw
 // std::invalid_argument with a message naming the variable, or the factor
@@ -138,22 +139,31 @@ class FactorGraph {
     int num_factors = 0;  // the factors that involve it
   };
 
-  // (J^T J)^-1 over the variables that factors involve, in key order.
+  struct BoundFactor {
+    std::shared_ptr<const factors::Factor> factor;
+    std::vector<const Variable*> variables;  // one per factor block
+  };
+  // (J^T J)^-1 over the variables that factors involve, in the order they
+  // were added.
   struct DenseCovariance {
     Eigen::MatrixXd sigma;
     std::map<const Variable*, int> offsets;  // each variable's first index in sigma
   };
 
   const Variable& Find(const lie::BlockKey& key, const char* caller) const;
+  // The variable that block `index` of the factor names; throws unless it
+  // exists, has the block's group and size, and no earlier block names it.
   Variable& BoundVariable(const factors::Factor& factor, size_t index);
   // The sets' variables; throws for an unknown key or a key twice in a set.
   std::vector<std::vector<const Variable*>> SetVariables(
       const std::vector<std::vector<lie::BlockKey>>& sets) const;
   // Empty if a residual cannot be evaluated or J^T J is not positive definite
   // to kMinReciprocalCondition.
-  std::optional<DenseCovariance> ComputeDenseCovariance();
+  std::optional<DenseCovariance> ComputeDenseCovariance() const;
 
   std::map<lie::BlockKey, Variable> variables_;  // node-stable
+  std::vector<const Variable*> insertion_order_;
+  std::vector<BoundFactor> factors_;
   std::unique_ptr<ceres::Problem> problem_;
 };
 
