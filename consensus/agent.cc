@@ -6,6 +6,8 @@
 
 #include <glog/logging.h>
 
+#include "lie/matrix_checks.h"
+
 namespace dclipse::consensus {
 
 Agent::Agent(int id, int num_robots, std::vector<int> robots, const filters::Belief& initial,
@@ -43,7 +45,7 @@ void Agent::OnInput(const Input& u, double dt, double t) {
   // Checked here, so that neither the model nor the preintegrator throws on
   // a bad sample after the other has taken it.
   // (The filter checks t.)
-  if (!u.allFinite() || !std::isfinite(dt) || !(dt > 0.0)) {
+  if (!lie::AllFinite(u) || !std::isfinite(dt) || !(dt > 0.0)) {
     Reject("input",
            {"non_finite", "input or dt = " + std::to_string(dt) + " is not finite (or dt <= 0)"});
     return;

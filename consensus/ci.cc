@@ -10,6 +10,8 @@
 
 #include <Eigen/Cholesky>
 
+#include "lie/matrix_checks.h"
+
 namespace dclipse::consensus {
 
 namespace {
@@ -17,28 +19,10 @@ namespace {
 constexpr const char* kAcceptedForms =
     "expected \"trace\", \"logdet\", or a fixed weight in (0, 1), e.g. \"0.5\"";
 
-// Throws unless p is non-empty, square, finite, symmetric to 1e-9 of its
-// largest entry and positive definite.
-void CheckSpd(const Eigen::MatrixXd& p, const char* where, const char* what) {
-  std::ostringstream problem;
-  if (p.rows() == 0 || p.rows() != p.cols()) {
-    problem << "must be square and non-empty, got " << p.rows() << "x" << p.cols();
-  } else if (!p.allFinite()) {
-    problem << "has non-finite entries";
-  } else if ((p - p.transpose()).cwiseAbs().maxCoeff() >
-             1e-9 * std::max(1e-300, p.cwiseAbs().maxCoeff())) {
-    problem << "is not symmetric";
-  } else if (Eigen::LLT<Eigen::MatrixXd>(p).info() != Eigen::Success) {
-    problem << "is not positive definite";
-  } else {
-    return;
-  }
-  throw std::invalid_argument(std::string(where) + ": " + what + " " + problem.str());
-}
-
+// Throws unless both are covariances (lie::RequireCovariance) of one size.
 void CheckPair(const Eigen::MatrixXd& p_i, const Eigen::MatrixXd& p_j, const char* where) {
-  CheckSpd(p_i, where, "P_i");
-  CheckSpd(p_j, where, "P_j");
+  lie::RequireCovariance(p_i, lie::kAnyNonEmptySize, where, "P_i");
+  lie::RequireCovariance(p_j, lie::kAnyNonEmptySize, where, "P_j");
   if (p_i.rows() != p_j.rows()) {
     throw std::invalid_argument(std::string(where) + ": P_i is " + std::to_string(p_i.rows()) +
                                 "x" + std::to_string(p_i.rows()) + " but P_j is " +

@@ -8,12 +8,11 @@
 #include <type_traits>
 #include <variant>
 
-#include <Eigen/Cholesky>
-#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 
 #include "consensus/wire.h"
 #include "lie/lie.h"
+#include "lie/matrix_checks.h"
 
 namespace dclipse::consensus {
 namespace {
@@ -41,8 +40,6 @@ constexpr std::size_t kQuaternionDoubles = 4;
 constexpr int kMaxEuclideanSize = std::numeric_limits<std::uint16_t>::max();
 constexpr double kQuaternionNormTolerance = 1e-6;
 constexpr double kRotationTolerance = 1e-6;
-constexpr double kSymmetryTolerance = 1e-9;
-constexpr double kSemiDefiniteTolerance = 1e-12;
 
 static_assert(static_cast<int>(GroupKind::kSO2) == 0 &&
                   static_cast<int>(GroupKind::kEuclidean) == 5,
@@ -130,7 +127,7 @@ Eigen::Vector4d ToQuaternion(const Eigen::Matrix3d& c) {
 Eigen::Matrix3d FromQuaternion(const Eigen::Vector4d& wxyz, const std::string& what,
                                const ByteReader& reader) {
   Eigen::Quaterniond q(wxyz(0), wxyz(1), wxyz(2), wxyz(3));
-  if (!wxyz.allFinite()) return q.toRotationMatrix();
+  if (!lie::AllFinite(wxyz)) return q.toRotationMatrix();
   const double norm = wxyz.norm();
   if (std::abs(norm - 1.0) > kQuaternionNormTolerance) {
     std::ostringstream reason;
@@ -314,20 +311,30 @@ std::string GroupProblem(const BlockValue& value) {
       value);
 }
 
-// Empty if P is symmetric to kSymmetryTolerance relative to its largest entry.
-std::string SymmetryProblem(const Eigen::MatrixXd& p) {
-  const double scale = p.cwiseAbs().maxCoeff();
-  const double asymmetry = (p - p.transpose()).cwiseAbs().maxCoeff();
-  if (asymmetry <= kSymmetryTolerance * scale) return "";
-  std::ostringstream detail;
-  detail << "covariance is not symmetric: max |P - P^T| = " << asymmetry << " > "
-         << kSymmetryTolerance << " * max |P| = " << kSymmetryTolerance * scale;
-  return detail.str();
+// Empty if every entry of x is finite, else non_finite naming `what`.
+template <class Derived>
+MessageProblem FiniteProblem(const Eigen::DenseBase<Derived>& x, const char* what) {
+  if (lie::AllFinite(x)) return {};
+  return Problem("non_finite", std::string(what) + " " + lie::CheckFinite(x).detail);
 }
 
-double MinEigenvalue(const Eigen::MatrixXd& p) {
-  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> solver(p, Eigen::EigenvaluesOnly);
-  return solver.eigenvalues().minCoeff();
+// The covariance check's problem under the reason keys receivers count: a
+// wrong size is malformed; an asymmetric, indefinite or (RMI) not
+// semi-definite covariance is not_positive_definite.
+MessageProblem CovarianceProblem(const lie::MatrixProblem& problem) {
+  switch (problem.fault) {
+    case lie::MatrixFault::kNone:
+      return {};
+    case lie::MatrixFault::kWrongSize:
+      return Problem("malformed", "covariance " + problem.detail);
+    case lie::MatrixFault::kNonFinite:
+      return Problem("non_finite", "covariance " + problem.detail);
+    case lie::MatrixFault::kNotSymmetric:
+    case lie::MatrixFault::kNotPositiveDefinite:
+    case lie::MatrixFault::kNotPositiveSemidefinite:
+      break;
+  }
+  return Problem("not_positive_definite", "covariance " + problem.detail);
 }
 
 }  // namespace
@@ -442,28 +449,22 @@ SharedStateMessage DeserializeSharedState(const std::vector<std::uint8_t>& bytes
 
 namespace {
 
-// The kind-specific checks of an RMI: its increment on its group and its
-// extra fields finite.
+// The kind-specific checks of an RMI: its increment finite and on its group,
+// its extra fields finite.
 MessageProblem CheckPayload(const factors::Se2Rmi& rmi) {
-  if (!rmi.delta.allFinite()) return Problem("non_finite", "delta has non-finite entries");
-  if (!rmi.covariance.allFinite()) {
-    return Problem("non_finite", "covariance has non-finite entries");
-  }
+  const MessageProblem finite = FiniteProblem(rmi.delta, "delta");
+  if (!finite.ok()) return finite;
   const std::string group = GroupProblem(BlockValue(GroupValue<lie::SE2>{rmi.delta}));
   if (!group.empty()) return Problem("not_on_group", "delta: " + group);
   return {};
 }
 
 MessageProblem CheckPayload(const factors::ImuRmi& rmi) {
-  if (!rmi.delta.allFinite()) return Problem("non_finite", "delta has non-finite entries");
-  if (!rmi.covariance.allFinite()) {
-    return Problem("non_finite", "covariance has non-finite entries");
-  }
-  if (!rmi.bias_jacobian.allFinite()) {
-    return Problem("non_finite", "bias Jacobian has non-finite entries");
-  }
-  if (!rmi.bias.allFinite()) return Problem("non_finite", "bias has non-finite entries");
-  if (!rmi.gravity.allFinite()) return Problem("non_finite", "gravity has non-finite entries");
+  MessageProblem finite = FiniteProblem(rmi.delta, "delta");
+  if (finite.ok()) finite = FiniteProblem(rmi.bias_jacobian, "bias Jacobian");
+  if (finite.ok()) finite = FiniteProblem(rmi.bias, "bias");
+  if (finite.ok()) finite = FiniteProblem(rmi.gravity, "gravity");
+  if (!finite.ok()) return finite;
   const std::string group = GroupProblem(BlockValue(GroupValue<lie::SE23>{rmi.delta}));
   if (!group.empty()) return Problem("not_on_group", "delta: " + group);
   return {};
@@ -488,18 +489,13 @@ MessageProblem Check(const RmiMessage& message, int num_robots) {
   const MessageProblem payload =
       std::visit([](const auto& rmi) { return CheckPayload(rmi); }, message.rmi);
   if (!payload.ok()) return payload;
-  const Eigen::MatrixXd p =
-      std::visit([](const auto& rmi) { return Eigen::MatrixXd(rmi.covariance); }, message.rmi);
-  const std::string symmetry = SymmetryProblem(p);
-  if (!symmetry.empty()) return Problem("not_positive_definite", symmetry);
-  const double min_eigenvalue = MinEigenvalue(p);
-  const double scale = p.cwiseAbs().maxCoeff();
-  if (min_eigenvalue < -kSemiDefiniteTolerance * scale) {
-    std::ostringstream detail;
-    detail << "covariance is not positive semi-definite: min eigenvalue " << min_eigenvalue;
-    return Problem("not_positive_definite", detail.str());
-  }
-  return {};
+  // Semi-definite: a zero RMI has a zero or singular covariance.
+  return std::visit(
+      [](const auto& rmi) {
+        return CovarianceProblem(lie::CheckCovariance(rmi.covariance, rmi.covariance.rows(),
+                                                      lie::Definiteness::kPositiveSemidefinite));
+      },
+      message.rmi);
 }
 
 MessageProblem Check(const SharedStateMessage& message, int num_robots) {
@@ -522,21 +518,15 @@ MessageProblem Check(const SharedStateMessage& message, int num_robots) {
                           block.key.robot, num_robots);
     }
   }
-  const Eigen::MatrixXd& p = message.covariance;
-  if (p.rows() != mean.Dim() || p.cols() != mean.Dim()) {
-    return Problem("malformed", "covariance is " + std::to_string(p.rows()) + "x" +
-                                    std::to_string(p.cols()) + " for a " +
-                                    std::to_string(mean.Dim()) + "-dimensional mean");
-  }
   for (const auto& block : mean.blocks()) {
     const Eigen::Map<const Eigen::VectorXd> ambient(lie::AmbientData(block.value),
                                                     lie::AmbientSize(block.value));
-    if (!ambient.allFinite()) {
+    if (!lie::AllFinite(ambient)) {
       return Problem("non_finite", "mean block " + lie::ToString(block.key) + " (" +
-                                       lie::GroupName(block.value) + ") has non-finite entries");
+                                       lie::GroupName(block.value) + ") " +
+                                       lie::CheckFinite(ambient).detail);
     }
   }
-  if (!p.allFinite()) return Problem("non_finite", "covariance has non-finite entries");
   for (const auto& block : mean.blocks()) {
     const std::string group = GroupProblem(block.value);
     if (!group.empty()) {
@@ -544,15 +534,7 @@ MessageProblem Check(const SharedStateMessage& message, int num_robots) {
                                          lie::GroupName(block.value) + "): " + group);
     }
   }
-  const std::string symmetry = SymmetryProblem(p);
-  if (!symmetry.empty()) return Problem("not_positive_definite", symmetry);
-  if (Eigen::LLT<Eigen::MatrixXd>(p).info() != Eigen::Success) {
-    std::ostringstream detail;
-    detail << "covariance is not positive definite: Cholesky failed, min eigenvalue "
-           << MinEigenvalue(p);
-    return Problem("not_positive_definite", detail.str());
-  }
-  return {};
+  return CovarianceProblem(lie::CheckCovariance(message.covariance, mean.Dim()));
 }
 
 }  // namespace dclipse::consensus

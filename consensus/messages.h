@@ -156,12 +156,13 @@ std::size_t SerializedSize(const SharedStateMessage& message);
 //   not_on_group           a rotation that is not orthonormal with det +1 (to
 //                          1e-6), or a homogeneous matrix whose last rows are
 //                          not [0 I]
-//   not_positive_definite  covariance not symmetric to 1e-9 relative, or not
-//                          positive definite (shared state: Cholesky fails) /
-//                          not positive semi-definite (RMI: an eigenvalue
-//                          below -1e-12 times the largest magnitude; a
-//                          zero-duration or zero RMI has a zero or singular
-//                          covariance)
+//   not_positive_definite  covariance not symmetric, or not positive
+//                          definite (shared state) / not positive
+//                          semi-definite (RMI: a zero-duration or zero RMI has
+//                          a zero or singular covariance), by the rules of
+//                          lie/matrix_checks.h
+// Within each message the mean (or RMI increment and fields) is checked
+// before the covariance.
 struct MessageProblem {
   std::string reason;
   std::string detail;

@@ -7,6 +7,8 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
 
+#include "lie/matrix_checks.h"
+
 namespace dclipse::consensus {
 
 namespace {
@@ -16,22 +18,6 @@ using lie::CompositeState;
 
 [[noreturn]] void Fail(const std::string& what) {
   throw std::invalid_argument("Recondition: " + what);
-}
-
-// Size, finiteness and symmetry of a belief's covariance (positive
-// definiteness is checked by the factorizations that need it).
-void CheckCovarianceShape(const filters::Belief& belief, const std::string& name) {
-  const Eigen::MatrixXd& p = belief.covariance;
-  const int n = belief.mean.Dim();
-  if (p.rows() != n || p.cols() != n) {
-    Fail(name + " covariance is " + std::to_string(p.rows()) + "x" + std::to_string(p.cols()) +
-         ", its mean has dimension " + std::to_string(n));
-  }
-  if (!p.allFinite()) Fail(name + " covariance has non-finite entries");
-  const double scale = std::max(1e-300, n > 0 ? p.cwiseAbs().maxCoeff() : 0.0);
-  if (n > 0 && (p - p.transpose()).cwiseAbs().maxCoeff() > 1e-9 * scale) {
-    Fail(name + " covariance is not symmetric");
-  }
 }
 
 // Shared keys unique and in `full`; fused.mean holding exactly those keys in
@@ -89,14 +75,12 @@ CompositeState Assemble(const CompositeState& full, const CompositeState& shared
 filters::Belief Recondition(const filters::Belief& full,
                             const std::vector<lie::BlockKey>& shared_keys,
                             const filters::Belief& fused) {
-  CheckCovarianceShape(full, "full belief");
-  CheckCovarianceShape(fused, "fused belief");
+  lie::RequireCovariance(full.covariance, full.mean.Dim(), "Recondition", "full belief covariance");
+  lie::RequireCovariance(fused.covariance, fused.mean.Dim(), "Recondition",
+                         "fused belief covariance");
   CheckKeys(full.mean, shared_keys, fused.mean);
 
   const Eigen::MatrixXd p_star = 0.5 * (fused.covariance + fused.covariance.transpose());
-  if (p_star.rows() > 0 && Eigen::LLT<Eigen::MatrixXd>(p_star).info() != Eigen::Success) {
-    Fail("fused belief covariance is not positive definite");
-  }
 
   std::vector<BlockKey> unique_keys;
   for (const BlockKey& key : full.mean.Keys()) {
@@ -108,18 +92,17 @@ filters::Belief Recondition(const filters::Belief& full,
   const std::vector<int> u = full.mean.TangentIndices(unique_keys);
   const Eigen::MatrixXd& p = full.covariance;
 
-  // P is positive definite iff P_SS and its Schur complement P~_UU are.
+  // P_SS is a principal block of the positive definite P and P~_UU its Schur
+  // complement, so both are positive definite; the test below only guards
+  // the solve against rounding.
   const Eigen::MatrixXd p_ss = p(s, s);
   const Eigen::LLT<Eigen::MatrixXd> p_ss_llt(p_ss);
   if (!s.empty() && p_ss_llt.info() != Eigen::Success) {
-    Fail("full belief covariance is not positive definite");
+    Fail("full belief covariance is not positive definite on the shared blocks");
   }
   filters::Belief out;
   out.covariance.resize(p.rows(), p.cols());
   if (s.empty()) {
-    if (!u.empty() && Eigen::LLT<Eigen::MatrixXd>(p).info() != Eigen::Success) {
-      Fail("full belief covariance is not positive definite");
-    }
     out.mean = full.mean;
     out.covariance = 0.5 * (p + p.transpose());
     return out;
@@ -135,9 +118,6 @@ filters::Belief Recondition(const filters::Belief& full,
   const Eigen::MatrixXd m = p_ss_llt.solve(p_su).transpose();  // P_US P_SS^-1
   Eigen::MatrixXd p_uu_given_s = p(u, u) - m * p_su;
   p_uu_given_s = 0.5 * (p_uu_given_s + p_uu_given_s.transpose()).eval();
-  if (Eigen::LLT<Eigen::MatrixXd>(p_uu_given_s).info() != Eigen::Success) {
-    Fail("full belief covariance is not positive definite");
-  }
 
   // The shift of the shared blocks and the unique blocks' new mean.
   const CompositeState x_shared = full.mean.Subset(shared_keys);

@@ -39,8 +39,8 @@ namespace dclipse::consensus {
 // `full` by `fused` = (X*_S, P*_S) and updates the unique blocks U (the
 // other blocks of `full`, in its order) through p(U | S) as above. The shared
 // blocks may sit anywhere in `full`'s layout. M is formed by a Cholesky solve
-// with P_SS; the full covariance is known to be positive definite when P_SS
-// and P~_UU both factor.
+// with P_SS, a principal block of the positive definite full covariance (so
+// P~_UU, its Schur complement, is positive definite too).
 //
 // shared_keys: the keys of S, in the order of fused.mean's blocks. Returns
 // the new full-state belief with `full`'s layout (block order) and an exactly
@@ -52,8 +52,8 @@ namespace dclipse::consensus {
 // or absent from full.mean, if fused.mean's keys are not exactly shared_keys
 // in that order, or if a shared block has another group or size in
 // fused.mean than in full.mean; and, naming the belief, if a covariance does
-// not match its mean's dimension or is not finite, symmetric (to 1e-9 of its
-// largest entry) and positive definite.
+// not match its mean's dimension or is not finite, symmetric and positive
+// definite (lie::RequireCovariance).
 filters::Belief Recondition(const filters::Belief& full,
                             const std::vector<lie::BlockKey>& shared_keys,
                             const filters::Belief& fused);

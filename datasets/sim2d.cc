@@ -6,6 +6,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "lie/matrix_checks.h"
+
 namespace dclipse::datasets {
 namespace {
 
@@ -128,7 +130,7 @@ void Validate(const Sim2dConfig& config) {
     }
   }
   for (const Eigen::Vector2d& arm : config.tag_lever_arms) {
-    if (!arm.allFinite()) throw std::invalid_argument("Sim2dConfig.tag_lever_arms: not finite");
+    if (!lie::AllFinite(arm)) throw std::invalid_argument("Sim2dConfig.tag_lever_arms: not finite");
   }
   CheckNonNegative("gyro_std", config.gyro_std);
   CheckNonNegative("speed_std", config.speed_std);

@@ -7,15 +7,19 @@
 
 #include <Eigen/Core>
 
+#include "lie/matrix_checks.h"
+
 namespace dclipse::factors {
 
 class NoiseModel {
  public:
-  // Throws std::invalid_argument, naming `what`, if the covariance is not
-  // square, not finite, not symmetric (to 1e-9 relative) or not positive
-  // definite.
+  // Throws std::invalid_argument "<what>: covariance ..." unless the
+  // covariance is a finite, symmetric positive definite matrix of dimension
+  // `dim` (any square size >= 1 by default), lie::RequireCovariance. Stores
+  // (R + R^T) / 2.
   static NoiseModel FromCovariance(const Eigen::MatrixXd& covariance,
-                                   const std::string& what = "noise covariance");
+                                   const std::string& what = "noise covariance",
+                                   Eigen::Index dim = lie::kAnyNonEmptySize);
 
   int dim() const { return static_cast<int>(covariance_.rows()); }
   const Eigen::MatrixXd& covariance() const { return covariance_; }

@@ -8,6 +8,7 @@
 
 #include "factors/jacobian.h"
 #include "factors/validation.h"
+#include "lie/matrix_checks.h"
 
 namespace dclipse::factors {
 
@@ -76,7 +77,7 @@ bool Prior::Evaluate(double const* const* parameters, double* residual, double**
         },
         block.value);
   }
-  return r.allFinite();
+  return lie::AllFinite(r);
 }
 
 }  // namespace dclipse::factors

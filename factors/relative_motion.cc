@@ -4,6 +4,9 @@
 #include <stdexcept>
 #include <string>
 
+#include "factors/validation.h"
+#include "lie/matrix_checks.h"
+
 namespace dclipse::factors {
 namespace {
 
@@ -31,19 +34,11 @@ void RequireDuration(double duration, const std::string& factor) {
   }
 }
 
-template <class Derived>
-void RequireFinite(const Eigen::MatrixBase<Derived>& value, const std::string& factor,
-                   const std::string& field) {
-  if (!value.allFinite()) {
-    throw std::invalid_argument(factor + ": RMI " + field + " has non-finite entries");
-  }
-}
-
 NoiseModel Se2Noise(const lie::BlockKey& key_p, const lie::BlockKey& key_q, const Se2Rmi& rmi) {
   const std::string name = "RelativeMotion";
   RequireDistinct(key_p, key_q, name);
   RequireDuration(rmi.duration, name);
-  RequireFinite(rmi.delta, name, "delta");
+  internal::RequireFinite(rmi.delta, name, "RMI delta");
   return NoiseModel::FromCovariance(rmi.covariance, name + ": RMI covariance");
 }
 
@@ -54,10 +49,10 @@ NoiseModel ImuNoise(const lie::BlockKey& pose_p, const lie::BlockKey& bias_p,
   RequireDistinct(pose_p, bias_p, name);
   RequireDistinct(bias_p, pose_q, name);
   RequireDuration(rmi.duration, name);
-  RequireFinite(rmi.delta, name, "delta");
-  RequireFinite(rmi.bias_jacobian, name, "bias Jacobian");
-  RequireFinite(rmi.bias, name, "bias");
-  RequireFinite(rmi.gravity, name, "gravity");
+  internal::RequireFinite(rmi.delta, name, "RMI delta");
+  internal::RequireFinite(rmi.bias_jacobian, name, "RMI bias Jacobian");
+  internal::RequireFinite(rmi.bias, name, "RMI bias");
+  internal::RequireFinite(rmi.gravity, name, "RMI gravity");
   return NoiseModel::FromCovariance(rmi.covariance.topLeftCorner<9, 9>(),
                                     name + ": RMI navigation covariance");
 }
@@ -119,7 +114,7 @@ bool RelativeMotion::Evaluate(double const* const* parameters, double* residual,
   const lie::SE2::Tangent r = lie::SE2::Log(delta_inverse_ * relative);
   Eigen::Map<lie::SE2::Tangent> residual_out(residual);
   residual_out = r;
-  if (!r.allFinite()) return false;
+  if (!lie::AllFinite(r)) return false;
   if (jacobians == nullptr) return true;
   const lie::SE2::Jacobian jr_inv = lie::SE2::JrInv(r);
   if (jacobians[0] != nullptr) {
@@ -152,7 +147,7 @@ bool ImuRelativeMotion::Evaluate(double const* const* parameters, double* residu
   const lie::SE23::Tangent r = lie::SE23::Log(y);
   Eigen::Map<lie::SE23::Tangent> residual_out(residual);
   residual_out = r;
-  if (!r.allFinite()) return false;
+  if (!lie::AllFinite(r)) return false;
   if (jacobians == nullptr) return true;
   const lie::SE23::Jacobian jr_inv = lie::SE23::JrInv(r);
   if (jacobians[2] != nullptr) MapJacobian<RowMajor9x9>(jacobians[2]) = jr_inv;

@@ -12,16 +12,12 @@
 
 #include "factors/noise_model.h"
 #include "lie/composite.h"
+#include "lie/matrix_checks.h"
 
 namespace dclipse::factors::internal {
 
-template <class Derived>
-void RequireFinite(const Eigen::MatrixBase<Derived>& value, const std::string& factor,
-                   const std::string& field) {
-  if (!value.allFinite()) {
-    throw std::invalid_argument(factor + ": " + field + " has non-finite entries");
-  }
-}
+// A vector or matrix: "<factor>: <field> has non-finite entries: entry ...".
+using lie::RequireFinite;
 
 inline void RequireFinite(double value, const std::string& factor, const std::string& field) {
   if (!std::isfinite(value)) {
@@ -38,15 +34,9 @@ inline void RequireDistinct(const lie::BlockKey& a, const lie::BlockKey& b,
 }
 
 // A noise model of the given dimension from a covariance (NoiseModel checks
-// symmetry, finiteness and positive definiteness).
-// Messages read "<factor>: covariance ...".
+// it). Messages read "<factor>: covariance ...".
 inline NoiseModel MakeNoise(const Eigen::MatrixXd& covariance, int dim, const std::string& factor) {
-  if (covariance.rows() != dim || covariance.cols() != dim) {
-    throw std::invalid_argument(factor + ": covariance must be " + std::to_string(dim) + "x" +
-                                std::to_string(dim) + ", got " + std::to_string(covariance.rows()) +
-                                "x" + std::to_string(covariance.cols()));
-  }
-  return NoiseModel::FromCovariance(covariance, factor);
+  return NoiseModel::FromCovariance(covariance, factor, dim);
 }
 
 // A scalar noise model from a variance; messages read

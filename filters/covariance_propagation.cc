@@ -7,19 +7,19 @@
 #include <string>
 
 #include "filters/small_products.h"
+#include "lie/matrix_checks.h"
 
 namespace dclipse::filters {
 namespace {
 
 using Eigen::Index;
 using internal::Accumulate;
-using internal::AllFinite;
 using internal::MultiplyTransposed;
+using lie::AllFinite;
 
 // What Apply checks of a square process noise q: finite, max |q_ij - q_ji|
-// and max |q_ij| (the asymmetry must be <= 1e-9 max(1e-300, scale); both are
-// measured only when q is not exactly symmetric), and the least diagonal
-// entry.
+// and max |q_ij| (for lie::WithinSymmetryTolerance; both are measured only
+// when q is not exactly symmetric), and the least diagonal entry.
 struct NoiseSummary {
   bool finite = true;
   double asymmetry = 0.0;
@@ -122,7 +122,7 @@ CovariancePropagator::Result CovariancePropagator::Apply(const Eigen::MatrixXd& 
   if (!AllFinite(scratch_.pat) || !AllFinite(scratch_.apat) || !noise.finite) {
     return Result::kNonFinite;
   }
-  if (noise.asymmetry > 1e-9 * std::max(1e-300, noise.scale) || noise.min_diagonal < 0.0) {
+  if (!lie::WithinSymmetryTolerance(noise.asymmetry, noise.scale) || noise.min_diagonal < 0.0) {
     return Result::kBadNoise;
   }
   // P stays exactly symmetric only if what is added to it is.

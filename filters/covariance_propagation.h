@@ -29,7 +29,8 @@ class CovariancePropagator {
     kApplied,
     kMalformed,  // A or Q is not d x d
     kNonFinite,  // A or Q has a non-finite entry, or the products overflow
-    kBadNoise,   // Q is not symmetric (to 1e-9 relative) or has a diagonal entry < 0
+    kBadNoise,   // Q is not symmetric (lie/matrix_checks.h's tolerance) or has a
+                 // diagonal entry < 0
   };
 
   // P must be square and stored contiguously (outer stride = rows), and the

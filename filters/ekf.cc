@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <string>
+#include <string_view>
 #include <type_traits>
 #include <variant>
 
@@ -13,6 +15,7 @@
 
 #include "filters/chi_square.h"
 #include "filters/small_products.h"
+#include "lie/matrix_checks.h"
 
 namespace dclipse::filters {
 
@@ -20,12 +23,15 @@ namespace {
 
 using Eigen::Index;
 using internal::Accumulate;
-using internal::AllFinite;
 using internal::MultiplyTransposed;
+using lie::AllFinite;
+using VectorMap = Eigen::Map<const Eigen::VectorXd>;
 
-bool IsSymmetric(const Eigen::MatrixXd& p) {
-  const double scale = std::max(1e-300, p.cwiseAbs().maxCoeff());
-  return (p - p.transpose()).cwiseAbs().maxCoeff() <= 1e-9 * scale;
+// A rejection's detail "<what> has non-finite entries: entry ...", out of
+// line so that the hot paths do not carry it.
+[[gnu::cold, gnu::noinline]] std::string NonFiniteDetail(
+    std::string_view what, const Eigen::Ref<const Eigen::VectorXd>& x) {
+  return std::string(what) + " " + lie::CheckFinite(x).detail;
 }
 
 const lie::CompositeState::Block* FindBlock(const lie::CompositeState& x,
@@ -38,23 +44,10 @@ const lie::CompositeState::Block* FindBlock(const lie::CompositeState& x,
 
 }  // namespace
 
-void CheckCovariance(const Eigen::MatrixXd& p, int n, const std::string& what) {
-  if (p.rows() != n || p.cols() != n) {
-    throw std::invalid_argument(what + ": expected a " + std::to_string(n) + "x" +
-                                std::to_string(n) + " covariance, got " + std::to_string(p.rows()) +
-                                "x" + std::to_string(p.cols()));
-  }
-  if (!p.allFinite()) throw std::invalid_argument(what + ": covariance has non-finite entries");
-  if (!IsSymmetric(p)) throw std::invalid_argument(what + ": covariance is not symmetric");
-  if (n > 0 && Eigen::LLT<Eigen::MatrixXd>(p).info() != Eigen::Success) {
-    throw std::invalid_argument(what + ": covariance is not positive definite");
-  }
-}
-
 Ekf::Ekf(lie::CompositeState x0, Eigen::MatrixXd p0, double t0, EkfOptions options)
     : x_(std::move(x0)), p_(std::move(p0)), t_(t0), options_(std::move(options)) {
   if (!std::isfinite(t0)) throw std::invalid_argument("Ekf: initial time is not finite");
-  CheckCovariance(p_, x_.Dim(), "Ekf initial covariance");
+  lie::RequireCovariance(p_, x_.Dim(), "Ekf", "initial covariance");
   // Predict and Update keep P exactly symmetric; start it so.
   p_ = 0.5 * (p_ + p_.transpose()).eval();
 }
@@ -98,9 +91,10 @@ bool Ekf::Predict(const Propagation& propagation, double t) {
       return false;
     }
     const int ambient = lie::AmbientSize(propagation.values[i]);
-    const double* data = lie::AmbientData(propagation.values[i]);
-    if (!AllFinite(Eigen::Map<const Eigen::VectorXd>(data, ambient))) {
-      Count("propagation", "non_finite", "new value of " + lie::ToString(key));
+    const VectorMap value(lie::AmbientData(propagation.values[i]), ambient);
+    if (!AllFinite(value)) {
+      Count("propagation", "non_finite",
+            NonFiniteDetail("new value of " + lie::ToString(key), value));
       return false;
     }
     for (int k = 0; k < block->dim; ++k) indices.push_back(block->offset + k);
@@ -162,7 +156,9 @@ UpdateResult Ekf::Update(const factors::Factor& factor, double t) {
                                            " s, filter is at " + std::to_string(t_) + " s");
   }
   const Eigen::VectorXd y = factor.measurement();
-  if (!AllFinite(y)) return reject("non_finite_measurement", "measurement is not finite");
+  if (!AllFinite(y)) {
+    return reject("non_finite_measurement", NonFiniteDetail("measurement", y));
+  }
 
   // Gather the blocks the factor touches.
   Scratch& s = scratch_;
@@ -194,9 +190,14 @@ UpdateResult Ekf::Update(const factors::Factor& factor, double t) {
   if (!factor.Evaluate(s.parameters.data(), s.residual.data(), s.jacobian_ptrs.data())) {
     return reject("evaluation_failed", "the residual is undefined at the estimate");
   }
-  if (!AllFinite(s.residual)) return reject("non_finite_residual", "residual is not finite");
-  if (!AllFinite(Eigen::Map<const Eigen::VectorXd>(s.jacobian.data(), m * total_dof))) {
-    return reject("non_finite_jacobian", "Jacobian is not finite");
+  if (!AllFinite(s.residual)) {
+    return reject("non_finite_residual", NonFiniteDetail("residual", s.residual));
+  }
+  // The Jacobian's map is built twice: a named one costs each update 16
+  // instructions more (callgrind).
+  if (!AllFinite(VectorMap(s.jacobian.data(), m * total_dof))) {
+    return reject("non_finite_jacobian",
+                  NonFiniteDetail("Jacobian", VectorMap(s.jacobian.data(), m * total_dof)));
   }
 
   // P H^T from the touched columns only: block i adds P(:, block i) H_i^T,
@@ -273,18 +274,18 @@ UpdateResult Ekf::Update(const factors::Factor& factor, double t) {
 void Ekf::AddBlock(const lie::BlockKey& key, const lie::BlockValue& value,
                    const Eigen::MatrixXd& covariance, const Eigen::MatrixXd& cross_covariance) {
   const int d = lie::TangentDim(value);
-  CheckCovariance(covariance, d, "Ekf::AddBlock " + lie::ToString(key));
+  const std::string where = "Ekf::AddBlock " + lie::ToString(key);
+  lie::RequireCovariance(covariance, d, where, "covariance");
   const int n = x_.Dim();
   Eigen::MatrixXd cross =
       cross_covariance.size() == 0 ? Eigen::MatrixXd::Zero(n, d) : cross_covariance;
-  if (cross.rows() != n || cross.cols() != d || !cross.allFinite()) {
-    throw std::invalid_argument("Ekf::AddBlock " + lie::ToString(key) +
-                                ": cross-covariance must be a finite " + std::to_string(n) + "x" +
-                                std::to_string(d) + " matrix");
+  if (cross.rows() != n || cross.cols() != d || !AllFinite(cross)) {
+    throw std::invalid_argument(where + ": cross-covariance must be a finite " + std::to_string(n) +
+                                "x" + std::to_string(d) + " matrix");
   }
   Eigen::MatrixXd p(n + d, n + d);
   p << p_, cross, cross.transpose(), 0.5 * (covariance + covariance.transpose());
-  CheckCovariance(p, n + d, "Ekf::AddBlock " + lie::ToString(key) + " joint");
+  lie::RequireCovariance(p, n + d, where, "joint covariance");
   x_.AddValue(key, value);
   p_ = std::move(p);
 }
@@ -308,7 +309,7 @@ void Ekf::SetBelief(const lie::CompositeState& x, const Eigen::MatrixXd& p) {
   if (!x_.SameLayout(x)) {
     throw std::invalid_argument("Ekf::SetBelief: the new state has a different layout");
   }
-  CheckCovariance(p, x.Dim(), "Ekf::SetBelief");
+  lie::RequireCovariance(p, x.Dim(), "Ekf::SetBelief", "covariance");
   x_ = x;
   p_ = 0.5 * (p + p.transpose());
 }

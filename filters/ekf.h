@@ -81,8 +81,8 @@ struct Belief {
 class Ekf {
  public:
   // Throws std::invalid_argument if the covariance does not match the state,
-  // is not finite, symmetric and positive definite, or t0 is not finite.
-  // The covariance is stored symmetrized, (P + P^T) / 2.
+  // is not finite, symmetric and positive definite (lie::RequireCovariance),
+  // or t0 is not finite. The covariance is stored symmetrized, (P + P^T) / 2.
   Ekf(lie::CompositeState x0, Eigen::MatrixXd p0, double t0, EkfOptions options = {});
 
   const lie::CompositeState& state() const { return x_; }
@@ -103,8 +103,10 @@ class Ekf {
   UpdateResult Update(const factors::Factor& factor, double t);
 
   // Adds a block with its marginal covariance and its cross-covariance with
-  // the existing state (n x d, zero if empty). The joint covariance is stored
-  // symmetrized.
+  // the existing state (n x d, zero if empty). Throws std::invalid_argument
+  // unless the block's and the joint covariance are covariances
+  // (lie::RequireCovariance) and the cross-covariance is finite. The joint
+  // covariance is stored symmetrized.
   void AddBlock(const lie::BlockKey& key, const lie::BlockValue& value,
                 const Eigen::MatrixXd& covariance,
                 const Eigen::MatrixXd& cross_covariance = Eigen::MatrixXd());
@@ -115,7 +117,7 @@ class Ekf {
 
   // Replaces the whole belief (e.g. after consensus). The state must have the
   // same layout; throws std::invalid_argument otherwise, or if the covariance
-  // is not symmetric positive definite.
+  // is not symmetric positive definite (lie::RequireCovariance).
   void SetBelief(const lie::CompositeState& x, const Eigen::MatrixXd& p);
 
  private:
@@ -155,10 +157,6 @@ class Ekf {
   Scratch scratch_;
   CovariancePropagator propagator_;
 };
-
-// Throws std::invalid_argument naming `what` unless p is n x n, finite,
-// symmetric (to 1e-9 relative) and positive definite.
-void CheckCovariance(const Eigen::MatrixXd& p, int n, const std::string& what);
 
 }  // namespace dclipse::filters
 

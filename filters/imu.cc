@@ -9,6 +9,7 @@
 
 #include "filters/input_checks.h"
 #include "lie/coefficients.h"
+#include "lie/matrix_checks.h"
 #include "lie/so3.h"
 
 namespace dclipse::filters {
@@ -101,13 +102,13 @@ Eigen::Matrix3d SecondOrderJacobianTimesVectorDerivative(
 namespace {
 
 void CheckStep(const ImuModel::Input& u, double dt, const char* where) {
-  internal::CheckFinite(u, where, "input u = [gyro; accel]");
+  lie::RequireFinite(u, where, "input u = [gyro; accel]");
   internal::CheckTimeStep(dt, where);
 }
 
 void CheckState(const ImuState& x, const char* where) {
-  internal::CheckFinite(x.pose, where, "state pose");
-  internal::CheckFinite(x.bias, where, "state bias");
+  lie::RequireFinite(x.pose, where, "state pose");
+  lie::RequireFinite(x.bias, where, "state bias");
 }
 
 // u - b after checking u, dt, the state and the difference (which overflows
@@ -117,7 +118,7 @@ ImuModel::Input CheckedUnbiasedInput(const ImuState& x, const ImuModel::Input& u
   CheckStep(u, dt, where);
   CheckState(x, where);
   const ImuModel::Input unbiased = u - x.bias;
-  internal::CheckFinite(unbiased, where, "u - bias");
+  lie::RequireFinite(unbiased, where, "u - bias");
   return unbiased;
 }
 
@@ -194,7 +195,7 @@ ImuModel::ImuModel(const ImuNoise& noise, const Eigen::Vector3d& gravity)
   internal::CheckNonNegative(noise.accel_density, "ImuModel", "accel_density");
   internal::CheckNonNegative(noise.gyro_bias_walk, "ImuModel", "gyro_bias_walk");
   internal::CheckNonNegative(noise.accel_bias_walk, "ImuModel", "accel_bias_walk");
-  internal::CheckFinite(gravity, "ImuModel", "gravity");
+  lie::RequireFinite(gravity, "ImuModel", "gravity");
 }
 
 lie::SE23::Element ImuModel::Increment(const Input& unbiased, double dt) {
@@ -210,7 +211,7 @@ ImuModel::InputJacobian ImuModel::IncrementJacobian(const Input& unbiased, doubl
 ImuState ImuModel::Predict(const ImuState& x, const Input& u, double dt, const Noise& w) const {
   CheckStep(u, dt, "ImuModel::Predict");
   CheckState(x, "ImuModel::Predict");
-  internal::CheckFinite(w, "ImuModel::Predict", "noise w");
+  lie::RequireFinite(w, "ImuModel::Predict", "noise w");
   ImuState next;
   next.pose = factors::ImuCompose(x.pose, Increment(u - x.bias + w.head<6>(), dt), dt, gravity_);
   next.bias = x.bias + w.tail<6>();
@@ -276,7 +277,7 @@ void ImuModel::WriteNoise(const InputJacobian& j, double dt, Matrix15Map q) cons
 
 void ImuModel::Linearize(const Input& unbiased, double dt, lie::SE23::Element* increment,
                          Matrix15Map a, Matrix15Map q, const char* where) const {
-  internal::CheckFinite(unbiased, where, "u - bias");
+  lie::RequireFinite(unbiased, where, "u - bias");
   internal::CheckTimeStep(dt, where);
   LinearizeUnchecked(unbiased, dt, increment, a, q);
 }

@@ -1,6 +1,7 @@
-// Argument checks shared by the process models and preintegrators. Each
-// throws std::invalid_argument with a message "<where>: <what> ..." naming
-// the offending argument and its value.
+// Argument checks shared by the process models and preintegrators (their
+// vectors' finiteness: lie::RequireFinite). Each throws
+// std::invalid_argument with a message "<where>: <what> ..." naming the
+// offending argument and its value.
 #ifndef DCLIPSE_FILTERS_INPUT_CHECKS_H_
 #define DCLIPSE_FILTERS_INPUT_CHECKS_H_
 
@@ -9,8 +10,6 @@
 #include <stdexcept>
 #include <string>
 
-#include <Eigen/Core>
-
 namespace dclipse::filters::internal {
 
 // dt must be finite and strictly positive.
@@ -18,17 +17,6 @@ inline void CheckTimeStep(double dt, const char* where) {
   if (!std::isfinite(dt) || dt <= 0.0) {
     std::ostringstream message;
     message << where << ": time step dt must be finite and > 0, got " << dt;
-    throw std::invalid_argument(message.str());
-  }
-}
-
-template <class Derived>
-void CheckFinite(const Eigen::MatrixBase<Derived>& value, const char* where, const char* what) {
-  if (!value.allFinite()) {
-    std::ostringstream message;
-    const Eigen::IOFormat flat(Eigen::StreamPrecision, Eigen::DontAlignCols, ", ", "; ", "", "",
-                               "[", "]");
-    message << where << ": " << what << " has non-finite entries: " << value.format(flat);
     throw std::invalid_argument(message.str());
   }
 }

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "filters/input_checks.h"
+#include "lie/matrix_checks.h"
 
 namespace dclipse::filters {
 namespace {
@@ -25,7 +26,7 @@ void CheckDuration(double duration, const char* where) {
 
 template <class Derived>
 void CheckVarianceRate(const Eigen::MatrixBase<Derived>& rate, const char* where) {
-  internal::CheckFinite(rate, where, "variance_rate");
+  lie::RequireFinite(rate, where, "variance_rate");
   if ((rate.array() < 0.0).any()) {
     std::ostringstream message;
     message << where << ": variance_rate must be >= 0, got [" << rate.transpose() << "]";
@@ -56,17 +57,17 @@ void PropagateRmiCovariance(const Eigen::MatrixXd& a, const Eigen::MatrixXd& q,
 }
 
 void CheckRmi(const Se2Rmi& rmi, const char* where) {
-  internal::CheckFinite(rmi.delta, where, "RMI delta");
-  internal::CheckFinite(rmi.covariance, where, "RMI covariance");
+  lie::RequireFinite(rmi.delta, where, "RMI delta");
+  lie::RequireFinite(rmi.covariance, where, "RMI covariance");
   CheckDuration(rmi.duration, where);
 }
 
 void CheckRmi(const ImuRmi& rmi, const char* where) {
-  internal::CheckFinite(rmi.delta, where, "RMI delta");
-  internal::CheckFinite(rmi.covariance, where, "RMI covariance");
-  internal::CheckFinite(rmi.bias_jacobian, where, "RMI bias Jacobian");
-  internal::CheckFinite(rmi.bias, where, "RMI bias");
-  internal::CheckFinite(rmi.gravity, where, "RMI gravity");
+  lie::RequireFinite(rmi.delta, where, "RMI delta");
+  lie::RequireFinite(rmi.covariance, where, "RMI covariance");
+  lie::RequireFinite(rmi.bias_jacobian, where, "RMI bias Jacobian");
+  lie::RequireFinite(rmi.bias, where, "RMI bias");
+  lie::RequireFinite(rmi.gravity, where, "RMI gravity");
   CheckDuration(rmi.duration, where);
 }
 
@@ -116,7 +117,7 @@ ImuPreintegrator::ImuPreintegrator(const ImuModel& model, const Bias& bias, doub
 
 void ImuPreintegrator::Reset(const Bias& bias, double start_time) {
   CheckStartTime(start_time, "ImuPreintegrator::Reset");
-  internal::CheckFinite(bias, "ImuPreintegrator::Reset", "bias");
+  lie::RequireFinite(bias, "ImuPreintegrator::Reset", "bias");
   rmi_ = ImuRmi{};
   rmi_.bias = bias;
   rmi_.gravity = model_.gravity();
@@ -125,7 +126,7 @@ void ImuPreintegrator::Reset(const Bias& bias, double start_time) {
 }
 
 void ImuPreintegrator::Integrate(const ImuModel::Input& u, double dt) {
-  internal::CheckFinite(u, "ImuPreintegrator::Integrate", "input u = [gyro; accel]");
+  lie::RequireFinite(u, "ImuPreintegrator::Integrate", "input u = [gyro; accel]");
   // The step's U, A = [[Phi, -J], [0, I]] and Q = L Q_d L^T are the
   // process model's, and Q_pq <- A Q_pq A^T + Q is the filter's covariance
   // step (one implementation of each).
@@ -150,7 +151,7 @@ ImuRmi ImuPreintegrator::Zero(double start_time, double duration, const Variance
   CheckStartTime(start_time, "ImuPreintegrator::Zero");
   CheckDuration(duration, "ImuPreintegrator::Zero");
   CheckVarianceRate(variance_rate, "ImuPreintegrator::Zero");
-  internal::CheckFinite(gravity, "ImuPreintegrator::Zero", "gravity");
+  lie::RequireFinite(gravity, "ImuPreintegrator::Zero", "gravity");
   ImuRmi rmi;
   rmi.start_time = start_time;
   rmi.duration = duration;
@@ -160,7 +161,7 @@ ImuRmi ImuPreintegrator::Zero(double start_time, double duration, const Variance
 }
 
 Propagation ApplyRmi(int robot, const lie::SE2::Element& x_p, const Se2Rmi& rmi) {
-  internal::CheckFinite(x_p, "ApplyRmi", "state");
+  lie::RequireFinite(x_p, "ApplyRmi", "state");
   CheckRmi(rmi, "ApplyRmi");
   Propagation propagation;
   propagation.keys = {lie::BlockKey{robot, 0}};
@@ -175,8 +176,8 @@ Propagation ApplyRmi(const lie::CompositeState& state, int robot, const Se2Rmi& 
 }
 
 Propagation ApplyRmi(int robot, const ImuState& x_p, const ImuRmi& rmi) {
-  internal::CheckFinite(x_p.pose, "ApplyRmi", "state pose");
-  internal::CheckFinite(x_p.bias, "ApplyRmi", "state bias");
+  lie::RequireFinite(x_p.pose, "ApplyRmi", "state pose");
+  lie::RequireFinite(x_p.bias, "ApplyRmi", "state bias");
   CheckRmi(rmi, "ApplyRmi");
   Propagation propagation;
   propagation.keys = {lie::BlockKey{robot, 0}, lie::BlockKey{robot, 1}};

@@ -5,21 +5,12 @@
 #define DCLIPSE_FILTERS_SMALL_PRODUCTS_H_
 
 #include <algorithm>
-#include <cmath>
 #include <type_traits>
 
 #include <glog/logging.h>
 #include <Eigen/Core>
 
 namespace dclipse::filters::internal {
-
-// True if every entry is finite. x * 0 is NaN exactly for an infinite or NaN
-// x, and NaN survives the sum, which Eigen vectorizes (allFinite() compares
-// entry by entry, several times slower on the hot path).
-template <class Derived>
-bool AllFinite(const Eigen::DenseBase<Derived>& x) {
-  return x.size() == 0 || !std::isnan((x.derived().array() * 0.0).sum());
-}
 
 // Whether MultiplyTransposed assigns Y = X W^T or accumulates Y += X W^T.
 enum class Accumulate { kAssign, kAdd };

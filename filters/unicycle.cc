@@ -1,12 +1,13 @@
 #include "filters/unicycle.h"
 
 #include "filters/input_checks.h"
+#include "lie/matrix_checks.h"
 
 namespace dclipse::filters {
 namespace {
 
 void CheckStep(const UnicycleModel::Input& u, double dt, const char* where) {
-  internal::CheckFinite(u, where, "input u = [omega, v]");
+  lie::RequireFinite(u, where, "input u = [omega, v]");
   internal::CheckTimeStep(dt, where);
 }
 
@@ -21,8 +22,8 @@ UnicycleModel::UnicycleModel(const UnicycleNoise& noise) : noise_(noise) {
 lie::SE2::Element UnicycleModel::Predict(const lie::SE2::Element& x, const Input& u, double dt,
                                          const Eigen::Vector3d& w) const {
   CheckStep(u, dt, "UnicycleModel::Predict");
-  internal::CheckFinite(x, "UnicycleModel::Predict", "state");
-  internal::CheckFinite(w, "UnicycleModel::Predict", "input error w");
+  lie::RequireFinite(x, "UnicycleModel::Predict", "state");
+  lie::RequireFinite(w, "UnicycleModel::Predict", "input error w");
   return x * lie::SE2::Exp(dt * (TwistOf(u) + w));
 }
 
@@ -51,7 +52,7 @@ Eigen::Matrix3d UnicycleModel::ProcessNoise(const Input& u, double dt) const {
 Propagation UnicycleModel::Propagate(int robot, const lie::SE2::Element& x, const Input& u,
                                      double dt) const {
   CheckStep(u, dt, "UnicycleModel::Propagate");
-  internal::CheckFinite(x, "UnicycleModel::Propagate", "state");
+  lie::RequireFinite(x, "UnicycleModel::Propagate", "state");
   const lie::SE2::Element step = lie::SE2::Exp(dt * TwistOf(u));
   Propagation propagation;
   propagation.keys = {lie::BlockKey{robot, 0}};

@@ -31,6 +31,7 @@
 
 #include "lie/composite.h"
 #include "lie/lie.h"
+#include "lie/matrix_checks.h"
 
 namespace dclipse::lie {
 
@@ -95,7 +96,7 @@ class LieGroupManifold final : public ceres::Manifold {
     const typename G::Element result =
         G::Plus(Traits::FromAmbient(x), Eigen::Map<const typename G::Tangent>(delta));
     Traits::ToAmbient(result, x_plus_delta);
-    return result.allFinite();
+    return AllFinite(result);
   }
 
   bool PlusJacobian(const double* x, double* jacobian) const override {
@@ -108,7 +109,7 @@ class LieGroupManifold final : public ceres::Manifold {
     const typename G::Tangent d = G::Minus(Traits::FromAmbient(y), Traits::FromAmbient(x));
     Eigen::Map<typename G::Tangent> out(y_minus_x);
     out = d;
-    return d.allFinite();
+    return AllFinite(d);
   }
 
   bool MinusJacobian(const double* x, double* jacobian) const override {

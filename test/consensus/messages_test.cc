@@ -403,7 +403,7 @@ TEST(MessagesTest, MisSizedCovarianceTravelsAndCheckRejectsIt) {
   EXPECT_EQ(decoded.covariance.rows(), 6);
   const MessageProblem problem = Check(decoded, kNumRobots);
   EXPECT_EQ(problem.reason, "malformed");
-  EXPECT_EQ(problem.detail, "covariance is 6x6 for a 9-dimensional mean");
+  EXPECT_EQ(problem.detail, "covariance must be 9x9, got 6x6");
 }
 
 // ---- Malformed input ----
@@ -643,12 +643,21 @@ TEST(MessagesTest, CheckCatchesBadCovariances) {
   singular.covariance.setZero();
   EXPECT_EQ(Check(singular, kNumRobots).reason, "not_positive_definite");
 
+  // Within the symmetry tolerance, definiteness is that of (P + P^T) / 2:
+  // singular here, though the lower triangle alone would factor.
+  SharedStateMessage singular_symmetric_part = valid;
+  singular_symmetric_part.covariance.setIdentity();
+  singular_symmetric_part.covariance(0, 1) = 1.0 + std::ldexp(1.0, -33);
+  singular_symmetric_part.covariance(1, 0) = 1.0 - std::ldexp(1.0, -33);
+  EXPECT_EQ(Check(singular_symmetric_part, kNumRobots).reason, "not_positive_definite");
+  EXPECT_THAT(Check(singular_symmetric_part, kNumRobots).detail, HasSubstr("Cholesky failed"));
+
   SharedStateMessage wrong_size = valid;
   wrong_size.covariance = RandomSpd(6, rng);
   EXPECT_EQ(Check(wrong_size, kNumRobots).reason, "malformed");
-  EXPECT_EQ(Check(wrong_size, kNumRobots).detail, "covariance is 6x6 for a 9-dimensional mean");
+  EXPECT_EQ(Check(wrong_size, kNumRobots).detail, "covariance must be 9x9, got 6x6");
   wrong_size.covariance = Eigen::MatrixXd::Identity(9, 8);
-  EXPECT_EQ(Check(wrong_size, kNumRobots).detail, "covariance is 9x8 for a 9-dimensional mean");
+  EXPECT_EQ(Check(wrong_size, kNumRobots).detail, "covariance must be 9x9, got 9x8");
 
   SharedStateMessage empty;
   empty.sender = 1;

@@ -358,9 +358,9 @@ TEST(ReconditionTest, BadInputThrowsNamingTheKey) {
 
   // Covariances of the wrong size, not symmetric, not positive definite.
   ExpectThrowsMentioning(full, shared, {fused.mean, RandomSpd(5, 0.1, rng)},
-                         "fused belief covariance is 5x5");
+                         "fused belief covariance must be 6x6, got 5x5");
   ExpectThrowsMentioning({full.mean, RandomSpd(11, 0.1, rng)}, shared, fused,
-                         "full belief covariance is 11x11");
+                         "full belief covariance must be 12x12, got 11x11");
   Eigen::MatrixXd asymmetric = full.covariance;
   asymmetric(0, 5) += 1e-3;
   ExpectThrowsMentioning({full.mean, asymmetric}, shared, fused, "not symmetric");

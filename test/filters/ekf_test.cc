@@ -5,9 +5,13 @@
 
 #include <cmath>
 #include <random>
+#include <stdexcept>
 #include <vector>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include <Eigen/Cholesky>
 
 #include "test/filters/linear_factor.h"
 
@@ -263,6 +267,32 @@ TEST(EkfTest, AddRemoveAndMarginals) {
                             -Eigen::Matrix2d::Identity()),
                std::invalid_argument);
   EXPECT_THROW(ekf.SetBelief(ekf.state(), -ekf.covariance()), std::invalid_argument);
+}
+
+// A covariance asymmetric within the tolerance is judged by the symmetric
+// part that the filter stores, not by the lower triangle a Cholesky
+// factorization reads: P(0, 1) and P(1, 0) are 1 +- a few 2^-33, exactly.
+TEST(EkfTest, SetBeliefJudgesTheSymmetricPartItStores) {
+  std::mt19937 rng(6);
+  Ekf ekf = MakeFilter(rng);
+  const double step = std::ldexp(1.0, -33);
+  Eigen::MatrixXd p = Eigen::MatrixXd::Identity(9, 9);
+  p(0, 1) = 1.0 + step;
+  p(1, 0) = 1.0 - step;
+  ASSERT_EQ(Eigen::LLT<Eigen::MatrixXd>(p).info(), Eigen::Success);
+  try {
+    ekf.SetBelief(ekf.state(), p);  // (P + P^T) / 2 is singular
+    ADD_FAILURE() << "no throw";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_THAT(e.what(),
+                ::testing::HasSubstr("Ekf::SetBelief: covariance is not positive definite"));
+  }
+  p(0, 1) = 1.0 - 3.0 * step;
+  p(1, 0) = 1.0 + step;
+  ASSERT_NE(Eigen::LLT<Eigen::MatrixXd>(p).info(), Eigen::Success);
+  ekf.SetBelief(ekf.state(), p);  // (P + P^T) / 2 is definite
+  EXPECT_EQ(ekf.covariance()(1, 0), 1.0 - step);
+  EXPECT_EQ(Eigen::LLT<Eigen::MatrixXd>(ekf.covariance()).info(), Eigen::Success);
 }
 
 }  // namespace
