@@ -10,6 +10,7 @@
 #include <Eigen/Geometry>
 
 #include "factors/relative_motion.h"
+#include "lie/matrix_checks.h"
 #include "lie/so3.h"
 
 namespace dclipse::datasets {
@@ -87,12 +88,13 @@ void ValidateTeam(const Sim3dConfig& config) {
     if (!pairs.insert(std::minmax(i, j)).second) Reject("ranging_pairs", pair + " twice");
   }
   for (const Eigen::Vector3d& anchor : config.anchors) {
-    if (!anchor.allFinite()) Reject("anchors", "an anchor position is not finite");
+    if (!lie::AllFinite(anchor)) Reject("anchors", "an anchor position is not finite");
   }
   const size_t n = static_cast<size_t>(config.num_robots);
   if (config.tag_lever_arms.size() != n) Reject("tag_lever_arms", "needs one pair per robot");
   for (const auto& arms : config.tag_lever_arms) {
-    if (!arms[0].allFinite() || !arms[1].allFinite()) Reject("tag_lever_arms", "not finite");
+    if (!lie::AllFinite(arms[0]) || !lie::AllFinite(arms[1]))
+      Reject("tag_lever_arms", "not finite");
   }
   if (config.altimeter_biases.size() != n) Reject("altimeter_biases", "needs one per robot");
   for (double bias : config.altimeter_biases) {
@@ -153,7 +155,7 @@ Cell CellOf(const Sim3dConfig& config, int index) {
 }
 
 void ValidateMotion(const Sim3dConfig& config) {
-  if (!config.flight_volume_min.allFinite() || !config.flight_volume_max.allFinite()) {
+  if (!lie::AllFinite(config.flight_volume_min) || !lie::AllFinite(config.flight_volume_max)) {
     Reject("flight_volume_min/max", "not finite");
   }
   RequireNonNegative("cell_margin_m", config.cell_margin_m);

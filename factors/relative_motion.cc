@@ -4,6 +4,9 @@
 #include <stdexcept>
 #include <string>
 
+#include "factors/validation.h"
+#include "lie/matrix_checks.h"
+
 namespace dclipse::factors {
 namespace {
 
@@ -31,14 +34,6 @@ void RequireDuration(double duration, const std::string& factor) {
   }
 }
 
-template <class Derived>
-void RequireFinite(const Eigen::MatrixBase<Derived>& value, const std::string& factor,
-                   const std::string& field) {
-  if (!value.allFinite()) {
-    throw std::invalid_argument(factor + ": RMI " + field + " has non-finite entries");
-  }
-}
-
 // r = Log(X_hat^-1 X) for a block X and its prediction X_hat, with
 // dr/dxi_X = JrInv(r) and dr/dxi_hat = -JrInv(r) Ad(Y^-1), Y = X_hat^-1 X,
 // which the factor chains with the prediction's Jacobians (the RMI's).
@@ -60,7 +55,7 @@ NoiseModel Se2Noise(const lie::BlockKey& key_p, const lie::BlockKey& key_q, cons
   const std::string name = "RelativeMotion";
   RequireDistinct(key_p, key_q, name);
   RequireDuration(rmi.duration, name);
-  RequireFinite(rmi.delta, name, "delta");
+  internal::RequireFinite(rmi.delta, name, "RMI delta");
   return NoiseModel::FromCovariance(rmi.covariance, name + ": RMI covariance");
 }
 
@@ -71,10 +66,10 @@ NoiseModel ImuNoise(const lie::BlockKey& pose_p, const lie::BlockKey& bias_p,
   RequireDistinct(pose_p, bias_p, name);
   RequireDistinct(bias_p, pose_q, name);
   RequireDuration(rmi.duration, name);
-  RequireFinite(rmi.delta, name, "delta");
-  RequireFinite(rmi.bias_jacobian, name, "bias Jacobian");
-  RequireFinite(rmi.bias, name, "bias");
-  RequireFinite(rmi.gravity, name, "gravity");
+  internal::RequireFinite(rmi.delta, name, "RMI delta");
+  internal::RequireFinite(rmi.bias_jacobian, name, "RMI bias Jacobian");
+  internal::RequireFinite(rmi.bias, name, "RMI bias");
+  internal::RequireFinite(rmi.gravity, name, "RMI gravity");
   return NoiseModel::FromCovariance(rmi.covariance.topLeftCorner<9, 9>(),
                                     name + ": RMI navigation covariance");
 }
@@ -135,7 +130,7 @@ bool RelativeMotion::Evaluate(double const* const* parameters, double* residual,
   const PredictionResidual<lie::SE2> error(rmi_.Predict(x_p), x_q);
   Eigen::Map<lie::SE2::Tangent> residual_out(residual);
   residual_out = error.r;
-  if (!error.r.allFinite()) return false;
+  if (!lie::AllFinite(error.r)) return false;
   if (jacobians == nullptr) return true;
   const lie::SE2::Jacobian wrt_q = error.WrtBlock();
   if (jacobians[0] != nullptr) {
@@ -162,7 +157,7 @@ bool ImuRelativeMotion::Evaluate(double const* const* parameters, double* residu
   const PredictionResidual<lie::SE23> error(rmi_.PredictPose(t_p, b_p), t_q);
   Eigen::Map<lie::SE23::Tangent> residual_out(residual);
   residual_out = error.r;
-  if (!error.r.allFinite()) return false;
+  if (!lie::AllFinite(error.r)) return false;
   if (jacobians == nullptr) return true;
   const lie::SE23::Jacobian wrt_q = error.WrtBlock();
   if (jacobians[2] != nullptr) MapJacobian<RowMajor9x9>(jacobians[2]) = wrt_q;

@@ -14,6 +14,7 @@
 
 #include "factors/ceres_cost.h"
 #include "lie/ceres_manifold.h"
+#include "lie/matrix_checks.h"
 
 namespace dclipse::filters {
 namespace {
@@ -134,7 +135,7 @@ void FactorGraph::AddVariable(const lie::BlockKey& key, const lie::BlockValue& i
                                 " already exists");
   }
   const int ambient = lie::AmbientSize(initial);
-  if (!Eigen::Map<const Eigen::VectorXd>(lie::AmbientData(initial), ambient).allFinite()) {
+  if (!lie::AllFinite(Eigen::Map<const Eigen::VectorXd>(lie::AmbientData(initial), ambient))) {
     throw std::invalid_argument("FactorGraph::AddVariable: initial value of " + lie::ToString(key) +
                                 " is not finite");
   }
