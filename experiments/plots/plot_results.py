@@ -336,6 +336,24 @@ def _title(results):
     return f"{results['scenario']}, N={results['num_robots']}, M={results['trials']}"
 
 
+def _save(plt, fig, out_dir, name):
+    """Lays the figure out, writes it as out_dir/name and returns the path."""
+    fig.tight_layout()
+    path = os.path.join(out_dir, name)
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+    return path
+
+
+def _error_band(ax, series, err_col, sig_col, color, label, zorder=False):
+    """One estimate's error over time with its shaded +-3 sigma band."""
+    t = series["time_s"]
+    ax.fill_between(t, [-v for v in series[sig_col]], series[sig_col], color=color, alpha=0.2,
+                    linewidth=0, **({"zorder": 1} if zorder else {}))
+    ax.plot(t, series[err_col], color=color, linewidth=1.0, label=label,
+            **({"zorder": 3} if zorder else {}))
+
+
 def error_row_limits(results, window):
     """Symmetric y-limit per component row over every error figure's errors and 3-sigma."""
     limits = []
@@ -368,12 +386,8 @@ def plot_errors(results, est, limits, window, out_dir):
         for row, (comp, err_col, sig_col, unit) in enumerate(results["pose_group"].components):
             ax = axes[row][col]
             for e in mine:
-                s, color = e["series"], observer_color(e["observer"])
-                t = s["time_s"]
-                ax.fill_between(t, [-v for v in s[sig_col]], s[sig_col], color=color, alpha=0.2,
-                                linewidth=0, zorder=1)
-                ax.plot(t, s[err_col], color=color, linewidth=1.0, zorder=3,
-                        label=observer_label(e["observer"]))
+                _error_band(ax, e["series"], err_col, sig_col, observer_color(e["observer"]),
+                            observer_label(e["observer"]), zorder=True)
             ax.set_ylim(-limits[row], limits[row])
             if window:
                 ax.set_xlim(*window)
@@ -386,11 +400,7 @@ def plot_errors(results, est, limits, window, out_dir):
                 ax.set_xlabel("time [s]")
         axes[0][col].legend(fontsize=8, loc="upper right")
     fig.suptitle(f"{est['name']}: errors and ±3σ bounds (trial 0), {_title(results)}")
-    fig.tight_layout()
-    path = os.path.join(out_dir, f"errors_{est['name']}.png")
-    fig.savefig(path, dpi=DPI)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, out_dir, f"errors_{est['name']}.png")
 
 
 def plot_nees(results, out_dir):
@@ -436,11 +446,7 @@ def plot_nees(results, out_dir):
     ax.set_title(f"NEES, {_title(results)}", pad=18)
     ax.legend(fontsize=8, loc="upper right")
     ax.grid(True, axis="y", alpha=0.3)
-    fig.tight_layout()
-    path = os.path.join(out_dir, "nees_boxplot.png")
-    fig.savefig(path, dpi=DPI)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, out_dir, "nees_boxplot.png")
 
 
 def plot_w2(results, out_dir):
@@ -475,11 +481,7 @@ def plot_w2(results, out_dir):
             ax.legend(fontsize=8)
     axes[-1].set_xlabel("observer → target")
     fig.suptitle(f"time-averaged 2-Wasserstein parts vs centralized, {_title(results)}")
-    fig.tight_layout()
-    path = os.path.join(out_dir, "w2.png")
-    fig.savefig(path, dpi=DPI)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, out_dir, "w2.png")
 
 
 def armse_style(name, kind, observer, index):
@@ -530,11 +532,7 @@ def plot_armse(results, target, window, out_dir):
     axes[0].legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     axes[-1].set_xlabel("time [s]")
     fig.suptitle(f"aRMSE of robot {target} over {results['trials']} trials, {_title(results)}")
-    fig.tight_layout()
-    path = os.path.join(out_dir, f"armse_target{target}.png")
-    fig.savefig(path, dpi=DPI)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, out_dir, f"armse_target{target}.png")
 
 
 def plot_passive(results, target, window, out_dir):
@@ -551,14 +549,9 @@ def plot_passive(results, target, window, out_dir):
         for row, (comp, err_col, sig_col, unit) in enumerate(components):
             ax = axes[row][col]
             for e in sorted(est["estimates"], key=lambda e: e["observer"]):
-                if e["target"] != target:
-                    continue
-                s, color = e["series"], observer_color(e["observer"])
-                t = s["time_s"]
-                ax.fill_between(t, [-v for v in s[sig_col]], s[sig_col], color=color, alpha=0.2,
-                                linewidth=0)
-                ax.plot(t, s[err_col], color=color, linewidth=1.0,
-                        label=observer_label(e["observer"]))
+                if e["target"] == target:
+                    _error_band(ax, e["series"], err_col, sig_col, observer_color(e["observer"]),
+                                observer_label(e["observer"]))
             ax.set_xlim(*window)
             _fit_y_to_window(ax, window)
             ax.grid(True, alpha=0.3)
@@ -569,11 +562,7 @@ def plot_passive(results, target, window, out_dir):
         axes[-1][col].set_xlabel("time [s]")
     axes[0][0].legend(fontsize=8, loc="upper right")
     fig.suptitle(f"robot {target} as estimated by every robot, ±3σ (trial 0), {_title(results)}")
-    fig.tight_layout()
-    path = os.path.join(out_dir, f"passive_target{target}.png")
-    fig.savefig(path, dpi=DPI)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, out_dir, f"passive_target{target}.png")
 
 
 def plot_w2_series(results, observer, window, out_dir):
@@ -609,11 +598,7 @@ def plot_w2_series(results, observer, window, out_dir):
         axes[-1][col].set_xlabel("time [s]")
     axes[0][0].legend(fontsize=8, loc="upper right")
     fig.suptitle(f"2-Wasserstein parts vs centralized (trial 0), {_title(results)}")
-    fig.tight_layout()
-    path = os.path.join(out_dir, f"w2_observer{observer}.png")
-    fig.savefig(path, dpi=DPI)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, out_dir, f"w2_observer{observer}.png")
 
 
 def _fmt(value):
