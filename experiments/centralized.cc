@@ -55,16 +55,17 @@ class CentralizedFilter {
 // robot, ascending (a robot gets no variable where nothing observes it).
 class KeyFrames {
  public:
-  KeyFrames(const Trial& trial, const std::vector<double>& eval_times)
-      : times_(static_cast<size_t>(trial.num_robots()), eval_times) {
+  KeyFrames(int num_robots, const std::vector<TeamEvent>& events,
+            const std::vector<double>& eval_times)
+      : times_(static_cast<size_t>(num_robots), eval_times) {
     for (std::vector<double>& times : times_) times.push_back(0.0);
-    trial.ForEachEvent([&](const TeamEvent& event) {
+    for (const TeamEvent& event : events) {
       const auto* measurement = std::get_if<RobotMeasurement>(&event.data);
-      if (measurement == nullptr) return;
+      if (measurement == nullptr) continue;
       for (const factors::BlockSpec& block : measurement->factor->blocks()) {
         times_.at(static_cast<size_t>(block.key.robot - 1)).push_back(event.time);
       }
-    });
+    }
     for (std::vector<double>& times : times_) {
       std::sort(times.begin(), times.end());
       times.erase(std::unique(times.begin(), times.end(),
@@ -143,7 +144,9 @@ EstimatorOutput CentralizedBatch::Run(const Trial& trial,
                                       const std::vector<double>& eval_times) const {
   const std::vector<int> robots = AllRobots(trial.num_robots());
   const std::shared_ptr<const consensus::RobotModel> model = trial.robot_model();
-  const KeyFrames frames(trial, eval_times);
+  // The events once: the key frames need them before the factors are added.
+  const std::vector<TeamEvent> events = AllEvents(trial);
+  const KeyFrames frames(trial.num_robots(), events, eval_times);
 
   filters::BatchEstimator batch;
   std::vector<Trajectory> trajectories;
@@ -156,7 +159,7 @@ EstimatorOutput CentralizedBatch::Run(const Trial& trial,
     trajectories.push_back(std::move(trajectory));
   }
   CentralizedFilter filter(trial, filters::EkfOptions{});
-  trial.ForEachEvent([&](const TeamEvent& event) {
+  for (const TeamEvent& event : events) {
     filter.OnEvent(event);
     std::visit(Overloaded{
                    [&](const RobotInput& input) {
@@ -174,7 +177,7 @@ EstimatorOutput CentralizedBatch::Run(const Trial& trial,
                    [&](const ExchangeSlot&) {},
                },
                event.data);
-  });
+  }
 
   filters::BatchOptions options = options_;
   options.compute_covariances = true;

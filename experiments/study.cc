@@ -238,6 +238,13 @@ StudyResult RunStudy(const StudyOptions& options,
   return result;
 }
 
+const EstimatorSummary& FindEstimator(const StudyResult& result, const std::string& name) {
+  for (const EstimatorSummary& estimator : result.estimators) {
+    if (estimator.name == name) return estimator;
+  }
+  throw std::invalid_argument("the study ran no estimator '" + name + "'");
+}
+
 std::vector<BatchVsFilterRow> BatchVsFilter(const StudyResult& result) {
   const EstimatorSummary* ekf = nullptr;
   const EstimatorSummary* batch = nullptr;

@@ -88,6 +88,10 @@ struct StudyResult {
 StudyResult RunStudy(const StudyOptions& options,
                      const std::vector<std::unique_ptr<Estimator>>& estimators);
 
+// The summary of the estimator named `name`; throws std::invalid_argument if
+// the study did not run it.
+const EstimatorSummary& FindEstimator(const StudyResult& result, const std::string& name);
+
 // The centralized EKF and batch side by side per robot ("batch vs filter"),
 // when both ran.
 struct BatchVsFilterRow {

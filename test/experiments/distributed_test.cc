@@ -51,13 +51,6 @@ StudyResult RunS1(int num_robots, int trials, double duration_s,
   return result;
 }
 
-const EstimatorSummary& Find(const StudyResult& result, const std::string& name) {
-  for (const EstimatorSummary& estimator : result.estimators) {
-    if (estimator.name == name) return estimator;
-  }
-  throw std::logic_error("no estimator " + name);
-}
-
 struct Robot1 {
   double self = 0.0;
   double neighbours = 0.0;  // mean over the other observers
@@ -83,8 +76,8 @@ TEST(DistributedTest, ProposedIsConsistentAndCloserToCentralizedThanSota) {
   const int trials = DCLIPSE_CLAIMS_TRIALS;
   const StudyResult result = RunS1(3, trials, DCLIPSE_CLAIMS_DURATION_S, {"proposed", "sota"});
   const filters::NeesBounds bounds = filters::AverageNeesBounds(trials, 3);
-  const EstimatorSummary& proposed = Find(result, "proposed");
-  const EstimatorSummary& sota = Find(result, "sota");
+  const EstimatorSummary& proposed = FindEstimator(result, "proposed");
+  const EstimatorSummary& sota = FindEstimator(result, "sota");
   ASSERT_EQ(proposed.estimates.size(), sota.estimates.size());
   double proposed_nees_gap = 0.0, sota_nees_gap = 0.0;
   double proposed_w2_mean = 0.0, sota_w2_mean = 0.0, proposed_w2_cov = 0.0, sota_w2_cov = 0.0;
@@ -123,13 +116,13 @@ TEST(DistributedTest, PassiveListeningKeepsNeighboursAtTheSelfEstimate) {
     const StudyResult result =
         RunS1(n, DCLIPSE_PASSIVE_TRIALS, DCLIPSE_PASSIVE_DURATION_S,
               {"proposed", "proposed_no_passive", "sota", "sota_no_passive"});
-    with[n] = Robot1Armse(Find(result, "proposed"));
-    without[n] = Robot1Armse(Find(result, "proposed_no_passive"));
+    with[n] = Robot1Armse(FindEstimator(result, "proposed"));
+    without[n] = Robot1Armse(FindEstimator(result, "proposed_no_passive"));
     const auto per_exchange = [](const EstimatorSummary& e) {
       return static_cast<double>(e.communication.consensus_bytes) / e.communication.exchanges;
     };
-    proposed_bytes[n] = per_exchange(Find(result, "proposed"));
-    sota_bytes[n] = per_exchange(Find(result, "sota"));
+    proposed_bytes[n] = per_exchange(FindEstimator(result, "proposed"));
+    sota_bytes[n] = per_exchange(FindEstimator(result, "sota"));
     std::cout << "N = " << n << ": robot 1 self " << with[n].self << " m, neighbours with passive "
               << with[n].neighbours << " m (" << 100 * (with[n].neighbours / with[n].self - 1)
               << "%), without " << without[n].neighbours << " m ("

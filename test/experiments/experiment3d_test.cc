@@ -66,19 +66,12 @@ StudyResult Run3d(double comm_rate_hz, const std::vector<std::string>& names,
   return result;
 }
 
-const EstimatorSummary& Find(const StudyResult& result, const std::string& name) {
-  for (const EstimatorSummary& estimator : result.estimators) {
-    if (estimator.name == name) return estimator;
-  }
-  throw std::logic_error("no estimator " + name);
-}
-
 std::string Pair(const EstimateSummary& e) {
   return "observer " + std::to_string(e.observer) + ", target " + std::to_string(e.target);
 }
 
 void ExpectCentralizedEkfConsistent(const StudyResult& result, const filters::NeesBounds& bounds) {
-  for (const EstimateSummary& e : Find(result, "centralized").estimates) {
+  for (const EstimateSummary& e : FindEstimator(result, "centralized").estimates) {
     EXPECT_GT(e.nees, bounds.lower) << Pair(e);
     EXPECT_LT(e.nees, bounds.upper) << Pair(e);
   }
@@ -89,10 +82,14 @@ void ExpectCentralizedEkfConsistent(const StudyResult& result, const filters::Ne
 // outliers and 2% of the rest.
 void ExpectOutliersGated(const StudyResult& result) {
   const datasets::Sim3dConfig config = datasets::Scenario3d("miluv_0b");
-  const double inter = 8.0 * config.inter_robot_range_rate_hz * kDuration * kTrials;
-  const double anchor = 24.0 * config.anchor_range_rate_hz * kDuration * kTrials;
+  // Every tag pair of every ranging pair at each epoch; one stream per
+  // (anchor robot, tag, anchor).
+  const double tag_pairs = 4.0 * config.ranging_pairs.size();
+  const double streams = 2.0 * config.anchor_robots.size() * config.anchors.size();
+  const double inter = tag_pairs * config.inter_robot_range_rate_hz * kDuration * kTrials;
+  const double anchor = streams * config.anchor_range_rate_hz * kDuration * kTrials;
   const double share = config.inter_robot_range_noise.outlier_fraction;
-  const auto& rejected = Find(result, "centralized").rejected;
+  const auto& rejected = FindEstimator(result, "centralized").rejected;
   EXPECT_GT(rejected.at("inter_robot_range/gated"), 0.8 * share * inter);
   EXPECT_LT(rejected.at("inter_robot_range/gated"), (share + 0.02) * inter);
   EXPECT_GT(rejected.at("range_to_anchor/gated"), 0.8 * share * anchor);
@@ -110,8 +107,8 @@ TEST(Experiment3dTest, At3HzProposedIsNeverOverconfidentAndCloserToCentralizedTh
   const filters::NeesBounds bounds = filters::AverageNeesBounds(kTrials, kPoseDof);
   ExpectCentralizedEkfConsistent(result, bounds);
   ExpectOutliersGated(result);
-  const EstimatorSummary& proposed = Find(result, "proposed");
-  const EstimatorSummary& sota = Find(result, "sota");
+  const EstimatorSummary& proposed = FindEstimator(result, "proposed");
+  const EstimatorSummary& sota = FindEstimator(result, "sota");
   ASSERT_EQ(proposed.estimates.size(), sota.estimates.size());
   for (size_t k = 0; k < proposed.estimates.size(); ++k) {
     const EstimateSummary& p = proposed.estimates[k];
@@ -136,8 +133,8 @@ TEST(Experiment3dTest, At2HzPassiveListeningKeepsRobot1Consistent) {
   const StudyResult result = Run3d(2.0, {"proposed", "proposed_no_passive"});
   const filters::NeesBounds bounds = filters::AverageNeesBounds(kTrials, kPoseDof);
   ExpectCentralizedEkfConsistent(result, bounds);
-  const EstimatorSummary& with = Find(result, "proposed");
-  const EstimatorSummary& without = Find(result, "proposed_no_passive");
+  const EstimatorSummary& with = FindEstimator(result, "proposed");
+  const EstimatorSummary& without = FindEstimator(result, "proposed_no_passive");
   for (size_t k = 0; k < with.estimates.size(); ++k) {
     const EstimateSummary& p = with.estimates[k];
     const EstimateSummary& q = without.estimates[k];
