@@ -14,8 +14,13 @@ target_link_libraries(dclipse_experiments
   PUBLIC Eigen3::Eigen dclipse::consensus dclipse::datasets dclipse::filters Threads::Threads dclipse_options
   PRIVATE nlohmann_json::nlohmann_json)
 
-add_executable(dclipse_sim dclipse_sim.cc)
-target_link_libraries(dclipse_sim PRIVATE dclipse::experiments gflags glog::glog dclipse_options)
-target_compile_definitions(dclipse_sim PRIVATE
+# What the experiment binaries share (flags, estimators by name, the report).
+add_library(dclipse_experiments_cli cli.cc)
+target_link_libraries(dclipse_experiments_cli PUBLIC dclipse::experiments gflags glog::glog
+                                              dclipse_options)
+target_compile_definitions(dclipse_experiments_cli PRIVATE
   DCLIPSE_PYTHON="${DCLIPSE_PYTHON}"
   DCLIPSE_PLOT_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/plots/plot_results.py")
+
+add_executable(dclipse_sim dclipse_sim.cc)
+target_link_libraries(dclipse_sim PRIVATE dclipse_experiments_cli dclipse_options)

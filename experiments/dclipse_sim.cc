@@ -12,20 +12,14 @@
 #include <functional>
 #include <iostream>
 #include <memory>
-#include <set>
-#include <sstream>
 #include <string>
 #include <vector>
 
 #include <gflags/gflags.h>
-#include <glog/logging.h>
 
-#include "consensus/ci.h"
 #include "datasets/sim2d.h"
 #include "datasets/sim3d.h"
-#include "experiments/centralized.h"
-#include "experiments/distributed.h"
-#include "experiments/results.h"
+#include "experiments/cli.h"
 #include "experiments/simulated_trial.h"
 #include "experiments/study.h"
 
@@ -42,21 +36,9 @@ DEFINE_string(scenario, "S1",
 DEFINE_int32(num_robots, 3, "team size N (S1: >= 2; S2: 4; miluv_0b: 3)");
 DEFINE_int32(trials, 10, "Monte Carlo trials M");
 DEFINE_double(duration_s, kDefaults.duration_s, "length of each trial, s");
-DEFINE_uint64(seed, 1, "seed of every random draw; trial m uses (seed, m)");
-DEFINE_string(estimators, "centralized,batch,proposed,proposed_no_passive,sota,sota_no_passive",
-              "comma list of: centralized, batch, proposed, proposed_no_passive, sota, "
-              "sota_no_passive");
-DEFINE_string(omega, "",
-              "CI weight of the proposed method: trace or logdet (minimize the fused "
-              "covariance's trace or log-determinant), or a fixed value in (0, 1); empty: the "
-              "paper's choice for the scenario (S1, S2: trace; miluv_0b: 0.5)");
-DEFINE_int32(threads, 0, "worker threads for the trials (0: all cores)");
-DEFINE_string(output_dir, "", "result directory (default results/<scenario>_N<num_robots>)");
-DEFINE_bool(plot, true, "draw the figures with experiments/plots/plot_results.py");
-DEFINE_bool(progress, true, "print a progress line on stderr");
 DEFINE_double(eval_rate_hz, 0.0,
               "rate at which estimates are compared with the truth, Hz; 0: the scenario's (S1, "
-              "S2: 50; miluv_0b: 10, its inter-robot ranging rate)");
+              "S2: 50; miluv_0b: 4, its inter-robot ranging epochs)");
 DEFINE_double(comm_rate_hz, 0.0,
               "rate at which the schedule is cycled, Hz; 0: the scenario's (S1, S2: 10; "
               "miluv_0b: 3, the paper's experiment also ran 2)");
@@ -72,75 +54,12 @@ DEFINE_double(initial_heading_std, kDefaults.initial_heading_std,
               "initial belief heading std, rad");
 DEFINE_double(initial_position_std, kDefaults.initial_position_std,
               "initial belief position std per axis, m");
-DEFINE_double(gate_probability, 0.99,
-              "chi-square gate probability of the EKF updates (>= 1 disables gating)");
-DEFINE_double(batch_gate_probability, 0.9999,
-              "chi-square gate probability of the batch's measurements, tested at its first "
-              "solution (>= 1 disables it; see experiments/centralized.h)");
 
 namespace dclipse::experiments {
 namespace {
 
-// A bad flag value: the message names the flag and its value.
-struct FlagError {
-  std::string message;
-};
-
-template <class T>
-std::string Show(const std::string& flag, const T& value) {
-  std::ostringstream out;
-  out << "--" << flag << "=" << value;
-  return out.str();
-}
-
-void RequirePositive(const std::string& flag, double value) {
-  if (!(value > 0.0) || !std::isfinite(value)) {
-    throw FlagError{Show(flag, value) + ": must be finite and > 0"};
-  }
-}
-
-std::vector<std::string> SplitList(const std::string& list) {
-  std::vector<std::string> items;
-  std::stringstream stream(list);
-  std::string item;
-  while (std::getline(stream, item, ',')) items.push_back(item);
-  return items;
-}
-
-std::vector<std::unique_ptr<Estimator>> MakeEstimators(const std::string& omega) {
-  const std::vector<std::string> known = {"centralized",         "batch", "proposed",
-                                          "proposed_no_passive", "sota",  "sota_no_passive"};
-  consensus::CiOptions ci;
-  try {
-    ci = consensus::ParseCiOptions(omega);
-  } catch (const std::invalid_argument& e) {
-    throw FlagError{Show("omega", omega) + ": " + e.what()};
-  }
-  std::vector<std::unique_ptr<Estimator>> estimators;
-  std::set<std::string> seen;
-  filters::EkfOptions ekf_options;
-  ekf_options.default_gate_probability = FLAGS_gate_probability;
-  for (const std::string& name : SplitList(FLAGS_estimators)) {
-    if (!seen.insert(name).second) {
-      throw FlagError{Show("estimators", FLAGS_estimators) + ": '" + name + "' is listed twice"};
-    }
-    if (name == "centralized") {
-      estimators.push_back(std::make_unique<CentralizedEkf>(ekf_options));
-    } else if (name == "batch") {
-      estimators.push_back(std::make_unique<CentralizedBatch>(
-          CentralizedBatch::Gated(FLAGS_batch_gate_probability)));
-    } else if (std::find(known.begin(), known.end(), name) != known.end()) {
-      estimators.push_back(DistributedEstimator::Make(name, ci, ekf_options));
-    } else {
-      std::string list;
-      for (const std::string& k : known) list += (list.empty() ? "" : ", ") + k;
-      throw FlagError{Show("estimators", FLAGS_estimators) + ": unknown estimator '" + name +
-                      "' (known: " + list + ")"};
-    }
-  }
-  if (estimators.empty()) throw FlagError{Show("estimators", FLAGS_estimators) + ": empty list"};
-  return estimators;
-}
+using cli::RequirePositive;
+using cli::Show;
 
 // "Sim2dConfig.<field> = <value>: <why>" (or Sim3dConfig) names a field
 // that every flag copied into the configuration shares its name with: report
@@ -185,7 +104,7 @@ void ValidateAsFlags(const Config& config) {
   try {
     datasets::Validate(config);
   } catch (const std::invalid_argument& e) {
-    throw FlagError{ConfigErrorAsFlagError(e.what())};
+    throw cli::UsageError{ConfigErrorAsFlagError(e.what())};
   }
 }
 
@@ -193,7 +112,7 @@ std::vector<double> EvaluationTimesAsFlag(double duration_s, double grid_rate_hz
   try {
     return EvaluationTimes(duration_s, grid_rate_hz, rate_hz);
   } catch (const std::invalid_argument& e) {
-    throw FlagError{Show("eval_rate_hz", rate_hz) + ": " + e.what()};
+    throw cli::UsageError{Show("eval_rate_hz", rate_hz) + ": " + e.what()};
   }
 }
 
@@ -202,7 +121,7 @@ Scenario Make2dScenario() {
   try {
     config = datasets::Scenario(FLAGS_scenario, FLAGS_num_robots);
   } catch (const std::invalid_argument& e) {
-    throw FlagError{Show("num_robots", FLAGS_num_robots) + ": " + e.what()};
+    throw cli::UsageError{Show("num_robots", FLAGS_num_robots) + ": " + e.what()};
   }
   // The estimators' noise models must be positive definite.
   RequirePositive("gyro_std", FLAGS_gyro_std);
@@ -238,12 +157,14 @@ Scenario Make3dScenario() {
   for (const char* flag : {"gyro_std", "speed_std", "lateral_std", "range_std", "gps_std",
                            "initial_heading_std", "initial_position_std"}) {
     if (IsSet(flag)) {
-      throw FlagError{"--" + std::string(flag) + " is a sensor of the 2D scenarios S1 and S2; " +
-                      FLAGS_scenario + " has MILUV's sensors"};
+      throw cli::UsageError{"--" + std::string(flag) +
+                            " is a sensor of the 2D scenarios S1 and S2; " + FLAGS_scenario +
+                            " has MILUV's sensors"};
     }
   }
   if (FLAGS_num_robots != 3) {
-    throw FlagError{Show("num_robots", FLAGS_num_robots) + ": " + FLAGS_scenario + " has 3 robots"};
+    throw cli::UsageError{Show("num_robots", FLAGS_num_robots) + ": " + FLAGS_scenario +
+                          " has 3 robots"};
   }
   datasets::Sim3dConfig config = datasets::Scenario3d(FLAGS_scenario);
   config.duration_s = FLAGS_duration_s;
@@ -263,51 +184,26 @@ Scenario Make3dScenario() {
 
 Scenario MakeScenario() {
   RequirePositive("duration_s", FLAGS_duration_s);
-  RequirePositive("gate_probability", FLAGS_gate_probability);
-  RequirePositive("batch_gate_probability", FLAGS_batch_gate_probability);
   if (FLAGS_scenario == "S1" || FLAGS_scenario == "S2") return Make2dScenario();
   if (FLAGS_scenario == "miluv_0b") return Make3dScenario();
-  throw FlagError{Show("scenario", FLAGS_scenario) + ": expected S1, S2 or miluv_0b"};
-}
-
-std::map<std::string, std::string> OwnFlags() {
-  std::vector<gflags::CommandLineFlagInfo> all;
-  gflags::GetAllFlags(&all);
-  std::map<std::string, std::string> flags;
-  for (const gflags::CommandLineFlagInfo& flag : all) {
-    if (flag.filename.find("dclipse_sim") != std::string::npos) {
-      flags[flag.name] = flag.current_value;
-    }
-  }
-  return flags;
-}
-
-std::string Quote(const std::string& path) {
-  std::string quoted = "'";
-  for (char c : path) quoted += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return quoted + "'";
+  throw cli::UsageError{Show("scenario", FLAGS_scenario) + ": expected S1, S2 or miluv_0b"};
 }
 
 int Main() {
-  if (FLAGS_trials < 1) throw FlagError{Show("trials", FLAGS_trials) + ": must be >= 1"};
-  if (FLAGS_threads < 0) throw FlagError{Show("threads", FLAGS_threads) + ": must be >= 0"};
+  if (FLAGS_trials < 1) throw cli::UsageError{Show("trials", FLAGS_trials) + ": must be >= 1"};
   const Scenario scenario = MakeScenario();
-  const std::vector<std::unique_ptr<Estimator>> estimators =
-      MakeEstimators(FLAGS_omega.empty() ? scenario.omega : FLAGS_omega);
+  const std::vector<std::unique_ptr<Estimator>> estimators = cli::MakeEstimators(scenario.omega);
   const std::string output_dir = FLAGS_output_dir.empty() ? "results/" + FLAGS_scenario + "_N" +
                                                                 std::to_string(scenario.num_robots)
                                                           : FLAGS_output_dir;
-
   StudyOptions options;
   options.make_trial = scenario.make_trial;
   options.eval_times = scenario.eval_times;
   options.trials = FLAGS_trials;
-  options.threads = FLAGS_threads;
-  options.progress = FLAGS_progress ? &std::cerr : nullptr;
   std::cerr << "dclipse_sim: " << FLAGS_scenario << " N = " << scenario.num_robots << ", "
             << FLAGS_trials << " trials of " << scenario.duration_s << " s, estimators "
             << FLAGS_estimators << "\n";
-  const StudyResult result = RunStudy(options, estimators);
+  const StudyResult result = cli::Run(options, estimators);
 
   RunInfo info;
   info.scenario = FLAGS_scenario;
@@ -315,42 +211,14 @@ int Main() {
   info.trials = FLAGS_trials;
   info.seed = FLAGS_seed;
   info.duration_s = scenario.duration_s;
-  info.flags = OwnFlags();
-  WriteResults(output_dir, info, result);
-  PrintReport(result, std::cout);
-  std::cout << "\nwall time " << result.wall_time_s << " s on " << result.threads
-            << " threads; results in " << output_dir << "\n";
-  if (FLAGS_plot) {
-    const std::string command =
-        Quote(DCLIPSE_PYTHON) + " " + Quote(DCLIPSE_PLOT_SCRIPT) + " " + Quote(output_dir);
-    const int status = std::system(command.c_str());
-    if (status != 0) {
-      std::cerr << "dclipse_sim: plotting failed (" << command << ")\n";
-      return 1;
-    }
-    std::cout << "figures in " << output_dir << "/figures\n";
-  }
-  return 0;
+  return cli::Report("dclipse_sim", result, info, output_dir);
 }
 
 }  // namespace
 }  // namespace dclipse::experiments
 
 int main(int argc, char** argv) {
-  gflags::SetUsageMessage("the paper's simulation studies (2D and 3D); see README.md");
-  gflags::ParseCommandLineFlags(&argc, &argv, true);
-  google::InitGoogleLogging(argv[0]);
-  if (argc > 1) {
-    std::cerr << "dclipse_sim: unexpected argument '" << argv[1] << "' (flags are --name=value)\n";
-    return 2;
-  }
-  try {
-    return dclipse::experiments::Main();
-  } catch (const dclipse::experiments::FlagError& e) {
-    std::cerr << "dclipse_sim: " << e.message << "\n";
-    return 2;
-  } catch (const std::exception& e) {
-    std::cerr << "dclipse_sim: error: " << e.what() << "\n";
-    return 1;
-  }
+  return dclipse::experiments::cli::Main(
+      argc, argv, "dclipse_sim", "the paper's simulation studies (2D and 3D); see README.md",
+      dclipse::experiments::Main);
 }

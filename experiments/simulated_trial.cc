@@ -127,17 +127,24 @@ std::shared_ptr<const consensus::RobotModel> MakeRobotModel(const datasets::Sim2
 }
 
 std::shared_ptr<const consensus::RobotModel> MakeRobotModel(const datasets::Sim3dConfig& config) {
-  const double attitude_rate = 2.0 * config.max_yaw_rate;
-  const double acceleration = config.max_speed_mps * 2.0 * M_PI / 4.0;
-  const double gyro_walk = config.imu_noise.gyro_bias_walk;
-  const double accel_walk = config.imu_noise.accel_bias_walk;
+  return MakeImuRobotModel(datasets::MakeImuModel(config), config.max_speed_mps,
+                           config.max_yaw_rate);
+}
+
+std::shared_ptr<const consensus::RobotModel> MakeImuRobotModel(const filters::ImuModel& imu,
+                                                               double max_speed_mps,
+                                                               double max_yaw_rate) {
+  const double attitude_rate = 2.0 * max_yaw_rate;
+  const double acceleration = max_speed_mps * 2.0 * M_PI / 4.0;
+  const double gyro_walk = imu.noise().gyro_bias_walk;
+  const double accel_walk = imu.noise().accel_bias_walk;
   filters::ImuPreintegrator::VarianceRate rate;
   rate << Eigen::Vector3d::Constant(attitude_rate * attitude_rate),
       Eigen::Vector3d::Constant(acceleration * acceleration),
-      Eigen::Vector3d::Constant(config.max_speed_mps * config.max_speed_mps),
+      Eigen::Vector3d::Constant(max_speed_mps * max_speed_mps),
       Eigen::Vector3d::Constant(gyro_walk * gyro_walk),
       Eigen::Vector3d::Constant(accel_walk * accel_walk);
-  return std::make_shared<consensus::ImuRobot>(datasets::MakeImuModel(config), rate);
+  return std::make_shared<consensus::ImuRobot>(imu, rate);
 }
 
 }  // namespace dclipse::experiments

@@ -65,6 +65,10 @@ std::function<std::unique_ptr<Trial>(int)> SimulatedTrials(const datasets::Sim3d
 // bias random walks' densities squared.
 std::shared_ptr<const consensus::RobotModel> MakeRobotModel(const datasets::Sim2dConfig& config);
 std::shared_ptr<const consensus::RobotModel> MakeRobotModel(const datasets::Sim3dConfig& config);
+// The 3D one for any IMU and motion bounds (also the MILUV trials').
+std::shared_ptr<const consensus::RobotModel> MakeImuRobotModel(const filters::ImuModel& imu,
+                                                               double max_speed_mps,
+                                                               double max_yaw_rate);
 
 }  // namespace dclipse::experiments
 

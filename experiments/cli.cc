@@ -1,0 +1,163 @@
+#include "experiments/cli.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <iostream>
+#include <set>
+
+#include <glog/logging.h>
+
+#include "consensus/ci.h"
+#include "experiments/centralized.h"
+#include "experiments/distributed.h"
+
+DEFINE_string(estimators, "centralized,batch,proposed,proposed_no_passive,sota,sota_no_passive",
+              "comma list of: centralized, batch, proposed, proposed_no_passive, sota, "
+              "sota_no_passive");
+DEFINE_string(omega, "",
+              "CI weight of the proposed method: trace or logdet (minimize the fused "
+              "covariance's trace or log-determinant), or a fixed value in (0, 1); empty: the "
+              "paper's choice (its simulations S1, S2: trace; its experiment, miluv_0b and "
+              "dclipse_miluv: 0.5)");
+DEFINE_double(gate_probability, 0.99,
+              "chi-square gate probability of the EKF updates (>= 1 disables gating)");
+DEFINE_double(batch_gate_probability, 0.9999,
+              "chi-square gate probability of the batch's measurements, tested at its first "
+              "solution (>= 1 disables it; see experiments/centralized.h)");
+DEFINE_int32(threads, 0, "worker threads for the trials (0: all cores)");
+DEFINE_string(output_dir, "", "result directory (default: results/<scenario or experiment>)");
+DEFINE_bool(plot, true, "draw the figures with experiments/plots/plot_results.py");
+DEFINE_bool(progress, true, "print a progress line on stderr");
+DEFINE_uint64(seed, 1, "seed of every random draw; trial m of a simulation uses (seed, m)");
+
+namespace dclipse::experiments::cli {
+namespace {
+
+std::vector<std::string> SplitList(const std::string& list) {
+  std::vector<std::string> items;
+  std::stringstream stream(list);
+  std::string item;
+  while (std::getline(stream, item, ',')) items.push_back(item);
+  return items;
+}
+
+std::unique_ptr<Estimator> MakeEstimator(const std::string& name, const consensus::CiOptions& ci,
+                                         const filters::EkfOptions& ekf_options) {
+  const std::vector<std::string> known = {"centralized",         "batch", "proposed",
+                                          "proposed_no_passive", "sota",  "sota_no_passive"};
+  if (name == "centralized") return std::make_unique<CentralizedEkf>(ekf_options);
+  if (name == "batch") {
+    return std::make_unique<CentralizedBatch>(
+        CentralizedBatch::Gated(FLAGS_batch_gate_probability));
+  }
+  if (std::find(known.begin(), known.end(), name) != known.end()) {
+    return DistributedEstimator::Make(name, ci, ekf_options);
+  }
+  std::string list;
+  for (const std::string& k : known) list += (list.empty() ? "" : ", ") + k;
+  throw UsageError{Show("estimators", FLAGS_estimators) + ": unknown estimator '" + name +
+                   "' (known: " + list + ")"};
+}
+
+std::map<std::string, std::string> FlagsOf(const std::vector<std::string>& files) {
+  std::vector<gflags::CommandLineFlagInfo> all;
+  gflags::GetAllFlags(&all);
+  std::map<std::string, std::string> flags;
+  for (const gflags::CommandLineFlagInfo& flag : all) {
+    for (const std::string& file : files) {
+      if (flag.filename.find(file) != std::string::npos) flags[flag.name] = flag.current_value;
+    }
+  }
+  return flags;
+}
+
+std::string Quote(const std::string& path) {
+  std::string quoted = "'";
+  for (char c : path) quoted += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return quoted + "'";
+}
+
+}  // namespace
+
+void RequirePositive(const std::string& flag, double value) {
+  if (!(value > 0.0) || !std::isfinite(value)) {
+    throw UsageError{Show(flag, value) + ": must be finite and > 0"};
+  }
+}
+
+std::vector<std::unique_ptr<Estimator>> MakeEstimators(const std::string& default_omega) {
+  RequirePositive("gate_probability", FLAGS_gate_probability);
+  RequirePositive("batch_gate_probability", FLAGS_batch_gate_probability);
+  const std::string omega = FLAGS_omega.empty() ? default_omega : FLAGS_omega;
+  consensus::CiOptions ci;
+  try {
+    ci = consensus::ParseCiOptions(omega);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError{Show("omega", omega) + ": " + e.what()};
+  }
+  filters::EkfOptions ekf_options;
+  ekf_options.default_gate_probability = FLAGS_gate_probability;
+  std::vector<std::unique_ptr<Estimator>> estimators;
+  std::set<std::string> seen;
+  for (const std::string& name : SplitList(FLAGS_estimators)) {
+    if (!seen.insert(name).second) {
+      throw UsageError{Show("estimators", FLAGS_estimators) + ": '" + name + "' is listed twice"};
+    }
+    estimators.push_back(MakeEstimator(name, ci, ekf_options));
+  }
+  if (estimators.empty()) throw UsageError{Show("estimators", FLAGS_estimators) + ": empty list"};
+  return estimators;
+}
+
+StudyResult Run(StudyOptions options, const std::vector<std::unique_ptr<Estimator>>& estimators) {
+  if (FLAGS_threads < 0) throw UsageError{Show("threads", FLAGS_threads) + ": must be >= 0"};
+  options.threads = FLAGS_threads;
+  options.progress = FLAGS_progress ? &std::cerr : nullptr;
+  return RunStudy(options, estimators);
+}
+
+int Report(const std::string& program, const StudyResult& result, RunInfo info,
+           const std::string& output_dir) {
+  info.flags = FlagsOf({program + ".cc", "experiments/cli.cc"});
+  WriteResults(output_dir, info, result);
+  PrintReport(result, std::cout);
+  std::cout << "\nwall time " << result.wall_time_s << " s on " << result.threads
+            << " threads; results in " << output_dir << "\n";
+  if (!FLAGS_plot) return 0;
+  const std::string command =
+      Quote(DCLIPSE_PYTHON) + " " + Quote(DCLIPSE_PLOT_SCRIPT) + " " + Quote(output_dir);
+  if (std::system(command.c_str()) != 0) {
+    std::cerr << program << ": plotting failed (" << command << ")\n";
+    return 1;
+  }
+  std::cout << "figures in " << output_dir << "/figures\n";
+  return 0;
+}
+
+int Main(int argc, char** argv, const std::string& program, const std::string& usage,
+         const std::function<int()>& main,
+         const std::function<bool(const std::exception&)>& is_usage_error) {
+  gflags::SetUsageMessage(usage);
+  gflags::ParseCommandLineFlags(&argc, &argv, true);
+  google::InitGoogleLogging(argv[0]);
+  if (argc > 1) {
+    std::cerr << program << ": unexpected argument '" << argv[1] << "' (flags are --name=value)\n";
+    return 2;
+  }
+  try {
+    return main();
+  } catch (const UsageError& e) {
+    std::cerr << program << ": " << e.message << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    if (is_usage_error && is_usage_error(e)) {
+      std::cerr << program << ": " << e.what() << "\n";
+      return 2;
+    }
+    std::cerr << program << ": error: " << e.what() << "\n";
+    return 1;
+  }
+}
+
+}  // namespace dclipse::experiments::cli

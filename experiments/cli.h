@@ -1,0 +1,77 @@
+// What the experiment binaries (dclipse_sim, dclipse_miluv) share: the
+// flags that choose and tune the estimators and where results go, the
+// estimators by name, the report (result files, table, figures), and the
+// exit-status convention: 0 done, 2 a bad flag value or bad input data (the
+// message names the flag and its value, or the file, line and column), 1
+// anything else.
+//
+// Flags (defined here, so every binary has them with one meaning):
+//   --estimators, --omega, --gate_probability, --batch_gate_probability,
+//   --threads, --output_dir, --plot, --progress, --seed.
+#ifndef DCLIPSE_EXPERIMENTS_CLI_H_
+#define DCLIPSE_EXPERIMENTS_CLI_H_
+
+#include <functional>
+#include <map>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <gflags/gflags.h>
+
+#include "experiments/estimator.h"
+#include "experiments/results.h"
+#include "experiments/study.h"
+
+DECLARE_string(estimators);
+DECLARE_string(omega);
+DECLARE_double(gate_probability);
+DECLARE_double(batch_gate_probability);
+DECLARE_int32(threads);
+DECLARE_string(output_dir);
+DECLARE_bool(plot);
+DECLARE_bool(progress);
+DECLARE_uint64(seed);
+
+namespace dclipse::experiments::cli {
+
+// A bad flag value or bad input data: exit status 2.
+struct UsageError {
+  std::string message;
+};
+
+// "--flag=value".
+template <class T>
+std::string Show(const std::string& flag, const T& value) {
+  std::ostringstream out;
+  out << "--" << flag << "=" << value;
+  return out.str();
+}
+
+// Throws UsageError unless value is finite and > 0.
+void RequirePositive(const std::string& flag, double value);
+
+// The estimators of --estimators, the proposed ones with the CI weight
+// `omega` (--omega if set, else the caller's default); throws UsageError
+// naming the flag for an unknown, repeated or empty entry or a bad weight.
+std::vector<std::unique_ptr<Estimator>> MakeEstimators(const std::string& default_omega);
+
+// Runs the study with --threads and --progress.
+StudyResult Run(StudyOptions options, const std::vector<std::unique_ptr<Estimator>>& estimators);
+
+// Writes the result files into `output_dir` (RunInfo.flags: every flag of
+// `program`'s own file and of this one), prints the table and, with --plot,
+// draws the figures. Returns the exit status (1 if plotting failed).
+int Report(const std::string& program, const StudyResult& result, RunInfo info,
+           const std::string& output_dir);
+
+// Parses the flags, runs `main` and maps what it throws to the exit status
+// (UsageError and `usage_errors` to 2 with "<program>: <message>").
+int Main(int argc, char** argv, const std::string& program, const std::string& usage,
+         const std::function<int()>& main,
+         const std::function<bool(const std::exception&)>& is_usage_error = nullptr);
+
+}  // namespace dclipse::experiments::cli
+
+#endif  // DCLIPSE_EXPERIMENTS_CLI_H_
