@@ -156,11 +156,15 @@ void SotaConsensus::Update(Agent& agent,
   filters::Belief inflated = before;
   inflated.covariance /= weight_;
   agent.SetBelief(inflated);
+  // The messages share the weight 1 - w, so that the weights of a
+  // listener's fusion sum to one, as a covariance intersection's must
+  // (w + n (1 - w) / n = 1; one message: the paper's 1 - w).
+  const double message_weight = (1.0 - weight_) / static_cast<double>(overlaps.size());
   for (const auto& [message, shared] : overlaps) {
     const filters::Belief other = MarginalOver(BeliefOf(*message), shared);
-    // y = X_jS, h(X_i) = X_iS, noise P_jS / (1 - w): the Prior factor's
-    // residual X_iS (-) y (eq. consensus, Psi = 0).
-    const factors::Prior pseudomeasurement(other.mean, other.covariance / (1.0 - weight_));
+    // y = X_jS, h(X_i) = X_iS, noise P_jS / w_j: the Prior factor's residual
+    // X_iS (-) y (eq. consensus, Psi = 0).
+    const factors::Prior pseudomeasurement(other.mean, other.covariance / message_weight);
     if (agent.ApplyUpdate(pseudomeasurement, message->time).status !=
         filters::UpdateStatus::kApplied) {
       // Counted by the filter; the exchange leaves the belief as it was.

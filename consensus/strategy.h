@@ -20,7 +20,11 @@
 // with the pseudomeasurement y = X_jS of h(X_i) = X_iS, noise
 // P_jS / (1 - w) + Psi (Psi = 0), S = X_i ∩ X_j. A listener inflates once
 // per overheard exchange and applies the pseudomeasurement of every message
-// it heard, over its overlap with the sender's state.
+// it heard, over its overlap with the sender's state; the n messages heard
+// share the weight 1 - w (noise P_jS n / (1 - w) each), so that the weights
+// sum to one and the fusion is a covariance intersection (the paper is
+// silent; with 1 - w each, two messages would weigh w + 2 (1 - w) > 1 and
+// could be overconfident).
 #ifndef DCLIPSE_CONSENSUS_STRATEGY_H_
 #define DCLIPSE_CONSENSUS_STRATEGY_H_
 

@@ -7,6 +7,7 @@
 #include <variant>
 
 #include <gtest/gtest.h>
+#include <Eigen/Eigenvalues>
 
 #include "consensus/bus.h"
 #include "consensus/comm_graph.h"
@@ -110,6 +111,33 @@ TEST_F(AgentTest, SotaInflatesTheUniqueStatesToo) {
   // The shared states: inflated by 1/w, then the pseudomeasurement (weighted
   // 1 - w) takes back a little of it.
   EXPECT_LT(a.FullBelief().covariance.topLeftCorner(6, 6).trace(), shared_before / 0.99);
+}
+
+// A SoTA listener that overhears both messages of an exchange, each carrying
+// exactly its own belief of the overlap (the same information three times,
+// so the exact fusion is that belief), must not come out more confident
+// than it: its fused covariance of the overlap is at least the belief's in
+// the positive semi-definite order (the weights sum to one; with 1 - w per
+// message they would sum to 1.01 and shrink it by 1/1.01).
+TEST_F(AgentTest, SotaListenerHearingItsOwnBeliefTwiceIsNoMoreConfident) {
+  Agent& listener = agents_[2];  // holds 1 and 3; the exchange is (1, 2)
+  listener.CatchUp(t_);
+  const filters::Belief own = listener.Marginal({1});
+  std::vector<SharedStateMessage> heard(2);
+  for (int k = 0; k < 2; ++k) {
+    heard[k].sender = k + 1;
+    heard[k].partner = 2 - k;
+    heard[k].time = t_;
+    heard[k].mean = own.mean;
+    heard[k].covariance = own.covariance;
+  }
+  const SotaConsensus sota(0.99);
+  sota.Passive(listener, heard);
+  ASSERT_EQ(listener.rejected().size(), 0u);
+  const filters::Belief after = listener.Marginal({1});
+  EXPECT_LT(after.mean.Minus(own.mean).norm(), 1e-12);
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> excess(after.covariance - own.covariance);
+  EXPECT_GT(excess.eigenvalues().minCoeff(), -1e-12 * own.covariance.norm());
 }
 
 // strategy.h: a listener that holds none of the overheard blocks is left as
