@@ -71,8 +71,30 @@ std::vector<int> RobotsOf(const SharedStateMessage& message) {
   return robots;
 }
 
-ProposedConsensus::ProposedConsensus(CommGraph graph, CiOptions ci, FusionOptions fusion)
-    : graph_(std::move(graph)), ci_(ci), fusion_(fusion) {}
+PassiveFusion ParsePassiveFusion(const std::string& text) {
+  for (PassiveFusion fusion :
+       {PassiveFusion::kOverlap, PassiveFusion::kNeighboursOnly, PassiveFusion::kAdopt}) {
+    if (text == ToString(fusion)) return fusion;
+  }
+  throw std::invalid_argument("unknown passive fusion \"" + text +
+                              "\": expected overlap, neighbours_only or adopt");
+}
+
+std::string ToString(PassiveFusion fusion) {
+  switch (fusion) {
+    case PassiveFusion::kOverlap:
+      return "overlap";
+    case PassiveFusion::kNeighboursOnly:
+      return "neighbours_only";
+    case PassiveFusion::kAdopt:
+      break;
+  }
+  return "adopt";
+}
+
+ProposedConsensus::ProposedConsensus(CommGraph graph, CiOptions ci, PassiveOptions passive,
+                                     FusionOptions fusion)
+    : graph_(std::move(graph)), ci_(ci), passive_(std::move(passive)), fusion_(fusion) {}
 
 SharedStateMessage ProposedConsensus::Outgoing(const Agent& sender, int partner, double t) const {
   const std::vector<int> shared = Intersect(sender.robots(), graph_.FullState(partner));
@@ -91,8 +113,8 @@ filters::Belief ProposedConsensus::PairConsensus(const SharedStateMessage& a,
 }
 
 void ProposedConsensus::FuseInto(Agent& agent, const filters::Belief& own,
-                                 const filters::Belief& other) const {
-  const double w = CiWeight(own.covariance, other.covariance, ci_);
+                                 const filters::Belief& other, const CiOptions& ci) const {
+  const double w = CiWeight(own.covariance, other.covariance, ci);
   const filters::Belief fused =
       FuseBeliefs({{own.mean, own.covariance / w}, {other.mean, other.covariance / (1.0 - w)}},
                   fusion_)
@@ -126,9 +148,17 @@ void ProposedConsensus::Passive(Agent& agent, const std::vector<SharedStateMessa
   // Both messages of the exchange: the pair's consensus; else the one heard.
   const filters::Belief pair =
       usable.size() == 2 ? PairConsensus(*usable[0], *usable[1]) : BeliefOf(*usable[0]);
-  const std::vector<int> overlap = Intersect(agent.robots(), RobotsOf(*usable[0]));
+  std::vector<int> overlap = Intersect(agent.robots(), RobotsOf(*usable[0]));
+  if (passive_.fusion == PassiveFusion::kNeighboursOnly) {
+    overlap.erase(std::remove(overlap.begin(), overlap.end(), agent.id()), overlap.end());
+  }
   if (overlap.empty()) return;
-  FuseInto(agent, agent.Marginal(overlap), MarginalOver(pair, overlap));
+  const filters::Belief heard_overlap = MarginalOver(pair, overlap);
+  if (passive_.fusion == PassiveFusion::kAdopt) {
+    agent.SetBelief(Recondition(agent.FullBelief(), heard_overlap.mean.Keys(), heard_overlap));
+    return;
+  }
+  FuseInto(agent, agent.Marginal(overlap), heard_overlap, passive_.ci.value_or(ci_));
 }
 
 SotaConsensus::SotaConsensus(double weight) : weight_(weight) {

@@ -29,6 +29,7 @@
 #define DCLIPSE_CONSENSUS_STRATEGY_H_
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -55,9 +56,32 @@ class ConsensusStrategy {
   virtual void Passive(Agent& agent, const std::vector<SharedStateMessage>& heard) const = 0;
 };
 
+// How a proposed-method listener r fuses the pair consensus C over the
+// shared state S it overheard (the paper, Sec. passive consensus, leaves the
+// overlap and the weight open; README, "Where the paper ... leaves a choice"):
+//   kOverlap         its belief of O = X_r ∩ S with C over O, CI with the
+//                    listener's weight, then reconditioning of X_r \ O;
+//   kNeighboursOnly  the same over O \ {r}: its own blocks move only through
+//                    their correlation with the neighbours' (reconditioning);
+//   kAdopt           C over O replaces its belief of O (no CI), then
+//                    reconditioning of X_r \ O.
+enum class PassiveFusion { kOverlap, kNeighboursOnly, kAdopt };
+
+struct PassiveOptions {
+  PassiveFusion fusion = PassiveFusion::kOverlap;
+  // The listener's CI weight (kOverlap, kNeighboursOnly); empty: the method's.
+  std::optional<CiOptions> ci;
+};
+
+// Parses "overlap", "neighbours_only" or "adopt"; throws
+// std::invalid_argument naming the accepted forms otherwise.
+PassiveFusion ParsePassiveFusion(const std::string& text);
+std::string ToString(PassiveFusion fusion);
+
 class ProposedConsensus final : public ConsensusStrategy {
  public:
-  ProposedConsensus(CommGraph graph, CiOptions ci, FusionOptions fusion = {});
+  ProposedConsensus(CommGraph graph, CiOptions ci, PassiveOptions passive = {},
+                    FusionOptions fusion = {});
   SharedStateMessage Outgoing(const Agent& sender, int partner, double t) const override;
   void Direct(Agent& agent, const SharedStateMessage& sent,
               const SharedStateMessage& received) const override;
@@ -69,12 +93,14 @@ class ProposedConsensus final : public ConsensusStrategy {
   filters::Belief PairConsensus(const SharedStateMessage& a, const SharedStateMessage& b) const;
 
  private:
-  // CI between `own` (weight w) and `other` (1 - w), fusion, and
+  // CI between `own` (weight w of `ci`) and `other` (1 - w), fusion, and
   // reconditioning of the agent's blocks outside `own`.
-  void FuseInto(Agent& agent, const filters::Belief& own, const filters::Belief& other) const;
+  void FuseInto(Agent& agent, const filters::Belief& own, const filters::Belief& other,
+                const CiOptions& ci) const;
 
   CommGraph graph_;
   CiOptions ci_;
+  PassiveOptions passive_;
   FusionOptions fusion_;
 };
 

@@ -20,6 +20,13 @@ DEFINE_string(omega, "",
               "covariance's trace or log-determinant), or a fixed value in (0, 1); empty: the "
               "paper's choice (its simulations S1, S2: trace; its experiment, miluv_0b and "
               "dclipse_miluv: 0.5)");
+DEFINE_string(passive_fusion, "overlap",
+              "how a proposed-method listener fuses an overheard exchange: overlap (its belief "
+              "of the whole overlap with the pair's), neighbours_only (the overlap without its "
+              "own blocks), adopt (takes the pair's consensus over the overlap); see README");
+DEFINE_string(passive_omega, "",
+              "the proposed listener's CI weight (trace, logdet or a value in (0, 1)); empty: "
+              "the method's (--omega)");
 DEFINE_double(gate_probability, 0.99,
               "chi-square gate probability of the EKF updates (>= 1 disables gating)");
 DEFINE_double(batch_gate_probability, 0.9999,
@@ -42,6 +49,25 @@ std::vector<std::string> SplitList(const std::string& list) {
   return items;
 }
 
+consensus::CiOptions CiOptionsOf(const std::string& flag, const std::string& value) {
+  try {
+    return consensus::ParseCiOptions(value);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError{Show(flag, value) + ": " + e.what()};
+  }
+}
+
+consensus::PassiveOptions PassiveOptionsOfFlags() {
+  consensus::PassiveOptions passive;
+  try {
+    passive.fusion = consensus::ParsePassiveFusion(FLAGS_passive_fusion);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError{Show("passive_fusion", FLAGS_passive_fusion) + ": " + e.what()};
+  }
+  if (!FLAGS_passive_omega.empty()) passive.ci = CiOptionsOf("passive_omega", FLAGS_passive_omega);
+  return passive;
+}
+
 std::unique_ptr<Estimator> MakeEstimator(const std::string& name, const consensus::CiOptions& ci,
                                          const filters::EkfOptions& ekf_options) {
   const std::vector<std::string> known = {"centralized",         "batch", "proposed",
@@ -52,7 +78,7 @@ std::unique_ptr<Estimator> MakeEstimator(const std::string& name, const consensu
         CentralizedBatch::Gated(FLAGS_batch_gate_probability));
   }
   if (std::find(known.begin(), known.end(), name) != known.end()) {
-    return DistributedEstimator::Make(name, ci, ekf_options);
+    return DistributedEstimator::Make(name, ci, ekf_options, PassiveOptionsOfFlags());
   }
   std::string list;
   for (const std::string& k : known) list += (list.empty() ? "" : ", ") + k;
@@ -90,12 +116,7 @@ std::vector<std::unique_ptr<Estimator>> MakeEstimators(const std::string& defaul
   RequirePositive("gate_probability", FLAGS_gate_probability);
   RequirePositive("batch_gate_probability", FLAGS_batch_gate_probability);
   const std::string omega = FLAGS_omega.empty() ? default_omega : FLAGS_omega;
-  consensus::CiOptions ci;
-  try {
-    ci = consensus::ParseCiOptions(omega);
-  } catch (const std::invalid_argument& e) {
-    throw UsageError{Show("omega", omega) + ": " + e.what()};
-  }
+  const consensus::CiOptions ci = CiOptionsOf("omega", omega);
   filters::EkfOptions ekf_options;
   ekf_options.default_gate_probability = FLAGS_gate_probability;
   std::vector<std::unique_ptr<Estimator>> estimators;

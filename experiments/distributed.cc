@@ -45,11 +45,12 @@ DistributedEstimator::DistributedEstimator(std::string name, DistributedOptions 
   options_.ekf.gate_probability["prior"] = 1.0;
 }
 
-std::unique_ptr<DistributedEstimator> DistributedEstimator::Make(const std::string& name,
-                                                                 const consensus::CiOptions& ci,
-                                                                 const filters::EkfOptions& ekf) {
+std::unique_ptr<DistributedEstimator> DistributedEstimator::Make(
+    const std::string& name, const consensus::CiOptions& ci, const filters::EkfOptions& ekf,
+    const consensus::PassiveOptions& passive) {
   DistributedOptions options;
   options.ci = ci;
+  options.passive = passive;
   options.ekf = ekf;
   if (name == "proposed" || name == "proposed_no_passive") {
     options.method = Method::kProposed;
@@ -67,7 +68,7 @@ EstimatorOutput DistributedEstimator::Run(const Trial& trial,
   const consensus::CommGraph graph(trial.num_robots(), trial.edges());
   std::unique_ptr<consensus::ConsensusStrategy> strategy;
   if (options_.method == Method::kProposed) {
-    strategy = std::make_unique<consensus::ProposedConsensus>(graph, options_.ci);
+    strategy = std::make_unique<consensus::ProposedConsensus>(graph, options_.ci, options_.passive);
   } else {
     strategy = std::make_unique<consensus::SotaConsensus>(options_.sota_weight);
   }

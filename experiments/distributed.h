@@ -22,6 +22,7 @@
 #include "consensus/ci.h"
 #include "consensus/comm_graph.h"
 #include "consensus/protocol.h"
+#include "consensus/strategy.h"
 #include "experiments/estimator.h"
 
 namespace dclipse::experiments {
@@ -31,8 +32,9 @@ enum class Method { kProposed, kSota };
 struct DistributedOptions {
   Method method = Method::kProposed;
   bool passive_listening = true;
-  consensus::CiOptions ci;    // proposed: the paper's simulations minimize the trace
-  double sota_weight = 0.99;  // SoTA: handset CI weight
+  consensus::CiOptions ci;            // proposed: the paper's simulations minimize the trace
+  consensus::PassiveOptions passive;  // proposed: how a listener fuses (consensus/strategy.h)
+  double sota_weight = 0.99;          // SoTA: handset CI weight
   filters::EkfOptions ekf;
 };
 
@@ -52,7 +54,8 @@ class DistributedEstimator final : public Estimator {
   // "sota_no_passive"; throws std::invalid_argument for another name.
   static std::unique_ptr<DistributedEstimator> Make(const std::string& name,
                                                     const consensus::CiOptions& ci,
-                                                    const filters::EkfOptions& ekf);
+                                                    const filters::EkfOptions& ekf,
+                                                    const consensus::PassiveOptions& passive = {});
 
   std::string name() const override { return name_; }
   std::string kind() const override { return "distributed"; }

@@ -12,6 +12,7 @@
 #include "consensus/bus.h"
 #include "consensus/comm_graph.h"
 #include "consensus/protocol.h"
+#include "consensus/shared_state.h"
 #include "consensus/strategy.h"
 #include "datasets/sim2d.h"
 #include "experiments/distributed.h"
@@ -91,6 +92,70 @@ TEST_F(AgentTest, APassiveListenerFusesTheOverlapOfAnOverheardExchange) {
   const lie::CompositeState pair_1 = consensus.mean.Subset({{1, 0}});
   EXPECT_LT(after.mean.Minus(pair_1).norm(), before.mean.Minus(pair_1).norm());
   EXPECT_EQ(listener.rejected().size(), 0u);
+}
+
+// The other readings of passive consensus (strategy.h, PassiveFusion), on
+// robot 3 overhearing (1, 2): its overlap is robot 1's block.
+TEST_F(AgentTest, APassiveListenerThatAdoptsTakesThePairsConsensusOfTheOverlap) {
+  const ProposedConsensus pair_method(graph_, CiOptions{});
+  const ProposedConsensus adopting(graph_, CiOptions{}, {PassiveFusion::kAdopt, std::nullopt});
+  Agent& listener = agents_[2];
+  const SharedStateMessage m1 = pair_method.Outgoing(agents_[0], 2, t_);
+  const SharedStateMessage m2 = pair_method.Outgoing(agents_[1], 1, t_);
+  const filters::Belief consensus = pair_method.PairConsensus(m1, m2);
+  listener.CatchUp(t_);
+  adopting.Passive(listener, {m1, m2});
+  const filters::Belief after = listener.Marginal({1});
+  const Partition robot_1 = MakePartition(consensus.mean, {1});
+  EXPECT_LT(after.mean.Minus(consensus.mean.Subset(robot_1.shared_keys)).norm(), 1e-12);
+  EXPECT_LT(
+      (after.covariance - consensus.covariance(robot_1.shared_indices, robot_1.shared_indices))
+          .cwiseAbs()
+          .maxCoeff(),
+      1e-12);
+}
+
+// An exchange whose shared state holds the listener itself (robot 3 hears
+// messages over robots 1 and 3, as in a graph with loops): with
+// kNeighboursOnly its own block, uncorrelated with robot 1's, stays as it
+// was; with kOverlap it is fused too.
+TEST_F(AgentTest, APassiveListenerOfNeighboursOnlyLeavesAnUncorrelatedOwnBlock) {
+  Agent& listener = agents_[2];  // holds 1 and 3
+  listener.CatchUp(t_);
+  filters::Belief belief = listener.FullBelief();
+  belief.covariance.block(0, 3, 3, 3).setZero();
+  belief.covariance.block(3, 0, 3, 3).setZero();
+  listener.SetBelief(belief);
+  std::vector<SharedStateMessage> heard(2);
+  const filters::Belief robot_1_view = agents_[0].Marginal({1, 3});
+  for (int k = 0; k < 2; ++k) {
+    heard[k].sender = k + 1;
+    heard[k].partner = 2 - k;
+    heard[k].time = t_;
+    heard[k].mean = robot_1_view.mean;
+    heard[k].covariance = robot_1_view.covariance;
+  }
+  heard[1].mean = heard[1].mean.Plus(Eigen::VectorXd::Constant(6, 0.01));
+  const auto own_block_moves = [&](PassiveFusion fusion) {
+    listener.SetBelief(belief);
+    ProposedConsensus(graph_, CiOptions{}, {fusion, std::nullopt}).Passive(listener, heard);
+    EXPECT_EQ(listener.rejected().size(), 0u);
+    EXPECT_LT(listener.Marginal({1}).covariance.trace(),
+              belief.covariance.topLeftCorner(3, 3).trace());
+    const filters::Belief own = listener.Marginal({3});
+    return own.mean.Minus(belief.mean.Subset({{3, 0}})).norm() +
+           (own.covariance - belief.covariance.bottomRightCorner(3, 3)).norm();
+  };
+  EXPECT_LT(own_block_moves(PassiveFusion::kNeighboursOnly), 1e-12);
+  EXPECT_GT(own_block_moves(PassiveFusion::kOverlap), 1e-6);
+}
+
+TEST(PassiveFusionTest, ParsesItsNamesAndRejectsOthers) {
+  for (PassiveFusion fusion :
+       {PassiveFusion::kOverlap, PassiveFusion::kNeighboursOnly, PassiveFusion::kAdopt}) {
+    EXPECT_EQ(ParsePassiveFusion(ToString(fusion)), fusion);
+  }
+  EXPECT_THROW(ParsePassiveFusion("all"), std::invalid_argument);
 }
 
 // The SoTA inflates the whole covariance: a unique state uncorrelated with
