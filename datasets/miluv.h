@@ -23,58 +23,66 @@
 // experiment is "ifo00k", k = 1..num_robots; its tags are the ids tags.yaml
 // lists under it, anchors are the ids of the experiment's constellation.
 //
-// Reading. Columns are found by name (any order, extra columns ignored;
-// quoted fields may hold commas). Each file's rows are sorted by timestamp
-// and rows with a timestamp equal to the previous row's are dropped, as the
-// devkit does (counted in `dropped_duplicates`). An inter-robot range is in
-// both robots' uwb_range.csv files; the experiment holds it once, with the
-// robots whose files had it (`heard_by`). Optional files of the data set
+// Reading. Files are read with datasets/csv.h: columns are found by name
+// (any order, extra columns ignored; quoted fields may hold commas). Each
+// file's rows are sorted by timestamp (a stable sort: rows of equal
+// timestamps keep the file's order) and a row is dropped when it repeats the
+// previous row's timestamp, as the devkit's drop_duplicates("timestamp")
+// does; in uwb_range.csv a row is dropped when it repeats the previous row's
+// timestamp, from_id and to_id (the rows are sorted by those three), since
+// one instant may hold several ranges (the 3D simulator's ranging epochs).
+// The dropped rows are counted in `dropped_duplicates`. A robot's
+// uwb_range.csv holds the rows that involve one of its tags (as the devkit
+// writes them). An inter-robot range is in both robots' files: rows of two
+// files with equal timestamp, from_id, to_id and range are one range, held
+// once with the robots whose files had it (`heard_by`), and must agree on
+// std, gt_range and bias. An anchor range is heard by its tag's robot. An
+// empty gt_range or bias field is no value. The ranges are ordered by
+// (time, from_id, to_id, range). Optional files of the data set
 // (imu_cam.csv, mag.csv, barometer.csv, uwb_passive.csv, uwb_cir.csv,
 // images) are ignored.
 //
 // Bad input: a missing file or column, a malformed number, a non-finite
 // value, a non-positive std, a tag or anchor id not in the configuration (or a
-// range whose ids are both anchors, or both tags of one robot), an experiment
-// not in experiments.csv or a robot without its configuration throws
-// MiluvError naming the file, the line (1 = the header; 0 if the problem is
-// not on one line) and the column ("" if none).
+// range whose ids are both anchors, or both tags of one robot, or that does
+// not involve the robot whose file has it), copies of a range that disagree,
+// a tag id listed under two of the experiment's robots or equal to an anchor
+// id, an experiment not in experiments.csv or a robot without its configuration
+// throws MiluvError naming the file (its path under the root as given), the
+// line (1 = the header; 0 if the problem is not on one line) and the column
+// ("" if none). In a YAML file the line is the value's (or the key's) and the
+// "column" is the key path, e.g. "ifo001/10" or "0b/3".
 //
 // Writing. WriteMiluv writes an experiment as a root of the same layout
-// (config files with this experiment, its constellation and its robots only),
-// numbers in the shortest form that reads back to the same double, so that
-// ReadMiluvExperiment(WriteMiluv(x)) == x exactly. FromSimulation converts a
-// 3D simulator trial: IMU samples at their times, ranges with
+// (config files with this experiment, its constellation and its robots only;
+// each range in the uwb_range.csv of every robot that heard it), numbers in
+// the shortest form that reads back to the same double, so that
+// ReadMiluvExperiment(WriteMiluv(x)) == x exactly for an experiment as the
+// reader returns it (sorted, no duplicates, valid values). FromSimulation
+// converts a 3D simulator trial: IMU samples at their times, ranges with
 // std = sqrt(variance) and gt_range from the truth, inter-robot ranges in
 // both robots' files when both heard them, the altimeter's reading as the
-// height, the truth at every IMU step as the motion capture.
+// height, the truth at t = 0 and at every IMU sample's time as the motion
+// capture.
 #ifndef DCLIPSE_DATASETS_MILUV_H_
 #define DCLIPSE_DATASETS_MILUV_H_
 
 #include <map>
 #include <optional>
-#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "datasets/csv.h"
 #include "datasets/sim3d.h"
 
 namespace dclipse::datasets {
 
-class MiluvError : public std::runtime_error {
- public:
-  MiluvError(std::string file, long line, std::string column, const std::string& problem);
-  const std::string& file() const { return file_; }
-  long line() const { return line_; }
-  const std::string& column() const { return column_; }
-
- private:
-  std::string file_;
-  long line_;
-  std::string column_;
-};
+// The error of every bad input (file, line, column and problem; see
+// datasets/csv.h for what() and the accessors).
+using MiluvError = DataFileError;
 
 // A row of config/experiments.csv (the columns the estimators need).
 struct MiluvExperimentInfo {
@@ -139,8 +147,8 @@ struct MiluvExperiment {
   std::map<int, Eigen::Vector3d> anchors;  // of info.anchor_constellation
   std::vector<MiluvRobot> robots;          // ifo001, ifo002, ... in order
   std::vector<MiluvRange> ranges;          // every robot's, inter-robot ones once, by time
-  // Rows dropped for a timestamp equal to the previous row's, per file
-  // (path relative to the root).
+  // Rows dropped as duplicates (file comment), per file that had any (path
+  // relative to the root, e.g. "data/<experiment>/ifo001/imu_px4.csv").
   std::map<std::string, long> dropped_duplicates;
 
   // The robot whose tag this is (0 if none); a tag id's robot.
@@ -158,15 +166,21 @@ struct MiluvConfig {
 };
 MiluvConfig ReadMiluvConfig(const std::string& root);
 
-// Reads experiment `experiment` of the MILUV root `root`.
+// Reads experiment `experiment` of the MILUV root `root` (the whole
+// configuration, as ReadMiluvConfig, then the experiment's robots' files).
 MiluvExperiment ReadMiluvExperiment(const std::string& root, const std::string& experiment);
 
 // Writes `experiment` as a MILUV root at `root` (created; existing files of
-// the same names are replaced).
+// the same names are replaced). Throws std::invalid_argument if it cannot be
+// written so that it reads back (a robot whose id or name is not its place
+// k = 1..N and "ifo00k", a range heard by no robot, by one that has neither
+// of its tags, or whose heard_by is not ascending), MiluvError if a file
+// cannot be written.
 void WriteMiluv(const MiluvExperiment& experiment, const std::string& root);
 
 // A 3D simulator trial as a MILUV experiment named `name` (constellation
-// "sim", trajectory "simulated").
+// "sim", anchors 0..M-1, trajectory "simulated"; robot k's tags 10 k, 10 k + 1).
+// A noise-free trial's ranges have std 0, which the reader rejects.
 MiluvExperiment FromSimulation(const Sim3dTrial& trial, const std::string& name);
 
 // One row of samples/uwb_range_30s.csv, the devkit's earlier single-file
@@ -177,7 +191,11 @@ struct MiluvSampleRow {
   MiluvRange range;                    // gt_range/bias as in the file; heard_by empty
   std::map<int, MiluvMocapRow> poses;  // robot k -> its pose at range.time
 };
-// Reads such a file with the same CSV code and error reporting.
+// Reads such a file with the same CSV code and error reporting: every row,
+// in the file's order (none sorted or dropped; ids are not checked, there is
+// no configuration), with the same range columns as uwb_range.csv (std > 0),
+// and the pose of every robot whose r_iw_a_ifo00k column the header has (its
+// q_ai_ifo00k column is then required).
 std::vector<MiluvSampleRow> ReadMiluvSample(const std::string& path);
 
 }  // namespace dclipse::datasets
