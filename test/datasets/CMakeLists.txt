@@ -1,5 +1,5 @@
 dclipse_add_test(datasets_test SOURCES miluv_test.cc sim2d_test.cc sim3d_test.cc
-                 sim3d_consistency_test.cc LIBS dclipse::datasets dclipse::factors yaml-cpp)
+                 sim3d_consistency_test.cc LIBS dclipse::datasets dclipse::factors)
 
 # The 3D data's EKF consistency on the Gaussian core at 500 trials (its
 # default-run version has 50): about 40 s, so not in the default run

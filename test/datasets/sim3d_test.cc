@@ -5,15 +5,15 @@
 #include <filesystem>
 #include <functional>
 #include <iostream>
-#include <sstream>
+#include <map>
 #include <string>
 #include <variant>
 #include <vector>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-#include <yaml-cpp/yaml.h>
 
+#include "datasets/miluv.h"
 #include "datasets/sim3d_models.h"
 
 namespace dclipse::datasets {
@@ -592,54 +592,35 @@ TEST(Sim3dTest, TruthLookupRejectsTimesOffTheGrid) {
 // ---------------------------------------------------------------------------
 // The defaults are MILUV's configuration files.
 
-const std::string kMiluvConfig = DCLIPSE_SHARED_DIR "/datasets/miluv/config";
-
-// "[x, y, z]" -> the vector.
-Eigen::Vector3d BracketedVector(const YAML::Node& node) {
-  std::string text = node.as<std::string>();
-  for (char& c : text) {
-    if (c == '[' || c == ']' || c == ',') c = ' ';
-  }
-  std::istringstream in(text);
-  Eigen::Vector3d v;
-  in >> v.x() >> v.y() >> v.z();
-  EXPECT_FALSE(in.fail()) << "not a 3-vector: " << node.as<std::string>();
-  return v;
-}
+const std::string kMiluvRoot = DCLIPSE_SHARED_DIR "/datasets/miluv";
 
 TEST(Sim3dMiluvTest, TheDefaultsAreMiluvsConfiguration) {
-  const std::vector<std::string> files = {"uwb/anchors.yaml", "uwb/tags.yaml", "height/bias.yaml",
-                                          "imu/ifo001/px4_imu.yaml"};
-  for (const std::string& file : files) {
-    if (!std::filesystem::exists(kMiluvConfig + "/" + file)) {
-      GTEST_SKIP() << "MILUV configuration not found: " << kMiluvConfig << "/" << file
-                   << " is absent, so the defaults cannot be compared with it";
-    }
+  if (!std::filesystem::exists(kMiluvRoot + "/config")) {
+    GTEST_SKIP() << "MILUV configuration not found: " << kMiluvRoot
+                 << "/config is absent, so the defaults cannot be compared with it";
   }
+  const MiluvConfig miluv = ReadMiluvConfig(kMiluvRoot);
   const Sim3dConfig config;
-  const YAML::Node anchors = YAML::LoadFile(kMiluvConfig + "/uwb/anchors.yaml")["0b"];
+  const std::map<int, Eigen::Vector3d>& anchors = miluv.anchors.at("0b");
   ASSERT_EQ(anchors.size(), config.anchors.size());
   for (size_t m = 0; m < config.anchors.size(); ++m) {
-    EXPECT_EQ(BracketedVector(anchors[std::to_string(m)]), config.anchors[m]) << "anchor " << m;
+    EXPECT_EQ(anchors.at(static_cast<int>(m)), config.anchors[m]) << "anchor " << m;
   }
-  const YAML::Node tags = YAML::LoadFile(kMiluvConfig + "/uwb/tags.yaml");
-  const YAML::Node heights = YAML::LoadFile(kMiluvConfig + "/height/bias.yaml");
   for (int k = 1; k <= 3; ++k) {
     const std::string robot = "ifo00" + std::to_string(k);
-    ASSERT_EQ(tags[robot].size(), 2u) << robot;
+    const std::map<int, Eigen::Vector3d>& tags = miluv.tags.at(robot);
+    ASSERT_EQ(tags.size(), 2u) << robot;
     for (int a = 0; a < 2; ++a) {
-      EXPECT_EQ(BracketedVector(tags[robot][std::to_string(10 * k + a)]),
-                config.tag_lever_arms[k - 1][a])
-          << robot << " tag " << a;
+      EXPECT_EQ(tags.at(10 * k + a), config.tag_lever_arms[k - 1][a]) << robot << " tag " << a;
     }
-    EXPECT_EQ(std::stod(heights[robot].as<std::string>()), config.altimeter_biases[k - 1]) << robot;
+    EXPECT_EQ(miluv.height_bias.at(robot), config.altimeter_biases[k - 1]) << robot;
   }
-  const YAML::Node imu = YAML::LoadFile(kMiluvConfig + "/imu/ifo001/px4_imu.yaml");
-  EXPECT_EQ(imu["gyroscope_noise_density"].as<double>(), config.imu_noise.gyro_density);
-  EXPECT_EQ(imu["accelerometer_noise_density"].as<double>(), config.imu_noise.accel_density);
-  EXPECT_EQ(imu["gyroscope_random_walk"].as<double>(), config.imu_noise.gyro_bias_walk);
-  EXPECT_EQ(imu["accelerometer_random_walk"].as<double>(), config.imu_noise.accel_bias_walk);
-  EXPECT_EQ(imu["update_rate"].as<double>(), config.imu_rate_hz);
+  const MiluvImuConfig& imu = miluv.imu.at("ifo001");
+  EXPECT_EQ(imu.gyro_noise_density, config.imu_noise.gyro_density);
+  EXPECT_EQ(imu.accel_noise_density, config.imu_noise.accel_density);
+  EXPECT_EQ(imu.gyro_random_walk, config.imu_noise.gyro_bias_walk);
+  EXPECT_EQ(imu.accel_random_walk, config.imu_noise.accel_bias_walk);
+  EXPECT_EQ(imu.update_rate_hz, config.imu_rate_hz);
 }
 
 }  // namespace

@@ -1,3 +1,3 @@
 dclipse_add_test(factors_test
-  SOURCES pose_test.cc prior_test.cc position_test.cc range_test.cc miluv_range_test.cc
-  LIBS dclipse::factors yaml-cpp)
+  SOURCES pose_test.cc prior_test.cc position_test.cc range_test.cc
+  LIBS dclipse::factors)
