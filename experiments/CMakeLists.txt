@@ -3,6 +3,8 @@ add_library(dclipse_experiments
   estimator.cc
   trial.cc
   simulated_trial.cc
+  miluv_trial.cc
+  estimators.cc
   centralized.cc
   distributed.cc
   monte_carlo.cc
@@ -24,3 +26,6 @@ target_compile_definitions(dclipse_experiments_cli PRIVATE
 
 add_executable(dclipse_sim dclipse_sim.cc)
 target_link_libraries(dclipse_sim PRIVATE dclipse_experiments_cli dclipse_options)
+
+add_executable(dclipse_miluv dclipse_miluv.cc)
+target_link_libraries(dclipse_miluv PRIVATE dclipse_experiments_cli dclipse_options)

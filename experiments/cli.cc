@@ -9,8 +9,7 @@
 #include <glog/logging.h>
 
 #include "consensus/ci.h"
-#include "experiments/centralized.h"
-#include "experiments/distributed.h"
+#include "experiments/estimators.h"
 
 DEFINE_string(estimators, "centralized,batch,proposed,proposed_no_passive,sota,sota_no_passive",
               "comma list of: centralized, batch, proposed, proposed_no_passive, sota, "
@@ -68,24 +67,6 @@ consensus::PassiveOptions PassiveOptionsOfFlags() {
   return passive;
 }
 
-std::unique_ptr<Estimator> MakeEstimator(const std::string& name, const consensus::CiOptions& ci,
-                                         const filters::EkfOptions& ekf_options) {
-  const std::vector<std::string> known = {"centralized",         "batch", "proposed",
-                                          "proposed_no_passive", "sota",  "sota_no_passive"};
-  if (name == "centralized") return std::make_unique<CentralizedEkf>(ekf_options);
-  if (name == "batch") {
-    return std::make_unique<CentralizedBatch>(
-        CentralizedBatch::Gated(FLAGS_batch_gate_probability));
-  }
-  if (std::find(known.begin(), known.end(), name) != known.end()) {
-    return DistributedEstimator::Make(name, ci, ekf_options, PassiveOptionsOfFlags());
-  }
-  std::string list;
-  for (const std::string& k : known) list += (list.empty() ? "" : ", ") + k;
-  throw UsageError{Show("estimators", FLAGS_estimators) + ": unknown estimator '" + name +
-                   "' (known: " + list + ")"};
-}
-
 std::map<std::string, std::string> FlagsOf(const std::vector<std::string>& files) {
   std::vector<gflags::CommandLineFlagInfo> all;
   gflags::GetAllFlags(&all);
@@ -115,20 +96,24 @@ void RequirePositive(const std::string& flag, double value) {
 std::vector<std::unique_ptr<Estimator>> MakeEstimators(const std::string& default_omega) {
   RequirePositive("gate_probability", FLAGS_gate_probability);
   RequirePositive("batch_gate_probability", FLAGS_batch_gate_probability);
-  const std::string omega = FLAGS_omega.empty() ? default_omega : FLAGS_omega;
-  const consensus::CiOptions ci = CiOptionsOf("omega", omega);
-  filters::EkfOptions ekf_options;
-  ekf_options.default_gate_probability = FLAGS_gate_probability;
-  std::vector<std::unique_ptr<Estimator>> estimators;
+  EstimatorSettings settings;
+  settings.ci = CiOptionsOf("omega", FLAGS_omega.empty() ? default_omega : FLAGS_omega);
+  settings.passive = PassiveOptionsOfFlags();
+  settings.ekf.default_gate_probability = FLAGS_gate_probability;
+  settings.batch_gate_probability = FLAGS_batch_gate_probability;
+  const std::vector<std::string> names = SplitList(FLAGS_estimators);
+  if (names.empty()) throw UsageError{Show("estimators", FLAGS_estimators) + ": empty list"};
   std::set<std::string> seen;
-  for (const std::string& name : SplitList(FLAGS_estimators)) {
+  for (const std::string& name : names) {
     if (!seen.insert(name).second) {
       throw UsageError{Show("estimators", FLAGS_estimators) + ": '" + name + "' is listed twice"};
     }
-    estimators.push_back(MakeEstimator(name, ci, ekf_options));
   }
-  if (estimators.empty()) throw UsageError{Show("estimators", FLAGS_estimators) + ": empty list"};
-  return estimators;
+  try {
+    return experiments::MakeEstimators(names, settings);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError{Show("estimators", FLAGS_estimators) + ": " + e.what()};
+  }
 }
 
 StudyResult Run(StudyOptions options, const std::vector<std::unique_ptr<Estimator>>& estimators) {

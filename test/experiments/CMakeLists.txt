@@ -41,3 +41,10 @@ target_compile_definitions(experiment3d_montecarlo_test PRIVATE DCLIPSE_3D_TRIAL
                                                                 DCLIPSE_3D_DURATION_S=30.0)
 gtest_discover_tests(experiment3d_montecarlo_test TEST_PREFIX "montecarlo."
                      PROPERTIES LABELS montecarlo TIMEOUT 7200 DISCOVERY_TIMEOUT 60)
+
+# MILUV experiments as trials, and dclipse_miluv's command line.
+dclipse_add_test(miluv_trial_test SOURCES miluv_trial_test.cc LIBS dclipse::experiments)
+add_test(NAME dclipse_miluv_cli_test
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/dclipse_miluv_cli_test.sh
+                 $<TARGET_FILE:dclipse_miluv>)
+set_tests_properties(dclipse_miluv_cli_test PROPERTIES LABELS unit)

@@ -3,28 +3,12 @@
 # one line naming the flag and value); --flagfile works; a small run writes
 # summary.json, the time series and the figures.
 set -u
-sim="$1"
+program="$1"
 dir=$(mktemp -d)
 trap 'rm -rf "$dir"' EXIT
 failures=0
 
-# expect_error <expected message fragment> <flags...>: exit status 2 (1 for
-# gflags' own errors, such as an unknown flag, which exits 1 by itself).
-expect_error() {
-  expected="$1"
-  shift
-  output=$("$sim" --plot=false --progress=false "$@" 2>&1)
-  status=$?
-  if [ "$status" -ne 2 ] && ! { [ "$status" -eq 1 ] && printf '%s' "$output" | grep -q '^ERROR: '; }; then
-    echo "FAIL: $* exited $status, expected 2: $output"
-    failures=$((failures + 1))
-  elif ! printf '%s' "$output" | grep -qF -- "$expected"; then
-    echo "FAIL: $*: expected '$expected' in: $output"
-    failures=$((failures + 1))
-  else
-    echo "ok: $* -> $output"
-  fi
-}
+. "$(dirname "$0")/cli_test_lib.sh"
 
 expect_error "--scenario=S3: expected S1, S2 or miluv_0b" --scenario=S3
 expect_error "--num_robots=5" --scenario=S2 --num_robots=5
@@ -54,19 +38,14 @@ cat > "$dir/run.flags" <<FLAGS
 --output_dir=$dir/out
 --progress=false
 FLAGS
-if ! "$sim" --flagfile="$dir/run.flags" > "$dir/log" 2>&1; then
+if ! "$program" --flagfile="$dir/run.flags" > "$dir/log" 2>&1; then
   echo "FAIL: run with --flagfile:"
   cat "$dir/log"
   failures=$((failures + 1))
 fi
-for file in summary.json timeseries/centralized_obs0_tgt1.csv timeseries/batch_obs0_tgt3_armse.csv \
-  figures/errors_centralized.png figures/nees_boxplot.png figures/w2.png \
-  figures/armse_target2.png figures/batch_vs_filter.md; do
-  if [ ! -s "$dir/out/$file" ]; then
-    echo "FAIL: $file was not written"
-    failures=$((failures + 1))
-  fi
-done
+expect_files "$dir/out" summary.json timeseries/centralized_obs0_tgt1.csv \
+  timeseries/batch_obs0_tgt3_armse.csv figures/errors_centralized.png figures/nees_boxplot.png \
+  figures/w2.png figures/armse_target2.png figures/batch_vs_filter.md
 grep -q '"schema": "dclipse.summary.v1"' "$dir/out/summary.json" || {
   echo "FAIL: summary.json has no schema"
   failures=$((failures + 1))

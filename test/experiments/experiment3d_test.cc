@@ -15,7 +15,7 @@
 #include "consensus/ci.h"
 #include "datasets/sim3d.h"
 #include "experiments/centralized.h"
-#include "experiments/distributed.h"
+#include "experiments/estimators.h"
 #include "experiments/results.h"
 #include "experiments/simulated_trial.h"
 #include "experiments/study.h"
@@ -47,16 +47,11 @@ StudyResult Run3d(double comm_rate_hz, const std::vector<std::string>& names,
   options.eval_times =
       EvaluationTimes(kDuration, config.imu_rate_hz, config.inter_robot_range_rate_hz);
   options.trials = trials;
-  std::vector<std::unique_ptr<Estimator>> estimators;
-  estimators.push_back(std::make_unique<CentralizedEkf>());
-  for (const std::string& name : names) {
-    if (name == "batch") {
-      estimators.push_back(std::make_unique<CentralizedBatch>());
-    } else {
-      estimators.push_back(DistributedEstimator::Make(name, consensus::ParseCiOptions("0.5"),
-                                                      filters::EkfOptions{}));
-    }
-  }
+  EstimatorSettings settings;
+  settings.ci = consensus::ParseCiOptions("0.5");  // the paper's experiments
+  std::vector<std::string> all = {"centralized"};
+  all.insert(all.end(), names.begin(), names.end());
+  const std::vector<std::unique_ptr<Estimator>> estimators = MakeEstimators(all, settings);
   StudyResult result = RunStudy(options, estimators);
   std::ostringstream report;
   PrintReport(result, report);

@@ -1,0 +1,148 @@
+// dclipse_miluv: the paper's experiment on a MILUV experiment
+// (datasets/miluv.h, experiments/miluv_trial.h): three quadrotors, robots 2
+// and 3 ranging to the six anchors, robot 1 only to the others, edges (1,2)
+// and (1,3), every estimator, the usual result files and figures.
+//
+//   dclipse_miluv --miluv_root=/data/miluv --experiment=default_3_random_0b
+//   dclipse_miluv --consensus_rate_hz=2 --start_s=10 --duration_s=60
+//   dclipse_miluv                      (a synthetic experiment, see --miluv_root)
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <string>
+#include <tuple>
+#include <vector>
+
+#include <gflags/gflags.h>
+
+#include "datasets/miluv.h"
+#include "datasets/sim3d.h"
+#include "experiments/cli.h"
+#include "experiments/miluv_trial.h"
+
+DEFINE_string(miluv_root, "",
+              "root of a downloaded MILUV data set (its config/ and data/ folders); empty: the "
+              "3D simulator generates a synthetic experiment in that layout into "
+              "<output_dir>/synthetic_miluv (seed --seed) and the run reads it from there");
+DEFINE_string(experiment, "default_3_random_0b", "experiment name (config/experiments.csv)");
+DEFINE_double(consensus_rate_hz, 3.0, "rate at which the schedule is cycled, Hz (the paper: 2, 3)");
+DEFINE_double(eval_rate_hz, 4.0,
+              "rate of the evaluation times, Hz: for each n the first inter-robot range at or "
+              "after n / rate (where every belief is current)");
+DEFINE_double(start_s, 0.0, "data time at which the run starts, s");
+DEFINE_double(duration_s, 0.0,
+              "length of the run, s (0: to the end of the data; a synthetic experiment is then "
+              "60 s)");
+
+namespace dclipse::experiments {
+namespace {
+
+constexpr double kSyntheticDuration = 60.0;
+
+// Writes the simulated paper experiment as a MILUV root; returns the root.
+std::string WriteSyntheticExperiment(const std::string& output_dir) {
+  datasets::Sim3dConfig config = datasets::Scenario3d("miluv_0b", FLAGS_consensus_rate_hz);
+  config.duration_s =
+      FLAGS_start_s + (FLAGS_duration_s > 0.0 ? FLAGS_duration_s : kSyntheticDuration);
+  const std::string root = output_dir + "/synthetic_miluv";
+  datasets::WriteMiluv(
+      datasets::FromSimulation(datasets::Simulate(config, FLAGS_seed, 0), FLAGS_experiment), root);
+  std::cerr << "dclipse_miluv: no --miluv_root; wrote a synthetic experiment '" << FLAGS_experiment
+            << "' (" << config.duration_s << " s, 3D simulator, seed " << FLAGS_seed << ") to "
+            << root << " and runs on it\n";
+  return root;
+}
+
+// The trial for the flags; an invalid window or rate names its flag.
+std::shared_ptr<const MiluvTrial> LoadTrial(const std::string& root) {
+  MiluvTrialOptions options;
+  options.start_s = FLAGS_start_s;
+  options.duration_s = FLAGS_duration_s;
+  options.comm_rate_hz = FLAGS_consensus_rate_hz;
+  try {
+    return LoadMiluvTrial(root, FLAGS_experiment, options);
+  } catch (const std::invalid_argument& e) {
+    const std::string message = e.what();
+    for (const auto& [option, flag, value] :
+         {std::tuple{"start_s", "start_s", FLAGS_start_s},
+          std::tuple{"duration_s", "duration_s", FLAGS_duration_s}}) {
+      if (message.find(std::string("MiluvTrialOptions.") + option + ":") == 0) {
+        throw cli::UsageError{cli::Show(flag, value) + message.substr(message.find(':'))};
+      }
+    }
+    throw;
+  }
+}
+
+// One estimator at a time (a single trial has nothing to run in parallel),
+// with a progress line per estimator.
+StudyResult RunEach(const StudyOptions& options,
+                    std::vector<std::unique_ptr<Estimator>>& estimators) {
+  StudyResult result;
+  for (size_t k = 0; k < estimators.size(); ++k) {
+    std::vector<std::unique_ptr<Estimator>> one;
+    one.push_back(std::move(estimators[k]));
+    if (FLAGS_progress) {
+      std::cerr << "dclipse_miluv: [" << k + 1 << "/" << estimators.size() << "] "
+                << one.front()->name() << " ..." << std::flush;
+    }
+    StudyResult part = RunStudy(options, one);
+    if (FLAGS_progress) std::cerr << " " << part.wall_time_s << " s\n";
+    estimators[k] = std::move(one.front());
+    result.eval_times = part.eval_times;
+    result.estimators.push_back(std::move(part.estimators.front()));
+    result.wall_time_s += part.wall_time_s;
+  }
+  return result;
+}
+
+int Main() {
+  cli::RequirePositive("consensus_rate_hz", FLAGS_consensus_rate_hz);
+  cli::RequirePositive("eval_rate_hz", FLAGS_eval_rate_hz);
+  if (!(FLAGS_start_s >= 0.0)) {
+    throw cli::UsageError{cli::Show("start_s", FLAGS_start_s) + ": must be >= 0"};
+  }
+  if (!(FLAGS_duration_s >= 0.0)) {
+    throw cli::UsageError{cli::Show("duration_s", FLAGS_duration_s) + ": must be >= 0"};
+  }
+  std::vector<std::unique_ptr<Estimator>> estimators = cli::MakeEstimators("0.5");
+  const std::string output_dir =
+      FLAGS_output_dir.empty() ? "results/miluv_" + FLAGS_experiment : FLAGS_output_dir;
+  const std::string root =
+      FLAGS_miluv_root.empty() ? WriteSyntheticExperiment(output_dir) : FLAGS_miluv_root;
+
+  const std::shared_ptr<const MiluvTrial> trial = LoadTrial(root);
+  for (const auto& [reason, count] : trial->dropped()) {
+    std::cerr << "dclipse_miluv: left out " << count << " measurements: " << reason << "\n";
+  }
+  StudyOptions options;
+  options.make_trial = [trial](int) -> std::unique_ptr<Trial> {
+    return std::make_unique<MiluvTrial>(*trial);
+  };
+  options.eval_times = trial->EvaluationTimes(FLAGS_eval_rate_hz);
+  options.trials = 1;
+  std::cerr << "dclipse_miluv: " << FLAGS_experiment << ", " << trial->duration_s() << " s from "
+            << FLAGS_start_s << " s, consensus at " << FLAGS_consensus_rate_hz << " Hz, estimators "
+            << FLAGS_estimators << "\n";
+  const StudyResult result = RunEach(options, estimators);
+
+  RunInfo info;
+  info.scenario = "miluv:" + FLAGS_experiment;
+  info.num_robots = trial->num_robots();
+  info.trials = 1;
+  info.seed = FLAGS_seed;
+  info.duration_s = trial->duration_s();
+  return cli::Report("dclipse_miluv", result, info, output_dir);
+}
+
+}  // namespace
+}  // namespace dclipse::experiments
+
+int main(int argc, char** argv) {
+  return dclipse::experiments::cli::Main(
+      argc, argv, "dclipse_miluv", "the paper's experiment on a MILUV experiment; see README.md",
+      dclipse::experiments::Main, [](const std::exception& e) {
+        return dynamic_cast<const dclipse::datasets::MiluvError*>(&e) != nullptr ||
+               dynamic_cast<const std::invalid_argument*>(&e) != nullptr;
+      });
+}
