@@ -74,28 +74,6 @@ std::shared_ptr<const MiluvTrial> LoadTrial(const std::string& root) {
   }
 }
 
-// One estimator at a time (a single trial has nothing to run in parallel),
-// with a progress line per estimator.
-StudyResult RunEach(const StudyOptions& options,
-                    std::vector<std::unique_ptr<Estimator>>& estimators) {
-  StudyResult result;
-  for (size_t k = 0; k < estimators.size(); ++k) {
-    std::vector<std::unique_ptr<Estimator>> one;
-    one.push_back(std::move(estimators[k]));
-    if (FLAGS_progress) {
-      std::cerr << "dclipse_miluv: [" << k + 1 << "/" << estimators.size() << "] "
-                << one.front()->name() << " ..." << std::flush;
-    }
-    StudyResult part = RunStudy(options, one);
-    if (FLAGS_progress) std::cerr << " " << part.wall_time_s << " s\n";
-    estimators[k] = std::move(one.front());
-    result.eval_times = part.eval_times;
-    result.estimators.push_back(std::move(part.estimators.front()));
-    result.wall_time_s += part.wall_time_s;
-  }
-  return result;
-}
-
 int Main() {
   cli::RequirePositive("consensus_rate_hz", FLAGS_consensus_rate_hz);
   cli::RequirePositive("eval_rate_hz", FLAGS_eval_rate_hz);
@@ -105,7 +83,7 @@ int Main() {
   if (!(FLAGS_duration_s >= 0.0)) {
     throw cli::UsageError{cli::Show("duration_s", FLAGS_duration_s) + ": must be >= 0"};
   }
-  std::vector<std::unique_ptr<Estimator>> estimators = cli::MakeEstimators("0.5");
+  const std::vector<std::unique_ptr<Estimator>> estimators = cli::MakeEstimators("0.5");
   const std::string output_dir =
       FLAGS_output_dir.empty() ? "results/miluv_" + FLAGS_experiment : FLAGS_output_dir;
   const std::string root =
@@ -124,7 +102,15 @@ int Main() {
   std::cerr << "dclipse_miluv: " << FLAGS_experiment << ", " << trial->duration_s() << " s from "
             << FLAGS_start_s << " s, consensus at " << FLAGS_consensus_rate_hz << " Hz, estimators "
             << FLAGS_estimators << "\n";
-  const StudyResult result = RunEach(options, estimators);
+  // One trial: a line per estimator run instead of the trials' progress line.
+  size_t runs = 0;
+  if (FLAGS_progress) {
+    options.on_run = [&](const std::string& name, int, double seconds) {
+      std::cerr << "dclipse_miluv: [" << ++runs << "/" << estimators.size() << "] " << name
+                << " done in " << seconds << " s\n";
+    };
+  }
+  const StudyResult result = RunStudy(options, estimators);
 
   RunInfo info;
   info.scenario = "miluv:" + FLAGS_experiment;

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 #include <functional>
+#include <mutex>
 #include <set>
 #include <stdexcept>
 
@@ -139,6 +140,7 @@ StudyResult RunStudy(const StudyOptions& options,
   const std::vector<double>& times = result.eval_times;
   const int num_times = static_cast<int>(times.size());
 
+  std::mutex on_run_mutex;
   const std::function<TrialResult(int)> run = [&](int m) {
     const std::unique_ptr<Trial> trial_data = options.make_trial(m);
     const Trial& trial = *trial_data;
@@ -153,6 +155,10 @@ StudyResult RunStudy(const StudyOptions& options,
       const auto t0 = Clock::now();
       out[e].output = estimators[e]->Run(trial, times);
       out[e].wall_time_s = std::chrono::duration<double>(Clock::now() - t0).count();
+      if (options.on_run) {
+        const std::lock_guard<std::mutex> lock(on_run_mutex);
+        options.on_run(estimators[e]->name(), m, out[e].wall_time_s);
+      }
       for (const TrackedBelief& belief : out[e].output.beliefs) {
         const TrackedBelief* reference = centralized >= 0 && static_cast<int>(e) != centralized
                                              ? FindTarget(out[centralized].output, belief.target)

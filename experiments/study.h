@@ -35,6 +35,10 @@ struct StudyOptions {
   int trials = 10;
   int threads = 0;                   // 0: all cores
   std::ostream* progress = nullptr;  // progress line, if set
+  // If set, called after each estimator's run of a trial with the
+  // estimator's name, the trial and the run's wall time (s), one call at a
+  // time (from the worker threads): progress within a long trial.
+  std::function<void(const std::string&, int, double)> on_run;
 };
 
 // One evaluation time of trial 0.

@@ -29,6 +29,10 @@ grep -q "wrote a synthetic experiment" "$dir/log" || {
   echo "FAIL: the run does not say that its data are synthetic"
   failures=$((failures + 1))
 }
+grep -q '"w2_mean"' "$dir/out/summary.json" || {
+  echo "FAIL: summary.json has no W2 to the centralized estimate"
+  failures=$((failures + 1))
+}
 root="$dir/out/synthetic_miluv"
 expect_files "$dir/out" summary.json timeseries/proposed_obs2_tgt1.csv \
   figures/passive_target1.png figures/w2_observer3.png figures/nees_boxplot.png \
