@@ -10,19 +10,20 @@
 
 namespace dclipse::consensus {
 
-Agent::Agent(int id, int num_robots, std::vector<int> robots, const filters::Belief& initial,
-             std::shared_ptr<const RobotModel> model, AgentOptions options)
+Agent::Agent(int id, std::vector<int> robots, const filters::Belief& initial, TeamModels models,
+             AgentOptions options)
     : id_(id),
-      num_robots_(num_robots),
       robots_(std::move(robots)),
       ekf_(initial.mean, initial.covariance, 0.0, options.ekf),
-      model_(std::move(model)) {
-  if (model_ == nullptr) throw std::invalid_argument("Agent: no robot model");
-  if (!std::is_sorted(robots_.begin(), robots_.end()) || !Holds(id_)) {
+      models_(std::move(models)) {
+  RequireOneKind(models_, "Agent " + std::to_string(id_));
+  if (!std::is_sorted(robots_.begin(), robots_.end()) || !Holds(id_) || robots_.front() < 1 ||
+      robots_.back() > num_robots()) {
     throw std::invalid_argument("Agent " + std::to_string(id_) +
-                                ": the full state must be ascending and hold the agent");
+                                ": the full state must be ascending robots of the team and hold "
+                                "the agent");
   }
-  preintegrator_ = model_->MakePreintegrator();
+  preintegrator_ = Model(id_).MakePreintegrator();
   preintegrator_->Reset(ekf_.state(), id_, 0.0);
   for (int r : robots_) block_time_[r] = 0.0;
 }
@@ -30,7 +31,7 @@ Agent::Agent(int id, int num_robots, std::vector<int> robots, const filters::Bel
 std::vector<lie::BlockKey> Agent::Keys(const std::vector<int>& robots) const {
   std::vector<lie::BlockKey> keys;
   for (int r : robots) {
-    for (const lie::BlockKey& key : model_->Keys(r)) keys.push_back(key);
+    for (const lie::BlockKey& key : Model(r).Keys(r)) keys.push_back(key);
   }
   return keys;
 }
@@ -51,7 +52,7 @@ void Agent::OnInput(const Input& u, double dt, double t) {
     return;
   }
   // A step the filter refuses (counted by it) is not shared either.
-  if (!ekf_.Predict(model_->Propagate(ekf_.state(), id_, u, dt), t)) return;
+  if (!ekf_.Predict(Model(id_).Propagate(ekf_.state(), id_, u, dt), t)) return;
   preintegrator_->Integrate(u, dt);
   block_time_[id_] = t;
 }
@@ -71,7 +72,7 @@ std::optional<RmiMessage> Agent::TakeRmi(double t) {
 bool Agent::PropagateWithRmi(int robot, const Rmi& rmi) {
   // The filter clock is the newest block's time: a neighbour block catching
   // up does not move it back (Predict rejects an older time).
-  if (!ekf_.Predict(model_->ApplyRmi(ekf_.state(), robot, rmi),
+  if (!ekf_.Predict(Model(robot).ApplyRmi(ekf_.state(), robot, rmi),
                     std::max(ekf_.time(), EndTime(rmi)))) {
     return false;
   }
@@ -80,15 +81,16 @@ bool Agent::PropagateWithRmi(int robot, const Rmi& rmi) {
 }
 
 bool Agent::OnRmi(const RmiMessage& message) {
-  MessageProblem problem = Check(message, num_robots_);
+  MessageProblem problem = Check(message, num_robots());
   if (problem.ok() && (!Holds(message.sender) || message.sender == id_)) {
     problem = {"unknown_block", "agent " + std::to_string(id_) + " does not hold robot " +
                                     std::to_string(message.sender)};
   }
-  if (problem.ok() && KindOf(message.rmi) != model_->rmi_kind()) {
-    problem = {"malformed",
-               "an RMI of kind " + std::to_string(static_cast<int>(KindOf(message.rmi))) +
-                   " for robots of kind " + std::to_string(static_cast<int>(model_->rmi_kind()))};
+  if (problem.ok() && KindOf(message.rmi) != Model(id_).rmi_kind()) {
+    problem = {"malformed", "an RMI of kind " +
+                                std::to_string(static_cast<int>(KindOf(message.rmi))) +
+                                " for robots of kind " +
+                                std::to_string(static_cast<int>(Model(id_).rmi_kind()))};
   }
   // An RMI covers inputs before its broadcast: one that ends later would
   // carry a neighbour into the future.
@@ -116,7 +118,7 @@ bool Agent::OnRmi(const RmiMessage& message) {
 void Agent::BringForward(int robot, double t) {
   const double gap = t - BlockTime(robot);
   if (robot == id_ || gap <= kSameInstant) return;
-  PropagateWithRmi(robot, model_->ZeroRmi(BlockTime(robot), gap));
+  PropagateWithRmi(robot, Model(robot).ZeroRmi(BlockTime(robot), gap));
 }
 
 void Agent::CatchUp(double t) {
@@ -147,7 +149,7 @@ filters::UpdateResult Agent::ApplyUpdate(const factors::Factor& factor, double t
 }
 
 MessageProblem Agent::Inspect(const SharedStateMessage& message, bool require_held) const {
-  MessageProblem problem = Check(message, num_robots_);
+  MessageProblem problem = Check(message, num_robots());
   if (!problem.ok()) return problem;
   if (require_held) {
     for (const lie::CompositeState::Block& block : message.mean.blocks()) {

@@ -50,12 +50,14 @@ class Agent {
  public:
   // `robots`: the full state, ascending, including `id`; `initial` is the
   // shared initial belief over exactly those robots' blocks (in that order);
-  // every robot of the team is of the kind `model` describes.
-  Agent(int id, int num_robots, std::vector<int> robots, const filters::Belief& initial,
-        std::shared_ptr<const RobotModel> model, AgentOptions options = {});
+  // `models`: every robot's of the team (robot r's at r - 1, the team's size
+  // N = models.size()), all of one kind: the agent propagates itself with its
+  // own, and brings a neighbour forward with the zero RMI of the neighbour's.
+  Agent(int id, std::vector<int> robots, const filters::Belief& initial, TeamModels models,
+        AgentOptions options = {});
 
   int id() const { return id_; }
-  int num_robots() const { return num_robots_; }
+  int num_robots() const { return static_cast<int>(models_.size()); }
   const std::vector<int>& robots() const { return robots_; }
   bool Holds(int robot) const;
   const filters::Ekf& ekf() const { return ekf_; }
@@ -107,10 +109,11 @@ class Agent {
   std::vector<lie::BlockKey> Keys(const std::vector<int>& robots) const;
 
   int id_;
-  int num_robots_;
   std::vector<int> robots_;
   filters::Ekf ekf_;
-  std::shared_ptr<const RobotModel> model_;
+  const RobotModel& Model(int robot) const { return *models_[robot - 1]; }
+
+  TeamModels models_;
   std::unique_ptr<RmiPreintegrator> preintegrator_;
   std::map<int, double> block_time_;
   std::map<std::string, long> rejected_;

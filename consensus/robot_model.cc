@@ -1,5 +1,9 @@
 #include "consensus/robot_model.h"
 
+#include <algorithm>
+#include <stdexcept>
+#include <string>
+
 #include <stdexcept>
 #include <string>
 #include <type_traits>
@@ -145,6 +149,23 @@ std::vector<std::shared_ptr<const factors::Factor>> ImuRobot::RmiFactors(int rob
   return {std::make_shared<factors::ImuRelativeMotion>(pose_p, bias_p, pose_q, imu),
           std::make_shared<factors::BiasRandomWalk>(bias_p, bias_q,
                                                     imu.covariance.bottomRightCorner<6, 6>())};
+}
+
+TeamModels SameModel(std::shared_ptr<const RobotModel> model, int num_robots) {
+  return TeamModels(static_cast<size_t>(std::max(num_robots, 0)), std::move(model));
+}
+
+void RequireOneKind(const TeamModels& models, const std::string& who) {
+  if (models.empty()) throw std::invalid_argument(who + ": no robot models");
+  for (size_t k = 0; k < models.size(); ++k) {
+    if (models[k] == nullptr) {
+      throw std::invalid_argument(who + ": no model for robot " + std::to_string(k + 1));
+    }
+    if (models[k]->rmi_kind() != models.front()->rmi_kind()) {
+      throw std::invalid_argument(who + ": robot " + std::to_string(k + 1) +
+                                  " is of another kind than robot 1");
+    }
+  }
 }
 
 }  // namespace dclipse::consensus

@@ -26,6 +26,7 @@
 #define DCLIPSE_CONSENSUS_ROBOT_MODEL_H_
 
 #include <memory>
+#include <string>
 #include <vector>
 
 #include <Eigen/Core>
@@ -136,6 +137,18 @@ class ImuRobot final : public RobotModel {
   filters::ImuModel model_;
   filters::ImuPreintegrator::VarianceRate zero_rmi_variance_rate_;
 };
+
+// The models of a team's robots, robot r's at index r - 1, all of one kind
+// (their RMI kind); robots of one kind may differ in their noise (e.g. each
+// IMU's densities).
+using TeamModels = std::vector<std::shared_ptr<const RobotModel>>;
+
+// The same model for each of `num_robots` robots.
+TeamModels SameModel(std::shared_ptr<const RobotModel> model, int num_robots);
+
+// Throws std::invalid_argument (message starting with `who`) unless every
+// model is set and all are of one kind.
+void RequireOneKind(const TeamModels& models, const std::string& who);
 
 }  // namespace dclipse::consensus
 

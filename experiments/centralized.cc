@@ -23,12 +23,15 @@ std::vector<int> AllRobots(int num_robots) {
 class CentralizedFilter {
  public:
   CentralizedFilter(const Trial& trial, const filters::EkfOptions& options)
-      : model_(trial.robot_model()), ekf_(MakeEkf(trial, options)) {}
+      : models_(trial.robot_models()), ekf_(MakeEkf(trial, options)) {
+    consensus::RequireOneKind(models_, "CentralizedFilter");
+  }
 
   void OnEvent(const TeamEvent& event) {
     std::visit(Overloaded{
                    [&](const RobotInput& input) {
-                     ekf_.Predict(model_->Propagate(ekf_.state(), input.robot, input.u, input.dt),
+                     ekf_.Predict(models_.at(input.robot - 1)
+                                      ->Propagate(ekf_.state(), input.robot, input.u, input.dt),
                                   event.time);
                    },
                    [&](const RobotMeasurement& measurement) {
@@ -46,7 +49,7 @@ class CentralizedFilter {
     return filters::Ekf(initial.mean, initial.covariance, 0.0, options);
   }
 
-  std::shared_ptr<const consensus::RobotModel> model_;
+  consensus::TeamModels models_;
   filters::Ekf ekf_;
 };
 
@@ -143,7 +146,7 @@ EstimatorOutput CentralizedEkf::Run(const Trial& trial,
 EstimatorOutput CentralizedBatch::Run(const Trial& trial,
                                       const std::vector<double>& eval_times) const {
   const std::vector<int> robots = AllRobots(trial.num_robots());
-  const std::shared_ptr<const consensus::RobotModel> model = trial.robot_model();
+  const consensus::TeamModels models = trial.robot_models();
   // The events once: the key frames need them before the factors are added.
   const std::vector<TeamEvent> events = AllEvents(trial);
   const KeyFrames frames(trial.num_robots(), events, eval_times);
@@ -154,7 +157,7 @@ EstimatorOutput CentralizedBatch::Run(const Trial& trial,
     const filters::Belief initial = trial.InitialBelief({r});
     AddVariables(initial.mean, 0, batch);
     batch.AddFactor(std::make_shared<factors::Prior>(initial.mean, initial.covariance));
-    Trajectory trajectory{model->MakePreintegrator(), 0};
+    Trajectory trajectory{models.at(r - 1)->MakePreintegrator(), 0};
     trajectory.preintegrator->Reset(initial.mean, r, 0.0);
     trajectories.push_back(std::move(trajectory));
   }
@@ -167,8 +170,8 @@ EstimatorOutput CentralizedBatch::Run(const Trial& trial,
                      trajectory.preintegrator->Integrate(input.u, input.dt);
                      const int frame = frames.FrameOf(input.robot, event.time);
                      if (frame > 0) {
-                       AddMotion(*model, filter.ekf().state(), input.robot, frame, event.time,
-                                 trajectory, batch);
+                       AddMotion(*models.at(input.robot - 1), filter.ekf().state(), input.robot,
+                                 frame, event.time, trajectory, batch);
                      }
                    },
                    [&](const RobotMeasurement& measurement) {

@@ -13,13 +13,12 @@ namespace dclipse::experiments {
 
 std::vector<consensus::Agent> MakeAgents(const Trial& trial, const consensus::CommGraph& graph,
                                          const consensus::AgentOptions& options) {
-  const std::shared_ptr<const consensus::RobotModel> robot_model = trial.robot_model();
+  const consensus::TeamModels models = trial.robot_models();
   std::vector<consensus::Agent> agents;
   agents.reserve(trial.num_robots());
   for (int r = 1; r <= trial.num_robots(); ++r) {
     const std::vector<int> robots = graph.FullState(r);
-    agents.emplace_back(r, trial.num_robots(), robots, trial.InitialBelief(robots), robot_model,
-                        options);
+    agents.emplace_back(r, robots, trial.InitialBelief(robots), models, options);
   }
   return agents;
 }

@@ -202,11 +202,13 @@ MiluvTrial::MiluvTrial(datasets::MiluvExperiment experiment, MiluvTrialOptions o
   RequireOption(!experiment_.robots.empty(), "experiment", "has no robots");
   Validate(options_, num_robots());
   duration_s_ = TrialDuration(experiment_, options_);
-  const datasets::MiluvImuConfig& imu = experiment_.robots.front().imu_config;
-  model_ = MakeImuRobotModel(
-      filters::ImuModel(filters::ImuNoise{imu.gyro_noise_density, imu.accel_noise_density,
-                                          imu.gyro_random_walk, imu.accel_random_walk}),
-      options_.max_speed_mps, options_.max_yaw_rate);
+  for (const datasets::MiluvRobot& robot : experiment_.robots) {
+    const datasets::MiluvImuConfig& imu = robot.imu_config;
+    models_.push_back(MakeImuRobotModel(
+        filters::ImuModel(filters::ImuNoise{imu.gyro_noise_density, imu.accel_noise_density,
+                                            imu.gyro_random_walk, imu.accel_random_walk}),
+        options_.max_speed_mps, options_.max_yaw_rate));
+  }
 
   std::vector<Ordered> events =
       MeasurementBuilder(experiment_, options_, duration_s_, dropped_).Build();

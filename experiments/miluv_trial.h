@@ -37,9 +37,10 @@
 //
 // The initial belief: every robot's truth at t = 0 with zero biases and
 // P_0 = diag of the `initial_*_std` (the same for every estimator, as the
-// paper assumes the initialization known). The robot model: consensus::ImuRobot
-// with robot 1's IMU configuration (MILUV's three px4_imu.yaml are the same)
-// and the zero RMI's envelope of MakeImuRobotModel (experiments/simulated_trial.h).
+// paper assumes the initialization known). Robot k's model: consensus::ImuRobot
+// with its own IMU configuration (MILUV's three px4_imu.yaml differ: ifo002's
+// accelerometer random walk is 8 times ifo001's) and the zero RMI's envelope of
+// MakeImuRobotModel (experiments/simulated_trial.h).
 //
 // Contract: the constructor throws std::invalid_argument naming the option
 // (an edge or anchor robot outside 1..N, a non-positive rate or std, a
@@ -82,7 +83,7 @@ class MiluvTrial final : public Trial {
   MiluvTrial(datasets::MiluvExperiment experiment, MiluvTrialOptions options = {});
 
   int num_robots() const override { return static_cast<int>(experiment_.robots.size()); }
-  std::shared_ptr<const consensus::RobotModel> robot_model() const override { return model_; }
+  consensus::TeamModels robot_models() const override { return models_; }
   std::vector<std::pair<int, int>> edges() const override { return options_.edges; }
   filters::Belief InitialBelief(const std::vector<int>& robots) const override;
   lie::BlockValue TruePose(int robot, double t) const override;
@@ -107,7 +108,7 @@ class MiluvTrial final : public Trial {
   datasets::MiluvExperiment experiment_;
   MiluvTrialOptions options_;
   double duration_s_ = 0.0;
-  std::shared_ptr<const consensus::RobotModel> model_;
+  consensus::TeamModels models_;
   std::vector<TeamEvent> events_;  // by time; at a time inputs first, as in datasets/sim3d.h
   std::vector<double> inter_robot_times_;
   std::map<std::string, long> dropped_;

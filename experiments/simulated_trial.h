@@ -34,7 +34,9 @@ class SimulatedTrial final : public Trial {
   explicit SimulatedTrial(Data data);
 
   int num_robots() const override { return data_.config.num_robots; }
-  std::shared_ptr<const consensus::RobotModel> robot_model() const override { return model_; }
+  consensus::TeamModels robot_models() const override {
+    return consensus::SameModel(model_, num_robots());
+  }
   std::vector<std::pair<int, int>> edges() const override { return data_.config.edges; }
   filters::Belief InitialBelief(const std::vector<int>& robots) const override;
   lie::BlockValue TruePose(int robot, double t) const override;

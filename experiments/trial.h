@@ -18,7 +18,7 @@
 // Contract: ForEachEvent delivers the events in time order (ties in the
 // source's deterministic order) and every call delivers the same events; the
 // factors stay valid after the call. Keys: robot r's blocks are
-// robot_model().Keys(r), block (r, 0) is its pose (SE2 or SE23), the block
+// robot_models()[r - 1]->Keys(r), block (r, 0) is its pose (SE2 or SE23), the block
 // every metric is computed on (ARCHITECTURE.md, "Metrics").
 #ifndef DCLIPSE_EXPERIMENTS_TRIAL_H_
 #define DCLIPSE_EXPERIMENTS_TRIAL_H_
@@ -76,8 +76,8 @@ class Trial {
   virtual ~Trial() = default;
 
   virtual int num_robots() const = 0;
-  // The same model for every robot of the team.
-  virtual std::shared_ptr<const consensus::RobotModel> robot_model() const = 0;
+  // Every robot's model (robot r's at r - 1), all of one kind.
+  virtual consensus::TeamModels robot_models() const = 0;
   // The scenario's communication graph in schedule order (consensus::CommGraph).
   virtual std::vector<std::pair<int, int>> edges() const = 0;
   // The shared initial belief of the given robots (ascending ids): their

@@ -57,8 +57,8 @@ void ExpectSameBelief(const filters::Belief& a, const filters::Belief& b, double
 
 TEST(ImuRobotTest, AnRmiOverTheWireGivesTheNeighbourTheSendersOwnBelief) {
   const auto robot = Quadrotor();
-  Agent sender(1, 2, {1, 2}, InitialBelief(), robot);
-  Agent receiver(2, 2, {1, 2}, InitialBelief(), robot);
+  Agent sender(1, {1, 2}, InitialBelief(), SameModel(robot, 2));
+  Agent receiver(2, {1, 2}, InitialBelief(), SameModel(robot, 2));
   MessageBus bus;
   double t = 0.0;
   for (int interval = 0; interval < 3; ++interval) {  // three RMIs, each Reset at the bias
@@ -78,7 +78,7 @@ TEST(ImuRobotTest, AnRmiOverTheWireGivesTheNeighbourTheSendersOwnBelief) {
 }
 
 TEST(ImuRobotTest, RmisOfAnotherKindAreRejectedAndChangeNothing) {
-  Agent receiver(2, 2, {1, 2}, InitialBelief(), Quadrotor());
+  Agent receiver(2, {1, 2}, InitialBelief(), SameModel(Quadrotor(), 2));
   const filters::Belief before = receiver.FullBelief();
   RmiMessage planar;
   planar.sender = 1;
@@ -100,7 +100,7 @@ TEST(ImuRobotTest, RmisOfAnotherKindAreRejectedAndChangeNothing) {
 }
 
 TEST(ImuRobotTest, TheZeroRmiWidensANeighbourThatSentNothing) {
-  Agent agent(2, 2, {1, 2}, InitialBelief(), Quadrotor());
+  Agent agent(2, {1, 2}, InitialBelief(), SameModel(Quadrotor(), 2));
   const filters::Belief before = agent.Marginal({1});
   agent.CatchUp(0.5);
   EXPECT_DOUBLE_EQ(agent.BlockTime(1), 0.5);

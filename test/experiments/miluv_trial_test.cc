@@ -194,6 +194,27 @@ TEST(MiluvTrialTest, EveryRobotsInputIsCutAtEveryEvent) {
   EXPECT_EQ(trial.EvaluationTimes(100.0), (std::vector<double>{0.0, 0.0170}));
 }
 
+// Each robot has its own IMU's model (MILUV's px4_imu.yaml differ between
+// robots): the zero RMI's bias block grows with each robot's random walks.
+TEST(MiluvTrialTest, EachRobotHasItsOwnImusModel) {
+  datasets::MiluvExperiment x = HandMadeExperiment();
+  x.robots[1].imu_config.gyro_random_walk = 4e-5;
+  x.robots[1].imu_config.accel_random_walk = 8e-4;
+  MiluvTrialOptions options;
+  options.edges = {{1, 2}};
+  options.anchor_robots = {2};
+  const MiluvTrial trial(x, options);
+  const consensus::TeamModels models = trial.robot_models();
+  ASSERT_EQ(models.size(), 2u);
+  for (int r = 1; r <= 2; ++r) {
+    const datasets::MiluvImuConfig& imu = x.robots[r - 1].imu_config;
+    const Eigen::MatrixXd bias_block = std::get<factors::ImuRmi>(models[r - 1]->ZeroRmi(0.0, 2.0))
+                                           .covariance.bottomRightCorner(6, 6);
+    EXPECT_NEAR(bias_block(0, 0), 2.0 * imu.gyro_random_walk * imu.gyro_random_walk, 1e-15) << r;
+    EXPECT_NEAR(bias_block(5, 5), 2.0 * imu.accel_random_walk * imu.accel_random_walk, 1e-15) << r;
+  }
+}
+
 TEST(MiluvTrialTest, RangesOffTheGraphAreDroppedAndCounted) {
   MiluvTrialOptions options;
   options.edges = {{1, 2}};
@@ -246,7 +267,11 @@ constexpr int kEndToEndTrials = 6;
 
 std::function<std::unique_ptr<Trial>(int)> ThroughTheFiles(double comm_rate_hz) {
   return [comm_rate_hz](int m) -> std::unique_ptr<Trial> {
-    const std::string root = ::testing::TempDir() + "/miluv_e2e_" + std::to_string(m);
+    // ctest runs the tests of this file in parallel processes: one folder
+    // per test and trial.
+    const std::string root = ::testing::TempDir() + "/miluv_e2e_" +
+                             ::testing::UnitTest::GetInstance()->current_test_info()->name() + "_" +
+                             std::to_string(m);
     datasets::WriteMiluv(
         datasets::FromSimulation(SimulatedExperiment(kEndToEndDuration, comm_rate_hz, 21, m),
                                  "default_3_random_0b"),
