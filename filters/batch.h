@@ -36,7 +36,8 @@ namespace dclipse::filters {
 struct BatchOptions : SolveOptions {
   bool compute_covariances = true;
   // The variables whose marginal covariances Solve computes; all if empty.
-  // (Their cost grows with the number asked for: ask for the ones needed.)
+  // (One selected inversion gives them all, at about the cost of one
+  // factorization of J^T J, whichever are asked for.)
   std::vector<lie::BlockKey> covariance_keys;
   // The gate's probability; >= 1 disables it.
   double gate_probability = 1.0;

@@ -3,16 +3,16 @@
 #include <algorithm>
 #include <map>
 #include <optional>
-#include <set>
 #include <stdexcept>
 #include <utility>
 
-#include <ceres/covariance.h>
 #include <ceres/solver.h>
 
 #include <Eigen/Cholesky>
+#include <Eigen/SparseCore>
 
 #include "factors/ceres_cost.h"
+#include "filters/selected_inversion.h"
 #include "lie/ceres_manifold.h"
 #include "lie/matrix_checks.h"
 
@@ -37,29 +37,12 @@ ceres::Solver::Options SolverOptions(const SolveOptions& options) {
   return solver;
 }
 
-// J^T J must be at least this well conditioned (reciprocal condition
-// number, ceres::Covariance's default) for its inverse to be a covariance.
+// J^T J must be at least this well conditioned for its inverse to be a
+// covariance: dense, its reciprocal condition number (ceres::Covariance's
+// default); sparse, every pivot scaled by its diagonal entry
+// (filters/selected_inversion.h).
 constexpr double kMinReciprocalCondition = 1e-14;
-
-// The pairs of parameter blocks the sets' joint covariances need, each pair
-// once, as ceres::Covariance requires (either order gives both).
-template <class Variable>
-std::vector<std::pair<const double*, const double*>> CovariancePairs(
-    const std::vector<std::vector<const Variable*>>& sets) {
-  std::vector<std::pair<const double*, const double*>> pairs;
-  std::set<std::pair<const double*, const double*>> requested;
-  for (const std::vector<const Variable*>& variables : sets) {
-    for (size_t j = 0; j < variables.size(); ++j) {
-      for (size_t i = 0; i <= j; ++i) {
-        const double* a = lie::AmbientData(variables[i]->value);
-        const double* b = lie::AmbientData(variables[j]->value);
-        if (requested.count({b, a}) > 0 || !requested.insert({a, b}).second) continue;
-        pairs.emplace_back(a, b);
-      }
-    }
-  }
-  return pairs;
-}
+constexpr double kMinPivotRatio = 1e-12;
 
 // Each set's joint covariance, its variables' blocks stacked in order, from
 // block_of(a, b, rows, cols): the covariance block of variables a and b.
@@ -87,14 +70,11 @@ std::vector<Eigen::MatrixXd> Assemble(const std::vector<std::vector<const Variab
   return out;
 }
 
-// S_f J_f: the factor's whitened Jacobian at its variables' values w.r.t.
-// all of J's columns (each variable's at its offset, of `dim`); empty if
-// the factor cannot be evaluated there.
+// S_f J_fi: the factor's whitened tangent Jacobian w.r.t. each of its
+// variables at their values; empty if the factor cannot be evaluated there.
 template <class Variable>
-std::optional<Eigen::MatrixXd> WhitenedJacobian(const factors::Factor& factor,
-                                                const std::vector<const Variable*>& variables,
-                                                const std::map<const Variable*, int>& offsets,
-                                                int dim) {
+std::optional<std::vector<Eigen::MatrixXd>> WhitenedBlocks(
+    const factors::Factor& factor, const std::vector<const Variable*>& variables) {
   const int m = factor.num_residuals();
   std::vector<const double*> parameters;
   std::vector<lie::RowMajorMatrix> blocks;
@@ -106,11 +86,40 @@ std::optional<Eigen::MatrixXd> WhitenedJacobian(const factors::Factor& factor,
   for (lie::RowMajorMatrix& block : blocks) block_data.push_back(block.data());
   Eigen::VectorXd residual(m);
   if (!factor.Evaluate(parameters.data(), residual.data(), block_data.data())) return std::nullopt;
-  Eigen::MatrixXd jacobian = Eigen::MatrixXd::Zero(m, dim);
-  for (size_t i = 0; i < variables.size(); ++i) {
-    jacobian.middleCols(offsets.at(variables[i]), blocks[i].cols()) = blocks[i];
+  std::vector<Eigen::MatrixXd> whitened;
+  for (const lie::RowMajorMatrix& block : blocks) {
+    whitened.push_back(factor.noise().sqrt_information() * block);
   }
-  return Eigen::MatrixXd(factor.noise().sqrt_information() * jacobian);
+  return whitened;
+}
+
+// Appends `block` at (row, col) to a sparse matrix's triplets.
+void AddBlock(const Eigen::MatrixXd& block, int row, int col,
+              std::vector<Eigen::Triplet<double>>& triplets) {
+  for (int c = 0; c < block.cols(); ++c) {
+    for (int r = 0; r < block.rows(); ++r) triplets.emplace_back(row + r, col + c, block(r, c));
+  }
+}
+
+// H = J^T J with an explicit zero in every block (a, b) that a set pairs,
+// so that its selected inverse has the sets' cross-covariances.
+template <class Variable>
+Eigen::SparseMatrix<double> SparseInformation(
+    const Eigen::SparseMatrix<double>& j, const std::map<const Variable*, int>& offsets,
+    const std::vector<std::vector<const Variable*>>& sets) {
+  std::vector<Eigen::Triplet<double>> pairs;
+  for (const std::vector<const Variable*>& variables : sets) {
+    for (const Variable* a : variables) {
+      for (const Variable* b : variables) {
+        if (a == b) continue;
+        AddBlock(Eigen::MatrixXd::Zero(lie::TangentDim(a->value), lie::TangentDim(b->value)),
+                 offsets.at(a), offsets.at(b), pairs);
+      }
+    }
+  }
+  Eigen::SparseMatrix<double> zeros(j.cols(), j.cols());
+  zeros.setFromTriplets(pairs.begin(), pairs.end());
+  return Eigen::SparseMatrix<double>(j.transpose() * j) + zeros;
 }
 
 // "SE2 of tangent size 3".
@@ -236,26 +245,27 @@ std::vector<std::vector<const FactorGraph::Variable*>> FactorGraph::SetVariables
   return out;
 }
 
-std::optional<FactorGraph::DenseCovariance> FactorGraph::ComputeDenseCovariance() const {
-  DenseCovariance out;
+std::optional<FactorGraph::Jacobian> FactorGraph::ComputeJacobian() const {
+  Jacobian out;
   int dim = 0;
   for (const Variable* variable : insertion_order_) {
     if (variable->num_factors == 0) continue;  // not a column of J
     out.offsets[variable] = dim;
     dim += lie::TangentDim(variable->value);
   }
-  Eigen::MatrixXd information = Eigen::MatrixXd::Zero(dim, dim);
+  std::vector<Eigen::Triplet<double>> triplets;
+  int rows = 0;
   for (const BoundFactor& bound : factors_) {
-    const std::optional<Eigen::MatrixXd> whitened =
-        WhitenedJacobian(*bound.factor, bound.variables, out.offsets, dim);
-    if (!whitened) return std::nullopt;
-    information.noalias() += whitened->transpose() * *whitened;
+    const std::optional<std::vector<Eigen::MatrixXd>> blocks =
+        WhitenedBlocks(*bound.factor, bound.variables);
+    if (!blocks) return std::nullopt;
+    for (size_t i = 0; i < blocks->size(); ++i) {
+      AddBlock((*blocks)[i], rows, out.offsets.at(bound.variables[i]), triplets);
+    }
+    rows += bound.factor->num_residuals();
   }
-  const Eigen::LLT<Eigen::MatrixXd> llt(information);
-  if (llt.info() != Eigen::Success || !(llt.rcond() >= kMinReciprocalCondition)) {
-    return std::nullopt;
-  }
-  out.sigma = llt.solve(Eigen::MatrixXd::Identity(dim, dim));
+  out.whitened.resize(rows, dim);
+  out.whitened.setFromTriplets(triplets.begin(), triplets.end());
   return out;
 }
 
@@ -267,24 +277,25 @@ std::optional<std::vector<Eigen::MatrixXd>> FactorGraph::MarginalCovariances(
       if (variable->num_factors == 0) return std::nullopt;
     }
   }
+  const std::optional<Jacobian> jacobian = ComputeJacobian();
+  if (!jacobian) return std::nullopt;
+  const std::map<const Variable*, int>& offsets = jacobian->offsets;
   if (options.linear_algebra == LinearAlgebra::kDense) {
-    const std::optional<DenseCovariance> dense = ComputeDenseCovariance();
-    if (!dense) return std::nullopt;
+    const Eigen::MatrixXd j(jacobian->whitened);
+    const Eigen::LLT<Eigen::MatrixXd> llt(j.transpose() * j);
+    if (llt.info() != Eigen::Success || !(llt.rcond() >= kMinReciprocalCondition)) {
+      return std::nullopt;
+    }
+    const Eigen::MatrixXd sigma = llt.solve(Eigen::MatrixXd::Identity(j.cols(), j.cols()));
     return Assemble(set_variables, [&](const Variable* a, const Variable* b, int rows, int cols) {
-      return Eigen::MatrixXd(
-          dense->sigma.block(dense->offsets.at(a), dense->offsets.at(b), rows, cols));
+      return Eigen::MatrixXd(sigma.block(offsets.at(a), offsets.at(b), rows, cols));
     });
   }
-  ceres::Covariance::Options covariance_options;
-  covariance_options.algorithm_type = ceres::SPARSE_QR;
-  covariance_options.num_threads = options.num_threads;
-  ceres::Covariance covariance(covariance_options);
-  if (!covariance.Compute(CovariancePairs(set_variables), problem_.get())) return std::nullopt;
+  const std::optional<SelectedInverse> inverse = SelectedInverse::Compute(
+      SparseInformation(jacobian->whitened, offsets, set_variables), kMinPivotRatio);
+  if (!inverse) return std::nullopt;
   return Assemble(set_variables, [&](const Variable* a, const Variable* b, int rows, int cols) {
-    lie::RowMajorMatrix block(rows, cols);
-    covariance.GetCovarianceBlockInTangentSpace(lie::AmbientData(a->value),
-                                                lie::AmbientData(b->value), block.data());
-    return Eigen::MatrixXd(block);
+    return inverse->Block(offsets.at(a), offsets.at(b), rows, cols);
   });
 }
 

@@ -32,22 +32,44 @@
 //    by size would change a result's rounding whenever its problem crossed
 //    the threshold:
 //      kSparse  Cholesky of the normal equations with SuiteSparse, and the
-//               covariances by SuiteSparseQR (ceres::Covariance SPARSE_QR):
+//               covariances by a selected inversion of J^T J (below):
 //               problems over trajectories, whose Jacobians are sparse;
 //      kDense   dense QR, and the covariances by a dense Cholesky
-//               factorization of J^T J, J assembled from the factors' own
-//               tangent Jacobians whitened by S_f (columns in the order
-//               the variables were added): problems of a few blocks such
-//               as the fusion of two beliefs;
+//               factorization of J^T J: problems of a few blocks such as
+//               the fusion of two beliefs;
 //  - no logging.
-// The dense covariance is not ceres::Covariance's DENSE_SVD for two
-// reasons. ceres::Covariance orders J's columns by the parameter blocks'
-// addresses, so its rounding depends on the heap's history, and two robots
-// fusing the same two beliefs, which must agree to the last bit
-// (consensus/fusion.h), could not rely on it. And it took about 40% and 50%
-// more time per fusion of three and nine SE(2) blocks (consensus_benchmark).
-// The sparse path has the first property too: a batch's covariances can
-// differ in their last digits between runs whose allocations differ.
+// Both covariance paths start from one J, assembled from the factors' own
+// tangent Jacobians whitened by S_f (a row block per factor and a column
+// block per variable that factors involve, in the order they were added).
+// They are not ceres::Covariance's, for two reasons. It orders J's columns
+// by the parameter blocks' addresses, so its rounding depends on the heap's
+// history, and two robots fusing the same two beliefs, which must agree to
+// the last bit (consensus/fusion.h), could not rely on it; here a
+// covariance depends only on the graph and the order it was built in. And
+// it is slow: DENSE_SVD took about 40% and 50% more time per fusion of
+// three and nine SE(2) blocks (consensus_benchmark), and SPARSE_QR, which
+// solves for every column asked for, took about 90% of a batch's time (a
+// 30 s S1 trial, 3 robots: 3.6 of 4.0 s; the 60 s 3D trial: 52 of 55 s).
+//
+// The sparse covariances: H = J^T J, with an explicit zero in every block
+// (a, b) that a set pairs, is factored as P H P^T = L D L^T (Eigen's
+// SimplicialLDLT, approximate minimum degree), and H^-1 is computed on L's
+// pattern only (filters/selected_inversion.h), which holds every block
+// asked for, in about the factorization's time. With J's assembly and the
+// product J^T J this is 6-8% of an S1 trial's batch and about 20% of the 3D
+// trial's 3.0 s. CHOLMOD's simplicial LDL^T factors these matrices in about
+// half of Eigen's time, which would save about 3%. The price of the normal
+// equations is accuracy: forming and factoring H squares J's condition
+// number, so the covariances carry relative errors of about
+// eps * cond(diag(H)^-1/2 H diag(H)^-1/2), measured against a long double
+// inversion: 2e-10 (S1, 3 robots) and 4e-8 (3D, 20 s), where SPARSE_QR's
+// were 2e-13 and 1e-11. The batch's NEES and W2 moved by up to 2e-10 (S1)
+// and 6e-9 (3D); far below what the Laplace approximation itself neglects.
+// H must pass the pivot test with min_pivot_ratio 1e-12: every pivot d_j
+// above 1e-12 (P H P^T)_jj, i.e. no column of J within 1e-6 rad of the
+// span of those eliminated before it. The batch's problems have ratios
+// above 1e-7 (3D) and 1e-4 (S1); rank-deficient ones have them at rounding
+// (|d_j| / H_jj below 1e-14 on chains of thousands of poses).
 //
 // Contract: AddVariable, AddFactor and MarginalCovariances throw
 // std::invalid_argument with a message naming the variable, or the factor
@@ -57,11 +79,12 @@
 // initial value. Solve never throws for a bad solve: its summary says
 // whether the solution is usable. MarginalCovariances returns std::nullopt
 // where the covariance is undefined: a variable of a set that no factor
-// involves (ceres::Covariance would report a zero covariance), J
-// rank-deficient anywhere (e.g. a variable only partly constrained; dense:
-// J^T J's reciprocal condition number below 1e-14), or a residual that
-// cannot be evaluated at the current values. Covariances are symmetric to
-// rounding, not exactly.
+// involves (it has no column in J), J rank-deficient anywhere (e.g. a
+// variable only partly constrained; dense: J^T J's reciprocal condition
+// number below 1e-14; sparse: a pivot below the test above), or a residual
+// that cannot be evaluated at the current values. Covariances are symmetric
+// to rounding (the sparse path's exactly: each pair of entries is one
+// value).
 #ifndef DCLIPSE_FILTERS_FACTOR_GRAPH_H_
 #define DCLIPSE_FILTERS_FACTOR_GRAPH_H_
 
@@ -75,6 +98,7 @@
 #include <ceres/problem.h>
 
 #include <Eigen/Core>
+#include <Eigen/SparseCore>
 
 #include "factors/factor.h"
 #include "lie/composite.h"
@@ -128,7 +152,7 @@ class FactorGraph {
 
   // The joint tangent-space covariance of each set of variables (distinct
   // keys) at the current values, with options.linear_algebra's
-  // factorization on options.num_threads.
+  // factorization (on one thread).
   std::optional<std::vector<Eigen::MatrixXd>> MarginalCovariances(
       const std::vector<std::vector<lie::BlockKey>>& sets, const SolveOptions& options = {});
 
@@ -143,11 +167,12 @@ class FactorGraph {
     std::shared_ptr<const factors::Factor> factor;
     std::vector<const Variable*> variables;  // one per factor block
   };
-  // (J^T J)^-1 over the variables that factors involve, in the order they
-  // were added.
-  struct DenseCovariance {
-    Eigen::MatrixXd sigma;
-    std::map<const Variable*, int> offsets;  // each variable's first index in sigma
+  // S J, the whitened tangent Jacobian at the current values: a row block
+  // per factor, in the order added, and a column block per variable that
+  // factors involve, in the order added.
+  struct Jacobian {
+    Eigen::SparseMatrix<double> whitened;
+    std::map<const Variable*, int> offsets;  // each variable's first column
   };
 
   const Variable& Find(const lie::BlockKey& key, const char* caller) const;
@@ -157,9 +182,8 @@ class FactorGraph {
   // The sets' variables; throws for an unknown key or a key twice in a set.
   std::vector<std::vector<const Variable*>> SetVariables(
       const std::vector<std::vector<lie::BlockKey>>& sets) const;
-  // Empty if a residual cannot be evaluated or J^T J is not positive definite
-  // to kMinReciprocalCondition.
-  std::optional<DenseCovariance> ComputeDenseCovariance() const;
+  // Empty if a residual cannot be evaluated.
+  std::optional<Jacobian> ComputeJacobian() const;
 
   std::map<lie::BlockKey, Variable> variables_;  // node-stable
   std::vector<const Variable*> insertion_order_;

@@ -1,0 +1,113 @@
+#include "filters/selected_inversion.h"
+
+#include <algorithm>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <Eigen/OrderingMethods>
+#include <Eigen/SparseCholesky>
+
+namespace dclipse::filters {
+namespace {
+
+using Ldlt =
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower, Eigen::AMDOrdering<int>>;
+
+// The index in P H P^T of each of H's n indices.
+Eigen::VectorXi PermutedIndices(const Ldlt& ldlt, int n) {
+  if (ldlt.permutationP().size() == 0) return Eigen::VectorXi::LinSpaced(n, 0, n - 1);
+  return ldlt.permutationP().indices();
+}
+
+// Whether every pivot d_j exceeds min_pivot_ratio (P H P^T)_jj.
+bool PivotsPass(const Eigen::VectorXd& d, const Eigen::SparseMatrix<double>& h,
+                const Eigen::VectorXi& permuted, double min_pivot_ratio) {
+  const Eigen::VectorXd diagonal = h.diagonal();
+  for (int i = 0; i < diagonal.size(); ++i) {
+    if (!(d[permuted[i]] > min_pivot_ratio * diagonal[i])) return false;
+  }
+  return true;
+}
+
+// Z's strict lower triangle into z, which has the pattern of the unit lower
+// triangular l (its strict lower triangle), and Z's diagonal, by the
+// recursion of the file comment, a column at a time from the last.
+void Takahashi(const Eigen::SparseMatrix<double>& l, const Eigen::VectorXd& d,
+               Eigen::SparseMatrix<double>& z, Eigen::VectorXd& z_diagonal) {
+  const int n = static_cast<int>(l.cols());
+  const int* outer = l.outerIndexPtr();
+  const int* rows = l.innerIndexPtr();
+  const double* lx = l.valuePtr();
+  double* zx = z.valuePtr();
+  z_diagonal.resize(n);
+  std::vector<int> position(n, -1);  // the place in C_j of each row, -1 if not in C_j
+  std::vector<double> y(n);          // Z_{C_j, C_j} L_{C_j, j}
+  for (int j = n - 1; j >= 0; --j) {
+    const int begin = outer[j];
+    const int count = outer[j + 1] - begin;
+    for (int t = 0; t < count; ++t) position[rows[begin + t]] = t;
+    std::fill_n(y.begin(), count, 0.0);
+    for (int t = 0; t < count; ++t) {
+      const int k = rows[begin + t];
+      const double l_kj = lx[begin + t];
+      y[t] += z_diagonal[k] * l_kj;
+      for (int q = outer[k]; q < outer[k + 1]; ++q) {  // Z_ik, i > k
+        const int s = position[rows[q]];
+        if (s < 0) continue;
+        y[s] += zx[q] * l_kj;
+        y[t] += zx[q] * lx[begin + s];
+      }
+    }
+    double z_jj = 1.0 / d[j];
+    for (int t = 0; t < count; ++t) {
+      zx[begin + t] = -y[t];
+      z_jj += lx[begin + t] * y[t];
+      position[rows[begin + t]] = -1;
+    }
+    z_diagonal[j] = z_jj;
+  }
+}
+
+}  // namespace
+
+std::optional<SelectedInverse> SelectedInverse::Compute(const Eigen::SparseMatrix<double>& h,
+                                                        double min_pivot_ratio) {
+  const int n = static_cast<int>(h.rows());
+  const Ldlt ldlt(h);
+  if (ldlt.info() != Eigen::Success) return std::nullopt;
+  SelectedInverse out;
+  out.permuted_ = PermutedIndices(ldlt, n);
+  const Eigen::VectorXd d = ldlt.vectorD();
+  if (!PivotsPass(d, h, out.permuted_, min_pivot_ratio)) return std::nullopt;
+  const Eigen::SparseMatrix<double>& l = ldlt.matrixL().nestedExpression();
+  out.z_ = l;
+  Takahashi(l, d, out.z_, out.z_diagonal_);
+  return out;
+}
+
+double SelectedInverse::Entry(int i, int j) const {
+  const int a = permuted_[i];
+  const int b = permuted_[j];
+  if (a == b) return z_diagonal_[a];
+  const int row = std::max(a, b);
+  const int col = std::min(a, b);
+  const int* begin = z_.innerIndexPtr() + z_.outerIndexPtr()[col];
+  const int* end = z_.innerIndexPtr() + z_.outerIndexPtr()[col + 1];
+  const int* it = std::lower_bound(begin, end, row);
+  if (it == end || *it != row) {
+    throw std::logic_error("SelectedInverse: entry (" + std::to_string(i) + ", " +
+                           std::to_string(j) + ") of H^-1 is off the factor's pattern");
+  }
+  return z_.valuePtr()[it - z_.innerIndexPtr()];
+}
+
+Eigen::MatrixXd SelectedInverse::Block(int row, int col, int rows, int cols) const {
+  Eigen::MatrixXd block(rows, cols);
+  for (int c = 0; c < cols; ++c) {
+    for (int r = 0; r < rows; ++r) block(r, c) = Entry(row + r, col + c);
+  }
+  return block;
+}
+
+}  // namespace dclipse::filters
