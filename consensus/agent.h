@@ -111,7 +111,8 @@ class Agent {
   int id_;
   std::vector<int> robots_;
   filters::Ekf ekf_;
-  const RobotModel& Model(int robot) const { return *models_[robot - 1]; }
+  // Throws std::out_of_range for a robot outside the team.
+  const RobotModel& Model(int robot) const { return *models_.at(robot - 1); }
 
   TeamModels models_;
   std::unique_ptr<RmiPreintegrator> preintegrator_;

@@ -3,9 +3,6 @@
 #include <algorithm>
 #include <stdexcept>
 #include <string>
-
-#include <stdexcept>
-#include <string>
 #include <type_traits>
 #include <utility>
 

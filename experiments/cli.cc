@@ -63,7 +63,14 @@ consensus::PassiveOptions PassiveOptionsOfFlags() {
   } catch (const std::invalid_argument& e) {
     throw UsageError{Show("passive_fusion", FLAGS_passive_fusion) + ": " + e.what()};
   }
-  if (!FLAGS_passive_omega.empty()) passive.ci = CiOptionsOf("passive_omega", FLAGS_passive_omega);
+  if (!FLAGS_passive_omega.empty()) {
+    if (passive.fusion == consensus::PassiveFusion::kAdopt) {
+      throw UsageError{Show("passive_omega", FLAGS_passive_omega) +
+                       ": a listener that adopts the pair's consensus uses no CI weight (" +
+                       Show("passive_fusion", FLAGS_passive_fusion) + ")"};
+    }
+    passive.ci = CiOptionsOf("passive_omega", FLAGS_passive_omega);
+  }
   return passive;
 }
 

@@ -6,8 +6,9 @@
 // anything else.
 //
 // Flags (defined here, so every binary has them with one meaning):
-//   --estimators, --omega, --gate_probability, --batch_gate_probability,
-//   --threads, --output_dir, --plot, --progress, --seed.
+//   --estimators, --omega, --passive_fusion, --passive_omega,
+//   --gate_probability, --batch_gate_probability, --threads, --output_dir,
+//   --plot, --progress, --seed.
 #ifndef DCLIPSE_EXPERIMENTS_CLI_H_
 #define DCLIPSE_EXPERIMENTS_CLI_H_
 

@@ -10,7 +10,7 @@
 #include <iostream>
 #include <memory>
 #include <string>
-#include <tuple>
+#include <utility>
 #include <vector>
 
 #include <gflags/gflags.h>
@@ -53,24 +53,31 @@ std::string WriteSyntheticExperiment(const std::string& output_dir) {
   return root;
 }
 
-// The trial for the flags; an invalid window or rate names its flag.
+// The trial for the flags: the experiment must be a three-robot one (the
+// paper's set-up); an invalid window names its flag, other problems of the
+// data the experiment.
 std::shared_ptr<const MiluvTrial> LoadTrial(const std::string& root) {
+  datasets::MiluvExperiment experiment = datasets::ReadMiluvExperiment(root, FLAGS_experiment);
+  if (experiment.robots.size() != 3) {
+    throw cli::UsageError{cli::Show("experiment", FLAGS_experiment) + ": has " +
+                          std::to_string(experiment.robots.size()) +
+                          " robots; the paper's experiment needs 3"};
+  }
   MiluvTrialOptions options;
   options.start_s = FLAGS_start_s;
   options.duration_s = FLAGS_duration_s;
   options.comm_rate_hz = FLAGS_consensus_rate_hz;
   try {
-    return LoadMiluvTrial(root, FLAGS_experiment, options);
+    return std::make_shared<const MiluvTrial>(std::move(experiment), options);
   } catch (const std::invalid_argument& e) {
     const std::string message = e.what();
-    for (const auto& [option, flag, value] :
-         {std::tuple{"start_s", "start_s", FLAGS_start_s},
-          std::tuple{"duration_s", "duration_s", FLAGS_duration_s}}) {
-      if (message.find(std::string("MiluvTrialOptions.") + option + ":") == 0) {
+    for (const auto& [flag, value] :
+         {std::pair{"start_s", FLAGS_start_s}, std::pair{"duration_s", FLAGS_duration_s}}) {
+      if (message.find(std::string("MiluvTrialOptions.") + flag + ":") == 0) {
         throw cli::UsageError{cli::Show(flag, value) + message.substr(message.find(':'))};
       }
     }
-    throw;
+    throw cli::UsageError{cli::Show("experiment", FLAGS_experiment) + ": " + message};
   }
 }
 
@@ -83,6 +90,8 @@ int Main() {
   if (!(FLAGS_duration_s >= 0.0)) {
     throw cli::UsageError{cli::Show("duration_s", FLAGS_duration_s) + ": must be >= 0"};
   }
+  if (FLAGS_threads < 0)
+    throw cli::UsageError{cli::Show("threads", FLAGS_threads) + ": must be >= 0"};
   const std::vector<std::unique_ptr<Estimator>> estimators = cli::MakeEstimators("0.5");
   const std::string output_dir =
       FLAGS_output_dir.empty() ? "results/miluv_" + FLAGS_experiment : FLAGS_output_dir;
@@ -99,6 +108,7 @@ int Main() {
   };
   options.eval_times = trial->EvaluationTimes(FLAGS_eval_rate_hz);
   options.trials = 1;
+  options.threads = FLAGS_threads;
   std::cerr << "dclipse_miluv: " << FLAGS_experiment << ", " << trial->duration_s() << " s from "
             << FLAGS_start_s << " s, consensus at " << FLAGS_consensus_rate_hz << " Hz, estimators "
             << FLAGS_estimators << "\n";
@@ -128,7 +138,6 @@ int main(int argc, char** argv) {
   return dclipse::experiments::cli::Main(
       argc, argv, "dclipse_miluv", "the paper's experiment on a MILUV experiment; see README.md",
       dclipse::experiments::Main, [](const std::exception& e) {
-        return dynamic_cast<const dclipse::datasets::MiluvError*>(&e) != nullptr ||
-               dynamic_cast<const std::invalid_argument*>(&e) != nullptr;
+        return dynamic_cast<const dclipse::datasets::MiluvError*>(&e) != nullptr;
       });
 }

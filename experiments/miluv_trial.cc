@@ -14,6 +14,9 @@
 namespace dclipse::experiments {
 namespace {
 
+// The longest hold of an IMU sample at the window's start, in sample periods.
+constexpr double kMaxHoldPeriods = 5.0;
+
 // At one time: inputs, anchor ranges, inter-robot ranges, heights, the
 // exchange slot (datasets/sim3d.h's order).
 enum class Kind { kInput, kAnchorRange, kInterRobotRange, kHeight, kSlot };
@@ -60,11 +63,22 @@ void Validate(const MiluvTrialOptions& options, int num_robots) {
 double TrialDuration(const datasets::MiluvExperiment& experiment,
                      const MiluvTrialOptions& options) {
   double end = options.duration_s > 0.0 ? options.start_s + options.duration_s : INFINITY;
-  for (const datasets::MiluvRobot& robot : experiment.robots) {
-    RequireOption(!robot.imu.empty() && !robot.mocap.empty(), "start_s",
-                  robot.name + " has no IMU or motion capture rows");
+  for (size_t k = 0; k < experiment.robots.size(); ++k) {
+    const datasets::MiluvRobot& robot = experiment.robots[k];
+    if (robot.id != static_cast<int>(k) + 1 || robot.imu.empty() || robot.mocap.empty()) {
+      throw std::invalid_argument("MiluvTrial: robot " + std::to_string(k + 1) + " (" + robot.name +
+                                  ") must have id k + 1 and IMU and motion capture rows");
+    }
     RequireOption(robot.mocap.front().time <= options.start_s, "start_s",
                   "before " + robot.name + "'s first motion capture row");
+    // The first hold starts at start_s: the stream must have begun by then
+    // (a row at most kMaxHoldPeriods periods later).
+    const double period = robot.imu_config.update_rate_hz > 0.0
+                              ? 1.0 / robot.imu_config.update_rate_hz
+                          : robot.imu.size() > 1 ? robot.imu[1].time - robot.imu[0].time
+                                                 : 0.0;
+    RequireOption(robot.imu.front().time <= options.start_s + kMaxHoldPeriods * period, "start_s",
+                  "before " + robot.name + "'s IMU starts");
     end = std::min({end, robot.imu.back().time, robot.mocap.back().time});
   }
   RequireOption(end > options.start_s, "start_s", "at or after the end of the data");
@@ -190,7 +204,9 @@ void AddInputs(const datasets::MiluvRobot& robot, double start_s, double duratio
     for (; cut != cuts.end() && *cut < end - consensus::kSameInstant; ++cut) {
       if (*cut > previous + consensus::kSameInstant) emit(u, *cut);
     }
-    emit(u, end);
+    // An event within kSameInstant before the row's time: the hold ends at
+    // the event, so that the event finds the state at its own time.
+    emit(u, cut != cuts.end() && *cut < end ? *cut : end);
     if (end >= duration_s) break;
   }
 }

@@ -44,8 +44,11 @@
 //
 // Contract: the constructor throws std::invalid_argument naming the option
 // (an edge or anchor robot outside 1..N, a non-positive rate or std, a
-// window outside the data, a robot without IMU or motion capture rows in the
-// window). TruePose throws std::out_of_range outside [0, duration].
+// window that starts before a robot's motion capture or more than 5 IMU
+// periods before its IMU, or after the end of the data) or the robot (ids
+// not 1..N in order, no IMU or motion capture rows). Gaps inside an IMU
+// stream are held over, not detected. TruePose throws std::out_of_range
+// outside [0, duration].
 #ifndef DCLIPSE_EXPERIMENTS_MILUV_TRIAL_H_
 #define DCLIPSE_EXPERIMENTS_MILUV_TRIAL_H_
 

@@ -35,6 +35,9 @@ bool PivotsPass(const Eigen::VectorXd& d, const Eigen::SparseMatrix<double>& h,
 // recursion of the file comment, a column at a time from the last.
 void Takahashi(const Eigen::SparseMatrix<double>& l, const Eigen::VectorXd& d,
                Eigen::SparseMatrix<double>& z, Eigen::VectorXd& z_diagonal) {
+  // The raw arrays below assume exactly filled columns (SimplicialLDLT's L
+  // is compressed).
+  eigen_assert(l.isCompressed() && z.isCompressed());
   const int n = static_cast<int>(l.cols());
   const int* outer = l.outerIndexPtr();
   const int* rows = l.innerIndexPtr();

@@ -215,6 +215,51 @@ TEST(MiluvTrialTest, EachRobotHasItsOwnImusModel) {
   }
 }
 
+// Between motion-capture rows: the hand-made robots turn at 10 rad/s about
+// z (0.1 rad per 0.01 s row) and move at 2 m/s along y, so the truth has
+// exact values halfway.
+TEST(MiluvTrialTest, TheTruthIsInterpolatedBetweenMotionCaptureRows) {
+  MiluvTrialOptions options;
+  options.edges = {{1, 2}};
+  options.anchor_robots = {2};
+  options.start_s = 0.02;
+  const MiluvTrial trial(HandMadeExperiment(), options);
+  const double t = 0.025;  // data time 0.045, between the rows at 0.04 and 0.05
+  const auto truth = std::get<lie::GroupValue<lie::SE23>>(trial.TruePose(2, t)).element;
+  const Eigen::Matrix3d expected =
+      Eigen::AngleAxisd(0.45, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  EXPECT_LT((truth.topLeftCorner<3, 3>() - expected).norm(), 1e-12);
+  EXPECT_LT((truth.col(4).head<3>() - Eigen::Vector3d(2.0, 0.09, 1.0)).norm(), 1e-12);
+  EXPECT_LT((truth.col(3).head<3>() - Eigen::Vector3d(0.0, 2.0, 0.0)).norm(), 1e-9);
+  // The trial starts at start_s: the initial belief is the truth there.
+  const filters::Belief initial = trial.InitialBelief({2});
+  const auto start = std::get<lie::GroupValue<lie::SE23>>(trial.TruePose(2, 0.0)).element;
+  EXPECT_LT((initial.mean.Get<lie::SE23>({2, 0}) - start).norm(), 1e-15);
+  EXPECT_LT((start.col(4).head<3>() - Eigen::Vector3d(2.0, 0.04, 1.0)).norm(), 1e-12);
+}
+
+// An event a fraction of a nanosecond before an IMU row's time still finds
+// every robot's state at its own time.
+TEST(MiluvTrialTest, AnEventJustBeforeAnImuRowEndsTheHoldThere) {
+  datasets::MiluvExperiment x = HandMadeExperiment();
+  x.ranges.push_back({0.0290 - 5e-10, 1.0, 10, 20, 0.1, std::nullopt, std::nullopt, {1, 2}});
+  std::sort(x.ranges.begin(), x.ranges.end(),
+            [](const auto& a, const auto& b) { return a.time < b.time; });
+  MiluvTrialOptions options;
+  options.edges = {{1, 2}};
+  options.anchor_robots = {2};
+  options.duration_s = 0.05;
+  const MiluvTrial trial(x, options);
+  std::map<int, double> block_time;
+  for (const TeamEvent& event : AllEvents(trial)) {
+    if (std::holds_alternative<RobotInput>(event.data)) {
+      block_time[std::get<RobotInput>(event.data).robot] = event.time;
+    } else if (std::holds_alternative<RobotMeasurement>(event.data)) {
+      for (int r = 1; r <= 2; ++r) EXPECT_EQ(block_time[r], event.time) << r << " " << event.time;
+    }
+  }
+}
+
 TEST(MiluvTrialTest, RangesOffTheGraphAreDroppedAndCounted) {
   MiluvTrialOptions options;
   options.edges = {{1, 2}};
