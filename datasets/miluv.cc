@@ -245,13 +245,16 @@ std::vector<MiluvHeightRow> ReadHeight(const std::string& path) {
   return rows;
 }
 
-// A unit quaternion (w, x, y, z) of a row, or the row's error naming
-// `column` (motion capture rotates vectors: a far-from-unit quaternion is
-// bad data, not a scaled rotation).
-Eigen::Quaterniond UnitQuaternion(const CsvReader& csv, int column, double w, double x, double y,
-                                  double z) {
+// The quaternion (w, x, y, z) of a row as stored (not normalized, so that a
+// written experiment reads back exactly; its users normalize it), or the
+// row's error naming `column` if it is too short to be a rotation's. Real
+// files have non-unit ones: the devkit's sample has one of norm 0.556
+// (uwb_range_30s.csv, line 1147) whose normalized rotation reproduces the
+// row's gt_range.
+Eigen::Quaterniond Quaternion(const CsvReader& csv, int column, double w, double x, double y,
+                              double z) {
   const Eigen::Quaterniond q(w, x, y, z);
-  if (std::abs(q.norm() - 1.0) > 1e-3) {
+  if (!(q.norm() > 0.1)) {
     csv.Fail(column, "quaternion of norm " + std::to_string(q.norm()) + ", not a rotation");
   }
   return q;
@@ -267,7 +270,7 @@ std::vector<MiluvMocapRow> ReadMocap(const std::string& path) {
   while (csv.ReadRow()) {
     const Eigen::Vector3d v = VectorAt(csv, xyz);
     rows.push_back({csv.Number(time), VectorAt(csv, position),
-                    UnitQuaternion(csv, w, csv.Number(w), v.x(), v.y(), v.z())});
+                    Quaternion(csv, w, csv.Number(w), v.x(), v.y(), v.z())});
   }
   return rows;
 }
@@ -825,7 +828,7 @@ std::vector<MiluvSampleRow> ReadMiluvSample(const std::string& path) {
       const std::vector<double> r = csv.Numbers(robot.position, 3);
       const std::vector<double> q = csv.Numbers(robot.orientation, 4);  // x y z w
       row.poses[robot.robot] = {row.range.time, Eigen::Vector3d(r[0], r[1], r[2]),
-                                UnitQuaternion(csv, robot.orientation, q[3], q[0], q[1], q[2])};
+                                Quaternion(csv, robot.orientation, q[3], q[0], q[1], q[2])};
     }
     rows.push_back(std::move(row));
   }

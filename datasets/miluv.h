@@ -47,11 +47,14 @@
 // range whose ids are both anchors, or both tags of one robot, or that does
 // not involve the robot whose file has it), copies of a range that disagree,
 // a tag id listed under two of the experiment's robots or equal to an anchor
-// id, an experiment not in experiments.csv or a robot without its configuration
-// throws MiluvError naming the file (its path under the root as given), the
-// line (1 = the header; 0 if the problem is not on one line) and the column
-// ("" if none). In a YAML file the line is the value's (or the key's) and the
-// "column" is the key path, e.g. "ifo001/10" or "0b/3".
+// id, a quaternion of norm 0.1 or less (others are kept as stored, not
+// normalized: real files have non-unit ones), an experiment not in
+// experiments.csv or a robot without its configuration throws MiluvError naming the file (its path
+// under the root as given), the line (1 = the header; 0 if the problem is not on one line) and the
+// column
+// ("" if none). In a YAML file the "column" is the key path, e.g.
+// "ifo001/10" or "0b/3", and the line the value's where yaml-cpp gives it
+// (0 for a duplicate id and a missing entry).
 //
 // Writing. WriteMiluv writes an experiment as a root of the same layout
 // (config files with this experiment, its constellation and its robots only;

@@ -353,6 +353,8 @@ std::vector<BadCopy> BadCopies(const Files& f) {
        "non-finite value"},
       {"non-finite timestamp", r1 + "height.csv", ",0.02", ",nan", "", 2, "timestamp",
        "non-finite value"},
+      {"zero quaternion", r1 + "mocap.csv", "0.5,1.25,0.0,0.5,0.125,0.5,-0.25,0.5",
+       "0,1.25,0.0,0,0.125,0,-0.25,0", "", 2, "pose.orientation.w", "quaternion of norm"},
       {"zero std", r2 + "uwb_range.csv", "0.3,,", "0,,", "", 3, "std", "non-positive std"},
       {"negative std", r3 + "uwb_range.csv", "2.0,0.15", "2.0,-0.15", "", 2, "std",
        "non-positive std"},
