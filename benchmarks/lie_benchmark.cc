@@ -1,36 +1,14 @@
 // Exp, Log, Jr, JrInv, Adjoint and Compose of SE2, SE3 and SE23 on random
 // inputs (rotation angles uniform in [0, pi), translations ~ N(0, 1)).
-// Every benchmark reports `heap_allocs`, the operator-new calls per iteration
-// counted by the replacement below: it must be 0.
-#include <atomic>
-#include <cstdlib>
-#include <new>
+// Every benchmark reports `heap_allocs` (benchmarks/heap_allocs.h), the heap
+// allocations per iteration: it must be 0.
 #include <random>
 #include <vector>
 
 #include <benchmark/benchmark.h>
 
+#include "benchmarks/heap_allocs.h"
 #include "lie/lie.h"
-
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-// Replacing the global operator new pairs it with malloc/free, which GCC's
-// -Wmismatched-new-delete cannot see through.
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-void* operator new(std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size) { return operator new(size); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-#pragma GCC diagnostic pop
 
 namespace dclipse::lie {
 namespace {
@@ -55,14 +33,11 @@ std::vector<typename G::Element> ElementPool() {
 
 template <class F>
 void Run(benchmark::State& state, F&& f) {
-  const long before = g_allocations.load();
   int i = 0;
-  for (auto _ : state) {
+  benchmarks::RunCountingAllocs(state, [&] {
     f(i);
     i = (i + 1) & (kPoolSize - 1);
-  }
-  state.counters["heap_allocs"] = benchmark::Counter(
-      static_cast<double>(g_allocations.load() - before), benchmark::Counter::kAvgIterations);
+  });
 }
 
 template <class G>
