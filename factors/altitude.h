@@ -16,8 +16,6 @@
 #ifndef DCLIPSE_FACTORS_ALTITUDE_H_
 #define DCLIPSE_FACTORS_ALTITUDE_H_
 
-#include <string>
-
 #include <Eigen/Core>
 
 #include "factors/factor.h"
@@ -30,16 +28,14 @@ class Altitude final : public CopyableFactor<Altitude<G>> {
  public:
   using Traits = PoseTraits<G>;
   static_assert(Traits::kSpaceDim == 3, "Altitude needs a 3D pose group (SE3 or SE23)");
+  static constexpr char kType[] = "altitude";
 
   // `variance` in m^2.
   Altitude(const lie::BlockKey& key, double measurement, double variance, double bias = 0.0);
 
-  std::string type() const override { return "altitude"; }
   bool Evaluate(double const* const* parameters, double* residual,
                 double** jacobians) const override;
-  Eigen::VectorXd measurement() const override {
-    return Eigen::VectorXd::Constant(1, measurement_);
-  }
+  Eigen::Map<const Eigen::VectorXd> measurement() const override { return {&measurement_, 1}; }
 
   double bias() const { return bias_; }
 
@@ -54,16 +50,14 @@ class AltitudeWithBias final : public CopyableFactor<AltitudeWithBias<G>> {
  public:
   using Traits = PoseTraits<G>;
   static_assert(Traits::kSpaceDim == 3, "AltitudeWithBias needs a 3D pose group (SE3 or SE23)");
+  static constexpr char kType[] = "altitude";
 
   AltitudeWithBias(const lie::BlockKey& pose_key, const lie::BlockKey& bias_key, double measurement,
                    double variance);
 
-  std::string type() const override { return "altitude"; }
   bool Evaluate(double const* const* parameters, double* residual,
                 double** jacobians) const override;
-  Eigen::VectorXd measurement() const override {
-    return Eigen::VectorXd::Constant(1, measurement_);
-  }
+  Eigen::Map<const Eigen::VectorXd> measurement() const override { return {&measurement_, 1}; }
 
  private:
   double measurement_;

@@ -15,8 +15,6 @@
 #ifndef DCLIPSE_FACTORS_BIAS_RANDOM_WALK_H_
 #define DCLIPSE_FACTORS_BIAS_RANDOM_WALK_H_
 
-#include <string>
-
 #include <Eigen/Core>
 
 #include "factors/factor.h"
@@ -25,6 +23,8 @@ namespace dclipse::factors {
 
 class BiasRandomWalk final : public CopyableFactor<BiasRandomWalk> {
  public:
+  static constexpr char kType[] = "bias_random_walk";
+
   BiasRandomWalk(const lie::BlockKey& previous, const lie::BlockKey& next,
                  const Eigen::MatrixXd& covariance);
 
@@ -32,7 +32,6 @@ class BiasRandomWalk final : public CopyableFactor<BiasRandomWalk> {
   static BiasRandomWalk FromContinuous(const lie::BlockKey& previous, const lie::BlockKey& next,
                                        const Eigen::MatrixXd& power_spectral_density, double dt);
 
-  std::string type() const override { return "bias_random_walk"; }
   bool Evaluate(double const* const* parameters, double* residual,
                 double** jacobians) const override;
 

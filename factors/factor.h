@@ -26,6 +26,8 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Core>
+
 #include "factors/noise_model.h"
 #include "lie/composite.h"
 
@@ -61,8 +63,10 @@ class Factor {
   const NoiseModel& noise() const { return noise_; }
 
   // A short name of the factor type ("range_to_anchor", ...): gating
-  // thresholds and rejection counters are kept per type.
-  virtual std::string type() const = 0;
+  // thresholds and rejection counters are kept per type. The same string of
+  // static storage for every factor of a class (CopyableFactor's, from
+  // Derived::kType), so that reading it does not allocate.
+  virtual const std::string& type() const = 0;
 
   // parameters[i] holds block i in its ambient storage (lie/ceres_manifold.h;
   // for a CompositeState block, lie::AmbientData(value)). Writes the
@@ -74,8 +78,11 @@ class Factor {
                         double** jacobians) const = 0;
 
   // The measured value, for factors that have one (empty otherwise); used in
-  // logs and by the bad-input checks.
-  virtual Eigen::VectorXd measurement() const { return {}; }
+  // logs and by the bad-input checks. A view of the factor's own storage
+  // (reading it does not allocate), valid while the factor lives unchanged.
+  virtual Eigen::Map<const Eigen::VectorXd> measurement() const {
+    return Eigen::Map<const Eigen::VectorXd>(nullptr, 0);
+  }
 
   // A copy of this factor over the blocks `keys` (one per block, in block
   // order; GTSAM's rekey): the same residual, Jacobians and noise model. The
@@ -95,12 +102,19 @@ class Factor {
   NoiseModel noise_;
 };
 
-// The base of a concrete factor class Derived (CRTP): Derived's copy, which
-// Factor::Rekeyed needs, written once. Derived must be copy-constructible.
+// The base of a concrete factor class Derived (CRTP): what Factor needs of
+// every concrete class, written once: its type name, from Derived's
+// `static constexpr char kType[]`, and its copy (for Factor::Rekeyed; Derived
+// must be copy-constructible).
 template <class Derived>
 class CopyableFactor : public Factor {
  public:
   using Factor::Factor;
+
+  const std::string& type() const final {
+    static const std::string name(Derived::kType);
+    return name;
+  }
 
  private:
   std::unique_ptr<Factor> Copy() const final {

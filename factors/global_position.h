@@ -13,8 +13,6 @@
 #ifndef DCLIPSE_FACTORS_GLOBAL_POSITION_H_
 #define DCLIPSE_FACTORS_GLOBAL_POSITION_H_
 
-#include <string>
-
 #include <Eigen/Core>
 
 #include "factors/factor.h"
@@ -28,14 +26,16 @@ class GlobalPosition final : public CopyableFactor<GlobalPosition<G>> {
   using Traits = PoseTraits<G>;
   using Vector = typename Traits::Vector;
   static constexpr int kDim = Traits::kSpaceDim;
+  static constexpr char kType[] = "global_position";
 
   GlobalPosition(const lie::BlockKey& key, const Vector& measurement,
                  const Eigen::MatrixXd& covariance, const Vector& lever_arm = Vector::Zero());
 
-  std::string type() const override { return "global_position"; }
   bool Evaluate(double const* const* parameters, double* residual,
                 double** jacobians) const override;
-  Eigen::VectorXd measurement() const override { return measurement_; }
+  Eigen::Map<const Eigen::VectorXd> measurement() const override {
+    return {measurement_.data(), kDim};
+  }
 
   const Vector& lever_arm() const { return lever_arm_; }
 

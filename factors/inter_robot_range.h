@@ -16,8 +16,6 @@
 #ifndef DCLIPSE_FACTORS_INTER_ROBOT_RANGE_H_
 #define DCLIPSE_FACTORS_INTER_ROBOT_RANGE_H_
 
-#include <string>
-
 #include <Eigen/Core>
 
 #include "factors/factor.h"
@@ -31,16 +29,16 @@ class InterRobotRange final : public CopyableFactor<InterRobotRange<G>> {
   using Traits = PoseTraits<G>;
   using Vector = typename Traits::Vector;
   static constexpr double kMinDistance = 1e-9;
+  static constexpr char kType[] = "inter_robot_range";
 
   // `variance` in m^2.
   InterRobotRange(const lie::BlockKey& key_i, const lie::BlockKey& key_j, double range,
                   double variance, const Vector& lever_arm_a = Vector::Zero(),
                   const Vector& lever_arm_b = Vector::Zero());
 
-  std::string type() const override { return "inter_robot_range"; }
   bool Evaluate(double const* const* parameters, double* residual,
                 double** jacobians) const override;
-  Eigen::VectorXd measurement() const override { return Eigen::VectorXd::Constant(1, range_); }
+  Eigen::Map<const Eigen::VectorXd> measurement() const override { return {&range_, 1}; }
 
   const Vector& lever_arm_a() const { return lever_arm_a_; }
   const Vector& lever_arm_b() const { return lever_arm_b_; }

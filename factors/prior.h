@@ -17,8 +17,6 @@
 #ifndef DCLIPSE_FACTORS_PRIOR_H_
 #define DCLIPSE_FACTORS_PRIOR_H_
 
-#include <string>
-
 #include <Eigen/Core>
 
 #include "factors/factor.h"
@@ -28,6 +26,8 @@ namespace dclipse::factors {
 
 class Prior final : public CopyableFactor<Prior> {
  public:
+  static constexpr char kType[] = "prior";
+
   Prior(lie::CompositeState mean, const Eigen::MatrixXd& covariance);
 
   // A prior on a single block.
@@ -39,7 +39,6 @@ class Prior final : public CopyableFactor<Prior> {
     return Prior(std::move(state), covariance);
   }
 
-  std::string type() const override { return "prior"; }
   bool Evaluate(double const* const* parameters, double* residual,
                 double** jacobians) const override;
 

@@ -14,8 +14,6 @@
 #ifndef DCLIPSE_FACTORS_RANGE_TO_ANCHOR_H_
 #define DCLIPSE_FACTORS_RANGE_TO_ANCHOR_H_
 
-#include <string>
-
 #include <Eigen/Core>
 
 #include "factors/factor.h"
@@ -29,15 +27,15 @@ class RangeToAnchor final : public CopyableFactor<RangeToAnchor<G>> {
   using Traits = PoseTraits<G>;
   using Vector = typename Traits::Vector;
   static constexpr double kMinDistance = 1e-9;
+  static constexpr char kType[] = "range_to_anchor";
 
   // `variance` in m^2.
   RangeToAnchor(const lie::BlockKey& key, double range, const Vector& anchor, double variance,
                 const Vector& lever_arm = Vector::Zero());
 
-  std::string type() const override { return "range_to_anchor"; }
   bool Evaluate(double const* const* parameters, double* residual,
                 double** jacobians) const override;
-  Eigen::VectorXd measurement() const override { return Eigen::VectorXd::Constant(1, range_); }
+  Eigen::Map<const Eigen::VectorXd> measurement() const override { return {&range_, 1}; }
 
   const Vector& anchor() const { return anchor_; }
   const Vector& lever_arm() const { return lever_arm_; }

@@ -121,7 +121,8 @@ RelativeMotion::RelativeMotion(const lie::BlockKey& key_p, const lie::BlockKey& 
     : CopyableFactor({BlockSpec::Of<lie::SE2>(key_p), BlockSpec::Of<lie::SE2>(key_q)},
                      Se2Noise(key_p, key_q, rmi)),
       rmi_(rmi),
-      state_jacobian_(rmi.StateJacobian()) {}
+      state_jacobian_(rmi.StateJacobian()),
+      measurement_(lie::SE2::Log(rmi.delta)) {}
 
 bool RelativeMotion::Evaluate(double const* const* parameters, double* residual,
                               double** jacobians) const {
@@ -140,14 +141,13 @@ bool RelativeMotion::Evaluate(double const* const* parameters, double* residual,
   return true;
 }
 
-Eigen::VectorXd RelativeMotion::measurement() const { return lie::SE2::Log(rmi_.delta); }
-
 ImuRelativeMotion::ImuRelativeMotion(const lie::BlockKey& pose_p, const lie::BlockKey& bias_p,
                                      const lie::BlockKey& pose_q, const ImuRmi& rmi)
     : CopyableFactor({BlockSpec::Of<lie::SE23>(pose_p), BlockSpec::Euclidean(bias_p, 6),
                       BlockSpec::Of<lie::SE23>(pose_q)},
                      ImuNoise(pose_p, bias_p, pose_q, rmi)),
-      rmi_(rmi) {}
+      rmi_(rmi),
+      measurement_(lie::SE23::Log(rmi.delta)) {}
 
 bool ImuRelativeMotion::Evaluate(double const* const* parameters, double* residual,
                                  double** jacobians) const {
@@ -171,7 +171,5 @@ bool ImuRelativeMotion::Evaluate(double const* const* parameters, double* residu
   }
   return true;
 }
-
-Eigen::VectorXd ImuRelativeMotion::measurement() const { return lie::SE23::Log(rmi_.delta); }
 
 }  // namespace dclipse::factors

@@ -72,8 +72,6 @@
 #ifndef DCLIPSE_FACTORS_RELATIVE_MOTION_H_
 #define DCLIPSE_FACTORS_RELATIVE_MOTION_H_
 
-#include <string>
-
 #include <Eigen/Core>
 
 #include "factors/factor.h"
@@ -137,38 +135,46 @@ Eigen::Matrix<double, 9, 9> ImuComposeJacobian(const lie::SE23::Element& delta, 
 // blocks, e.g. in a batch problem). Blocks: (X_p, X_q), both SE2.
 class RelativeMotion final : public CopyableFactor<RelativeMotion> {
  public:
+  static constexpr char kType[] = "relative_motion";
+
   RelativeMotion(const lie::BlockKey& key_p, const lie::BlockKey& key_q, const Se2Rmi& rmi);
 
-  std::string type() const override { return "relative_motion"; }
   bool Evaluate(double const* const* parameters, double* residual,
                 double** jacobians) const override;
   // Log(Delta X_pq).
-  Eigen::VectorXd measurement() const override;
+  Eigen::Map<const Eigen::VectorXd> measurement() const override {
+    return {measurement_.data(), lie::SE2::kDof};
+  }
 
   const Se2Rmi& rmi() const { return rmi_; }
 
  private:
   Se2Rmi rmi_;
   Eigen::Matrix3d state_jacobian_;  // rmi_.StateJacobian(), which does not depend on X_p
+  lie::SE2::Tangent measurement_;   // Log(rmi_.delta)
 };
 
 // Between two extended poses of one IMU robot, bias-corrected with the bias at
 // p. Blocks: (T_p SE23, b_p Euclidean(6), T_q SE23).
 class ImuRelativeMotion final : public CopyableFactor<ImuRelativeMotion> {
  public:
+  static constexpr char kType[] = "imu_relative_motion";
+
   ImuRelativeMotion(const lie::BlockKey& pose_p, const lie::BlockKey& bias_p,
                     const lie::BlockKey& pose_q, const ImuRmi& rmi);
 
-  std::string type() const override { return "imu_relative_motion"; }
   bool Evaluate(double const* const* parameters, double* residual,
                 double** jacobians) const override;
   // Log(Delta_pq) at the linearization bias.
-  Eigen::VectorXd measurement() const override;
+  Eigen::Map<const Eigen::VectorXd> measurement() const override {
+    return {measurement_.data(), lie::SE23::kDof};
+  }
 
   const ImuRmi& rmi() const { return rmi_; }
 
  private:
   ImuRmi rmi_;
+  lie::SE23::Tangent measurement_;  // Log(rmi_.delta)
 };
 
 }  // namespace dclipse::factors

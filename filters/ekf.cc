@@ -34,6 +34,14 @@ using VectorMap = Eigen::Map<const Eigen::VectorXd>;
   return std::string(what) + " " + lie::CheckFinite(x).detail;
 }
 
+// S <- (S + S^T) / 2 for a square S, without a temporary: each pair's value
+// computed once, as 0.5 * (s_ij + s_ji), and stored at both places.
+void SymmetrizeInPlace(Eigen::MatrixXd& s) {
+  for (Index j = 0; j < s.cols(); ++j) {
+    for (Index i = j; i < s.rows(); ++i) s(i, j) = s(j, i) = 0.5 * (s(i, j) + s(j, i));
+  }
+}
+
 const lie::CompositeState::Block* FindBlock(const lie::CompositeState& x,
                                             const lie::BlockKey& key) {
   for (const lie::CompositeState::Block& block : x.blocks()) {
@@ -129,21 +137,21 @@ bool Ekf::Predict(const Propagation& propagation, double t) {
 }
 
 double Ekf::GateThreshold(const std::string& type, int dof) const {
+  for (const Gate& gate : gates_) {
+    if (gate.dof == dof && gate.type == type) return gate.threshold;
+  }
   const auto it = options_.gate_probability.find(type);
   const double probability =
       it != options_.gate_probability.end() ? it->second : options_.default_gate_probability;
-  if (probability >= 1.0) return std::numeric_limits<double>::infinity();
-  const auto key = std::make_pair(type, dof);
-  const auto cached = threshold_cache_.find(key);
-  if (cached != threshold_cache_.end()) return cached->second;
-  const double threshold = ChiSquareQuantile(probability, dof);
-  threshold_cache_[key] = threshold;
+  const double threshold = probability >= 1.0 ? std::numeric_limits<double>::infinity()
+                                              : ChiSquareQuantile(probability, dof);
+  gates_.push_back({type, dof, threshold});
   return threshold;
 }
 
 UpdateResult Ekf::Update(const factors::Factor& factor, double t) {
   UpdateResult result;
-  const std::string type = factor.type();
+  const std::string& type = factor.type();
   const auto reject = [&](const std::string& reason, const std::string& detail) {
     Count(type, reason, detail);
     result.status = reason == "gated" ? UpdateStatus::kGated : UpdateStatus::kRejected;
@@ -155,7 +163,7 @@ UpdateResult Ekf::Update(const factors::Factor& factor, double t) {
     return reject("older_than_filter", "measured at t = " + std::to_string(t) +
                                            " s, filter is at " + std::to_string(t_) + " s");
   }
-  const Eigen::VectorXd y = factor.measurement();
+  const Eigen::Map<const Eigen::VectorXd> y = factor.measurement();
   if (!AllFinite(y)) {
     return reject("non_finite_measurement", NonFiniteDetail("measurement", y));
   }
@@ -247,13 +255,14 @@ UpdateResult Ekf::Update(const factors::Factor& factor, double t) {
     s.pht.col(0) /= std::sqrt(s00);
     p_.noalias() -= s.pht.col(0) * s.pht.col(0).transpose();
   } else {
-    s.s = 0.5 * (s.s + s.s.transpose()).eval();
+    SymmetrizeInPlace(s.s);
     const Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(s.s);
     if (llt.info() != Eigen::Success) {
       return reject("innovation_not_pd", "innovation covariance is not positive definite");
     }
     // w = L^-1 r0, so that the NIS is |w|^2 and delta = -C w.
-    Eigen::VectorXd w = s.residual;
+    Eigen::VectorXd& w = s.w;
+    w = s.residual;
     llt.matrixL().solveInPlace(w);
     result.nis = w.squaredNorm();
     if (!(result.nis <= threshold)) {

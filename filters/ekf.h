@@ -16,11 +16,13 @@
 // is needed. Predict's covariance step is filters/covariance_propagation.h
 // (A's identity rows, e.g. IMU biases, and zero blocks are left out of the
 // products); Update's P <- P - C C^T
-// (C = P H^T L^-T, S = L L^T) is m rank-one updates. Both keep their
-// matrix products in scratch buffers, which reallocate only when the sizes
-// change between calls; Update still copies the factor's type name and
-// measurement (Factor::type() and measurement() return by value) and, for
-// m > 1, the whitened innovation.
+// (C = P H^T L^-T, S = L L^T) is m rank-one updates. Neither allocates in
+// the steady state: their products and the innovation live in scratch
+// buffers, which reallocate only when the sizes change between calls, the
+// factor's type and measurement are read in place (Factor::type() and
+// measurement() are references and views), and the gate threshold is cached
+// per factor type and size on first use. Only a rejection allocates (its
+// counter, log and reason).
 //
 // Every update is gated on the normalized innovation squared r0^T S^-1 r0
 // against the chi-square quantile of the factor type's probability (default
@@ -139,10 +141,19 @@ class Ekf {
     Eigen::VectorXd residual;
     Eigen::MatrixXd pht;
     Eigen::MatrixXd s;
+    Eigen::VectorXd w;  // the whitened innovation L^-1 r0, for m > 1
     Eigen::VectorXd delta;
     // Operands of the small matrix products: column offsets.
     std::vector<Eigen::Index> x_offsets;
     std::vector<Eigen::Index> w_offsets;
+  };
+
+  // The chi-square gate of a factor type's updates with `dof` residuals
+  // (infinity if the gate is off), cached on first use.
+  struct Gate {
+    std::string type;
+    int dof;
+    double threshold;
   };
 
   double GateThreshold(const std::string& type, int dof) const;
@@ -153,7 +164,7 @@ class Ekf {
   double t_;
   EkfOptions options_;
   EkfStats stats_;
-  mutable std::map<std::pair<std::string, int>, double> threshold_cache_;
+  mutable std::vector<Gate> gates_;  // few: one per factor type and size
   Scratch scratch_;
   CovariancePropagator propagator_;
 };

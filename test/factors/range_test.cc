@@ -218,6 +218,11 @@ TEST(RangeValues, LeverArmRotatedByNinetyDegrees) {
 TEST(RangeValues, TypesBlocksAndMeasurement) {
   const InterRobotRange<lie::SE23> range({1, 0}, {3, 0}, 2.5, 0.04);
   EXPECT_EQ(range.type(), "inter_robot_range");
+  // Every factor of a class names its type with the same string, and its
+  // measurement is a view of the factor's own storage.
+  const InterRobotRange<lie::SE23> other({2, 0}, {3, 0}, 1.0, 0.04);
+  EXPECT_EQ(&range.type(), &other.type());
+  EXPECT_EQ(range.measurement().data(), range.measurement().data());
   ASSERT_EQ(range.blocks().size(), 2u);
   EXPECT_EQ(range.blocks()[0].key, (lie::BlockKey{1, 0}));
   EXPECT_EQ(range.blocks()[1].key, (lie::BlockKey{3, 0}));

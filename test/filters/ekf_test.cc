@@ -206,6 +206,29 @@ TEST(EkfTest, GateRejectsOutlierAndCountsIt) {
   EXPECT_EQ(ungated.Update(factor, 0.0).status, UpdateStatus::kApplied);
 }
 
+// The gate's threshold is the factor type's at the update's size, whichever
+// size the filter met first: an NIS of 8 is beyond the 0.99 quantile with 1
+// degree of freedom (6.63) and within that with 2 (9.21).
+TEST(EkfTest, GateThresholdIsTheTypesAtTheUpdatesSize) {
+  std::mt19937 rng(5);
+  Ekf ekf = MakeFilter(rng);
+  // r = -y, S = I: NIS 8 with m residuals.
+  const auto nis_of_8 = [](int m) {
+    return LinearFactor({{2, 0}}, {Eigen::MatrixXd::Zero(m, 3)},
+                        Eigen::VectorXd::Constant(m, std::sqrt(8.0 / m)),
+                        Eigen::MatrixXd::Identity(m, m));
+  };
+  for (int round = 0; round < 2; ++round) {
+    const UpdateResult scalar = ekf.Update(nis_of_8(1), 0.0);
+    EXPECT_EQ(scalar.status, UpdateStatus::kGated);
+    EXPECT_NEAR(scalar.nis, 8.0, 1e-12);
+    const UpdateResult pair = ekf.Update(nis_of_8(2), 0.0);
+    EXPECT_EQ(pair.status, UpdateStatus::kApplied);
+    EXPECT_NEAR(pair.nis, 8.0, 1e-12);
+  }
+  EXPECT_EQ(ekf.stats().rejected.at("linear/gated"), 2);
+}
+
 TEST(EkfTest, BadInputIsRejectedCountedAndNotApplied) {
   std::mt19937 rng(4);
   Ekf ekf = MakeFilter(rng);

@@ -4,7 +4,6 @@
 #define DCLIPSE_TEST_FILTERS_LINEAR_FACTOR_H_
 
 #include <random>
-#include <string>
 #include <vector>
 
 #include <Eigen/Core>
@@ -19,14 +18,15 @@ using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::Ro
 // r = sum_i H_i x_i - y over Euclidean blocks.
 class LinearFactor final : public factors::CopyableFactor<LinearFactor> {
  public:
+  static constexpr char kType[] = "linear";
+
   LinearFactor(std::vector<BlockKey> keys, std::vector<Eigen::MatrixXd> h, Eigen::VectorXd y,
                Eigen::MatrixXd r)
       : CopyableFactor(Specs(keys, h), factors::NoiseModel::FromCovariance(r)),
         h_(std::move(h)),
         y_(std::move(y)) {}
 
-  std::string type() const override { return "linear"; }
-  Eigen::VectorXd measurement() const override { return y_; }
+  Eigen::Map<const Eigen::VectorXd> measurement() const override { return {y_.data(), y_.size()}; }
 
   bool Evaluate(double const* const* parameters, double* residual,
                 double** jacobians) const override {
