@@ -507,12 +507,9 @@ void TrialBuilder::EmitEvents() {
 }
 
 void TrialBuilder::DrawInitialBelief() {
-  Eigen::Matrix<double, 15, 1> std_dev;
-  std_dev << Eigen::Vector3d::Constant(config_.initial_attitude_std),
-      Eigen::Vector3d::Constant(config_.initial_velocity_std),
-      Eigen::Vector3d::Constant(config_.initial_position_std),
-      Eigen::Vector3d::Constant(config_.initial_gyro_bias_std),
-      Eigen::Vector3d::Constant(config_.initial_accel_bias_std);
+  const Eigen::Matrix<double, 15, 1> std_dev = InitialStdDev(
+      config_.initial_attitude_std, config_.initial_velocity_std, config_.initial_position_std,
+      config_.initial_gyro_bias_std, config_.initial_accel_bias_std);
   out_.initial_covariance = std_dev.array().square().matrix().asDiagonal();
   for (int r = 0; r < config_.num_robots; ++r) {
     Eigen::Matrix<double, 15, 1> e;
@@ -531,6 +528,16 @@ filters::ImuModel::Input ImuSample::input() const {
   filters::ImuModel::Input u;
   u << gyro, accel;
   return u;
+}
+
+Eigen::Matrix<double, 15, 1> InitialStdDev(double attitude_std, double velocity_std,
+                                           double position_std, double gyro_bias_std,
+                                           double accel_bias_std) {
+  Eigen::Matrix<double, 15, 1> std_dev;
+  std_dev << Eigen::Vector3d::Constant(attitude_std), Eigen::Vector3d::Constant(velocity_std),
+      Eigen::Vector3d::Constant(position_std), Eigen::Vector3d::Constant(gyro_bias_std),
+      Eigen::Vector3d::Constant(accel_bias_std);
+  return std_dev;
 }
 
 void Validate(const Sim3dConfig& config) {

@@ -251,6 +251,11 @@ struct Sim3dTrial {
 // invalid.
 void Validate(const Sim3dConfig& config);
 
+// The standard deviations of a diagonal P_0 over [phi; v; r; b_g; b_a].
+Eigen::Matrix<double, 15, 1> InitialStdDev(double attitude_std, double velocity_std,
+                                           double position_std, double gyro_bias_std,
+                                           double accel_bias_std);
+
 Sim3dTrial Simulate(const Sim3dConfig& config, std::uint64_t seed, int trial);
 
 // The paper's experiment with the default (MILUV) sensors: "miluv_0b", three

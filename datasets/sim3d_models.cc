@@ -47,17 +47,25 @@ factors::Altitude<lie::SE23> MakeAltitudeFactor(const AltimeterReading& reading,
                                       config.altimeter_biases[reading.robot - 1]);
 }
 
-filters::Belief MakeInitialBelief(const Sim3dTrial& trial, const std::vector<int>& robots) {
+filters::Belief MakeImuBelief(const std::vector<int>& robots,
+                              const std::function<filters::ImuState(int)>& mean_of,
+                              const Eigen::Matrix<double, 15, 15>& p0) {
   filters::Belief belief;
   const Eigen::Index n = 15 * static_cast<Eigen::Index>(robots.size());
   belief.covariance = Eigen::MatrixXd::Zero(n, n);
   for (size_t k = 0; k < robots.size(); ++k) {
-    const filters::ImuState& mean = trial.initial_mean.at(robots[k] - 1);
+    const filters::ImuState mean = mean_of(robots[k]);
     belief.mean.Add<lie::SE23>(ImuPoseKey(robots[k]), mean.pose);
     belief.mean.Add<lie::EuclideanX>(ImuBiasKey(robots[k]), Eigen::VectorXd(mean.bias));
-    belief.covariance.block<15, 15>(15 * k, 15 * k) = trial.initial_covariance;
+    belief.covariance.block<15, 15>(15 * k, 15 * k) = p0;
   }
   return belief;
+}
+
+filters::Belief MakeInitialBelief(const Sim3dTrial& trial, const std::vector<int>& robots) {
+  return MakeImuBelief(
+      robots, [&](int robot) { return trial.initial_mean.at(robot - 1); },
+      trial.initial_covariance);
 }
 
 }  // namespace dclipse::datasets

@@ -18,6 +18,7 @@
 #ifndef DCLIPSE_DATASETS_SIM3D_MODELS_H_
 #define DCLIPSE_DATASETS_SIM3D_MODELS_H_
 
+#include <functional>
 #include <vector>
 
 #include "datasets/sim3d.h"
@@ -45,8 +46,14 @@ factors::InterRobotRange<lie::SE23> MakeRangeFactor(const RangeMeasurement& rang
 factors::Altitude<lie::SE23> MakeAltitudeFactor(const AltimeterReading& reading,
                                                 const Sim3dConfig& config);
 
-// The shared initial belief of the given robots (ascending ids): for each,
-// its pose block then its bias block, block-diagonal covariance P_0.
+// A belief of the given robots (ascending ids): for each, its pose block
+// then its bias block from mean_of(robot), block-diagonal covariance p0.
+filters::Belief MakeImuBelief(const std::vector<int>& robots,
+                              const std::function<filters::ImuState(int)>& mean_of,
+                              const Eigen::Matrix<double, 15, 15>& p0);
+
+// The shared initial belief of the given robots: MakeImuBelief with the
+// trial's initial means and P_0.
 filters::Belief MakeInitialBelief(const Sim3dTrial& trial, const std::vector<int>& robots);
 
 }  // namespace dclipse::datasets

@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "consensus/agent.h"
+#include "datasets/sim3d.h"
 #include "datasets/sim3d_models.h"
 #include "experiments/simulated_trial.h"
 #include "factors/altitude.h"
@@ -247,22 +248,17 @@ MiluvTrial::MiluvTrial(datasets::MiluvExperiment experiment, MiluvTrialOptions o
 }
 
 filters::Belief MiluvTrial::InitialBelief(const std::vector<int>& robots) const {
-  Eigen::Matrix<double, 15, 1> std_dev;
-  std_dev << Eigen::Vector3d::Constant(options_.initial_attitude_std),
-      Eigen::Vector3d::Constant(options_.initial_velocity_std),
-      Eigen::Vector3d::Constant(options_.initial_position_std),
-      Eigen::Vector3d::Constant(options_.initial_gyro_bias_std),
-      Eigen::Vector3d::Constant(options_.initial_accel_bias_std);
-  filters::Belief belief;
-  const Eigen::Index n = 15 * static_cast<Eigen::Index>(robots.size());
-  belief.covariance = Eigen::MatrixXd::Zero(n, n);
-  for (size_t k = 0; k < robots.size(); ++k) {
-    belief.mean.Add<lie::SE23>(datasets::ImuPoseKey(robots[k]), Truth(robots[k], 0.0));
-    belief.mean.Add<lie::EuclideanX>(datasets::ImuBiasKey(robots[k]), Eigen::VectorXd::Zero(6));
-    belief.covariance.block<15, 15>(15 * k, 15 * k) =
-        std_dev.array().square().matrix().asDiagonal();
-  }
-  return belief;
+  const Eigen::Matrix<double, 15, 1> std_dev = datasets::InitialStdDev(
+      options_.initial_attitude_std, options_.initial_velocity_std, options_.initial_position_std,
+      options_.initial_gyro_bias_std, options_.initial_accel_bias_std);
+  return datasets::MakeImuBelief(
+      robots,
+      [&](int robot) {
+        filters::ImuState mean;  // zero biases
+        mean.pose = Truth(robot, 0.0);
+        return mean;
+      },
+      std_dev.array().square().matrix().asDiagonal());
 }
 
 lie::BlockValue MiluvTrial::TruePose(int robot, double t) const {

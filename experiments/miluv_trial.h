@@ -69,16 +69,17 @@ struct MiluvTrialOptions {
   double comm_rate_hz = 3.0;
   std::vector<std::pair<int, int>> edges = {{1, 2}, {1, 3}};
   std::vector<int> anchor_robots = {2, 3};
-  double altimeter_std = 0.05;  // m (MILUV's height.csv has no std)
-  // The zero RMI's motion envelope (datasets::Sim3dConfig's defaults).
-  double max_speed_mps = 1.5;
-  double max_yaw_rate = 0.6;  // rad/s
-  // P_0 (datasets::Sim3dConfig's defaults).
-  double initial_attitude_std = 0.02;    // rad
-  double initial_velocity_std = 0.05;    // m/s
-  double initial_position_std = 0.05;    // m
-  double initial_gyro_bias_std = 0.005;  // rad/s
-  double initial_accel_bias_std = 0.05;  // m/s^2
+  // The rest default to the 3D simulator's (datasets::Sim3dConfig).
+  double altimeter_std = datasets::Sim3dConfig{}.altimeter_std;  // m (height.csv has no std)
+  // The zero RMI's motion envelope.
+  double max_speed_mps = datasets::Sim3dConfig{}.max_speed_mps;
+  double max_yaw_rate = datasets::Sim3dConfig{}.max_yaw_rate;  // rad/s
+  // P_0.
+  double initial_attitude_std = datasets::Sim3dConfig{}.initial_attitude_std;      // rad
+  double initial_velocity_std = datasets::Sim3dConfig{}.initial_velocity_std;      // m/s
+  double initial_position_std = datasets::Sim3dConfig{}.initial_position_std;      // m
+  double initial_gyro_bias_std = datasets::Sim3dConfig{}.initial_gyro_bias_std;    // rad/s
+  double initial_accel_bias_std = datasets::Sim3dConfig{}.initial_accel_bias_std;  // m/s^2
 };
 
 class MiluvTrial final : public Trial {

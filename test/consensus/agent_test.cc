@@ -48,6 +48,19 @@ class AgentTest : public ::testing::Test {
     agents_ = std::move(protocol).ReleaseAgents();
   }
 
+  // Both messages of exchange (1, 2) at t_, each carrying `belief`.
+  std::vector<SharedStateMessage> ExchangeOf(const filters::Belief& belief) const {
+    std::vector<SharedStateMessage> heard(2);
+    for (int k = 0; k < 2; ++k) {
+      heard[k].sender = k + 1;
+      heard[k].partner = 2 - k;
+      heard[k].time = t_;
+      heard[k].mean = belief.mean;
+      heard[k].covariance = belief.covariance;
+    }
+    return heard;
+  }
+
   static void ExpectSameBelief(const filters::Belief& a, const filters::Belief& b, double tol) {
     EXPECT_LE(a.mean.Minus(b.mean).norm(), tol);
     EXPECT_LE((a.covariance - b.covariance).cwiseAbs().maxCoeff(), tol);
@@ -126,15 +139,7 @@ TEST_F(AgentTest, APassiveListenerOfNeighboursOnlyLeavesAnUncorrelatedOwnBlock) 
   belief.covariance.block(0, 3, 3, 3).setZero();
   belief.covariance.block(3, 0, 3, 3).setZero();
   listener.SetBelief(belief);
-  std::vector<SharedStateMessage> heard(2);
-  const filters::Belief robot_1_view = agents_[0].Marginal({1, 3});
-  for (int k = 0; k < 2; ++k) {
-    heard[k].sender = k + 1;
-    heard[k].partner = 2 - k;
-    heard[k].time = t_;
-    heard[k].mean = robot_1_view.mean;
-    heard[k].covariance = robot_1_view.covariance;
-  }
+  std::vector<SharedStateMessage> heard = ExchangeOf(agents_[0].Marginal({1, 3}));
   heard[1].mean = heard[1].mean.Plus(Eigen::VectorXd::Constant(6, 0.01));
   const auto own_block_moves = [&](PassiveFusion fusion) {
     listener.SetBelief(belief);
@@ -188,14 +193,7 @@ TEST_F(AgentTest, SotaListenerHearingItsOwnBeliefTwiceIsNoMoreConfident) {
   Agent& listener = agents_[2];  // holds 1 and 3; the exchange is (1, 2)
   listener.CatchUp(t_);
   const filters::Belief own = listener.Marginal({1});
-  std::vector<SharedStateMessage> heard(2);
-  for (int k = 0; k < 2; ++k) {
-    heard[k].sender = k + 1;
-    heard[k].partner = 2 - k;
-    heard[k].time = t_;
-    heard[k].mean = own.mean;
-    heard[k].covariance = own.covariance;
-  }
+  const std::vector<SharedStateMessage> heard = ExchangeOf(own);
   const SotaConsensus sota(0.99);
   sota.Passive(listener, heard);
   ASSERT_EQ(listener.rejected().size(), 0u);

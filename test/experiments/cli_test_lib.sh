@@ -31,3 +31,24 @@ expect_files() {
     fi
   done
 }
+
+# expect_run <log> <what> <flags...>: the program succeeds; its output goes to
+# <log> (printed on failure).
+expect_run() {
+  log="$1"
+  what="$2"
+  shift 2
+  if ! "$program" "$@" > "$log" 2>&1; then
+    echo "FAIL: $what:"
+    cat "$log"
+    failures=$((failures + 1))
+  fi
+}
+
+# expect_grep <fixed string> <file> <what is wrong otherwise>.
+expect_grep() {
+  grep -qF -- "$1" "$2" || {
+    echo "FAIL: $3"
+    failures=$((failures + 1))
+  }
+}

@@ -19,20 +19,12 @@ mkdir -p "$dir/empty"
 expect_error "config/experiments.csv" --miluv_root="$dir/empty"
 
 # A synthetic experiment, every estimator, with figures.
-if ! "$program" --duration_s=4 --consensus_rate_hz=2 --output_dir="$dir/out" --progress=false \
-  > "$dir/log" 2>&1; then
-  echo "FAIL: synthetic run:"
-  cat "$dir/log"
-  failures=$((failures + 1))
-fi
-grep -q "wrote a synthetic experiment" "$dir/log" || {
-  echo "FAIL: the run does not say that its data are synthetic"
-  failures=$((failures + 1))
-}
-grep -q '"w2_mean"' "$dir/out/summary.json" || {
-  echo "FAIL: summary.json has no W2 to the centralized estimate"
-  failures=$((failures + 1))
-}
+expect_run "$dir/log" "synthetic run" --duration_s=4 --consensus_rate_hz=2 \
+  --output_dir="$dir/out" --progress=false
+expect_grep "wrote a synthetic experiment" "$dir/log" \
+  "the run does not say that its data are synthetic"
+expect_grep '"w2_mean"' "$dir/out/summary.json" \
+  "summary.json has no W2 to the centralized estimate"
 root="$dir/out/synthetic_miluv"
 expect_files "$dir/out" summary.json timeseries/proposed_obs2_tgt1.csv \
   figures/passive_target1.png figures/w2_observer3.png figures/nees_boxplot.png \
@@ -47,11 +39,7 @@ cp -r "$root" "$dir/bad"
 height="$dir/bad/data/default_3_random_0b/ifo002/height.csv"
 sed -i '3s/^\([^,]*\),.*/\1,oops/' "$height"
 expect_error "ifo002/height.csv:3" --miluv_root="$dir/bad" --estimators=centralized
-if ! "$program" --miluv_root="$root" --estimators=centralized --plot=false --progress=false \
-  --output_dir="$dir/again" > "$dir/log2" 2>&1; then
-  echo "FAIL: run on the written root:"
-  cat "$dir/log2"
-  failures=$((failures + 1))
-fi
+expect_run "$dir/log2" "run on the written root" --miluv_root="$root" --estimators=centralized \
+  --plot=false --progress=false --output_dir="$dir/again"
 echo "$failures failure(s)"
 [ "$failures" -eq 0 ]

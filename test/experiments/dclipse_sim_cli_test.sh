@@ -38,25 +38,12 @@ cat > "$dir/run.flags" <<FLAGS
 --output_dir=$dir/out
 --progress=false
 FLAGS
-if ! "$program" --flagfile="$dir/run.flags" > "$dir/log" 2>&1; then
-  echo "FAIL: run with --flagfile:"
-  cat "$dir/log"
-  failures=$((failures + 1))
-fi
+expect_run "$dir/log" "run with --flagfile" --flagfile="$dir/run.flags"
 expect_files "$dir/out" summary.json timeseries/centralized_obs0_tgt1.csv \
   timeseries/batch_obs0_tgt3_armse.csv figures/errors_centralized.png figures/nees_boxplot.png \
   figures/w2.png figures/armse_target2.png figures/batch_vs_filter.md
-grep -q '"schema": "dclipse.summary.v1"' "$dir/out/summary.json" || {
-  echo "FAIL: summary.json has no schema"
-  failures=$((failures + 1))
-}
-grep -q '"trials": "2"' "$dir/out/summary.json" || {
-  echo "FAIL: summary.json does not record the flag values"
-  failures=$((failures + 1))
-}
-grep -q "batch vs filter" "$dir/log" || {
-  echo "FAIL: no batch-vs-filter table printed"
-  failures=$((failures + 1))
-}
+expect_grep '"schema": "dclipse.summary.v1"' "$dir/out/summary.json" "summary.json has no schema"
+expect_grep '"trials": "2"' "$dir/out/summary.json" "summary.json does not record the flag values"
+expect_grep "batch vs filter" "$dir/log" "no batch-vs-filter table printed"
 echo "$failures failure(s)"
 [ "$failures" -eq 0 ]

@@ -41,8 +41,8 @@ TEST(SelectedInverseTest, EntriesOnThePatternAreTheDenseInverse) {
     for (Eigen::SparseMatrix<double>::InnerIterator it(lower, k); it; ++it) {
       const double want = sigma(it.row(), it.col());
       EXPECT_NEAR(inverse->Block(it.row(), it.col(), 1, 1)(0, 0), want, 1e-12 * sigma.norm());
-      EXPECT_EQ(inverse->Block(it.col(), it.row(), 1, 1)(0, 0),
-                inverse->Block(it.row(), it.col(), 1, 1)(0, 0));
+      EXPECT_NEAR(inverse->Block(it.col(), it.row(), 1, 1)(0, 0), sigma(it.col(), it.row()),
+                  1e-12 * sigma.norm());
     }
   }
   EXPECT_LT((inverse->Block(3, 3, 3, 3) - sigma.block(3, 3, 3, 3)).norm(), 1e-12 * sigma.norm());
