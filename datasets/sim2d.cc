@@ -5,6 +5,7 @@
 #include <random>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "lie/matrix_checks.h"
 
@@ -104,6 +105,49 @@ Eigen::Vector2d TagPosition(const lie::SE2::Element& x, const Eigen::Vector2d& l
   return x.block<2, 1>(0, 2) + x.topLeftCorner<2, 2>() * lever_arm;
 }
 
+// One range of an epoch: tag `tag_a` of `initiator` to tag `tag_b` of
+// `responder`, robots 0-based.
+struct RangedPair {
+  int initiator = 0;
+  int tag_a = 0;
+  int responder = 0;
+  int tag_b = 0;
+};
+
+// The ranges of epoch `epoch` (0, 1, ...) in the order they are drawn.
+std::vector<RangedPair> RangedPairs(RangePattern pattern, int n, long epoch) {
+  std::vector<RangedPair> out;
+  switch (pattern) {
+    case RangePattern::kAllPairs:
+      for (int i = 0; i < n; ++i) {
+        for (int j = i + 1; j < n; ++j) {
+          for (int a = 0; a < 2; ++a) {
+            for (int b = 0; b < 2; ++b) out.push_back({i, a, j, b});
+          }
+        }
+      }
+      break;
+    case RangePattern::kTagPairInTurn: {
+      const int tags = static_cast<int>(epoch % 4);
+      for (int i = 0; i < n; ++i) {
+        for (int j = i + 1; j < n; ++j) out.push_back({i, tags / 2, j, tags % 2});
+      }
+      break;
+    }
+    case RangePattern::kInitiatorInTurn: {
+      const int i = static_cast<int>(epoch % n);
+      for (int j = 0; j < n; ++j) {
+        if (j == i) continue;
+        for (int a = 0; a < 2; ++a) {
+          for (int b = 0; b < 2; ++b) out.push_back({i, a, j, b});
+        }
+      }
+      break;
+    }
+  }
+  return out;
+}
+
 // A generator per purpose, so that the truth does not depend on the noise
 // levels and vice versa.
 std::mt19937_64 Generator(std::uint64_t seed, int trial, int stream) {
@@ -113,6 +157,27 @@ std::mt19937_64 Generator(std::uint64_t seed, int trial, int stream) {
 }
 
 }  // namespace
+
+std::string RangePatternName(RangePattern pattern) {
+  switch (pattern) {
+    case RangePattern::kAllPairs:
+      return "all_pairs";
+    case RangePattern::kTagPairInTurn:
+      return "tag_pair_in_turn";
+    case RangePattern::kInitiatorInTurn:
+      return "initiator_in_turn";
+  }
+  throw std::invalid_argument("RangePatternName: not a RangePattern");
+}
+
+RangePattern ParseRangePattern(const std::string& name) {
+  for (RangePattern pattern :
+       {RangePattern::kAllPairs, RangePattern::kTagPairInTurn, RangePattern::kInitiatorInTurn}) {
+    if (name == RangePatternName(pattern)) return pattern;
+  }
+  throw std::invalid_argument("unknown range pattern '" + name +
+                              "' (expected all_pairs, tag_pair_in_turn or initiator_in_turn)");
+}
 
 void Validate(const Sim2dConfig& config) {
   if (config.num_robots < 1) {
@@ -229,24 +294,19 @@ Sim2dTrial Simulate(const Sim2dConfig& config, std::uint64_t seed, int trial) {
     }
     const int step = k + 1;
     if (step % range_every == 0) {
-      for (int i = 0; i < n; ++i) {
-        for (int j = i + 1; j < n; ++j) {
-          for (int a = 0; a < 2; ++a) {
-            for (int b = 0; b < 2; ++b) {
-              RangeMeasurement range;
-              range.robot_i = i + 1;
-              range.tag_a = a;
-              range.robot_j = j + 1;
-              range.tag_b = b;
-              range.variance = range_variance;
-              range.heard_by_j = !config.ranges_initiator_only;
-              const Eigen::Vector2d d = TagPosition(out.truth[i].back(), config.tag_lever_arms[a]) -
-                                        TagPosition(out.truth[j].back(), config.tag_lever_arms[b]);
-              range.range = d.norm() + config.range_std * noise_normal(noise_rng);
-              out.events.push_back(Event{t_next, range});
-            }
-          }
-        }
+      for (const RangedPair& pair : RangedPairs(config.range_pattern, n, step / range_every - 1)) {
+        RangeMeasurement range;
+        range.robot_i = pair.initiator + 1;
+        range.tag_a = pair.tag_a;
+        range.robot_j = pair.responder + 1;
+        range.tag_b = pair.tag_b;
+        range.variance = range_variance;
+        range.heard_by_j = !config.ranges_initiator_only;
+        const Eigen::Vector2d d =
+            TagPosition(out.truth[pair.initiator].back(), config.tag_lever_arms[pair.tag_a]) -
+            TagPosition(out.truth[pair.responder].back(), config.tag_lever_arms[pair.tag_b]);
+        range.range = d.norm() + config.range_std * noise_normal(noise_rng);
+        out.events.push_back(Event{t_next, range});
       }
     }
     if (step % gps_every == 0) {

@@ -22,11 +22,22 @@
 //   odometry at t_{k+1}: [omega_k, v_k] - w, w ~ N(0, diag(gyro_std^2, speed_std^2)),
 //                        the input held over (t_k, t_{k+1}];
 //   range:  |(r_i + C_i l_a) - (r_j + C_j l_b)| + n, n ~ N(0, range_std^2), for
-//           every pair i < j and every tag pair (a, b) (the model of
-//           factors::InterRobotRange<SE2>);
+//           the (initiator i, tag a, responder j, tag b) that `range_pattern`
+//           ranges at the epoch (the model of factors::InterRobotRange<SE2>);
 //   GPS:    r + n, n ~ N(0, gps_std^2 I) (factors::GlobalPosition<SE2>).
+// The paper says only "all-to-all UWB-range measurements at 50 Hz"; what a
+// ranging epoch contains is `range_pattern`:
+//   kAllPairs:        every robot pair i < j, every tag pair (a, b): 4 N (N - 1) / 2
+//                     ranges per epoch, the initiator the lower id;
+//   kTagPairInTurn:   every robot pair i < j, one tag pair, (a, b) cycling
+//                     through (0,0), (0,1), (1,0), (1,1) with the epoch;
+//   kInitiatorInTurn: one initiator per epoch, robot (epoch mod N) + 1, ranging
+//                     every other robot in id order with every tag pair (a
+//                     TDMA schedule: each robot takes part in about 8 ranges
+//                     per epoch whatever N, each robot pair is ranged twice
+//                     every N epochs).
 // Each range is heard by both robots of the pair unless `ranges_initiator_only`
-// (then only by robot i, the lower id).
+// (then only by robot i, the initiator).
 //
 // The initial belief is the same for every robot and estimator (the paper's
 // assumption): X_hat_0 = X_0 Exp(-e), e ~ N(0, P_0) per robot, so that the
@@ -58,6 +69,14 @@
 
 namespace dclipse::datasets {
 
+// What one ranging epoch contains (see the file comment).
+enum class RangePattern { kAllPairs, kTagPairInTurn, kInitiatorInTurn };
+
+// "all_pairs", "tag_pair_in_turn", "initiator_in_turn"; Parse throws
+// std::invalid_argument naming the accepted names.
+std::string RangePatternName(RangePattern pattern);
+RangePattern ParseRangePattern(const std::string& name);
+
 struct Sim2dConfig {
   int num_robots = 3;
   double duration_s = 30.0;
@@ -71,6 +90,7 @@ struct Sim2dConfig {
   // does not use it.
   std::vector<std::pair<int, int>> edges = {{1, 2}, {1, 3}};
   bool ranges_initiator_only = false;
+  RangePattern range_pattern = RangePattern::kAllPairs;
   std::array<Eigen::Vector2d, 2> tag_lever_arms = {Eigen::Vector2d(0.25, 0.15),
                                                    Eigen::Vector2d(-0.25, -0.15)};
 

@@ -17,7 +17,7 @@ target_link_libraries(dclipse_experiments
   PRIVATE nlohmann_json::nlohmann_json)
 
 # What the experiment binaries share (flags, estimators by name, the report).
-add_library(dclipse_experiments_cli cli.cc)
+add_library(dclipse_experiments_cli cli.cc sim2d_flags.cc)
 target_link_libraries(dclipse_experiments_cli PUBLIC dclipse::experiments gflags glog::glog
                                               dclipse_options)
 target_compile_definitions(dclipse_experiments_cli PRIVATE

@@ -132,7 +132,7 @@ StudyResult Run(StudyOptions options, const std::vector<std::unique_ptr<Estimato
 
 int Report(const std::string& program, const StudyResult& result, RunInfo info,
            const std::string& output_dir) {
-  info.flags = FlagsOf({program + ".cc", "experiments/cli.cc"});
+  info.flags = FlagsOf({program + ".cc", "experiments/cli.cc", "experiments/sim2d_flags.cc"});
   WriteResults(output_dir, info, result);
   PrintReport(result, std::cout);
   std::cout << "\nwall time " << result.wall_time_s << " s on " << result.threads

@@ -62,7 +62,7 @@ std::vector<std::unique_ptr<Estimator>> MakeEstimators(const std::string& defaul
 StudyResult Run(StudyOptions options, const std::vector<std::unique_ptr<Estimator>>& estimators);
 
 // Writes the result files into `output_dir` (RunInfo.flags: every flag of
-// `program`'s own file and of this one), prints the table and, with --plot,
+// `program`'s own file, of this one and of sim2d_flags.h), prints the table and, with --plot,
 // draws the figures. Returns the exit status (1 if plotting failed).
 int Report(const std::string& program, const StudyResult& result, RunInfo info,
            const std::string& output_dir);

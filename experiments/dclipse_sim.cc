@@ -20,6 +20,7 @@
 #include "datasets/sim2d.h"
 #include "datasets/sim3d.h"
 #include "experiments/cli.h"
+#include "experiments/sim2d_flags.h"
 #include "experiments/simulated_trial.h"
 #include "experiments/study.h"
 
@@ -44,17 +45,6 @@ DEFINE_double(comm_rate_hz, 0.0,
               "miluv_0b: 3, the paper's experiment also ran 2)");
 DEFINE_bool(ranges_initiator_only, kDefaults.ranges_initiator_only,
             "each inter-robot range reaches only its initiator");
-// The 2D scenarios' sensors (the 3D scenario's are MILUV's, datasets/sim3d.h).
-DEFINE_double(gyro_std, kDefaults.gyro_std, "gyroscope noise std per sample, rad/s");
-DEFINE_double(speed_std, kDefaults.speed_std, "wheel-odometry speed noise std per sample, m/s");
-DEFINE_double(lateral_std, kDefaults.lateral_std, "true lateral slip std per sample, m/s");
-DEFINE_double(range_std, kDefaults.range_std, "UWB range noise std, m");
-DEFINE_double(gps_std, kDefaults.gps_std, "GPS position noise std per axis, m");
-DEFINE_double(initial_heading_std, kDefaults.initial_heading_std,
-              "initial belief heading std, rad");
-DEFINE_double(initial_position_std, kDefaults.initial_position_std,
-              "initial belief position std per axis, m");
-
 namespace dclipse::experiments {
 namespace {
 
@@ -123,24 +113,10 @@ Scenario Make2dScenario() {
   } catch (const std::invalid_argument& e) {
     throw cli::UsageError{Show("num_robots", FLAGS_num_robots) + ": " + e.what()};
   }
-  // The estimators' noise models must be positive definite.
-  RequirePositive("gyro_std", FLAGS_gyro_std);
-  RequirePositive("speed_std", FLAGS_speed_std);
-  RequirePositive("lateral_std", FLAGS_lateral_std);
-  RequirePositive("range_std", FLAGS_range_std);
-  RequirePositive("gps_std", FLAGS_gps_std);
-  RequirePositive("initial_heading_std", FLAGS_initial_heading_std);
-  RequirePositive("initial_position_std", FLAGS_initial_position_std);
+  cli::ApplySim2dFlags(&config);
   config.duration_s = FLAGS_duration_s;
   config.comm_rate_hz = OrScenarios("comm_rate_hz", FLAGS_comm_rate_hz, config.comm_rate_hz);
   config.ranges_initiator_only = FLAGS_ranges_initiator_only;
-  config.gyro_std = FLAGS_gyro_std;
-  config.speed_std = FLAGS_speed_std;
-  config.lateral_std = FLAGS_lateral_std;
-  config.range_std = FLAGS_range_std;
-  config.gps_std = FLAGS_gps_std;
-  config.initial_heading_std = FLAGS_initial_heading_std;
-  config.initial_position_std = FLAGS_initial_position_std;
   ValidateAsFlags(config);
   Scenario scenario;
   scenario.eval_times =
@@ -154,12 +130,10 @@ Scenario Make2dScenario() {
 }
 
 Scenario Make3dScenario() {
-  for (const char* flag : {"gyro_std", "speed_std", "lateral_std", "range_std", "gps_std",
-                           "initial_heading_std", "initial_position_std"}) {
-    if (IsSet(flag)) {
-      throw cli::UsageError{"--" + std::string(flag) +
-                            " is a sensor of the 2D scenarios S1 and S2; " + FLAGS_scenario +
-                            " has MILUV's sensors"};
+  for (const std::string& flag : cli::Sim2dFlagNames()) {
+    if (IsSet(flag.c_str())) {
+      throw cli::UsageError{"--" + flag + " is a sensor of the 2D scenarios S1 and S2; " +
+                            FLAGS_scenario + " has MILUV's sensors"};
     }
   }
   if (FLAGS_num_robots != 3) {
