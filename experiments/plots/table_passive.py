@@ -4,7 +4,8 @@ neighbours, with and without passive listening" from dclipse_sim results.
 
 Usage: table_passive.py OUT.md SUMMARY.json [SUMMARY.json ...]
 
-Each summary.json (one per team size, S1) must contain the estimators
+Each row of ours is followed by the paper's row for the same team size (its
+Table I, tab:sim_rmse_comparison_1). Each summary.json (one per team size, S1) must contain the estimators
 `proposed` and `proposed_no_passive`. For each, the self value is robot 1's
 time-averaged position aRMSE as estimated by robot 1 (observer 1, target 1),
 the neighbour value the mean over observers j != 1 of their estimate of
@@ -13,6 +14,15 @@ error line naming the file on bad input.
 """
 import json
 import sys
+
+# The paper's Table I: neighbours -> (self w/o psv., self w/ psv., neighbours
+# w/o psv., neighbours w/ psv.), m.
+PAPER = {
+    2: (0.0054, 0.0054, 0.0061, 0.0054),
+    4: (0.0053, 0.0053, 0.0070, 0.0054),
+    8: (0.0051, 0.0051, 0.0085, 0.0053),
+    16: (0.0049, 0.0049, 0.0108, 0.0051),
+}
 
 
 def fail(message):
@@ -39,6 +49,12 @@ def robot1_armse(path, summary, name):
             fail(f"{path}: {name}: needs robot 1's self-estimate and at least one neighbour's")
         return self_value, sum(neighbours) / len(neighbours)
     fail(f"{path}: estimator '{name}' not found")
+
+
+def row(neighbours, trials, self_wo, self_w, nb_wo, nb_w):
+    return (f"| {neighbours} | {trials} | {self_wo:.4f} | {self_w:.4f} | "
+            f"{nb_wo:.4f} ({100 * (nb_wo / self_wo - 1):.1f}%) | "
+            f"{nb_w:.4f} ({100 * (nb_w / self_w - 1):.1f}%) |")
 
 
 def main(argv):
@@ -68,10 +84,9 @@ def main(argv):
         "|---|---|---|---|---|---|",
     ]
     for neighbours, trials, (self_wo, nb_wo), (self_w, nb_w) in rows:
-        lines.append(
-            f"| {neighbours} | {trials} | {self_wo:.4f} | {self_w:.4f} | "
-            f"{nb_wo:.4f} ({100 * (nb_wo / self_wo - 1):.1f}%) | "
-            f"{nb_w:.4f} ({100 * (nb_w / self_w - 1):.1f}%) |")
+        lines.append(row(neighbours, trials, self_wo, self_w, nb_wo, nb_w))
+        if neighbours in PAPER:
+            lines.append(row(neighbours, "paper", *PAPER[neighbours]))
     with open(argv[1], "w") as f:
         f.write("\n".join(lines) + "\n")
     print("\n".join(lines))

@@ -35,15 +35,8 @@ import subprocess
 import sys
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "plots"))
-from table_passive import robot1_armse  # noqa: E402
+from table_passive import PAPER, robot1_armse  # noqa: E402
 
-# Table I: neighbours -> (self w/o, self w/, neighbours w/o, neighbours w/), m.
-PAPER = {
-    2: (0.0054, 0.0054, 0.0061, 0.0054),
-    4: (0.0053, 0.0053, 0.0070, 0.0054),
-    8: (0.0051, 0.0051, 0.0085, 0.0053),
-    16: (0.0049, 0.0049, 0.0108, 0.0051),
-}
 FIT_TEAMS = (3, 17)
 PREDICT_TEAMS = (3, 5, 9, 17)
 

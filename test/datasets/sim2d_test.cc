@@ -1,8 +1,12 @@
 #include "datasets/sim2d.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <map>
+#include <utility>
 #include <variant>
+#include <vector>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -34,6 +38,19 @@ int Count(const Sim2dTrial& trial) {
   return static_cast<int>(
       std::count_if(trial.events.begin(), trial.events.end(),
                     [](const Event& e) { return std::holds_alternative<T>(e.data); }));
+}
+
+// The residual of factors::InterRobotRange<SE2> for `range` at the truth.
+double RangeResidualAtTruth(const Sim2dTrial& trial, double time, const RangeMeasurement& range) {
+  const Sim2dConfig& config = trial.config;
+  const factors::InterRobotRange<lie::SE2> factor(
+      {range.robot_i, 0}, {range.robot_j, 0}, range.range, 1.0, config.tag_lever_arms[range.tag_a],
+      config.tag_lever_arms[range.tag_b]);
+  const double* parameters[] = {trial.Truth(range.robot_i, time).data(),
+                                trial.Truth(range.robot_j, time).data()};
+  double residual = 1.0;
+  EXPECT_TRUE(factor.Evaluate(parameters, &residual, nullptr));
+  return residual;
 }
 
 TEST(Sim2dTest, SensorRatesAndCountsAreAsConfigured) {
@@ -103,6 +120,80 @@ TEST(Sim2dTest, InitiatorOnlyRangesAreHeardByRobotIOnly) {
   }
 }
 
+// (initiator, tag a, responder, tag b) of a range.
+using RangedPair = std::array<int, 4>;
+
+// The ranges of each epoch of a noiseless 1 s trial of `n` robots.
+std::vector<std::vector<RangedPair>> EpochsOf(RangePattern pattern, int n) {
+  Sim2dConfig config = Noiseless(ShortS1(n, 1.0));
+  config.range_pattern = pattern;
+  const Sim2dTrial trial = Simulate(config, 5, 0);
+  std::map<double, std::vector<RangedPair>> epochs;
+  for (const Event& event : trial.events) {
+    if (const auto* range = std::get_if<RangeMeasurement>(&event.data)) {
+      EXPECT_NEAR(RangeResidualAtTruth(trial, event.time, *range), 0.0, 1e-12);
+      epochs[event.time].push_back({range->robot_i, range->tag_a, range->robot_j, range->tag_b});
+    }
+  }
+  std::vector<std::vector<RangedPair>> out;
+  for (const auto& [time, pairs] : epochs) out.push_back(pairs);
+  EXPECT_EQ(out.size(), 50u);  // 50 Hz
+  return out;
+}
+
+TEST(Sim2dTest, RangePatternsRangeWhatTheyName) {
+  const int n = 5;
+  for (const std::vector<RangedPair>& epoch : EpochsOf(RangePattern::kAllPairs, n)) {
+    std::vector<RangedPair> expected;
+    for (int i = 1; i <= n; ++i) {
+      for (int j = i + 1; j <= n; ++j) {
+        for (int a = 0; a < 2; ++a) {
+          for (int b = 0; b < 2; ++b) expected.push_back({i, a, j, b});
+        }
+      }
+    }
+    EXPECT_EQ(epoch, expected);
+  }
+  const std::vector<std::vector<RangedPair>> in_turn = EpochsOf(RangePattern::kTagPairInTurn, n);
+  for (size_t k = 0; k < in_turn.size(); ++k) {
+    ASSERT_EQ(in_turn[k].size(), 10u) << "epoch " << k;  // every robot pair once
+    for (const RangedPair& pair : in_turn[k]) {
+      EXPECT_LT(pair[0], pair[2]);
+      EXPECT_EQ(2 * pair[1] + pair[3], static_cast<int>(k % 4)) << "epoch " << k;
+    }
+  }
+  const std::vector<std::vector<RangedPair>> tdma = EpochsOf(RangePattern::kInitiatorInTurn, n);
+  std::map<std::pair<int, int>, int> ranged_pairs;  // over the first n epochs
+  for (size_t k = 0; k < tdma.size(); ++k) {
+    ASSERT_EQ(tdma[k].size(), 4u * (n - 1)) << "epoch " << k;
+    for (const RangedPair& pair : tdma[k]) {
+      EXPECT_EQ(pair[0], static_cast<int>(k % n) + 1) << "epoch " << k;
+      EXPECT_NE(pair[2], pair[0]);
+      if (k < static_cast<size_t>(n)) {
+        ++ranged_pairs[{std::min(pair[0], pair[2]), std::max(pair[0], pair[2])}];
+      }
+    }
+  }
+  EXPECT_EQ(ranged_pairs.size(), static_cast<size_t>(n * (n - 1) / 2));
+  for (const auto& [pair, count] : ranged_pairs) {
+    EXPECT_EQ(count, 2 * 4) << pair.first << "-" << pair.second;  // twice, every tag pair
+  }
+}
+
+TEST(Sim2dTest, RangePatternNamesRoundTripAndUnknownOnesAreRejected) {
+  for (RangePattern pattern :
+       {RangePattern::kAllPairs, RangePattern::kTagPairInTurn, RangePattern::kInitiatorInTurn}) {
+    EXPECT_EQ(ParseRangePattern(RangePatternName(pattern)), pattern);
+  }
+  try {
+    ParseRangePattern("pairs");
+    ADD_FAILURE() << "no exception";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_THAT(e.what(), HasSubstr("'pairs'"));
+    EXPECT_THAT(e.what(), HasSubstr("initiator_in_turn"));
+  }
+}
+
 // Noiseless measurements are the factors' models evaluated at the truth.
 TEST(Sim2dTest, NoiselessMeasurementsEqualTheFactorModelsAtTheTruth) {
   const Sim2dConfig config = Noiseless(ShortS1(3, 2.0));
@@ -110,14 +201,7 @@ TEST(Sim2dTest, NoiselessMeasurementsEqualTheFactorModelsAtTheTruth) {
   int checked = 0;
   for (const Event& event : trial.events) {
     if (const auto* range = std::get_if<RangeMeasurement>(&event.data)) {
-      const factors::InterRobotRange<lie::SE2> factor(
-          {range->robot_i, 0}, {range->robot_j, 0}, range->range, 1.0,
-          config.tag_lever_arms[range->tag_a], config.tag_lever_arms[range->tag_b]);
-      const double* parameters[] = {trial.Truth(range->robot_i, event.time).data(),
-                                    trial.Truth(range->robot_j, event.time).data()};
-      double residual = 1.0;
-      ASSERT_TRUE(factor.Evaluate(parameters, &residual, nullptr));
-      EXPECT_NEAR(residual, 0.0, 1e-12);
+      EXPECT_NEAR(RangeResidualAtTruth(trial, event.time, *range), 0.0, 1e-12);
       ++checked;
     } else if (const auto* gps = std::get_if<GpsMeasurement>(&event.data)) {
       const factors::GlobalPosition<lie::SE2> factor({gps->robot, 0}, gps->position,

@@ -1,5 +1,9 @@
 dclipse_add_test(experiments_test SOURCES metrics_test.cc study_test.cc distributed_test.cc
-                 LIBS dclipse::experiments nlohmann_json::nlohmann_json)
+                 LIBS dclipse::experiments dclipse_experiments_cli nlohmann_json::nlohmann_json)
+# The claims tests read the profiles as dclipse_sim --flagfile does.
+set(DCLIPSE_PROFILES_DIR "${PROJECT_SOURCE_DIR}/experiments/profiles")
+target_compile_definitions(experiments_test PRIVATE
+                           DCLIPSE_PROFILES_DIR="${DCLIPSE_PROFILES_DIR}")
 
 # The figure script on synthetic result files, with the configured python3.
 add_test(NAME plot_results_test
@@ -21,9 +25,10 @@ set_tests_properties(table_passive_test PROPERTIES LABELS unit)
 # 9, 17): about 35 minutes on 2 cores, so not in the default run
 # (`ctest --preset release -L montecarlo`).
 add_executable(paper_claims_test distributed_test.cc)
-target_link_libraries(paper_claims_test PRIVATE dclipse::experiments GTest::gtest
-                                                GTest::gtest_main dclipse_options)
+target_link_libraries(paper_claims_test PRIVATE dclipse::experiments dclipse_experiments_cli
+                                                GTest::gtest GTest::gtest_main dclipse_options)
 target_compile_definitions(paper_claims_test PRIVATE
+  DCLIPSE_PROFILES_DIR="${DCLIPSE_PROFILES_DIR}"
   DCLIPSE_CLAIMS_TRIALS=200 DCLIPSE_CLAIMS_DURATION_S=30.0
   DCLIPSE_PASSIVE_TRIALS=200 DCLIPSE_PASSIVE_DURATION_S=30.0
   "DCLIPSE_PASSIVE_TEAM_SIZES=3,5,9,17")

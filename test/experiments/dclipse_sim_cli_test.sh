@@ -23,7 +23,10 @@ expect_error "--comm_rate_hz=3: must divide odometry_rate_hz" --comm_rate_hz=3
 expect_error "--eval_rate_hz=7" --eval_rate_hz=7
 expect_error "--threads=-1" --threads=-1
 expect_error "--batch_gate_probability=0" --batch_gate_probability=0
+expect_error "--range_pattern=pairs: unknown range pattern 'pairs'" --range_pattern=pairs
 expect_error "--gyro_std is a sensor of the 2D scenarios" --scenario=miluv_0b --gyro_std=0.1
+expect_error "--range_pattern is a sensor of the 2D scenarios" --scenario=miluv_0b \
+  --range_pattern=all_pairs
 expect_error "--num_robots=4: miluv_0b has 3 robots" --scenario=miluv_0b --num_robots=4
 expect_error "--comm_rate_hz=-2" --scenario=miluv_0b --comm_rate_hz=-2
 expect_error "unknown command line flag 'no_such_flag'" --no_such_flag=1
@@ -45,5 +48,12 @@ expect_files "$dir/out" summary.json timeseries/centralized_obs0_tgt1.csv \
 expect_grep '"schema": "dclipse.summary.v1"' "$dir/out/summary.json" "summary.json has no schema"
 expect_grep '"trials": "2"' "$dir/out/summary.json" "summary.json does not record the flag values"
 expect_grep "batch vs filter" "$dir/log" "no batch-vs-filter table printed"
+# The paper profile, as the README runs it, recorded in summary.json.
+profile="$(dirname "$0")/../../experiments/profiles/paper.flags"
+pattern=$(sed -n 's/^--range_pattern=//p' "$profile")
+expect_run "$dir/paper_log" "run with the paper profile" --flagfile="$profile" --trials=1 \
+  --duration_s=1 --estimators=proposed --output_dir="$dir/paper" --plot=false --progress=false
+expect_grep "\"range_pattern\": \"$pattern\"" "$dir/paper/summary.json" \
+  "summary.json does not record the profile's range pattern"
 echo "$failures failure(s)"
 [ "$failures" -eq 0 ]

@@ -2,17 +2,21 @@
 // proposed method is consistent and closer to the centralized estimate than
 // the SoTA, passive listening keeps the neighbours' estimate of robot 1 at
 // its self-estimate while without it the gap grows with N, and the proposed
-// method's exchanges are smaller.
+// method's exchanges are smaller. Each claim is checked with the default
+// sensors and with the paper profile (experiments/profiles/paper.flags, the
+// noise levels and ranging pattern fitted to the paper's Table I).
 #include "experiments/distributed.h"
 
 #include <cmath>
 #include <iostream>
 #include <map>
 
+#include <gflags/gflags.h>
 #include <gtest/gtest.h>
 
 #include "experiments/centralized.h"
 #include "experiments/results.h"
+#include "experiments/sim2d_flags.h"
 #include "experiments/simulated_trial.h"
 #include "experiments/study.h"
 #include "filters/chi_square.h"
@@ -30,9 +34,24 @@
 namespace dclipse::experiments {
 namespace {
 
-StudyResult RunS1(int num_robots, int trials, double duration_s,
-                  const std::vector<std::string>& names) {
+// S1 with the sensors of `profile`: "defaults" or a flagfile of
+// experiments/profiles read as dclipse_sim reads it.
+datasets::Sim2dConfig S1(const std::string& profile, int num_robots) {
   datasets::Sim2dConfig config = datasets::Scenario("S1", num_robots);
+  const gflags::FlagSaver restores_the_flags;
+  if (profile != "defaults") {
+    const std::string path = std::string(DCLIPSE_PROFILES_DIR) + "/" + profile + ".flags";
+    if (!gflags::ReadFromFlagsFile(path, "distributed_test", /*errors_are_fatal=*/false)) {
+      ADD_FAILURE() << "cannot read the profile " << path;
+    }
+  }
+  cli::ApplySim2dFlags(&config);
+  return config;
+}
+
+StudyResult RunS1(const std::string& profile, int num_robots, int trials, double duration_s,
+                  const std::vector<std::string>& names) {
+  datasets::Sim2dConfig config = S1(profile, num_robots);
   config.duration_s = duration_s;
   StudyOptions options;
   options.make_trial = SimulatedTrials(config, 7);
@@ -46,7 +65,8 @@ StudyResult RunS1(int num_robots, int trials, double duration_s,
   StudyResult result = RunStudy(options, estimators);
   std::ostringstream report;
   PrintReport(result, report);
-  std::cout << "S1, N = " << num_robots << ", " << trials << " trials of " << duration_s << " s\n"
+  std::cout << "S1 (" << profile << "), N = " << num_robots << ", " << trials << " trials of "
+            << duration_s << " s\n"
             << report.str();
   return result;
 }
@@ -72,9 +92,12 @@ Robot1 Robot1Armse(const EstimatorSummary& estimator) {
   return out;
 }
 
-TEST(DistributedTest, ProposedIsConsistentAndCloserToCentralizedThanSota) {
+class DistributedTest : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(DistributedTest, ProposedIsConsistentAndCloserToCentralizedThanSota) {
   const int trials = DCLIPSE_CLAIMS_TRIALS;
-  const StudyResult result = RunS1(3, trials, DCLIPSE_CLAIMS_DURATION_S, {"proposed", "sota"});
+  const StudyResult result =
+      RunS1(GetParam(), 3, trials, DCLIPSE_CLAIMS_DURATION_S, {"proposed", "sota"});
   const filters::NeesBounds bounds = filters::AverageNeesBounds(trials, 3);
   const EstimatorSummary& proposed = FindEstimator(result, "proposed");
   const EstimatorSummary& sota = FindEstimator(result, "sota");
@@ -108,13 +131,13 @@ TEST(DistributedTest, ProposedIsConsistentAndCloserToCentralizedThanSota) {
   EXPECT_LT(proposed_w2_cov, sota_w2_cov);
 }
 
-TEST(DistributedTest, PassiveListeningKeepsNeighboursAtTheSelfEstimate) {
+TEST_P(DistributedTest, PassiveListeningKeepsNeighboursAtTheSelfEstimate) {
   const std::vector<int> team_sizes = {DCLIPSE_PASSIVE_TEAM_SIZES};
   std::map<int, Robot1> with, without;
   std::map<int, double> proposed_bytes, sota_bytes;
   for (int n : team_sizes) {
     const StudyResult result =
-        RunS1(n, DCLIPSE_PASSIVE_TRIALS, DCLIPSE_PASSIVE_DURATION_S,
+        RunS1(GetParam(), n, DCLIPSE_PASSIVE_TRIALS, DCLIPSE_PASSIVE_DURATION_S,
               {"proposed", "proposed_no_passive", "sota", "sota_no_passive"});
     with[n] = Robot1Armse(FindEstimator(result, "proposed"));
     without[n] = Robot1Armse(FindEstimator(result, "proposed_no_passive"));
@@ -146,6 +169,11 @@ TEST(DistributedTest, PassiveListeningKeepsNeighboursAtTheSelfEstimate) {
     EXPECT_GT(sota_bytes[large], 1.5 * sota_bytes[small]);
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(Profiles, DistributedTest, ::testing::Values("defaults", "paper"),
+                         [](const ::testing::TestParamInfo<std::string>& info) {
+                           return info.param;
+                         });
 
 }  // namespace
 }  // namespace dclipse::experiments

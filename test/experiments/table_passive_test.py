@@ -47,10 +47,13 @@ class TablePassiveTest(unittest.TestCase):
         self.assertEqual(result.returncode, 0, result.stderr)
         rows = [line for line in table.splitlines() if line.startswith("| ") and
                 line[2].isdigit()]
-        self.assertEqual(len(rows), 2)
+        self.assertEqual(len(rows), 4)
         # Sorted by the number of neighbours: N = 3 first.
         self.assertIn("| 2 | 200 | 0.0040 | 0.0040 | 0.0044 (10.0%) | 0.0040 (0.0%) |", rows[0])
-        self.assertIn("| 4 | 200 | 0.0050 | 0.0050 | 0.0060 (20.0%) | 0.0050 (0.0%) |", rows[1])
+        self.assertIn("| 4 | 200 | 0.0050 | 0.0050 | 0.0060 (20.0%) | 0.0050 (0.0%) |", rows[2])
+        # Each followed by the paper's Table I row.
+        self.assertIn("| 2 | paper | 0.0054 | 0.0054 | 0.0061 (13.0%) | 0.0054 (0.0%) |", rows[1])
+        self.assertIn("| 4 | paper | 0.0053 | 0.0053 | 0.0070 (32.1%) | 0.0054 (1.9%) |", rows[3])
 
     def test_missing_estimator_is_an_error(self):
         bad = summary(3, 0.004, [0.0044, 0.0044], [0.004, 0.004])
