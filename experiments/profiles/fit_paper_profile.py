@@ -3,7 +3,7 @@
 
 Usage: fit_paper_profile.py --sim BUILD/experiments/dclipse_sim --out DIR
            [--trials 20] [--seed 1] [--patterns all_pairs,tag_pair_in_turn,initiator_in_turn]
-           [--max-evals 40] [--threads 0]
+           [--max-evals 40] [--tolerance 1e-4] [--threads 0]
 
 Table I (tab:sim_rmse_comparison_1) gives robot 1's position aRMSE-bar in S1 as
 estimated by itself and by its neighbours, with and without passive listening,
@@ -105,8 +105,9 @@ def clamp(x):
     return [min(max(v, math.log(lo)), math.log(hi)) for v, (_, _, lo, hi) in zip(x, PARAMETERS)]
 
 
-def nelder_mead(f, x0, step, max_evals):
-    """Minimises f from x0 (standard coefficients); returns (x, f(x), evaluations)."""
+def nelder_mead(f, x0, step, max_evals, tolerance):
+    """Minimises f from x0 (standard coefficients) until the simplex's values
+    differ by less than `tolerance`; returns (x, f(x), evaluations)."""
     simplex = [list(x0)] + [[v + (step if i == j else 0.0) for j, v in enumerate(x0)]
                             for i in range(len(x0))]
     simplex = [clamp(x) for x in simplex]
@@ -115,7 +116,7 @@ def nelder_mead(f, x0, step, max_evals):
     while evals < max_evals:
         order = sorted(range(len(simplex)), key=lambda i: values[i])
         simplex, values = [simplex[i] for i in order], [values[i] for i in order]
-        if values[-1] - values[0] < 1e-4:
+        if values[-1] - values[0] < tolerance:
             break
         centroid = [sum(x[j] for x in simplex[:-1]) / (len(simplex) - 1)
                     for j in range(len(x0))]
@@ -149,7 +150,7 @@ def nelder_mead(f, x0, step, max_evals):
     return simplex[best], values[best], evals
 
 
-def fit(simulator, pattern, max_evals, log):
+def fit(simulator, pattern, args, log):
     def objective(x):
         values = [math.exp(v) for v in x]
         total, rows = misfit(simulator, values, pattern)
@@ -160,7 +161,7 @@ def fit(simulator, pattern, max_evals, log):
         return total
 
     x0 = [math.log(start) for _, start, _, _ in PARAMETERS]
-    x, value, evals = nelder_mead(objective, x0, 0.4, max_evals)
+    x, value, evals = nelder_mead(objective, x0, 0.4, args.max_evals, args.tolerance)
     return [math.exp(v) for v in x], value, evals
 
 
@@ -205,6 +206,9 @@ def main():
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--threads", type=int, default=0)
     parser.add_argument("--max-evals", type=int, default=40)
+    parser.add_argument("--tolerance", type=float, default=1e-4,
+                        help="stop when the simplex's misfits differ by less (Monte Carlo "
+                             "noise makes a tighter one meaningless at 20 trials)")
     parser.add_argument("--patterns", default=",".join(PATTERNS))
     args = parser.parse_args()
     if not os.access(args.sim, os.X_OK):
@@ -221,7 +225,7 @@ def main():
     fits = {}
     with open(os.path.join(args.out, "fit.log"), "w") as log:
         for pattern in patterns:
-            fits[pattern] = fit(simulator, pattern, args.max_evals, log)
+            fits[pattern] = fit(simulator, pattern, args, log)
     pattern = min(fits, key=lambda p: fits[p][1])
     report(simulator, fits[pattern][0], pattern, fits, args)
 

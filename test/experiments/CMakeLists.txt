@@ -53,3 +53,8 @@ add_test(NAME dclipse_miluv_cli_test
          COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/dclipse_miluv_cli_test.sh
                  $<TARGET_FILE:dclipse_miluv>)
 set_tests_properties(dclipse_miluv_cli_test PROPERTIES LABELS unit)
+
+# The Table I fit's search and report with a stand-in for dclipse_sim.
+add_test(NAME fit_paper_profile_test
+         COMMAND ${DCLIPSE_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/fit_paper_profile_test.py)
+set_tests_properties(fit_paper_profile_test PROPERTIES LABELS unit)
