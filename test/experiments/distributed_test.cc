@@ -171,8 +171,8 @@ TEST_P(DistributedTest, PassiveListeningKeepsNeighboursAtTheSelfEstimate) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Profiles, DistributedTest, ::testing::Values("defaults", "paper"),
-                         [](const ::testing::TestParamInfo<std::string>& info) {
-                           return info.param;
+                         [](const ::testing::TestParamInfo<std::string>& profile) {
+                           return profile.param;
                          });
 
 }  // namespace
