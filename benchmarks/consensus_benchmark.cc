@@ -5,11 +5,14 @@
 // robots' estimates of the same blocks do in the simulations. k = 2 is the
 // shared state of every pair in S1 (a star around robot 1: the pair (1, j)
 // shares robots 1 and j), k = 3 that of S2's pairs, k = 9 for scale.
-// items_per_second is the number of fusions per second.
+// items_per_second is the number of fusions per second. BM_FuseBeliefs is
+// the default (direct) solver, BM_FuseBeliefsCeres the general path;
+// BM_CiWeight the CI weight search that precedes each fusion.
 #include <random>
 
 #include <benchmark/benchmark.h>
 
+#include "consensus/ci.h"
 #include "consensus/fusion.h"
 #include "lie/se2.h"
 
@@ -41,15 +44,35 @@ std::vector<filters::Belief> TwoBeliefs(int blocks) {
   return {a, b};
 }
 
-void BM_FuseBeliefs(benchmark::State& state) {
+// The fusion by `solver` (consensus/fusion.h).
+void FuseWith(FusionSolver solver, benchmark::State& state) {
   const std::vector<filters::Belief> beliefs = TwoBeliefs(static_cast<int>(state.range(0)));
+  FusionOptions options;
+  options.solver = solver;
   for (auto _ : state) {
-    FusionResult result = FuseBeliefs(beliefs);
+    FusionResult result = FuseBeliefs(beliefs, options);
     benchmark::DoNotOptimize(result.fused.covariance.data());
   }
   state.SetItemsProcessed(state.iterations());
 }
+
+void BM_FuseBeliefs(benchmark::State& state) { FuseWith(FusionSolver::kDirect, state); }
 BENCHMARK(BM_FuseBeliefs)->Arg(1)->Arg(2)->Arg(3)->Arg(9);
+
+void BM_FuseBeliefsCeres(benchmark::State& state) { FuseWith(FusionSolver::kCeres, state); }
+BENCHMARK(BM_FuseBeliefsCeres)->Arg(1)->Arg(2)->Arg(3)->Arg(9);
+
+// The trace-optimal CI weight of the same two covariances, which precedes
+// every fusion of an exchange.
+void BM_CiWeight(benchmark::State& state) {
+  const std::vector<filters::Belief> beliefs = TwoBeliefs(static_cast<int>(state.range(0)));
+  const CiOptions options;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(CiWeight(beliefs[0].covariance, beliefs[1].covariance, options));
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_CiWeight)->Arg(1)->Arg(2)->Arg(3)->Arg(9);
 
 }  // namespace
 }  // namespace dclipse::consensus

@@ -19,6 +19,28 @@
 // does not depend on it; the order of the beliefs only matters to rounding,
 // so two robots that must agree to the last bit pass them in the same order
 // (consensus/strategy: the lower robot id first).
+//
+// Two solvers of the same problem (FusionOptions::solver):
+//  - kCeres, the general path: the factor graph above, Ceres'
+//    Levenberg-Marquardt and FactorGraph::MarginalCovariances;
+//  - kDirect (the default): Gauss-Newton on the same residuals and
+//    Jacobians (factors::Prior's Evaluate, whitened by its noise model),
+//      H = sum_n G_n^T P_n^-1 G_n,  g = sum_n G_n^T P_n^-1 r_n,
+//      X <- X (+) delta,  delta = -H^-1 g,
+//    with Ceres' stopping rules at the same tolerances (options.solve):
+//    |g|_inf <= gradient_tolerance, |delta| <= parameter_tolerance
+//    (|X| + parameter_tolerance) with |X| the norm of the blocks' ambient
+//    entries, or a cost change <= function_tolerance * cost (the last two
+//    discard the step, as Ceres does); then P* = H^-1 at X*, from the
+//    Cholesky factor that gave the last step. It is the Ceres path without
+//    a trust region, whose radius (1e12) never binds while the steps
+//    decrease the cost: wherever a step does not, a residual is not finite,
+//    H is not positive definite to a reciprocal condition of 1e-14 or the
+//    iterations run out, FuseBeliefs hands the problem to the Ceres path,
+//    whose answer, warnings and exceptions are then the result. The two
+//    agree to rounding (test/consensus/fusion_test.cc: X* and P* to 1e-12
+//    over SE2, SE3, SE23 and vector blocks) at a fraction of the cost
+//    (README, Benchmarks).
 #ifndef DCLIPSE_CONSENSUS_FUSION_H_
 #define DCLIPSE_CONSENSUS_FUSION_H_
 
@@ -34,13 +56,18 @@ namespace dclipse::consensus {
 // rounding.
 filters::SolveOptions FusionSolveOptions();
 
+enum class FusionSolver { kDirect, kCeres };
+
 struct FusionOptions {
   double initialization_alpha = 0.5;
+  FusionSolver solver = FusionSolver::kDirect;
   filters::SolveOptions solve = FusionSolveOptions();
 };
 
 struct FusionResult {
   filters::Belief fused;  // X*, P* (tangent at X*), the beliefs' block order
+  // Ceres' iterations (iteration 0 included), or the direct path's
+  // linearizations.
   int iterations = 0;
   bool converged = false;
 };

@@ -2,6 +2,8 @@
 
 #include <stdexcept>
 
+#include "factors/jacobian.h"
+
 namespace dclipse::factors {
 
 std::unique_ptr<Factor> Factor::Rekeyed(std::vector<lie::BlockKey> keys) const {
@@ -28,6 +30,25 @@ std::unique_ptr<Factor> Factor::AtStep(int step) const {
   keys.reserve(blocks_.size());
   for (const BlockSpec& block : blocks_) keys.push_back({block.key.robot, block.key.part, step});
   return Rekeyed(std::move(keys));
+}
+
+std::optional<WhitenedLinearization> LinearizeWhitened(const Factor& factor,
+                                                       double const* const* parameters) {
+  const int m = factor.num_residuals();
+  std::vector<DynamicRowMajorJacobian> blocks;
+  std::vector<double*> block_data;
+  blocks.reserve(factor.blocks().size());
+  for (const BlockSpec& block : factor.blocks()) {
+    block_data.push_back(blocks.emplace_back(m, block.dof).data());
+  }
+  WhitenedLinearization out;
+  out.residual.resize(m);
+  if (!factor.Evaluate(parameters, out.residual.data(), block_data.data())) return std::nullopt;
+  factor.noise().Whiten(out.residual.data());
+  const Eigen::MatrixXd& s = factor.noise().sqrt_information();
+  out.jacobians.reserve(blocks.size());
+  for (const DynamicRowMajorJacobian& block : blocks) out.jacobians.push_back(s * block);
+  return out;
 }
 
 }  // namespace dclipse::factors

@@ -23,6 +23,7 @@
 #define DCLIPSE_FACTORS_FACTOR_H_
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -121,6 +122,19 @@ class CopyableFactor : public Factor {
     return std::make_unique<Derived>(static_cast<const Derived&>(*this));
   }
 };
+
+// A factor's whitened linearization at `parameters` (laid out as for
+// Evaluate): S r and, for each block i, S dr/dxi_i (num_residuals x dof_i),
+// with S the noise model's square-root information. What a Gauss-Newton
+// step needs of a factor: the factor graph's J (filters/factor_graph.h) and
+// the consensus fusion's direct solve (consensus/fusion.h). Empty if the
+// factor's Evaluate returns false there.
+struct WhitenedLinearization {
+  Eigen::VectorXd residual;
+  std::vector<Eigen::MatrixXd> jacobians;
+};
+std::optional<WhitenedLinearization> LinearizeWhitened(const Factor& factor,
+                                                       double const* const* parameters);
 
 }  // namespace dclipse::factors
 

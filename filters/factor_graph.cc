@@ -38,10 +38,8 @@ ceres::Solver::Options SolverOptions(const SolveOptions& options) {
 }
 
 // J^T J must be at least this well conditioned for its inverse to be a
-// covariance: dense, its reciprocal condition number (ceres::Covariance's
-// default); sparse, every pivot scaled by its diagonal entry
-// (filters/selected_inversion.h).
-constexpr double kMinReciprocalCondition = 1e-14;
+// covariance, sparse: every pivot scaled by its diagonal entry
+// (filters/selected_inversion.h); dense: kMinReciprocalCondition.
 constexpr double kMinPivotRatio = 1e-12;
 
 // Each set's joint covariance, its variables' blocks stacked in order, from
@@ -75,22 +73,13 @@ std::vector<Eigen::MatrixXd> Assemble(const std::vector<std::vector<const Variab
 template <class Variable>
 std::optional<std::vector<Eigen::MatrixXd>> WhitenedBlocks(
     const factors::Factor& factor, const std::vector<const Variable*>& variables) {
-  const int m = factor.num_residuals();
   std::vector<const double*> parameters;
-  std::vector<lie::RowMajorMatrix> blocks;
-  std::vector<double*> block_data;
-  for (size_t i = 0; i < variables.size(); ++i) {
-    parameters.push_back(lie::AmbientData(variables[i]->value));
-    blocks.emplace_back(m, factor.blocks()[i].dof);
-  }
-  for (lie::RowMajorMatrix& block : blocks) block_data.push_back(block.data());
-  Eigen::VectorXd residual(m);
-  if (!factor.Evaluate(parameters.data(), residual.data(), block_data.data())) return std::nullopt;
-  std::vector<Eigen::MatrixXd> whitened;
-  for (const lie::RowMajorMatrix& block : blocks) {
-    whitened.push_back(factor.noise().sqrt_information() * block);
-  }
-  return whitened;
+  for (const Variable* variable : variables)
+    parameters.push_back(lie::AmbientData(variable->value));
+  std::optional<factors::WhitenedLinearization> linearization =
+      factors::LinearizeWhitened(factor, parameters.data());
+  if (!linearization) return std::nullopt;
+  return std::move(linearization->jacobians);
 }
 
 // Appends `block` at (row, col) to a sparse matrix's triplets.

@@ -109,6 +109,11 @@ namespace dclipse::filters {
 // the file comment).
 enum class LinearAlgebra { kSparse, kDense };
 
+// The dense covariance path's test of J^T J: its reciprocal condition
+// number (Eigen's LLT estimate; ceres::Covariance's default threshold) must
+// be at least this for its inverse to be a covariance.
+inline constexpr double kMinReciprocalCondition = 1e-14;
+
 struct SolveOptions {
   int max_iterations = 50;
   int num_threads = 1;

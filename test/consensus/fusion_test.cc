@@ -118,13 +118,22 @@ TEST(FusionTest, FusedCovarianceIsTheInverseInformationAtTheSolution) {
   EXPECT_EQ(p, p.transpose());
 }
 
+FusionOptions WithSolver(FusionSolver solver) {
+  FusionOptions options;
+  options.solver = solver;
+  return options;
+}
+
 TEST(FusionTest, OneBeliefIsItsOwnFusion) {
   std::mt19937_64 rng(3);
   const filters::Belief a =
       Se2Belief({lie::SE2::Make(1.0, Eigen::Vector2d(2, 3))}, RandomSpd(3, rng, 0.1));
-  const FusionResult result = FuseBeliefs({a});
-  EXPECT_LT(result.fused.mean.Minus(a.mean).norm(), 1e-14);
-  EXPECT_LT((result.fused.covariance - a.covariance).norm(), 1e-12);
+  for (FusionSolver solver : {FusionSolver::kDirect, FusionSolver::kCeres}) {
+    const FusionResult result = FuseBeliefs({a}, WithSolver(solver));
+    EXPECT_LT(result.fused.mean.Minus(a.mean).norm(), 1e-14);
+    EXPECT_LT((result.fused.covariance - a.covariance).norm(), 1e-12);
+    EXPECT_TRUE(result.converged);
+  }
 }
 
 TEST(FusionTest, RejectsBadBeliefs) {
@@ -133,11 +142,103 @@ TEST(FusionTest, RejectsBadBeliefs) {
   filters::Belief other_blocks = a;
   other_blocks.mean = lie::CompositeState();
   other_blocks.mean.Add<lie::SE2>({7, 0}, lie::SE2::Identity());
-  EXPECT_THROW(FuseBeliefs({}), std::invalid_argument);
-  EXPECT_THROW(FuseBeliefs({a, other_blocks}), std::invalid_argument);
   filters::Belief indefinite = a;
   indefinite.covariance(0, 0) = -1.0;
-  EXPECT_THROW(FuseBeliefs({a, indefinite}), std::invalid_argument);
+  for (FusionSolver solver : {FusionSolver::kDirect, FusionSolver::kCeres}) {
+    const FusionOptions options = WithSolver(solver);
+    EXPECT_THROW(FuseBeliefs({}, options), std::invalid_argument);
+    EXPECT_THROW(FuseBeliefs({a, other_blocks}, options), std::invalid_argument);
+    EXPECT_THROW(FuseBeliefs({a, indefinite}, options), std::invalid_argument);
+  }
+}
+
+// A random state of `blocks` blocks cycling through SE2, SE3, SE23 and a
+// 3-vector, starting at kind `first`.
+lie::CompositeState RandomState(int blocks, int first, std::mt19937_64& rng) {
+  lie::CompositeState state;
+  for (int b = 0; b < blocks; ++b) {
+    const lie::BlockKey key{b + 1, 0};
+    switch ((first + b) % 4) {
+      case 0:
+        state.Add<lie::SE2>(key, lie::SE2::Random(rng));
+        break;
+      case 1:
+        state.Add<lie::SE3>(key, lie::SE3::Random(rng));
+        break;
+      case 2:
+        state.Add<lie::SE23>(key, lie::SE23::Random(rng));
+        break;
+      default:
+        state.Add<lie::EuclideanX>(key, lie::EuclideanX::Random(rng, 3));
+    }
+  }
+  return state;
+}
+
+// A tangent offset of scale `spread`; with `near_pi`, every block's
+// rotation part turned by 3.1 rad about a random axis in addition.
+Eigen::VectorXd RandomOffset(const lie::CompositeState& state, double spread, bool near_pi,
+                             std::mt19937_64& rng) {
+  std::normal_distribution<double> normal;
+  Eigen::VectorXd offset(state.Dim());
+  for (int i = 0; i < offset.size(); ++i) offset(i) = spread * normal(rng);
+  if (!near_pi) return offset;
+  for (const lie::CompositeState::Block& block : state.blocks()) {
+    const lie::GroupKind kind = lie::KindOf(block.value);
+    if (kind == lie::GroupKind::kSE2) offset(block.offset) = 3.1;
+    if (kind == lie::GroupKind::kSE3 || kind == lie::GroupKind::kSE23) {
+      offset.segment<3>(block.offset) = 3.1 * Eigen::Vector3d::Random().normalized();
+    }
+  }
+  return offset;
+}
+
+// The direct solver is the Ceres path without a trust region (fusion.h),
+// over random layouts of SE2, SE3, SE23 and vector blocks, 2 and 3 beliefs,
+// small and large disagreements and rotations near pi. Both stop where a
+// Gauss-Newton step no longer lowers the cost in floating point; there the
+// Newton decrement |g|_{H^-1} is up to 3e-7 (in fused standard deviations)
+// on the hardest of these problems and at rounding on near-linear ones, so
+// X* agree to 1e-6 in the fused metric |X_d (-) X_c|_H, P* to 1e-7
+// relative (measured: 3e-8 and 1.2e-8), and to rounding (1e-12) where
+// both converge in a few steps.
+TEST(FusionTest, DirectSolverEqualsTheCeresPath) {
+  std::mt19937_64 rng(11);
+  const FusionOptions ceres = WithSolver(FusionSolver::kCeres);
+  int cases = 0, compared = 0, to_rounding = 0;
+  for (int num_beliefs : {2, 3}) {
+    for (int blocks : {1, 2, 3, 4}) {
+      for (double spread : {1e-3, 0.05, 0.5}) {
+        for (bool near_pi : {false, true}) {
+          for (int repeat = 0; repeat < 3; ++repeat, ++cases) {
+            const lie::CompositeState center = RandomState(blocks, cases, rng);
+            std::vector<filters::Belief> beliefs;
+            for (int n = 0; n < num_beliefs; ++n) {
+              const bool turned = near_pi && n == 1;
+              beliefs.push_back({center.Plus(RandomOffset(center, spread, turned, rng)),
+                                 RandomSpd(center.Dim(), rng, 0.01 * (n + 1))});
+            }
+            const FusionResult direct = FuseBeliefs(beliefs);
+            const FusionResult general = FuseBeliefs(beliefs, ceres);
+            // Far problems that Ceres does not solve within its 50
+            // iterations are no reference (the direct path solves some).
+            if (!general.converged) continue;
+            ASSERT_TRUE(direct.converged) << "case " << cases;
+            ++compared;
+            const Eigen::VectorXd dx = direct.fused.mean.Minus(general.fused.mean);
+            const Eigen::MatrixXd& p = general.fused.covariance;
+            const double x_error = std::sqrt(dx.dot(p.ldlt().solve(dx)));
+            const double p_error = (direct.fused.covariance - p).norm() / p.norm();
+            EXPECT_LT(x_error, 1e-6) << "case " << cases;
+            EXPECT_LT(p_error, 1e-7) << "case " << cases;
+            to_rounding += x_error < 1e-12 && p_error < 1e-12;
+          }
+        }
+      }
+    }
+  }
+  EXPECT_GT(compared, cases * 9 / 10);
+  EXPECT_GT(to_rounding, compared / 2);
 }
 
 // The paper's Fig. 1 (S2): robot 1's full state is 1-4 and robot 2's 1, 2, 4,
