@@ -23,7 +23,8 @@
 // Two solvers of the same problem (FusionOptions::solver):
 //  - kCeres, the general path: the factor graph above, Ceres'
 //    Levenberg-Marquardt and FactorGraph::MarginalCovariances;
-//  - kDirect (the default): Gauss-Newton on the same residuals and
+//  - kDirect (the default): the paper's Gauss-Newton (eq. prop_consensus,
+//    X_op <- X_op (+) epsilon until convergence) on the same residuals and
 //    Jacobians (factors::Prior's Evaluate, whitened by its noise model),
 //      H = sum_n G_n^T P_n^-1 G_n,  g = sum_n G_n^T P_n^-1 r_n,
 //      X <- X (+) delta,  delta = -H^-1 g,
@@ -33,14 +34,22 @@
 //    entries, or a cost change <= function_tolerance * cost (the last two
 //    discard the step, as Ceres does); then P* = H^-1 at X*, from the
 //    Cholesky factor that gave the last step. It is the Ceres path without
-//    a trust region, whose radius (1e12) never binds while the steps
-//    decrease the cost: wherever a step does not, a residual is not finite,
-//    H is not positive definite to a reciprocal condition of 1e-14 or the
-//    iterations run out, FuseBeliefs hands the problem to the Ceres path,
-//    whose answer, warnings and exceptions are then the result. The two
-//    agree to rounding (test/consensus/fusion_test.cc: X* and P* to 1e-12
-//    over SE2, SE3, SE23 and vector blocks) at a fraction of the cost
-//    (README, Benchmarks).
+//    a trust region, whose radius (1e12) does not bind while the steps
+//    decrease the cost. A step that raises the cost by no more than its
+//    rounding (1e-12 relative) ends the iteration there, as it ends Ceres'
+//    (which rejects it and shrinks its region until a tolerance stops it);
+//    wherever a step raises it more, a residual is not finite, H is not
+//    positive definite to a reciprocal condition of filters::
+//    kMinReciprocalCondition or the iterations run out, FuseBeliefs hands
+//    the problem to the Ceres path, whose answer, warnings and exceptions
+//    are then the result. Both thus stop where the cost stops falling in
+//    floating point: on near-linear problems (Gauss-Newton converging in a
+//    few steps) X* and P* agree to 1e-12; with large
+//    disagreements and rotations near pi, where the Newton decrement left
+//    there is up to 3e-7 fused standard deviations, to 1e-6 in the fused
+//    metric |X_d (-) X_c|_{P*^-1} and 1e-7 relative in P*
+//    (test/consensus/fusion_test.cc). The direct path costs a fraction of
+//    the Ceres path (README, Benchmarks).
 #ifndef DCLIPSE_CONSENSUS_FUSION_H_
 #define DCLIPSE_CONSENSUS_FUSION_H_
 
