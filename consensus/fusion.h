@@ -19,6 +19,37 @@
 // does not depend on it; the order of the beliefs only matters to rounding,
 // so two robots that must agree to the last bit pass them in the same order
 // (consensus/strategy: the lower robot id first).
+//
+// Two solvers of the same problem (FusionOptions::solver):
+//  - kCeres, the general path: the factor graph above, Ceres'
+//    Levenberg-Marquardt and FactorGraph::MarginalCovariances;
+//  - kDirect (the default): the paper's Gauss-Newton (eq. prop_consensus,
+//    X_op <- X_op (+) epsilon until convergence) on the same residuals and
+//    Jacobians (factors::Prior's Evaluate, whitened by its noise model),
+//      H = sum_n G_n^T P_n^-1 G_n,  g = sum_n G_n^T P_n^-1 r_n,
+//      X <- X (+) delta,  delta = -H^-1 g,
+//    with Ceres' stopping rules at the same tolerances (options.solve):
+//    |g|_inf <= gradient_tolerance, |delta| <= parameter_tolerance
+//    (|X| + parameter_tolerance) with |X| the norm of the blocks' ambient
+//    entries, or a cost change <= function_tolerance * cost (the last two
+//    discard the step, as Ceres does); then P* = H^-1 at X*, from the
+//    Cholesky factor that gave the last step. It is the Ceres path without
+//    a trust region, whose radius (1e12) does not bind while the steps
+//    decrease the cost. A step that raises the cost by no more than its
+//    rounding (1e-12 relative) ends the iteration there, as it ends Ceres'
+//    (which rejects it and shrinks its region until a tolerance stops it);
+//    wherever a step raises it more, a residual is not finite, H is not
+//    positive definite to a reciprocal condition of filters::
+//    kMinReciprocalCondition or the iterations run out, FuseBeliefs hands
+//    the problem to the Ceres path, whose answer, warnings and exceptions
+//    are then the result. Both thus stop where the cost stops falling in
+//    floating point: on near-linear problems (Gauss-Newton converging in a
+//    few steps) X* and P* agree to 1e-12; with large
+//    disagreements and rotations near pi, where the Newton decrement left
+//    there is up to 3e-7 fused standard deviations, to 1e-6 in the fused
+//    metric |X_d (-) X_c|_{P*^-1} and 1e-7 relative in P*
+//    (test/consensus/fusion_test.cc). The direct path costs a fraction of
+//    the Ceres path (README, Benchmarks).
 #ifndef DCLIPSE_CONSENSUS_FUSION_H_
 #define DCLIPSE_CONSENSUS_FUSION_H_
 
@@ -34,13 +65,18 @@ namespace dclipse::consensus {
 // rounding.
 filters::SolveOptions FusionSolveOptions();
 
+enum class FusionSolver { kDirect, kCeres };
+
 struct FusionOptions {
   double initialization_alpha = 0.5;
+  FusionSolver solver = FusionSolver::kDirect;
   filters::SolveOptions solve = FusionSolveOptions();
 };
 
 struct FusionResult {
   filters::Belief fused;  // X*, P* (tangent at X*), the beliefs' block order
+  // Ceres' iterations (iteration 0 included), or the direct path's
+  // linearizations.
   int iterations = 0;
   bool converged = false;
 };
