@@ -74,8 +74,9 @@ template <class Variable>
 std::optional<std::vector<Eigen::MatrixXd>> WhitenedBlocks(
     const factors::Factor& factor, const std::vector<const Variable*>& variables) {
   std::vector<const double*> parameters;
-  for (const Variable* variable : variables)
+  for (const Variable* variable : variables) {
     parameters.push_back(lie::AmbientData(variable->value));
+  }
   std::optional<factors::WhitenedLinearization> linearization =
       factors::LinearizeWhitened(factor, parameters.data());
   if (!linearization) return std::nullopt;
