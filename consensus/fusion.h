@@ -43,11 +43,12 @@
 //    kMinReciprocalCondition or the iterations run out, FuseBeliefs hands
 //    the problem to the Ceres path, whose answer, warnings and exceptions
 //    are then the result. Both thus stop where the cost stops falling in
-//    floating point: on near-linear problems (Gauss-Newton converging in a
-//    few steps) X* and P* agree to 1e-12; with large
-//    disagreements and rotations near pi, where the Newton decrement left
-//    there is up to 3e-7 fused standard deviations, to 1e-6 in the fused
-//    metric |X_d (-) X_c|_{P*^-1} and 1e-7 relative in P*
+//    floating point, which fixes X* only to about sqrt(1e-16 cost) in the
+//    fused metric: where both take the same steps, X* and P* agree to
+//    1e-12; otherwise (Ceres taking more, smaller steps at the cost's
+//    resolution, or large disagreements and rotations near pi, where the
+//    Newton decrement left is up to 3e-7 fused standard deviations) to
+//    1e-6 in the fused metric |X_d (-) X_c|_{P*^-1} and 1e-7 relative in P*
 //    (test/consensus/fusion_test.cc). The direct path costs a fraction of
 //    the Ceres path (README, Benchmarks).
 #ifndef DCLIPSE_CONSENSUS_FUSION_H_

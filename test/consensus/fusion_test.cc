@@ -1,6 +1,7 @@
 // MLG fusion and the shared-state bookkeeping.
 #include "consensus/fusion.h"
 
+#include <iostream>
 #include <random>
 
 #include <gmock/gmock.h>
@@ -187,7 +188,8 @@ Eigen::VectorXd RandomOffset(const lie::CompositeState& state, double spread, bo
     const lie::GroupKind kind = lie::KindOf(block.value);
     if (kind == lie::GroupKind::kSE2) offset(block.offset) = 3.1;
     if (kind == lie::GroupKind::kSE3 || kind == lie::GroupKind::kSE23) {
-      offset.segment<3>(block.offset) = 3.1 * Eigen::Vector3d::Random().normalized();
+      const Eigen::Vector3d axis(normal(rng), normal(rng), normal(rng));
+      offset.segment<3>(block.offset) = 3.1 * axis.normalized();
     }
   }
   return offset;
@@ -200,12 +202,13 @@ Eigen::VectorXd RandomOffset(const lie::CompositeState& state, double spread, bo
 // Newton decrement |g|_{H^-1} is up to 3e-7 (in fused standard deviations)
 // on the hardest of these problems and at rounding on near-linear ones, so
 // X* agree to 1e-6 in the fused metric |X_d (-) X_c|_H, P* to 1e-7
-// relative (measured: 3e-8 and 1.2e-8), and to rounding (1e-12) where
-// both converge in a few steps.
+// relative (measured: 3e-8 and 1.2e-8; on near-linear problems where Ceres
+// takes more, smaller steps at the cost's resolution, up to 7e-9), and to
+// rounding (1e-12) where both take the same steps.
 TEST(FusionTest, DirectSolverEqualsTheCeresPath) {
   std::mt19937_64 rng(11);
   const FusionOptions ceres = WithSolver(FusionSolver::kCeres);
-  int cases = 0, compared = 0, to_rounding = 0;
+  int cases = 0, compared = 0, same_steps = 0;
   for (int num_beliefs : {2, 3}) {
     for (int blocks : {1, 2, 3, 4}) {
       for (double spread : {1e-3, 0.05, 0.5}) {
@@ -231,14 +234,22 @@ TEST(FusionTest, DirectSolverEqualsTheCeresPath) {
             const double p_error = (direct.fused.covariance - p).norm() / p.norm();
             EXPECT_LT(x_error, 1e-6) << "case " << cases;
             EXPECT_LT(p_error, 1e-7) << "case " << cases;
-            to_rounding += x_error < 1e-12 && p_error < 1e-12;
+            // Where both take the same Gauss-Newton steps (the trust
+            // region never binding), they agree to rounding.
+            if (direct.iterations == general.iterations) {
+              ++same_steps;
+              EXPECT_LT(x_error, 1e-12) << "case " << cases;
+              EXPECT_LT(p_error, 1e-12) << "case " << cases;
+            }
           }
         }
       }
     }
   }
+  std::cout << compared << " of " << cases << " cases compared, " << same_steps
+            << " with the same steps\n";
   EXPECT_GT(compared, cases * 9 / 10);
-  EXPECT_GT(to_rounding, compared / 2);
+  EXPECT_GT(same_steps, compared / 5);
 }
 
 // The paper's Fig. 1 (S2): robot 1's full state is 1-4 and robot 2's 1, 2, 4,
