@@ -22,7 +22,8 @@ add_test(NAME table_passive_test
 set_tests_properties(table_passive_test PROPERTIES LABELS unit)
 
 # The paper's claims at its trial count (200 trials of 30 s; S1 with N = 3, 5,
-# 9, 17): about 35 minutes on 2 cores, so not in the default run
+# 9, 17), with the default sensors and with the paper profile: about 35
+# minutes per profile on 2 cores, so not in the default run
 # (`ctest --preset release -L montecarlo`).
 add_executable(paper_claims_test distributed_test.cc)
 target_link_libraries(paper_claims_test PRIVATE dclipse::experiments dclipse_experiments_cli
