@@ -158,7 +158,7 @@ std::mt19937_64 Generator(std::uint64_t seed, int trial, int stream) {
 
 }  // namespace
 
-std::string RangePatternName(RangePattern pattern) {
+std::string ToString(RangePattern pattern) {
   switch (pattern) {
     case RangePattern::kAllPairs:
       return "all_pairs";
@@ -167,13 +167,13 @@ std::string RangePatternName(RangePattern pattern) {
     case RangePattern::kInitiatorInTurn:
       return "initiator_in_turn";
   }
-  throw std::invalid_argument("RangePatternName: not a RangePattern");
+  throw std::invalid_argument("ToString: not a RangePattern");
 }
 
 RangePattern ParseRangePattern(const std::string& name) {
   for (RangePattern pattern :
        {RangePattern::kAllPairs, RangePattern::kTagPairInTurn, RangePattern::kInitiatorInTurn}) {
-    if (name == RangePatternName(pattern)) return pattern;
+    if (name == ToString(pattern)) return pattern;
   }
   throw std::invalid_argument("unknown range pattern '" + name +
                               "' (expected all_pairs, tag_pair_in_turn or initiator_in_turn)");

@@ -74,7 +74,7 @@ enum class RangePattern { kAllPairs, kTagPairInTurn, kInitiatorInTurn };
 
 // "all_pairs", "tag_pair_in_turn", "initiator_in_turn"; Parse throws
 // std::invalid_argument naming the accepted names.
-std::string RangePatternName(RangePattern pattern);
+std::string ToString(RangePattern pattern);
 RangePattern ParseRangePattern(const std::string& name);
 
 struct Sim2dConfig {

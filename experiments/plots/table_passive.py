@@ -5,9 +5,10 @@ neighbours, with and without passive listening" from dclipse_sim results.
 Usage: table_passive.py OUT.md SUMMARY.json [SUMMARY.json ...]
 
 Each row of ours is followed by the paper's row for the same team size (its
-Table I, tab:sim_rmse_comparison_1). Each summary.json (one per team size, S1) must contain the estimators
-`proposed` and `proposed_no_passive`. For each, the self value is robot 1's
-time-averaged position aRMSE as estimated by robot 1 (observer 1, target 1),
+Table I, tab:sim_rmse_comparison_1). Each summary.json (one per team size,
+S1) must contain the estimators `proposed` and `proposed_no_passive`. For
+each, the self value is robot 1's time-averaged position aRMSE as estimated
+by robot 1 (observer 1, target 1),
 the neighbour value the mean over observers j != 1 of their estimate of
 robot 1; percentages are relative to the self value. Exit status 2 with one
 error line naming the file on bad input.

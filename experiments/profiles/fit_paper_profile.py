@@ -40,7 +40,8 @@ from table_passive import PAPER, robot1_armse  # noqa: E402
 FIT_TEAMS = (3, 17)
 PREDICT_TEAMS = (3, 5, 9, 17)
 
-# name, start (a first guess by hand, issue 12), lower, upper: the plausible box (README, "The paper profile").
+# name, start (a first guess by hand, issue 12), lower, upper: the plausible
+# box (README, "The paper profile").
 #   gyro_std, rad/s per 100 Hz sample: MEMS gyroscopes to a worn one;
 #   speed_std, m/s per sample: 0.2% to 20% of the 1 m/s mean speed;
 #   gps_std, m per axis: RTK (5 mm) to a good single-frequency fix;
@@ -219,7 +220,8 @@ def main():
     patterns = args.patterns.split(",")
     for pattern in patterns:
         if pattern not in PATTERNS:
-            fail(f"--patterns={args.patterns}: unknown '{pattern}' (expected {', '.join(PATTERNS)})")
+            fail(f"--patterns={args.patterns}: unknown '{pattern}' "
+                 f"(expected {', '.join(PATTERNS)})")
     os.makedirs(args.out, exist_ok=True)
     simulator = Simulator(args)
     fits = {}

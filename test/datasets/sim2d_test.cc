@@ -183,7 +183,7 @@ TEST(Sim2dTest, RangePatternsRangeWhatTheyName) {
 TEST(Sim2dTest, RangePatternNamesRoundTripAndUnknownOnesAreRejected) {
   for (RangePattern pattern :
        {RangePattern::kAllPairs, RangePattern::kTagPairInTurn, RangePattern::kInitiatorInTurn}) {
-    EXPECT_EQ(ParseRangePattern(RangePatternName(pattern)), pattern);
+    EXPECT_EQ(ParseRangePattern(ToString(pattern)), pattern);
   }
   try {
     ParseRangePattern("pairs");

@@ -44,6 +44,12 @@ datasets::Sim2dConfig S1(const std::string& profile, int num_robots) {
     if (!gflags::ReadFromFlagsFile(path, "distributed_test", /*errors_are_fatal=*/false)) {
       ADD_FAILURE() << "cannot read the profile " << path;
     }
+    // A profile that sets none of the sensors would test the defaults twice.
+    int set = 0;
+    for (const std::string& flag : cli::Sim2dFlagNames()) {
+      set += !gflags::GetCommandLineFlagInfoOrDie(flag.c_str()).is_default;
+    }
+    EXPECT_GT(set, 0) << path << " sets no sensor flag";
   }
   cli::ApplySim2dFlags(&config);
   return config;
