@@ -22,7 +22,7 @@ double Height(const typename G::Element& x, double* jacobian) {
 template <class G>
 Altitude<G>::Altitude(const lie::BlockKey& key, double measurement, double variance, double bias)
     : CopyableFactor<Altitude>({BlockSpec::Of<G>(key)},
-                               internal::MakeScalarNoise(variance, "altitude")),
+                               NoiseModel::FromVariance(variance, "altitude: variance")),
       measurement_(measurement),
       bias_(bias) {
   internal::RequireFinite(measurement_, "altitude", "measurement");
@@ -42,7 +42,7 @@ AltitudeWithBias<G>::AltitudeWithBias(const lie::BlockKey& pose_key, const lie::
                                       double measurement, double variance)
     : CopyableFactor<AltitudeWithBias>(
           {BlockSpec::Of<G>(pose_key), BlockSpec::Euclidean(bias_key, 1)},
-          internal::MakeScalarNoise(variance, "altitude")),
+          NoiseModel::FromVariance(variance, "altitude: variance")),
       measurement_(measurement) {
   internal::RequireFinite(measurement_, "altitude", "measurement");
   internal::RequireDistinct(pose_key, bias_key, "altitude", "pose and bias");

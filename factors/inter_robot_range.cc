@@ -9,8 +9,9 @@ template <class G>
 InterRobotRange<G>::InterRobotRange(const lie::BlockKey& key_i, const lie::BlockKey& key_j,
                                     double range, double variance, const Vector& lever_arm_a,
                                     const Vector& lever_arm_b)
-    : CopyableFactor<InterRobotRange>({BlockSpec::Of<G>(key_i), BlockSpec::Of<G>(key_j)},
-                                      internal::MakeScalarNoise(variance, "inter_robot_range")),
+    : CopyableFactor<InterRobotRange>(
+          {BlockSpec::Of<G>(key_i), BlockSpec::Of<G>(key_j)},
+          NoiseModel::FromVariance(variance, "inter_robot_range: variance")),
       range_(range),
       lever_arm_a_(lever_arm_a),
       lever_arm_b_(lever_arm_b) {

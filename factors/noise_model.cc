@@ -1,5 +1,7 @@
 #include "factors/noise_model.h"
 
+#include <cmath>
+
 #include <Eigen/Cholesky>
 
 namespace dclipse::factors {
@@ -13,6 +15,17 @@ NoiseModel NoiseModel::FromCovariance(const Eigen::MatrixXd& covariance, const s
   const int n = static_cast<int>(symmetric.rows());
   Eigen::MatrixXd sqrt_information = llt.matrixL().solve(Eigen::MatrixXd::Identity(n, n));
   return NoiseModel(symmetric, std::move(sqrt_information));
+}
+
+NoiseModel NoiseModel::FromVariance(double variance, std::string_view what) {
+  // A 1x1 matrix is a covariance iff its entry is finite and positive; for
+  // one that is not, the general path throws its message.
+  if (!(std::isfinite(variance) && variance > 0.0)) {
+    return FromCovariance(Eigen::MatrixXd::Constant(1, 1, variance), std::string(what));
+  }
+  // As the LLT's L = sqrt(variance) and its triangular solve of I: 1 / L.
+  return NoiseModel(Eigen::MatrixXd::Constant(1, 1, variance),
+                    Eigen::MatrixXd::Constant(1, 1, 1.0 / std::sqrt(variance)));
 }
 
 void NoiseModel::Whiten(double* residual) const {

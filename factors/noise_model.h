@@ -4,6 +4,7 @@
 #define DCLIPSE_FACTORS_NOISE_MODEL_H_
 
 #include <string>
+#include <string_view>
 
 #include <Eigen/Core>
 
@@ -20,6 +21,14 @@ class NoiseModel {
   static NoiseModel FromCovariance(const Eigen::MatrixXd& covariance,
                                    const std::string& what = "noise covariance",
                                    Eigen::Index dim = lie::kAnyNonEmptySize);
+
+  // The scalar model N(0, variance): FromCovariance of the 1x1 matrix
+  // [variance], to the bit, with the same error for a variance that is not
+  // finite and positive ("<what>: covariance ..."). Its checks and its square
+  // root are written for one number: measurements of every epoch build one
+  // (an S1 trial with 17 robots, 816,000 ranges), and the general checks'
+  // Cholesky factorizations and messages took 13% of a filter's run.
+  static NoiseModel FromVariance(double variance, std::string_view what);
 
   int dim() const { return static_cast<int>(covariance_.rows()); }
   const Eigen::MatrixXd& covariance() const { return covariance_; }

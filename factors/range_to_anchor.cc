@@ -8,8 +8,8 @@ namespace dclipse::factors {
 template <class G>
 RangeToAnchor<G>::RangeToAnchor(const lie::BlockKey& key, double range, const Vector& anchor,
                                 double variance, const Vector& lever_arm)
-    : CopyableFactor<RangeToAnchor>({BlockSpec::Of<G>(key)},
-                                    internal::MakeScalarNoise(variance, "range_to_anchor")),
+    : CopyableFactor<RangeToAnchor>(
+          {BlockSpec::Of<G>(key)}, NoiseModel::FromVariance(variance, "range_to_anchor: variance")),
       range_(range),
       anchor_(anchor),
       lever_arm_(lever_arm) {

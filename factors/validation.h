@@ -39,13 +39,6 @@ inline NoiseModel MakeNoise(const Eigen::MatrixXd& covariance, int dim, const st
   return NoiseModel::FromCovariance(covariance, factor, dim);
 }
 
-// A scalar noise model from a variance; messages read
-// "<factor>: variance: covariance ...".
-inline NoiseModel MakeScalarNoise(double variance, const std::string& factor) {
-  return NoiseModel::FromCovariance(Eigen::MatrixXd::Constant(1, 1, variance),
-                                    factor + ": variance");
-}
-
 }  // namespace dclipse::factors::internal
 
 #endif  // DCLIPSE_FACTORS_VALIDATION_H_

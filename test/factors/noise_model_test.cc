@@ -1,0 +1,73 @@
+#include "factors/noise_model.h"
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <random>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+namespace dclipse::factors {
+namespace {
+
+bool SameBits(double a, double b) { return std::memcmp(&a, &b, sizeof(double)) == 0; }
+
+// The message NoiseModel throws, or "" if it does not.
+template <class Build>
+std::string ErrorOf(const Build& build) {
+  try {
+    build();
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "";
+}
+
+// FromVariance is FromCovariance of the 1x1 matrix, to the bit: variances
+// from 1e-300 to 1e300 (log-uniform, seeded), subnormal ones and round
+// numbers. (Not above max/2, where FromCovariance's symmetrization
+// (R + R^T) / 2 overflows.)
+TEST(NoiseModelTest, FromVarianceEqualsTheOneByOneCovarianceBitForBit) {
+  std::mt19937_64 rng(20261218);
+  std::uniform_real_distribution<double> exponent(-300.0, 300.0);
+  std::vector<double> variances = {1.0,
+                                   0.25,
+                                   2.0,
+                                   1e-4,
+                                   0.05 * 0.05,
+                                   std::numeric_limits<double>::denorm_min(),
+                                   std::numeric_limits<double>::min() / 3.0};
+  for (int k = 0; k < 2000; ++k) variances.push_back(std::pow(10.0, exponent(rng)));
+  for (double variance : variances) {
+    const NoiseModel scalar = NoiseModel::FromVariance(variance, "v");
+    const NoiseModel general =
+        NoiseModel::FromCovariance(Eigen::MatrixXd::Constant(1, 1, variance));
+    ASSERT_EQ(scalar.dim(), 1);
+    EXPECT_TRUE(SameBits(scalar.covariance()(0, 0), general.covariance()(0, 0))) << variance;
+    EXPECT_TRUE(SameBits(scalar.sqrt_information()(0, 0), general.sqrt_information()(0, 0)))
+        << variance << ": " << scalar.sqrt_information()(0, 0) << " vs "
+        << general.sqrt_information()(0, 0);
+  }
+}
+
+// A variance that is not finite and positive is rejected with the general
+// path's message, naming what it was given.
+TEST(NoiseModelTest, FromVarianceRejectsWhatFromCovarianceRejectsWithItsMessage) {
+  const double inf = std::numeric_limits<double>::infinity();
+  for (double variance : {0.0, -0.0, -1e-3, -inf, inf, std::nan("")}) {
+    const std::string scalar =
+        ErrorOf([&] { NoiseModel::FromVariance(variance, "range: variance"); });
+    const std::string general = ErrorOf([&] {
+      NoiseModel::FromCovariance(Eigen::MatrixXd::Constant(1, 1, variance), "range: variance");
+    });
+    EXPECT_FALSE(scalar.empty()) << variance;
+    EXPECT_EQ(scalar, general) << variance;
+    EXPECT_EQ(scalar.rfind("range: variance: covariance ", 0), 0u) << scalar;
+  }
+}
+
+}  // namespace
+}  // namespace dclipse::factors
