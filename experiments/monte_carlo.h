@@ -8,29 +8,58 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <exception>
 #include <functional>
 #include <map>
 #include <mutex>
 #include <ostream>
+#include <string>
 #include <thread>
 #include <vector>
 
 namespace dclipse::experiments {
 
-// "trials 12/200 | 3.4 trials/s | 52 s left", rewritten in place on a
-// terminal-like stream at most twice a second, and a final line.
+// "trials 12/200 | 3.40 trials/s | 52 s left | trial 12: batch 6 s", rewritten
+// in place at most once per interval, and a final line. It names what each
+// running trial is doing and for how long (Running), and a ticker thread
+// redraws it every interval while trials run, so that a long trial shows
+// that it is working. Thread-safe.
 class ProgressLine {
  public:
-  ProgressLine(int total, std::ostream* out);
-  void Update(int done);
+  ProgressLine(int total, std::ostream* out,
+               std::chrono::milliseconds interval = std::chrono::milliseconds(500));
+  ~ProgressLine();
+  ProgressLine(const ProgressLine&) = delete;
+  ProgressLine& operator=(const ProgressLine&) = delete;
+
+  // Trial m is now running `what` (e.g. an estimator's name).
+  void Running(int trial, const std::string& what);
+  // Trial m has ended.
+  void TrialDone(int trial);
+  // Stops the ticker and ends the line.
   void Finish();
 
  private:
-  int total_;
-  std::ostream* out_;
-  std::chrono::steady_clock::time_point start_;
+  struct Run {
+    std::string what;
+    std::chrono::steady_clock::time_point since;
+  };
+  void Print(std::chrono::steady_clock::time_point now);  // with mutex_ held
+  void Tick();
+
+  const int total_;
+  std::ostream* const out_;
+  const std::chrono::milliseconds interval_;
+  const std::chrono::steady_clock::time_point start_;
+  std::mutex mutex_;  // guards everything below
+  std::condition_variable wake_;
+  bool stopped_ = false;
+  int done_ = 0;
+  std::map<int, Run> running_;
   std::chrono::steady_clock::time_point last_print_;
+  size_t last_length_ = 0;
+  std::thread ticker_;
 };
 
 // The number of worker threads for a --threads value: 0 means all cores.
@@ -48,7 +77,6 @@ void RunTrials(int trials, int threads, const std::function<Result(int)>& run,
   std::mutex mutex;                // guards everything below
   std::map<int, Result> finished;  // results waiting for their predecessors
   int next_to_reduce = 0;
-  int done = 0;
   std::exception_ptr error;
 
   const auto worker = [&] {
@@ -64,8 +92,7 @@ void RunTrials(int trials, int threads, const std::function<Result(int)>& run,
           reduce(it->first, std::move(it->second));
           ++next_to_reduce;
         }
-        ++done;
-        if (progress != nullptr) progress->Update(done);
+        if (progress != nullptr) progress->TrialDone(m);
       } catch (...) {
         std::lock_guard<std::mutex> lock(mutex);
         if (!error) error = std::current_exception();

@@ -141,7 +141,10 @@ StudyResult RunStudy(const StudyOptions& options,
   const int num_times = static_cast<int>(times.size());
 
   std::mutex on_run_mutex;
+  ProgressLine progress_line(options.trials, options.progress);
+  ProgressLine* progress = options.progress != nullptr ? &progress_line : nullptr;
   const std::function<TrialResult(int)> run = [&](int m) {
+    if (progress != nullptr) progress->Running(m, "trial data");
     const std::unique_ptr<Trial> trial_data = options.make_trial(m);
     const Trial& trial = *trial_data;
     TrialResult out(estimators.size());
@@ -152,6 +155,7 @@ StudyResult RunStudy(const StudyOptions& options,
       if (static_cast<int>(e) != centralized) order.push_back(e);
     }
     for (size_t e : order) {
+      if (progress != nullptr) progress->Running(m, estimators[e]->name());
       const auto t0 = Clock::now();
       out[e].output = estimators[e]->Run(trial, times);
       out[e].wall_time_s = std::chrono::duration<double>(Clock::now() - t0).count();
@@ -214,9 +218,7 @@ StudyResult RunStudy(const StudyOptions& options,
     }
   };
 
-  ProgressLine progress(options.trials, options.progress);
-  RunTrials<TrialResult>(options.trials, result.threads, run, reduce,
-                         options.progress != nullptr ? &progress : nullptr);
+  RunTrials<TrialResult>(options.trials, result.threads, run, reduce, progress);
 
   for (size_t e = 0; e < estimators.size(); ++e) {
     for (size_t i = 0; i < result.estimators[e].estimates.size(); ++i) {

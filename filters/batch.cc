@@ -10,17 +10,16 @@
 namespace dclipse::filters {
 
 void BatchEstimator::AddVariable(const lie::BlockKey& key, const lie::BlockValue& initial) {
-  graph_->AddVariable(key, initial);
-  keys_.push_back(key);
+  graph_.AddVariable(key, initial);
 }
 
 void BatchEstimator::AddFactor(std::shared_ptr<const factors::Factor> factor) {
-  graph_->AddFactor(factor);
+  graph_.AddFactor(factor);
   factors_.push_back({std::move(factor), false});
 }
 
 void BatchEstimator::AddMeasurement(std::shared_ptr<const factors::Factor> factor) {
-  graph_->AddFactor(factor);
+  graph_.AddFactor(factor);
   factors_.push_back({std::move(factor), true});
 }
 
@@ -32,7 +31,7 @@ std::vector<bool> BatchEstimator::GateFailures(const BatchOptions& options) cons
     const factors::Factor& factor = *factors_[f].factor;
     std::vector<const double*> parameters;
     for (const factors::BlockSpec& block : factor.blocks()) {
-      parameters.push_back(lie::AmbientData(graph_->Value(block.key)));
+      parameters.push_back(lie::AmbientData(graph_.Value(block.key)));
     }
     Eigen::VectorXd r(factor.num_residuals());
     if (!factor.Evaluate(parameters.data(), r.data(), nullptr)) continue;
@@ -45,22 +44,9 @@ std::vector<bool> BatchEstimator::GateFailures(const BatchOptions& options) cons
   return fails;
 }
 
-void BatchEstimator::Rebuild(const std::vector<bool>& dropped) {
-  auto graph = std::make_unique<FactorGraph>();
-  for (const lie::BlockKey& key : keys_) graph->AddVariable(key, graph_->Value(key));
-  std::vector<Entry> kept;
-  for (size_t f = 0; f < factors_.size(); ++f) {
-    if (dropped[f]) continue;
-    graph->AddFactor(factors_[f].factor);
-    kept.push_back(factors_[f]);
-  }
-  graph_ = std::move(graph);
-  factors_ = std::move(kept);
-}
-
 BatchResult BatchEstimator::Solve(const BatchOptions& options) {
   BatchResult result;
-  static_cast<SolveSummary&>(result) = graph_->Solve(options);
+  static_cast<SolveSummary&>(result) = graph_.Solve(options);
   covariances_.clear();
   if (result.usable && options.gate_probability < 1.0) {
     const std::vector<bool> fails = GateFailures(options);
@@ -68,23 +54,21 @@ BatchResult BatchEstimator::Solve(const BatchOptions& options) {
     for (size_t f = 0; f < fails.size(); ++f) {
       if (fails[f]) {
         ++result.gated[factors_[f].factor->type() + "/gated"];
+        graph_.Drop(f);
         ++dropped;
       }
     }
-    if (dropped > 0) {
-      Rebuild(fails);
-      static_cast<SolveSummary&>(result) = graph_->Solve(options);
-    }
+    if (dropped > 0) static_cast<SolveSummary&>(result) = graph_.Solve(options);
   }
   if (!options.compute_covariances || !result.usable) return result;
 
   const std::vector<lie::BlockKey> keys =
-      options.covariance_keys.empty() ? graph_->Keys() : options.covariance_keys;
+      options.covariance_keys.empty() ? graph_.Keys() : options.covariance_keys;
   std::vector<std::vector<lie::BlockKey>> each;
   each.reserve(keys.size());
   for (const lie::BlockKey& key : keys) each.push_back({key});
   std::optional<std::vector<Eigen::MatrixXd>> covariances =
-      graph_->MarginalCovariances(each, options);
+      graph_.MarginalCovariances(each, options);
   if (!covariances) return result;
   for (size_t i = 0; i < keys.size(); ++i) {
     covariances_.emplace(keys[i], std::move((*covariances)[i]));

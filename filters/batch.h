@@ -14,8 +14,9 @@
 // Outliers, the counterpart of the EKF's NIS gate: with a gate, a first
 // solve is followed by a test of every measurement factor (AddMeasurement)
 // at the solution, |S_f r_f(X*)|^2 > ChiSquareQuantile(p, dim r_f); the
-// factors that fail it are dropped (counted per type, "<type>/gated") and
-// the problem is solved again from the first solution. Process factors
+// factors that fail it are dropped (counted per type, "<type>/gated";
+// FactorGraph::Drop) and the problem is solved again from the first
+// solution. Process factors
 // (priors, RMIs: AddFactor) are never gated.
 #ifndef DCLIPSE_FILTERS_BATCH_H_
 #define DCLIPSE_FILTERS_BATCH_H_
@@ -63,7 +64,7 @@ class BatchEstimator {
 
   BatchResult Solve(const BatchOptions& options = {});
 
-  const lie::BlockValue& Value(const lie::BlockKey& key) const { return graph_->Value(key); }
+  const lie::BlockValue& Value(const lie::BlockKey& key) const { return graph_.Value(key); }
   // Tangent-space marginal covariance of a variable; throws std::logic_error
   // if Solve() did not compute covariances.
   const Eigen::MatrixXd& Covariance(const lie::BlockKey& key) const;
@@ -71,12 +72,9 @@ class BatchEstimator {
  private:
   // The factors that fail the gate at the current solution.
   std::vector<bool> GateFailures(const BatchOptions& options) const;
-  // The graph again, at the current solution, without the dropped factors.
-  void Rebuild(const std::vector<bool>& dropped);
 
-  std::unique_ptr<FactorGraph> graph_ = std::make_unique<FactorGraph>();
-  std::vector<lie::BlockKey> keys_;  // in the order added
-  struct Entry {
+  FactorGraph graph_;
+  struct Entry {  // one per factor of graph_, in the same order
     std::shared_ptr<const factors::Factor> factor;
     bool measurement = false;
   };

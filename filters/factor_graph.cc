@@ -4,6 +4,7 @@
 #include <map>
 #include <optional>
 #include <stdexcept>
+#include <string>
 #include <utility>
 
 #include <ceres/solver.h>
@@ -70,11 +71,11 @@ std::vector<Eigen::MatrixXd> Assemble(const std::vector<std::vector<const Variab
 
 // S_f J_fi: the factor's whitened tangent Jacobian w.r.t. each of its
 // variables at their values; empty if the factor cannot be evaluated there.
-template <class Variable>
+template <class VariablePointer>
 std::optional<std::vector<Eigen::MatrixXd>> WhitenedBlocks(
-    const factors::Factor& factor, const std::vector<const Variable*>& variables) {
+    const factors::Factor& factor, const std::vector<VariablePointer>& variables) {
   std::vector<const double*> parameters;
-  for (const Variable* variable : variables) {
+  for (const VariablePointer variable : variables) {
     parameters.push_back(lie::AmbientData(variable->value));
   }
   std::optional<factors::WhitenedLinearization> linearization =
@@ -118,6 +119,36 @@ std::string Describe(lie::GroupKind kind, int dof) {
 }
 
 }  // namespace
+
+// A factor's cost, as FactorCostFunction's until Drop() switches it to zero
+// residuals and Jacobians.
+class FactorGraph::DroppableCost final : public ceres::CostFunction {
+ public:
+  explicit DroppableCost(std::shared_ptr<const factors::Factor> factor) : cost_(std::move(factor)) {
+    set_num_residuals(cost_.num_residuals());
+    *mutable_parameter_block_sizes() = cost_.parameter_block_sizes();
+  }
+
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override {
+    if (!dropped_) return cost_.Evaluate(parameters, residuals, jacobians);
+    std::fill_n(residuals, num_residuals(), 0.0);
+    if (jacobians != nullptr) {
+      for (size_t i = 0; i < parameter_block_sizes().size(); ++i) {
+        if (jacobians[i] != nullptr) {
+          std::fill_n(jacobians[i], num_residuals() * parameter_block_sizes()[i], 0.0);
+        }
+      }
+    }
+    return true;
+  }
+
+  void Drop() { dropped_ = true; }
+
+ private:
+  factors::FactorCostFunction cost_;
+  bool dropped_ = false;
+};
 
 FactorGraph::FactorGraph() {
   ceres::Problem::Options options;
@@ -180,8 +211,21 @@ void FactorGraph::AddFactor(std::shared_ptr<const factors::Factor> factor) {
     ++variable->num_factors;
     blocks.push_back(lie::MutableAmbientData(variable->value));
   }
-  problem_->AddResidualBlock(new factors::FactorCostFunction(factor), nullptr, blocks);
-  factors_.push_back({std::move(factor), std::vector<const Variable*>(bound.begin(), bound.end())});
+  auto* cost = new DroppableCost(factor);
+  problem_->AddResidualBlock(cost, nullptr, blocks);
+  factors_.push_back({std::move(factor), std::move(bound), cost});
+}
+
+void FactorGraph::Drop(size_t index) {
+  if (index >= factors_.size()) {
+    throw std::out_of_range("FactorGraph::Drop: factor " + std::to_string(index) + " of " +
+                            std::to_string(factors_.size()));
+  }
+  BoundFactor& bound = factors_[index];
+  if (bound.dropped) return;
+  bound.dropped = true;
+  bound.cost->Drop();
+  for (Variable* variable : bound.variables) --variable->num_factors;
 }
 
 SolveSummary FactorGraph::Solve(const SolveOptions& options) {
@@ -246,6 +290,7 @@ std::optional<FactorGraph::Jacobian> FactorGraph::ComputeJacobian() const {
   std::vector<Eigen::Triplet<double>> triplets;
   int rows = 0;
   for (const BoundFactor& bound : factors_) {
+    if (bound.dropped) continue;
     const std::optional<std::vector<Eigen::MatrixXd>> blocks =
         WhitenedBlocks(*bound.factor, bound.variables);
     if (!blocks) return std::nullopt;

@@ -147,6 +147,17 @@ class FactorGraph {
   // Adds a factor over the variables its blocks' keys name.
   void AddFactor(std::shared_ptr<const factors::Factor> factor);
 
+  // Switches off factor `index` (0-based, in the order added): it no
+  // longer contributes to the cost, the solution or the covariances, as if
+  // it had never been added. Throws std::out_of_range for an index that is
+  // not a factor's. Its residual block stays in the Ceres problem,
+  // evaluated as zero, so that dropping a few factors of a large problem
+  // (the batch's gate) needs no rebuild; the zero rows add exact zeros to
+  // every sum of the solve, whose rounding is the rebuilt problem's
+  // wherever the dropped factors leave the sparsity of J^T J (which orders
+  // the elimination) as it was.
+  void Drop(size_t index);
+
   // Minimizes the cost from the variables' current values, which it leaves
   // at the solution.
   SolveSummary Solve(const SolveOptions& options = {});
@@ -168,9 +179,12 @@ class FactorGraph {
     int num_factors = 0;  // the factors that involve it
   };
 
+  class DroppableCost;
   struct BoundFactor {
     std::shared_ptr<const factors::Factor> factor;
-    std::vector<const Variable*> variables;  // one per factor block
+    std::vector<Variable*> variables;  // one per factor block
+    DroppableCost* cost;               // owned by the Ceres problem
+    bool dropped = false;
   };
   // S J, the whitened tangent Jacobian at the current values: a row block
   // per factor, in the order added, and a column block per variable that

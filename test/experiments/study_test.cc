@@ -7,7 +7,9 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <sstream>
 #include <stdexcept>
+#include <thread>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -122,6 +124,28 @@ TEST(RunTrialsTest, ReducesInTrialOrderAndRethrowsAFailure) {
                    },
                    [](int, int&&) {}, nullptr),
                std::runtime_error);
+}
+
+// A trial that runs for many intervals is shown, with what it runs, while
+// no trial ends (the ticker redraws the line), and is gone once it ends.
+TEST(ProgressLineTest, ShowsWhatARunningTrialDoesWhileNoTrialEnds) {
+  std::ostringstream out;
+  {
+    ProgressLine line(2, &out, std::chrono::milliseconds(10));
+    line.Running(0, "batch");
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    line.TrialDone(0);
+    line.Running(1, "proposed");
+    line.TrialDone(1);
+    line.Finish();
+  }
+  const std::string text = out.str();
+  EXPECT_THAT(text, testing::HasSubstr("\rtrials 0/2 | 0.00 trials/s | trial 0: batch 0 s"));
+  EXPECT_THAT(text, testing::HasSubstr("trials 2/2 | "));
+  const std::string last = text.substr(text.rfind('\r'));
+  EXPECT_THAT(last, testing::Not(testing::HasSubstr("trial 0:")));
+  EXPECT_THAT(last, testing::Not(testing::HasSubstr("trial 1:")));
+  EXPECT_EQ(text.back(), '\n');
 }
 
 // Trials are computed from (seed, trial) only and reduced in order: the

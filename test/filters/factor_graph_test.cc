@@ -1,12 +1,14 @@
 // The factor graph: its bad-input errors, its marginal covariances against
-// the closed form of a linear-Gaussian problem, and factors moved to other
-// blocks with Factor::Rekeyed.
+// the closed form of a linear-Gaussian problem, dropped factors, and factors
+// moved to other blocks with Factor::Rekeyed.
 #include "filters/factor_graph.h"
 
+#include <algorithm>
 #include <memory>
 #include <random>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <gmock/gmock.h>
@@ -170,6 +172,88 @@ TEST(FactorGraphTest, MarginalCovariancesOfALinearGaussianProblemAreTheClosedFor
         Eigen::VectorXd::Zero(1), Eigen::MatrixXd::Identity(1, 1)));
     EXPECT_FALSE(graph.MarginalCovariances({{keys[1]}}, options).has_value());
   }
+}
+
+// Three SE(2) poses, a prior on each, and ranges between tags at random
+// lever arms: three between poses 1 and 2, two between 2 and 3, one between
+// 1 and 3.
+std::vector<std::shared_ptr<const factors::Factor>> RangeProblem(
+    std::vector<lie::SE2::Element>& truth, std::mt19937& rng) {
+  std::normal_distribution<double> noise(0.0, 0.05);
+  truth.clear();
+  for (int r = 0; r < 3; ++r) {
+    truth.push_back(lie::SE2::Exp(Eigen::Vector3d(0.3 * r, 1.5 * r, 0.7 * r * r)));
+  }
+  std::vector<std::shared_ptr<const factors::Factor>> out;
+  for (int r = 0; r < 3; ++r) {
+    lie::CompositeState mean;
+    mean.Add<lie::SE2>({r + 1, 0}, truth[r] * lie::SE2::Exp(0.1 * Eigen::Vector3d(RandomMatrix(3, 1, rng))));
+    out.push_back(std::make_shared<factors::Prior>(mean, 0.04 * RandomSpd(3, rng)));
+  }
+  for (const auto& [a, b] :
+       std::vector<std::pair<int, int>>{{0, 1}, {0, 1}, {0, 1}, {1, 2}, {1, 2}, {0, 2}}) {
+    const Eigen::Vector2d arm_a = 0.3 * RandomMatrix(2, 1, rng);
+    const Eigen::Vector2d arm_b = 0.3 * RandomMatrix(2, 1, rng);
+    const auto point = [&](int r, const Eigen::Vector2d& arm) -> Eigen::Vector2d {
+      return truth[r].topRightCorner<2, 1>() + truth[r].topLeftCorner<2, 2>() * arm;
+    };
+    const double range = (point(a, arm_a) - point(b, arm_b)).norm();
+    out.push_back(std::make_shared<factors::InterRobotRange<lie::SE2>>(
+        BlockKey{a + 1, 0}, BlockKey{b + 1, 0}, range + noise(rng), 0.0025, arm_a, arm_b));
+  }
+  return out;
+}
+
+// Drop(f) is not having added f: the same solution and covariances, to the
+// bit where the remaining factors still link the same pairs of variables
+// (the elimination order is J^T J's pattern's), to rounding where they do
+// not; a variable whose factors are all dropped has no covariance.
+TEST(FactorGraphTest, DroppingAFactorIsNotHavingAddedIt) {
+  std::mt19937 rng(11);
+  std::vector<lie::SE2::Element> truth;
+  const auto factors = RangeProblem(truth, rng);
+  const std::vector<BlockKey> keys = {{1, 0}, {2, 0}, {3, 0}};
+  const auto solve = [&](const std::vector<size_t>& dropped, bool drop_instead_of_omit) {
+    auto graph = std::make_unique<FactorGraph>();
+    for (int r = 0; r < 3; ++r) graph->AddVariable(keys[r], GroupValue<lie::SE2>{truth[r]});
+    for (size_t f = 0; f < factors.size(); ++f) {
+      const bool is_dropped = std::count(dropped.begin(), dropped.end(), f) > 0;
+      if (drop_instead_of_omit || !is_dropped) graph->AddFactor(factors[f]);
+    }
+    if (drop_instead_of_omit) {
+      for (size_t f : dropped) graph->Drop(f);
+    }
+    EXPECT_TRUE(graph->Solve().converged);
+    return graph;
+  };
+  const auto expect_same = [&](const std::vector<size_t>& dropped, double tolerance) {
+    SCOPED_TRACE(::testing::Message() << dropped.size() << " dropped, last " << dropped.back());
+    const auto omitted = solve(dropped, false);
+    const auto with_drops = solve(dropped, true);
+    const auto a = omitted->MarginalCovariances({keys});
+    const auto b = with_drops->MarginalCovariances({keys});
+    ASSERT_TRUE(a && b);
+    EXPECT_LE(((*a)[0] - (*b)[0]).cwiseAbs().maxCoeff(), tolerance * (*a)[0].cwiseAbs().maxCoeff());
+    for (const BlockKey& key : keys) {
+      const auto& x = std::get<GroupValue<lie::SE2>>(omitted->Value(key)).element;
+      const auto& y = std::get<GroupValue<lie::SE2>>(with_drops->Value(key)).element;
+      EXPECT_LE((x - y).cwiseAbs().maxCoeff(), tolerance) << lie::ToString(key);
+    }
+  };
+  expect_same({4, 7}, 0.0);       // one 1-2 range and one 2-3 range: pairs still linked
+  expect_same({4, 7, 8}, 1e-12);  // and the only 1-3 range
+
+  FactorGraph graph;
+  graph.AddVariable(keys[0], GroupValue<lie::SE2>{truth[0]});
+  graph.AddVariable(keys[1], GroupValue<lie::SE2>{truth[1]});
+  graph.AddFactor(factors[0]);
+  graph.AddFactor(factors[1]);
+  ASSERT_TRUE(graph.MarginalCovariances({{keys[1]}}).has_value());
+  graph.Drop(1);
+  graph.Drop(1);  // twice is once
+  EXPECT_FALSE(graph.MarginalCovariances({{keys[1]}}).has_value());
+  EXPECT_TRUE(graph.MarginalCovariances({{keys[0]}}).has_value());
+  EXPECT_THROW(graph.Drop(2), std::out_of_range);
 }
 
 lie::BlockValue RandomValue(const factors::BlockSpec& spec, std::mt19937& rng) {
