@@ -24,6 +24,7 @@ namespace {
 using Eigen::Index;
 using internal::Accumulate;
 using internal::MultiplyTransposed;
+using internal::SubtractOuterProduct;
 using lie::AllFinite;
 using VectorMap = Eigen::Map<const Eigen::VectorXd>;
 
@@ -253,7 +254,7 @@ UpdateResult Ekf::Update(const factors::Factor& factor, double t) {
     }
     s.delta.noalias() = (-r0 / s00) * s.pht.col(0);
     s.pht.col(0) /= std::sqrt(s00);
-    p_.noalias() -= s.pht.col(0) * s.pht.col(0).transpose();
+    SubtractOuterProduct(s.pht.data(), n, p_.data(), n);
   } else {
     SymmetrizeInPlace(s.s);
     const Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(s.s);
@@ -271,7 +272,7 @@ UpdateResult Ekf::Update(const factors::Factor& factor, double t) {
     }
     llt.matrixU().solveInPlace<Eigen::OnTheRight>(s.pht);
     s.delta.noalias() = -s.pht * w;
-    for (int l = 0; l < m; ++l) p_.noalias() -= s.pht.col(l) * s.pht.col(l).transpose();
+    for (int l = 0; l < m; ++l) SubtractOuterProduct(s.pht.col(l).data(), n, p_.data(), n);
   }
   x_.PlusInPlace(s.delta);
   t_ = std::max(t_, t);

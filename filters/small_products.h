@@ -152,6 +152,16 @@ inline void MultiplyTransposed(const double* x, const Eigen::Index* x_offsets, i
   }
 }
 
+// P <- P - c c^T for a column-major n x n matrix P with leading dimension
+// ld: the EKF update's rank-one step, n^2 of its multiply-subtracts. Each
+// entry is p_ij - c_i c_j, one product and one subtraction as Eigen's outer
+// product computes it (no fused multiply-add unless the whole build has
+// one), so that the result is the same on every instruction set. Out of
+// line, in an AVX2 and a baseline clone chosen when the program loads: a
+// baseline x86-64 build (the default) then still runs four lanes where the
+// CPU has them.
+void SubtractOuterProduct(const double* c, Eigen::Index n, double* p, Eigen::Index ld);
+
 }  // namespace dclipse::filters::internal
 
 #endif  // DCLIPSE_FILTERS_SMALL_PRODUCTS_H_
