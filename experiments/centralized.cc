@@ -205,4 +205,12 @@ EstimatorOutput CentralizedBatch::Run(const Trial& trial,
   return out;
 }
 
+long CentralizedBatch::CountMeasurements(const Trial& trial) {
+  long count = 0;
+  trial.ForEachEvent([&](const TeamEvent& event) {
+    count += std::holds_alternative<RobotMeasurement>(event.data) ? 1 : 0;
+  });
+  return count;
+}
+
 }  // namespace dclipse::experiments

@@ -2,14 +2,19 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
+#include <fstream>
 #include <iostream>
+#include <optional>
 #include <set>
 
 #include <glog/logging.h>
 
 #include "consensus/ci.h"
+#include "experiments/centralized.h"
 #include "experiments/estimators.h"
+#include "experiments/monte_carlo.h"
 
 DEFINE_string(estimators, "centralized,batch,proposed,proposed_no_passive,sota,sota_no_passive",
               "comma list of: centralized, batch, proposed, proposed_no_passive, sota, "
@@ -32,6 +37,9 @@ DEFINE_double(batch_gate_probability, 0.9999,
               "chi-square gate probability of the batch's measurements, tested at its first "
               "solution (>= 1 disables it; see experiments/centralized.h)");
 DEFINE_int32(threads, 0, "worker threads for the trials (0: all cores)");
+DEFINE_double(batch_memory_gib, 0.0,
+              "memory the batch's trials may use at once, GiB (0: what the system has available, "
+              "MemAvailable in /proc/meminfo); a study that needs more stops before it starts");
 DEFINE_string(output_dir, "", "result directory (default: results/<scenario or experiment>)");
 DEFINE_bool(plot, true, "draw the figures with experiments/plots/plot_results.py");
 DEFINE_bool(progress, true, "print a progress line on stderr");
@@ -92,6 +100,53 @@ std::string Quote(const std::string& path) {
   return quoted + "'";
 }
 
+// MemAvailable of /proc/meminfo in bytes, or nothing where it cannot be read.
+std::optional<double> AvailableMemoryBytes() {
+  std::ifstream meminfo("/proc/meminfo");
+  std::string key;
+  double kib = 0.0;
+  std::string unit;
+  while (meminfo >> key >> kib >> unit) {
+    if (key == "MemAvailable:") return kib * 1024.0;
+  }
+  return std::nullopt;
+}
+
+double GiB(double bytes) { return bytes / (1024.0 * 1024.0 * 1024.0); }
+
+// Throws UsageError if a batch estimator is asked for and its trials, as
+// many at a time as there are worker threads, would need more memory than
+// --batch_memory_gib (or the system's available memory) allows: a study
+// then stops before it starts instead of being killed by the system hours
+// into it.
+void RequireBatchMemory(const StudyOptions& options,
+                        const std::vector<std::unique_ptr<Estimator>>& estimators) {
+  const bool has_batch = std::any_of(estimators.begin(), estimators.end(), [](const auto& e) {
+    return dynamic_cast<const CentralizedBatch*>(e.get()) != nullptr;
+  });
+  if (!has_batch) return;
+  const std::optional<double> available = FLAGS_batch_memory_gib > 0.0
+                                              ? FLAGS_batch_memory_gib * 1024.0 * 1024.0 * 1024.0
+                                              : AvailableMemoryBytes();
+  if (!available) return;  // no way to tell: run
+  const long measurements = CentralizedBatch::CountMeasurements(*options.make_trial(0));
+  const double per_trial = CentralizedBatch::kBytesPerMeasurement * measurements;
+  const int at_once = std::max(1, std::min(ResolveThreads(FLAGS_threads), options.trials));
+  if (per_trial * at_once <= *available) return;
+  char text[512];
+  std::snprintf(
+      text, sizeof(text),
+      ": the batch of one trial needs about %.3g GiB (%ld measurements at about %.0f "
+      "KiB each), %d trials at a time (%s) about %.3g GiB, and %.3g GiB are available "
+      "(%s). Leave batch out of --estimators, or run fewer trials at a time "
+      "(--threads), fewer robots or a shorter trial.",
+      GiB(per_trial), measurements, CentralizedBatch::kBytesPerMeasurement / 1024.0, at_once,
+      Show("threads", FLAGS_threads).c_str(), GiB(per_trial * at_once), GiB(*available),
+      FLAGS_batch_memory_gib > 0.0 ? Show("batch_memory_gib", FLAGS_batch_memory_gib).c_str()
+                                   : "MemAvailable in /proc/meminfo");
+  throw UsageError{Show("estimators", FLAGS_estimators) + text};
+}
+
 }  // namespace
 
 void RequirePositive(const std::string& flag, double value) {
@@ -125,8 +180,12 @@ std::vector<std::unique_ptr<Estimator>> MakeEstimators(const std::string& defaul
 
 StudyResult Run(StudyOptions options, const std::vector<std::unique_ptr<Estimator>>& estimators) {
   if (FLAGS_threads < 0) throw UsageError{Show("threads", FLAGS_threads) + ": must be >= 0"};
+  if (FLAGS_batch_memory_gib < 0.0 || !std::isfinite(FLAGS_batch_memory_gib)) {
+    throw UsageError{Show("batch_memory_gib", FLAGS_batch_memory_gib) + ": must be >= 0"};
+  }
   options.threads = FLAGS_threads;
   options.progress = FLAGS_progress ? &std::cerr : nullptr;
+  RequireBatchMemory(options, estimators);
   return RunStudy(options, estimators);
 }
 

@@ -7,8 +7,8 @@
 //
 // Flags (defined here, so every binary has them with one meaning):
 //   --estimators, --omega, --passive_fusion, --passive_omega,
-//   --gate_probability, --batch_gate_probability, --threads, --output_dir,
-//   --plot, --progress, --seed.
+//   --gate_probability, --batch_gate_probability, --batch_memory_gib,
+//   --threads, --output_dir, --plot, --progress, --seed.
 #ifndef DCLIPSE_EXPERIMENTS_CLI_H_
 #define DCLIPSE_EXPERIMENTS_CLI_H_
 
@@ -30,6 +30,7 @@ DECLARE_string(omega);
 DECLARE_double(gate_probability);
 DECLARE_double(batch_gate_probability);
 DECLARE_int32(threads);
+DECLARE_double(batch_memory_gib);
 DECLARE_string(output_dir);
 DECLARE_bool(plot);
 DECLARE_bool(progress);
@@ -58,7 +59,9 @@ void RequirePositive(const std::string& flag, double value);
 // naming the flag for an unknown, repeated or empty entry or a bad weight.
 std::vector<std::unique_ptr<Estimator>> MakeEstimators(const std::string& default_omega);
 
-// Runs the study with --threads and --progress.
+// Runs the study with --threads and --progress; throws UsageError before it
+// starts if the batch is asked for and its trials at a time need more memory
+// than --batch_memory_gib or the system has available.
 StudyResult Run(StudyOptions options, const std::vector<std::unique_ptr<Estimator>>& estimators);
 
 // Writes the result files into `output_dir` (RunInfo.flags: every flag of

@@ -20,6 +20,9 @@ set_tests_properties(dclipse_sim_cli_test PROPERTIES LABELS unit)
 add_test(NAME table_passive_test
          COMMAND ${DCLIPSE_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/table_passive_test.py)
 set_tests_properties(table_passive_test PROPERTIES LABELS unit)
+add_test(NAME table_study_test
+         COMMAND ${DCLIPSE_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/table_study_test.py)
+set_tests_properties(table_study_test PROPERTIES LABELS unit)
 
 # The paper's claims at its trial count (200 trials of 30 s; S1 with N = 3, 5,
 # 9, 17), with the default sensors and with the paper profile: about 35

@@ -30,6 +30,16 @@ expect_error "--range_pattern is a sensor of the 2D scenarios" --scenario=miluv_
 expect_error "--num_robots=4: miluv_0b has 3 robots" --scenario=miluv_0b --num_robots=4
 expect_error "--comm_rate_hz=-2" --scenario=miluv_0b --comm_rate_hz=-2
 expect_error "unknown command line flag 'no_such_flag'" --no_such_flag=1
+expect_error "--batch_memory_gib=-1: must be >= 0" --batch_memory_gib=-1
+# A batch that does not fit stops before it starts; without the batch the
+# same study runs.
+expect_error "2 trials at a time (--threads=2) about" --duration_s=2 --trials=4 --threads=2 \
+  --estimators=centralized,batch --batch_memory_gib=0.000001
+expect_error "Leave batch out of --estimators" --duration_s=2 --trials=1 \
+  --estimators=batch --batch_memory_gib=0.000001
+expect_run "$dir/no_batch_log" "run without the batch and little memory" --duration_s=1 --trials=1 \
+  --estimators=centralized --batch_memory_gib=0.000001 --output_dir="$dir/no_batch" --plot=false \
+  --progress=false
 
 # A saved configuration, with figures.
 cat > "$dir/run.flags" <<FLAGS
