@@ -179,22 +179,23 @@ void FactorGraph::AddVariable(const lie::BlockKey& key, const lie::BlockValue& i
 
 FactorGraph::Variable& FactorGraph::BoundVariable(const factors::Factor& factor, size_t index) {
   const factors::BlockSpec& spec = factor.blocks()[index];
-  const std::string block = factor.type() + " block " + std::to_string(index);
+  // Built only for an error: every factor of a batch passes here.
+  const auto block = [&] { return factor.type() + " block " + std::to_string(index); };
   for (size_t other = 0; other < index; ++other) {
     if (factor.blocks()[other].key == spec.key) {
-      throw std::invalid_argument("FactorGraph::AddFactor: " + block + " names " +
+      throw std::invalid_argument("FactorGraph::AddFactor: " + block() + " names " +
                                   lie::ToString(spec.key) + ", as block " + std::to_string(other) +
                                   " does");
     }
   }
   const auto it = variables_.find(spec.key);
   if (it == variables_.end()) {
-    throw std::invalid_argument("FactorGraph::AddFactor: " + block + " names " +
+    throw std::invalid_argument("FactorGraph::AddFactor: " + block() + " names " +
                                 lie::ToString(spec.key) + ", which is not a variable");
   }
   const lie::BlockValue& value = it->second.value;
   if (lie::KindOf(value) != spec.kind || lie::TangentDim(value) != spec.dof) {
-    throw std::invalid_argument("FactorGraph::AddFactor: " + block + " is " +
+    throw std::invalid_argument("FactorGraph::AddFactor: " + block() + " is " +
                                 Describe(spec.kind, spec.dof) + ", variable " +
                                 lie::ToString(spec.key) + " is " +
                                 Describe(lie::KindOf(value), lie::TangentDim(value)));

@@ -39,11 +39,15 @@ std::unique_ptr<ceres::Manifold> MakeManifold(GroupKind kind, int dim) {
   });
 }
 
-RowMajorMatrix MinusJacobian(GroupKind kind, const double* x, int dim) {
-  if (kind == GroupKind::kEuclidean) return RowMajorMatrix::Identity(dim, dim);
-  return VisitFixedGroup(kind, [x](auto* group) -> RowMajorMatrix {
-    using G = std::remove_pointer_t<decltype(group)>;
-    return AmbientTraits<G>::MinusJacobianAt(AmbientTraits<G>::FromAmbient(x));
+void MinusJacobian(GroupKind kind, const double* x, int dim, double* jacobian) {
+  if (kind == GroupKind::kEuclidean) {
+    Eigen::Map<RowMajorMatrix>(jacobian, dim, dim).setIdentity();
+    return;
+  }
+  VisitFixedGroup(kind, [x, jacobian](auto* group) {
+    using Traits = AmbientTraits<std::remove_pointer_t<decltype(group)>>;
+    Eigen::Map<typename Traits::MinusJacobian> out(jacobian);
+    out = Traits::MinusJacobianAt(Traits::FromAmbient(x));
   });
 }
 

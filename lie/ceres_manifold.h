@@ -131,9 +131,10 @@ using RowMajorMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eig
 
 // Runtime dispatch for blocks of a CompositeState (or a factor's blocks):
 // the manifold of a group (a Euclidean block of `dim` entries gets
-// ceres::EuclideanManifold), and its MinusJacobian (dof x ambient) at x.
+// ceres::EuclideanManifold), and its MinusJacobian (dof x ambient,
+// row-major) at x, written to `jacobian`.
 std::unique_ptr<ceres::Manifold> MakeManifold(GroupKind kind, int dim);
-RowMajorMatrix MinusJacobian(GroupKind kind, const double* x, int dim);
+void MinusJacobian(GroupKind kind, const double* x, int dim, double* jacobian);
 
 }  // namespace dclipse::lie
 
