@@ -60,7 +60,9 @@ bool FactorCostFunction::Evaluate(double const* const* parameters, double* resid
     if (s.whitened.size() < static_cast<size_t>(m) * dof) s.whitened.resize(m * dof);
     if (s.minus.size() < static_cast<size_t>(dof) * ambient_size)
       s.minus.resize(dof * ambient_size);
-    Eigen::Map<lie::RowMajorMatrix> whitened(s.whitened.data(), m, dof);
+    // Column-major, as the temporary of Eigen's S * J_tangent * MinusJacobian
+    // in one expression, so that the rounding is that expression's.
+    Eigen::Map<Eigen::MatrixXd> whitened(s.whitened.data(), m, dof);
     whitened.noalias() =
         sqrt_information * Eigen::Map<const lie::RowMajorMatrix>(s.tangent_ptrs[i], m, dof);
     lie::MinusJacobian(blocks[i].kind, parameters[i], dof, s.minus.data());
