@@ -29,10 +29,10 @@ thread_local Scratch scratch;
 
 }  // namespace
 
-bool FactorCostFunction::Evaluate(double const* const* parameters, double* residuals,
-                                  double** jacobians) const {
-  const auto& blocks = factor_->blocks();
-  const int m = factor_->num_residuals();
+bool FactorCostFunction::EvaluateFactor(const Factor& factor, double const* const* parameters,
+                                        double* residuals, double** jacobians) {
+  const auto& blocks = factor.blocks();
+  const int m = factor.num_residuals();
   Scratch& s = scratch;
   s.tangent_ptrs.assign(blocks.size(), nullptr);
   if (jacobians != nullptr) {
@@ -47,12 +47,12 @@ bool FactorCostFunction::Evaluate(double const* const* parameters, double* resid
       offset += static_cast<size_t>(m) * blocks[i].dof;
     }
   }
-  if (!factor_->Evaluate(parameters, residuals, jacobians ? s.tangent_ptrs.data() : nullptr)) {
+  if (!factor.Evaluate(parameters, residuals, jacobians ? s.tangent_ptrs.data() : nullptr)) {
     return false;
   }
-  factor_->noise().Whiten(residuals);
+  factor.noise().Whiten(residuals);
   if (jacobians == nullptr) return true;
-  const Eigen::MatrixXd& sqrt_information = factor_->noise().sqrt_information();
+  const Eigen::MatrixXd& sqrt_information = factor.noise().sqrt_information();
   for (size_t i = 0; i < blocks.size(); ++i) {
     if (jacobians[i] == nullptr) continue;
     const int dof = blocks[i].dof;

@@ -20,7 +20,14 @@ class FactorCostFunction final : public ceres::CostFunction {
   explicit FactorCostFunction(std::shared_ptr<const Factor> factor);
 
   bool Evaluate(double const* const* parameters, double* residuals,
-                double** jacobians) const override;
+                double** jacobians) const override {
+    return EvaluateFactor(*factor_, parameters, residuals, jacobians);
+  }
+  // What Evaluate computes, for any factor: the whitened residual and the
+  // ambient Jacobians (row-major, num_residuals x ambient size of each
+  // block) of `factor`.
+  static bool EvaluateFactor(const Factor& factor, double const* const* parameters,
+                             double* residuals, double** jacobians);
 
   const Factor& factor() const { return *factor_; }
 

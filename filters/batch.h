@@ -73,7 +73,8 @@ class BatchEstimator {
   // The factors that fail the gate at the current solution.
   std::vector<bool> GateFailures(const BatchOptions& options) const;
 
-  FactorGraph graph_;
+  // Its ranging epochs' factors share residual blocks (FactorGraph).
+  FactorGraph graph_{16};
   struct Entry {  // one per factor of graph_, in the same order
     std::shared_ptr<const factors::Factor> factor;
     bool measurement = false;

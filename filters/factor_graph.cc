@@ -1,6 +1,7 @@
 #include "filters/factor_graph.h"
 
 #include <algorithm>
+#include <cstdint>
 #include <map>
 #include <optional>
 #include <stdexcept>
@@ -120,37 +121,72 @@ std::string Describe(lie::GroupKind kind, int dof) {
 
 }  // namespace
 
-// A factor's cost, as FactorCostFunction's until Drop() switches it to zero
-// residuals and Jacobians.
-class FactorGraph::DroppableCost final : public ceres::CostFunction {
+// The Ceres cost of consecutive factors over the same variables, their rows
+// stacked in the order added (e.g. the four tag pairs of one robot pair's
+// ranging epoch): one residual block for them all, since what Ceres does per
+// residual block (its evaluation loop, the product structure of J^T J, the
+// problem's bookkeeping) took more time than the factors' own arithmetic.
+// Each member is evaluated by FactorCostFunction into its rows; a dropped
+// member's rows are zero.
+class FactorGraph::StackedCost final : public ceres::CostFunction {
  public:
-  explicit DroppableCost(std::shared_ptr<const factors::Factor> factor) : cost_(std::move(factor)) {
-    set_num_residuals(cost_.num_residuals());
-    *mutable_parameter_block_sizes() = cost_.parameter_block_sizes();
+  // Appends a factor over the same variables; returns its member index.
+  int Add(std::shared_ptr<const factors::Factor> factor) {
+    const int first_row = num_residuals();
+    if (members_.empty()) {
+      for (const factors::BlockSpec& block : factor->blocks()) {
+        mutable_parameter_block_sizes()->push_back(block.ambient_size);
+      }
+    }
+    set_num_residuals(first_row + factor->num_residuals());
+    members_.push_back({std::move(factor), first_row, false});
+    return static_cast<int>(members_.size()) - 1;
   }
+
+  void Drop(int member) { members_[member].dropped = true; }
 
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override {
-    if (!dropped_) return cost_.Evaluate(parameters, residuals, jacobians);
-    std::fill_n(residuals, num_residuals(), 0.0);
-    if (jacobians != nullptr) {
-      for (size_t i = 0; i < parameter_block_sizes().size(); ++i) {
-        if (jacobians[i] != nullptr) {
-          std::fill_n(jacobians[i], num_residuals() * parameter_block_sizes()[i], 0.0);
+    const std::vector<int32_t>& sizes = parameter_block_sizes();
+    thread_local std::vector<double*> rows;
+    rows.assign(sizes.size(), nullptr);
+    for (const Member& member : members_) {
+      const int m = member.factor->num_residuals();
+      if (jacobians != nullptr) {
+        for (size_t i = 0; i < sizes.size(); ++i) {
+          if (jacobians[i] != nullptr) rows[i] = jacobians[i] + member.first_row * sizes[i];
         }
+      }
+      if (!member.dropped) {
+        if (!factors::FactorCostFunction::EvaluateFactor(
+                *member.factor, parameters, residuals + member.first_row,
+                jacobians != nullptr ? rows.data() : nullptr)) {
+          return false;
+        }
+        continue;
+      }
+      std::fill_n(residuals + member.first_row, m, 0.0);
+      for (size_t i = 0; jacobians != nullptr && i < sizes.size(); ++i) {
+        if (rows[i] != nullptr) std::fill_n(rows[i], m * sizes[i], 0.0);
       }
     }
     return true;
   }
 
-  void Drop() { dropped_ = true; }
-
  private:
-  factors::FactorCostFunction cost_;
-  bool dropped_ = false;
+  struct Member {
+    std::shared_ptr<const factors::Factor> factor;
+    int first_row;
+    bool dropped;
+  };
+  std::vector<Member> members_;
 };
 
-FactorGraph::FactorGraph() {
+FactorGraph::FactorGraph(int max_stacked_rows) : max_stacked_rows_(max_stacked_rows) {
+  if (max_stacked_rows_ < 1) {
+    throw std::invalid_argument("FactorGraph: max_stacked_rows must be >= 1, got " +
+                                std::to_string(max_stacked_rows_));
+  }
   ceres::Problem::Options options;
   options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   options.cost_function_ownership = ceres::TAKE_OWNERSHIP;
@@ -158,6 +194,11 @@ FactorGraph::FactorGraph() {
 }
 
 FactorGraph::~FactorGraph() = default;
+
+void FactorGraph::CloseStack() {
+  if (open_stack_ == nullptr) return;
+  problem_->AddResidualBlock(open_stack_.release(), nullptr, open_stack_blocks_);
+}
 
 void FactorGraph::AddVariable(const lie::BlockKey& key, const lie::BlockValue& initial) {
   if (variables_.count(key) > 0) {
@@ -212,9 +253,15 @@ void FactorGraph::AddFactor(std::shared_ptr<const factors::Factor> factor) {
     ++variable->num_factors;
     blocks.push_back(lie::MutableAmbientData(variable->value));
   }
-  auto* cost = new DroppableCost(factor);
-  problem_->AddResidualBlock(cost, nullptr, blocks);
-  factors_.push_back({std::move(factor), std::move(bound), cost});
+  const bool same_variables = open_stack_ != nullptr && blocks == open_stack_blocks_;
+  if (!same_variables ||
+      open_stack_->num_residuals() + factor->num_residuals() > max_stacked_rows_) {
+    CloseStack();
+    open_stack_ = std::make_unique<StackedCost>();
+    open_stack_blocks_ = blocks;
+  }
+  const int member = open_stack_->Add(factor);
+  factors_.push_back({std::move(factor), std::move(bound), open_stack_.get(), member});
 }
 
 void FactorGraph::Drop(size_t index) {
@@ -225,11 +272,12 @@ void FactorGraph::Drop(size_t index) {
   BoundFactor& bound = factors_[index];
   if (bound.dropped) return;
   bound.dropped = true;
-  bound.cost->Drop();
+  bound.stack->Drop(bound.member);
   for (Variable* variable : bound.variables) --variable->num_factors;
 }
 
 SolveSummary FactorGraph::Solve(const SolveOptions& options) {
+  CloseStack();
   ceres::Solver::Summary summary;
   ceres::Solve(SolverOptions(options), problem_.get(), &summary);
   SolveSummary out;

@@ -136,7 +136,16 @@ struct SolveSummary {
 
 class FactorGraph {
  public:
-  FactorGraph();
+  // Factors added one after another over the same variables share one Ceres
+  // residual block, up to `max_stacked_rows` rows (1: a block per factor).
+  // Ceres' work per residual block is then done once for them; a batch
+  // over thousands of ranging epochs, four tag pairs each, takes 18% less
+  // time with 16 (S1, 17 robots: 12.0 -> 9.8 s). The solution is the same
+  // but for rounding: J^T J sums a block's rows before adding them (the
+  // batch's aRMSE moved by 1e-11 relative, its NEES and W2 by 2e-10 in S1
+  // and 4e-9 in 3D, the size of the normal equations' own rounding,
+  // below).
+  explicit FactorGraph(int max_stacked_rows = 1);
   ~FactorGraph();
   FactorGraph(const FactorGraph&) = delete;
   FactorGraph& operator=(const FactorGraph&) = delete;
@@ -179,11 +188,12 @@ class FactorGraph {
     int num_factors = 0;  // the factors that involve it
   };
 
-  class DroppableCost;
+  class StackedCost;
   struct BoundFactor {
     std::shared_ptr<const factors::Factor> factor;
     std::vector<Variable*> variables;  // one per factor block
-    DroppableCost* cost;               // owned by the Ceres problem
+    StackedCost* stack;                // its residual block's cost
+    int member;                        // its place in it
     bool dropped = false;
   };
   // S J, the whitened tangent Jacobian at the current values: a row block
@@ -208,6 +218,13 @@ class FactorGraph {
   std::vector<const Variable*> insertion_order_;
   std::vector<BoundFactor> factors_;
   std::unique_ptr<ceres::Problem> problem_;
+  // The residual block that factors over the same variables as the last
+  // one join, added to the problem when a factor over other variables
+  // comes, or at Solve.
+  const int max_stacked_rows_;
+  std::unique_ptr<StackedCost> open_stack_;
+  std::vector<double*> open_stack_blocks_;
+  void CloseStack();
 };
 
 }  // namespace dclipse::filters

@@ -187,7 +187,8 @@ std::vector<std::shared_ptr<const factors::Factor>> RangeProblem(
   std::vector<std::shared_ptr<const factors::Factor>> out;
   for (int r = 0; r < 3; ++r) {
     lie::CompositeState mean;
-    mean.Add<lie::SE2>({r + 1, 0}, truth[r] * lie::SE2::Exp(0.1 * Eigen::Vector3d(RandomMatrix(3, 1, rng))));
+    mean.Add<lie::SE2>({r + 1, 0},
+                       truth[r] * lie::SE2::Exp(0.1 * Eigen::Vector3d(RandomMatrix(3, 1, rng))));
     out.push_back(std::make_shared<factors::Prior>(mean, 0.04 * RandomSpd(3, rng)));
   }
   for (const auto& [a, b] :
@@ -254,6 +255,40 @@ TEST(FactorGraphTest, DroppingAFactorIsNotHavingAddedIt) {
   EXPECT_FALSE(graph.MarginalCovariances({{keys[1]}}).has_value());
   EXPECT_TRUE(graph.MarginalCovariances({{keys[0]}}).has_value());
   EXPECT_THROW(graph.Drop(2), std::out_of_range);
+}
+
+// Factors over the same variables stacked into shared residual blocks give
+// the solution and covariances of one block per factor, to rounding, with
+// and without a dropped member.
+TEST(FactorGraphTest, StackedResidualBlocksSolveTheSameProblem) {
+  std::mt19937 rng(12);
+  std::vector<lie::SE2::Element> truth;
+  const auto factors = RangeProblem(truth, rng);
+  const std::vector<BlockKey> keys = {{1, 0}, {2, 0}, {3, 0}};
+  for (const std::vector<size_t>& dropped : {std::vector<size_t>{}, std::vector<size_t>{4}}) {
+    std::vector<std::unique_ptr<FactorGraph>> graphs;
+    for (int rows : {1, 2, 16}) {
+      auto& graph = graphs.emplace_back(std::make_unique<FactorGraph>(rows));
+      for (int r = 0; r < 3; ++r) graph->AddVariable(keys[r], GroupValue<lie::SE2>{truth[r]});
+      for (const auto& factor : factors) graph->AddFactor(factor);
+      for (size_t f : dropped) graph->Drop(f);
+      ASSERT_TRUE(graph->Solve().converged);
+    }
+    const auto reference = graphs[0]->MarginalCovariances({keys});
+    ASSERT_TRUE(reference.has_value());
+    for (size_t g = 1; g < graphs.size(); ++g) {
+      const auto covariance = graphs[g]->MarginalCovariances({keys});
+      ASSERT_TRUE(covariance.has_value());
+      EXPECT_LE(((*covariance)[0] - (*reference)[0]).cwiseAbs().maxCoeff(),
+                1e-12 * (*reference)[0].cwiseAbs().maxCoeff());
+      for (const BlockKey& key : keys) {
+        const auto& x = std::get<GroupValue<lie::SE2>>(graphs[0]->Value(key)).element;
+        const auto& y = std::get<GroupValue<lie::SE2>>(graphs[g]->Value(key)).element;
+        EXPECT_LE((x - y).cwiseAbs().maxCoeff(), 1e-12) << lie::ToString(key);
+      }
+    }
+  }
+  EXPECT_THROW(FactorGraph(0), std::invalid_argument);
 }
 
 lie::BlockValue RandomValue(const factors::BlockSpec& spec, std::mt19937& rng) {
