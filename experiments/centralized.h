@@ -60,8 +60,8 @@ class CentralizedBatch final : public Estimator {
   // holds every measurement of the trial (with its factor, the key-frame
   // copy, the Ceres residual block, its Jacobian and the covariances' J),
   // kBytesPerMeasurement each. Measured as the peak resident size of one
-  // 30 s S1 trial over its measurements: 2.05 KiB with 9 robots (216,000
-  // ranges), 1.79 KiB with 17, 1.68 KiB with 33 (3.2 million; 5.3 GB).
+  // 30 s S1 trial over its measurements: 1.83 KiB with 9 robots (216,000
+  // ranges), 1.55 KiB with 17, 1.44 KiB with 33 (3.2 million; 4.6 GiB).
   static constexpr double kBytesPerMeasurement = 2048.0;
   static long CountMeasurements(const Trial& trial);
   static double MemoryEstimateBytes(const Trial& trial) {

@@ -26,14 +26,16 @@ void BatchEstimator::AddMeasurement(std::shared_ptr<const factors::Factor> facto
 std::vector<bool> BatchEstimator::GateFailures(const BatchOptions& options) const {
   std::vector<bool> fails(factors_.size(), false);
   std::map<int, double> threshold;  // by residual dimension
+  std::vector<const double*> parameters;
+  Eigen::VectorXd r;
   for (size_t f = 0; f < factors_.size(); ++f) {
     if (!factors_[f].measurement) continue;
     const factors::Factor& factor = *factors_[f].factor;
-    std::vector<const double*> parameters;
+    parameters.clear();
     for (const factors::BlockSpec& block : factor.blocks()) {
       parameters.push_back(lie::AmbientData(graph_.Value(block.key)));
     }
-    Eigen::VectorXd r(factor.num_residuals());
+    r.resize(factor.num_residuals());
     if (!factor.Evaluate(parameters.data(), r.data(), nullptr)) continue;
     const int dim = factor.num_residuals();
     if (threshold.count(dim) == 0) {
