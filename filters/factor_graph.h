@@ -56,8 +56,8 @@
 // SimplicialLDLT, approximate minimum degree), and H^-1 is computed on L's
 // pattern only (filters/selected_inversion.h), which holds every block
 // asked for, in about the factorization's time. With J's assembly and the
-// product J^T J this is 6-8% of an S1 trial's batch and about 20% of the 3D
-// trial's 3.0 s. CHOLMOD's simplicial LDL^T factors these matrices in about
+// product J^T J this is about 12% of an S1 trial's batch (17 robots) and
+// about 20% of the 3D trial's 3.0 s. CHOLMOD's simplicial LDL^T factors these matrices in about
 // half of Eigen's time, which would save about 3%. The price of the normal
 // equations is accuracy: forming and factoring H squares J's condition
 // number, so the covariances carry relative errors of about
