@@ -7,6 +7,25 @@ target_link_libraries(dclipse_heap_allocs PUBLIC benchmark::benchmark PRIVATE dc
 add_executable(lie_benchmark lie_benchmark.cc)
 target_link_libraries(lie_benchmark PRIVATE dclipse::lie dclipse_heap_allocs dclipse_options)
 
+# lie_benchmark with manif's SE2d timed beside dclipse's SE2 on the same inputs,
+# for comparison only: manif is not a dependency, and this target exists only
+# when its headers are given, e.g. -DDCLIPSE_MANIF_INCLUDE_DIR=/tmp/manif/include
+# (tl::optional is taken from manif's external/ folder unless found elsewhere).
+set(DCLIPSE_MANIF_INCLUDE_DIR "" CACHE PATH
+    "manif's include folder, to build lie_manif_benchmark (empty: not built)")
+if(DCLIPSE_MANIF_INCLUDE_DIR)
+  if(NOT EXISTS "${DCLIPSE_MANIF_INCLUDE_DIR}/manif/SE2.h")
+    message(FATAL_ERROR "DCLIPSE_MANIF_INCLUDE_DIR: no manif/SE2.h in ${DCLIPSE_MANIF_INCLUDE_DIR}")
+  endif()
+  find_path(DCLIPSE_TL_OPTIONAL_INCLUDE_DIR tl/optional.hpp
+            PATHS "${DCLIPSE_MANIF_INCLUDE_DIR}/../external/tl" REQUIRED)
+  add_executable(lie_manif_benchmark lie_benchmark.cc)
+  target_compile_definitions(lie_manif_benchmark PRIVATE DCLIPSE_BENCHMARK_MANIF)
+  target_include_directories(lie_manif_benchmark SYSTEM PRIVATE "${DCLIPSE_MANIF_INCLUDE_DIR}"
+                                                                "${DCLIPSE_TL_OPTIONAL_INCLUDE_DIR}")
+  target_link_libraries(lie_manif_benchmark PRIVATE dclipse::lie dclipse_heap_allocs dclipse_options)
+endif()
+
 add_executable(ekf_benchmark ekf_benchmark.cc)
 target_link_libraries(ekf_benchmark PRIVATE dclipse::filters dclipse_heap_allocs dclipse_options)
 

@@ -1,5 +1,7 @@
 // Exp, Log, Jr, JrInv, Adjoint and Compose of SE2, SE3 and SE23 on random
 // inputs (rotation angles uniform in [0, pi), translations ~ N(0, 1)).
+// Built as lie_manif_benchmark (DCLIPSE_BENCHMARK_MANIF), it also times
+// manif's SE2d on the same inputs (ManifSE2/...), in the same run.
 // Every benchmark reports `heap_allocs` (benchmarks/heap_allocs.h), the heap
 // allocations per iteration: it must be 0.
 #include <random>
@@ -9,6 +11,9 @@
 
 #include "benchmarks/heap_allocs.h"
 #include "lie/lie.h"
+#ifdef DCLIPSE_BENCHMARK_MANIF
+#include "benchmarks/manif_se2.h"
+#endif
 
 namespace dclipse::lie {
 namespace {
@@ -84,6 +89,10 @@ void BM_Compose(benchmark::State& state) {
 DCLIPSE_GROUP_BENCHMARKS(SE2);
 DCLIPSE_GROUP_BENCHMARKS(SE3);
 DCLIPSE_GROUP_BENCHMARKS(SE23);
+#ifdef DCLIPSE_BENCHMARK_MANIF
+using benchmarks::ManifSE2;
+DCLIPSE_GROUP_BENCHMARKS(ManifSE2);
+#endif
 
 }  // namespace
 }  // namespace dclipse::lie
