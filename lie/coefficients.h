@@ -151,10 +151,13 @@ struct SineCosine {
 inline SineCosine SinCos(double theta) {
   if (!(theta >= 0.0 && theta <= M_PI)) return {std::sin(theta), std::cos(theta)};
   constexpr double kTwoOverPi = 0.6366197723675814;
-  constexpr double kHalfPi1 = 1.5707963267341256;       // 33 bits: k kHalfPi1 is exact
-  constexpr double kHalfPi2 = 6.077100506303966e-11;    // the next 33 bits
-  constexpr double kHalfPi3 = 2.0222662487959506e-21;   // the rest
-  const double k = std::nearbyint(theta * kTwoOverPi);  // 0, 1 or 2
+  constexpr double kHalfPi1 = 1.5707963267341256;      // 33 bits: k kHalfPi1 is exact
+  constexpr double kHalfPi2 = 6.077100506303966e-11;   // the next 33 bits
+  constexpr double kHalfPi3 = 2.0222662487959506e-21;  // the rest
+  // theta 2/pi rounded to the nearest integer, ties to even (as nearbyint,
+  // which baseline x86-64 has no instruction for: it would be a libm call).
+  constexpr double kRoundingShift = 0x1.8p52;
+  const double k = (theta * kTwoOverPi + kRoundingShift) - kRoundingShift;  // 0, 1 or 2
   const double r = MulAdd(-k, kHalfPi3, MulAdd(-k, kHalfPi2, MulAdd(-k, kHalfPi1, theta)));
   const double z = r * r;
   constexpr double kSin[] = {-0.16666666666666666,    0.008333333333333331,
@@ -224,6 +227,32 @@ inline double Atan2(double y, double x) {
                        y);
 }
 
+// The closed forms that cancel nowhere in (0, pi], from the angle's sine and
+// cosine. Each selects its operands by the sign of the cosine, which is
+// unpredictable for random angles: by a table lookup, as SinCos does, since
+// GCC compiles a select of doubles to a branch at baseline x86-64.
+//
+// B = (1 - cos) / theta^2, with 1 - cos = sin^2 / (1 + cos) for cos > 0.
+inline double ClosedFormB(double theta_squared, double sin_theta, double cos_theta) {
+  const int positive = cos_theta > 0.0;
+  const double numerator[2] = {1.0 - cos_theta, sin_theta * sin_theta};
+  const double denominator[2] = {theta_squared, (1.0 + cos_theta) * theta_squared};
+  return numerator[positive] / denominator[positive];
+}
+// cot(phi / 2) for the point (x, y) = r (cos phi, sin phi), phi in [-pi, pi]
+// but 0: (r + x) / y = y / (r - x), the first for |phi| < pi/2, the second
+// near pi.
+inline double CotHalfAngle(double y, double x, double r) {
+  const int positive = x > 0.0;
+  const double numerator[2] = {y, r + x};
+  const double denominator[2] = {r - x, y};
+  return numerator[positive] / denominator[positive];
+}
+// D = (1 - h cot h) / theta^2 with h = theta / 2.
+inline double ClosedFormD(double theta_squared, double half_theta, double cot_half) {
+  return MulAdd(-half_theta, cot_half, 1.0) / theta_squared;
+}
+
 // The coefficients at one angle, all evaluated in the constructor in a single
 // chain of branches (the thresholds are nested: A = B <= C = D = E <= F).
 // After inlining the compiler drops the ones a caller does not read.
@@ -279,12 +308,7 @@ class RotationCoefficients {
       b_ = TaylorB(t);
     } else {
       a_ = sin_ / theta_;
-      // 1 - cos = sin^2 / (1 + cos) avoids the cancellation for cos > 0 (the
-      // operands are selected before one division, which stays branch-free).
-      const double sin_sq = sin_ * sin_;
-      const double one_minus_cos = 1.0 - cos_;
-      const double one_plus_cos = 1.0 + cos_;
-      b_ = (cos_ > 0.0 ? sin_sq : one_minus_cos) / (cos_ > 0.0 ? one_plus_cos * t : t);
+      b_ = ClosedFormB(t, sin_, cos_);
     }
     if (theta_ < kTaylorThresholdC) {
       c_ = TaylorC(t);
@@ -295,15 +319,10 @@ class RotationCoefficients {
       return;
     }
     c_ = (1.0 - a_) / t;
-    // cot(h) = (1 + cos) / sin = sin / (1 - cos): the first for theta < pi/2,
-    // the second near pi, so that no factor cancels.
-    const double one_plus_cos = 1.0 + cos_;
-    const double one_minus_cos = 1.0 - cos_;
-    const double cot_half =
-        (cos_ > 0.0 ? one_plus_cos : sin_) / (cos_ > 0.0 ? sin_ : one_minus_cos);
+    const double cot_half = CotHalfAngle(sin_, cos_, 1.0);
     const double half_theta = 0.5 * theta_;
     half_cot_half_ = half_theta * cot_half;
-    d_ = MulAdd(-half_theta, cot_half, 1.0) / t;
+    d_ = ClosedFormD(t, half_theta, cot_half);
     e_ = (0.5 - b_) / t;
     f_ = theta_ < kTaylorThresholdF ? TaylorF(t) : MulAdd(3.0, c_, -b_) / (2.0 * t);
   }

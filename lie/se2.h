@@ -1,15 +1,21 @@
-// SE(2): planar poses as 3x3 matrices [[C, r], [0, 1]]. Tangent: [phi, x, y].
+// SE(2): planar poses as 3x3 matrices [[R, t], [0, 1]]. Tangent: [phi, x, y],
+// rho = [x, y].
 //
-// With A = sin/theta, B' = (1 - cos)/theta, theta = |phi|:
-//   Exp(xi) = [[C(phi), V(phi) rho], [0, 1]],  V = [[A, -B'], [B', A]]
-//   V^-1    = [[h cot h, h], [-h, h cot h]],   h = phi / 2
-//   Jr(xi)  = [[1, 0], [q, V(-phi)]],  q = [ D2 x - E y, E x + D2 y ]
+// With h = phi / 2, J = [[0, -1], [1, 0]] and the coefficients A, B, C, D of
+// theta = |phi| (lie/coefficients.h: A = sin / theta, B = (1 - cos) / theta^2,
+// C = (theta - sin) / theta^3, D = (1 - h cot h) / theta^2):
+//   Exp(xi) = [[R(phi), V(phi) rho], [0, 1]],  V(phi) = A I + phi B J
+//   V^-1    = h cot h I - h J
+//   Jr(xi)  = [[1, 0], [q, V(-phi)]],  q = (phi C I + B J) rho
 //   JrInv   = [[1, 0], [-V(-phi)^-1 q, V(-phi)^-1]]
-// where D2 = (theta - sin)/theta^2 = phi C and E = (1 - cos)/theta^2 = B
-// (lie/coefficients.h), and Jl(xi) = Jr(-xi).
+//           = [[1, 0], [phi D rho - J rho / 2, h cot h I + h J]]
+// since h cot h B = A / 2, h phi C = (1 - A) / 2 and h cot h C - B / 2 = -D;
+// Jl(xi) = Jr(-xi). Exp and Jr need A, B (and C), JrInv only D and h cot h,
+// Log only h cot h, which it takes from the matrix's own sine and cosine.
 #ifndef DCLIPSE_LIE_SE2_H_
 #define DCLIPSE_LIE_SE2_H_
 
+#include <cmath>
 #include <random>
 
 #include <Eigen/Core>
@@ -69,63 +75,70 @@ struct SE2 {
 
   static Element Exp(const Tangent& xi) {
     const double phi = xi(0);
-    const internal::RotationCoefficients k(phi * phi);
-    const double a = k.A();
-    const double b = phi * k.B();
-    Element x = Element::Identity();
-    // cos and sin come from the coefficients object, so a Taylor branch is
-    // consistent with the closed forms.
-    const double c = 1.0 - phi * b;
-    const double s = phi * a;
-    x(0, 0) = c;
-    x(0, 1) = -s;
-    x(1, 0) = s;
-    x(1, 1) = c;
-    x(0, 2) = a * xi(1) - b * xi(2);
-    x(1, 2) = b * xi(1) + a * xi(2);
+    const ExpCoefficients k = ExpCoefficientsOf(phi);
+    const double b = phi * k.b;
+    Element x;
+    x << k.cos, -k.sin, internal::MulAdd(k.a, xi(1), -b * xi(2)),  //
+        k.sin, k.cos, internal::MulAdd(b, xi(1), k.a * xi(2)),     //
+        0.0, 0.0, 1.0;
     return x;
   }
 
   static Tangent Log(const Element& x) {
-    const double phi = Angle2(x.topLeftCorner<2, 2>());
-    const internal::RotationCoefficients k(phi * phi);
-    const double hc = k.HalfCotHalf();
+    const internal::SineCosine sc = SineCosineParts(x.topLeftCorner<2, 2>());
+    const double phi = std::atan2(sc.sin, sc.cos);
     const double h = 0.5 * phi;
-    return Tangent(phi, hc * x(0, 2) + h * x(1, 2), -h * x(0, 2) + hc * x(1, 2));
+    const double t = phi * phi;
+    // h cot h, above the threshold from the matrix's own sine and cosine, whose
+    // scale r it does not depend on (like phi).
+    const double r = std::sqrt(internal::MulAdd(sc.sin, sc.sin, sc.cos * sc.cos));
+    const double hc = std::abs(phi) < internal::kTaylorThresholdD
+                          ? internal::MulAdd(-t, internal::TaylorD(t), 1.0)
+                          : h * internal::CotHalfAngle(sc.sin, sc.cos, r);
+    return Tangent(phi, internal::MulAdd(hc, x(0, 2), h * x(1, 2)),
+                   internal::MulAdd(-h, x(0, 2), hc * x(1, 2)));
   }
 
   static Jacobian Jr(const Tangent& xi) {
     const double phi = xi(0);
-    const internal::RotationCoefficients k(phi * phi);
-    const double a = k.A();
-    const double b = phi * k.B();
-    const double d2 = phi * k.C();
-    const double e = k.B();
+    const ExpCoefficients k = ExpCoefficientsOf(phi);
+    const double t = phi * phi;
+    const double c =
+        std::abs(phi) < internal::kTaylorThresholdC ? internal::TaylorC(t) : (1.0 - k.a) / t;
+    const double b = phi * k.b;
+    const double d2 = phi * c;
+    const double e = k.b;
     // Products that meet in a sum are fused explicitly (see MulAdd), so that
     // Jr(xi) and Jl(-xi) agree bit for bit.
     Jacobian j;
-    j << 1.0, 0.0, 0.0,                                 //
-        internal::MulAdd(d2, xi(1), -e * xi(2)), a, b,  //
-        internal::MulAdd(e, xi(1), d2 * xi(2)), -b, a;
+    j << 1.0, 0.0, 0.0,                                   //
+        internal::MulAdd(d2, xi(1), -e * xi(2)), k.a, b,  //
+        internal::MulAdd(e, xi(1), d2 * xi(2)), -b, k.a;
     return j;
   }
   static Jacobian Jl(const Tangent& xi) { return Jr(-xi); }
 
   static Jacobian JrInv(const Tangent& xi) {
     const double phi = xi(0);
-    const internal::RotationCoefficients k(phi * phi);
-    const double d2 = phi * k.C();
-    const double e = k.B();
-    const double hc = k.HalfCotHalf();
+    const double theta = std::abs(phi);
+    const double t = phi * phi;
     const double h = 0.5 * phi;
-    // V^-1 = [[hc, -h], [h, hc]]; products that meet in a sum are fused
-    // explicitly (see MulAdd).
-    const double q0 = internal::MulAdd(d2, xi(1), -e * xi(2));
-    const double q1 = internal::MulAdd(e, xi(1), d2 * xi(2));
+    double hc;  // h cot h
+    double d;   // D
+    if (theta < internal::kTaylorThresholdD) {
+      d = internal::TaylorD(t);
+      hc = internal::MulAdd(-t, d, 1.0);
+    } else {
+      const internal::SineCosine sc = internal::SinCos(theta);
+      const double cot_half = internal::CotHalfAngle(sc.sin, sc.cos, 1.0);
+      hc = 0.5 * theta * cot_half;
+      d = internal::ClosedFormD(t, 0.5 * theta, cot_half);
+    }
+    const double phi_d = phi * d;
     Jacobian j;
-    j << 1.0, 0.0, 0.0,                             //
-        internal::MulAdd(-hc, q0, h * q1), hc, -h,  //
-        internal::MulAdd(-h, q0, -hc * q1), h, hc;
+    j << 1.0, 0.0, 0.0,                                       //
+        internal::MulAdd(phi_d, xi(1), 0.5 * xi(2)), hc, -h,  //
+        internal::MulAdd(phi_d, xi(2), -0.5 * xi(1)), h, hc;
     return j;
   }
   static Jacobian JlInv(const Tangent& xi) { return JrInv(-xi); }
@@ -147,6 +160,25 @@ struct SE2 {
     x(0, 2) = normal(rng);
     x(1, 2) = normal(rng);
     return x;
+  }
+
+ private:
+  // sin(phi), cos(phi), A and B (lie/coefficients.h) of theta = |phi|.
+  struct ExpCoefficients {
+    double sin;
+    double cos;
+    double a;
+    double b;
+  };
+  static ExpCoefficients ExpCoefficientsOf(double phi) {
+    const double theta = std::abs(phi);
+    const internal::SineCosine sc = internal::SinCos(theta);
+    const double sin_phi = std::copysign(sc.sin, phi);
+    const double t = phi * phi;
+    if (theta < internal::kTaylorThresholdA) {
+      return {sin_phi, sc.cos, internal::TaylorA(t), internal::TaylorB(t)};
+    }
+    return {sin_phi, sc.cos, sc.sin / theta, internal::ClosedFormB(t, sc.sin, sc.cos)};
   }
 };
 

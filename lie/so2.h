@@ -8,6 +8,8 @@
 
 #include <Eigen/Core>
 
+#include "lie/coefficients.h"
+
 namespace dclipse::lie {
 
 // The 2x2 rotation by phi.
@@ -19,11 +21,18 @@ inline Eigen::Matrix2d Rotation2(double phi) {
   return r;
 }
 
-// The angle of a 2x2 matrix from its skew and symmetric parts, so that for a
-// matrix that is not quite a rotation only the skew part matters to first
-// order (the Ceres manifold's MinusJacobian relies on it).
+// The sine and cosine that a 2x2 matrix's angle is read from: its skew and
+// symmetric parts, so that for a matrix that is not quite a rotation only the
+// skew part matters to first order (the Ceres manifold's MinusJacobian relies
+// on it). They are those of the angle times a positive scale.
+inline internal::SineCosine SineCosineParts(const Eigen::Matrix2d& c) {
+  return {0.5 * (c(1, 0) - c(0, 1)), 0.5 * (c(0, 0) + c(1, 1))};
+}
+
+// The angle of a 2x2 matrix, in [-pi, pi], from SineCosineParts.
 inline double Angle2(const Eigen::Matrix2d& c) {
-  return std::atan2(0.5 * (c(1, 0) - c(0, 1)), 0.5 * (c(0, 0) + c(1, 1)));
+  const internal::SineCosine sc = SineCosineParts(c);
+  return std::atan2(sc.sin, sc.cos);
 }
 
 struct SO2 {
