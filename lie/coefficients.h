@@ -143,12 +143,14 @@ inline double TaylorF(double t) {
 // to the double nearest pi, then Chebyshev fits of sin(r) / r - 1 and
 // (cos(r) - 1 + r^2/2) / r^4 in r^2 whose truncation errors are below 1e-19.
 // About twice as fast as glibc's sincos, which has to cover every double.
+// Always inlined: GCC would otherwise call it wherever it has several callers
+// (the groups' exponentials, Jacobians and RotationCoefficients).
 struct SineCosine {
   double sin;
   double cos;
 };
 
-inline SineCosine SinCos(double theta) {
+[[gnu::always_inline]] inline SineCosine SinCos(double theta) {
   if (!(theta >= 0.0 && theta <= M_PI)) return {std::sin(theta), std::cos(theta)};
   constexpr double kTwoOverPi = 0.6366197723675814;
   constexpr double kHalfPi1 = 1.5707963267341256;      // 33 bits: k kHalfPi1 is exact
@@ -228,25 +230,22 @@ inline double Atan2(double y, double x) {
 }
 
 // The closed forms that cancel nowhere in (0, pi], from the angle's sine and
-// cosine. Each selects its operands by the sign of the cosine, which is
-// unpredictable for random angles: by a table lookup, as SinCos does, since
-// GCC compiles a select of doubles to a branch at baseline x86-64.
-//
-// B = (1 - cos) / theta^2, with 1 - cos = sin^2 / (1 + cos) for cos > 0.
+// cosine. B = (1 - cos) / theta^2, with 1 - cos = sin^2 / (1 + cos) for
+// cos > 0 (the operands are selected before one division).
 inline double ClosedFormB(double theta_squared, double sin_theta, double cos_theta) {
-  const int positive = cos_theta > 0.0;
-  const double numerator[2] = {1.0 - cos_theta, sin_theta * sin_theta};
-  const double denominator[2] = {theta_squared, (1.0 + cos_theta) * theta_squared};
-  return numerator[positive] / denominator[positive];
+  const double sin_sq = sin_theta * sin_theta;
+  const double one_minus_cos = 1.0 - cos_theta;
+  const double one_plus_cos = 1.0 + cos_theta;
+  return (cos_theta > 0.0 ? sin_sq : one_minus_cos) /
+         (cos_theta > 0.0 ? one_plus_cos * theta_squared : theta_squared);
 }
 // cot(phi / 2) for the point (x, y) = r (cos phi, sin phi), phi in [-pi, pi]
 // but 0: (r + x) / y = y / (r - x), the first for |phi| < pi/2, the second
-// near pi.
+// near pi, so that no factor cancels.
 inline double CotHalfAngle(double y, double x, double r) {
-  const int positive = x > 0.0;
-  const double numerator[2] = {y, r + x};
-  const double denominator[2] = {r - x, y};
-  return numerator[positive] / denominator[positive];
+  const double r_plus_x = r + x;
+  const double r_minus_x = r - x;
+  return (x > 0.0 ? r_plus_x : y) / (x > 0.0 ? y : r_minus_x);
 }
 // D = (1 - h cot h) / theta^2 with h = theta / 2.
 inline double ClosedFormD(double theta_squared, double half_theta, double cot_half) {

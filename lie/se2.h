@@ -163,14 +163,15 @@ struct SE2 {
   }
 
  private:
-  // sin(phi), cos(phi), A and B (lie/coefficients.h) of theta = |phi|.
+  // sin(phi), cos(phi), A and B (lie/coefficients.h) of theta = |phi|;
+  // always inlined, like SinCos, which GCC would call out of line here.
   struct ExpCoefficients {
     double sin;
     double cos;
     double a;
     double b;
   };
-  static ExpCoefficients ExpCoefficientsOf(double phi) {
+  [[gnu::always_inline]] static ExpCoefficients ExpCoefficientsOf(double phi) {
     const double theta = std::abs(phi);
     const internal::SineCosine sc = internal::SinCos(theta);
     const double sin_phi = std::copysign(sc.sin, phi);
