@@ -8,7 +8,8 @@
 // ~1e-14 relative, and the Taylor polynomial below it is long enough that its
 // truncation error at the threshold is below 1e-16 relative. The tests compare
 // each branch with the closed form just above its threshold and both with a
-// 64-bit-mantissa power-series reference.
+// 64-bit-mantissa power-series reference. SE(2), which needs D without the
+// other coefficients, has it from one polynomial up to 2 rad (PolynomialD).
 //
 // Notation (theta = |phi|, h = theta / 2):
 //   A = sin(theta) / theta
@@ -137,29 +138,41 @@ inline double TaylorF(double t) {
   return Horner(c, t);
 }
 
+// D for theta in [0, kPolynomialDMaxTheta] as one polynomial in t = theta^2,
+// for SE(2), whose JrInv and Log need only D and h cot h = 1 - t D: the
+// Chebyshev interpolant of degree 11 on [0, 4] in monomials (truncation error
+// below 2e-19 relative), within 2 eps, where the closed form loses up to
+// 48 eps just above kTaylorThresholdD. Above the bound (where 1 - t D falls
+// towards 0 at pi and loses its relative accuracy) SE(2) takes h cot h from
+// the sine and cosine. The constants are fitted by mpmath at 60 digits; the
+// tests check them against the series of TaylorD summed to convergence.
+inline constexpr double kPolynomialDMaxTheta = 2.0;
+inline double PolynomialD(double t) {
+  constexpr double c[] = {0.08333333333333333,    0.0013888888888888898,  3.306878306877167e-05,
+                          8.267195767725644e-07,  2.087675686077649e-08,  5.284191933108865e-10,
+                          1.3382376403982716e-11, 3.3906169104055056e-13, 8.549754697549543e-15,
+                          2.2667956755191173e-16, 4.0653314445559346e-18, 2.626450842614799e-19};
+  return Estrin(c, t);
+}
+
 // sin and cos of theta in [0, pi] (others defer to std::sin and std::cos),
 // within about 1.5 ulp: theta = k pi/2 + r with |r| <= pi/4, pi/2 split in
 // 33 + 33 + 53 bits (Cody-Waite) so that r keeps its relative accuracy down
 // to the double nearest pi, then Chebyshev fits of sin(r) / r - 1 and
 // (cos(r) - 1 + r^2/2) / r^4 in r^2 whose truncation errors are below 1e-19.
 // About twice as fast as glibc's sincos, which has to cover every double.
-// Always inlined: GCC would otherwise call it wherever it has several callers
-// (the groups' exponentials, Jacobians and RotationCoefficients).
 struct SineCosine {
   double sin;
   double cos;
 };
 
-[[gnu::always_inline]] inline SineCosine SinCos(double theta) {
+inline SineCosine SinCos(double theta) {
   if (!(theta >= 0.0 && theta <= M_PI)) return {std::sin(theta), std::cos(theta)};
   constexpr double kTwoOverPi = 0.6366197723675814;
-  constexpr double kHalfPi1 = 1.5707963267341256;      // 33 bits: k kHalfPi1 is exact
-  constexpr double kHalfPi2 = 6.077100506303966e-11;   // the next 33 bits
-  constexpr double kHalfPi3 = 2.0222662487959506e-21;  // the rest
-  // theta 2/pi rounded to the nearest integer, ties to even (as nearbyint,
-  // which baseline x86-64 has no instruction for: it would be a libm call).
-  constexpr double kRoundingShift = 0x1.8p52;
-  const double k = (theta * kTwoOverPi + kRoundingShift) - kRoundingShift;  // 0, 1 or 2
+  constexpr double kHalfPi1 = 1.5707963267341256;       // 33 bits: k kHalfPi1 is exact
+  constexpr double kHalfPi2 = 6.077100506303966e-11;    // the next 33 bits
+  constexpr double kHalfPi3 = 2.0222662487959506e-21;   // the rest
+  const double k = std::nearbyint(theta * kTwoOverPi);  // 0, 1 or 2
   const double r = MulAdd(-k, kHalfPi3, MulAdd(-k, kHalfPi2, MulAdd(-k, kHalfPi1, theta)));
   const double z = r * r;
   constexpr double kSin[] = {-0.16666666666666666,    0.008333333333333331,
@@ -286,7 +299,7 @@ class RotationCoefficients {
   double A() const { return a_; }
   double B() const { return b_; }
   double C() const { return c_; }
-  // (1 - h cot h) / theta^2; h cot h is also what SE(2)'s V^-1 needs.
+  // (1 - h cot h) / theta^2.
   double D() const { return d_; }
   // h cot(h) with h = theta / 2, accurate over [0, pi].
   double HalfCotHalf() const { return half_cot_half_; }

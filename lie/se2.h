@@ -11,7 +11,9 @@
 //           = [[1, 0], [phi D rho - J rho / 2, h cot h I + h J]]
 // since h cot h B = A / 2, h phi C = (1 - A) / 2 and h cot h C - B / 2 = -D;
 // Jl(xi) = Jr(-xi). Exp and Jr need A, B (and C), JrInv only D and h cot h,
-// Log only h cot h, which it takes from the matrix's own sine and cosine.
+// Log only h cot h: below kPolynomialDMaxTheta both from PolynomialD, without
+// a sine or cosine, above it h cot h from the sine and cosine (for Log the
+// matrix's own).
 #ifndef DCLIPSE_LIE_SE2_H_
 #define DCLIPSE_LIE_SE2_H_
 
@@ -52,7 +54,16 @@ struct SE2 {
     return inv;
   }
 
-  static Element Compose(const Element& a, const Element& b) { return a * b; }
+  // a * b with the last rows (0, 0, 1) of both taken as they are: the same
+  // products and sums in the same order as in the matrix product, whose other
+  // terms vanish, so the result is a * b's to the bit.
+  static Element Compose(const Element& a, const Element& b) {
+    Element x;
+    x.topLeftCorner<2, 3>().noalias() = a.topLeftCorner<2, 2>() * b.topLeftCorner<2, 3>();
+    x.topRightCorner<2, 1>() += a.topRightCorner<2, 1>();
+    x.row(2) << 0.0, 0.0, 1.0;
+    return x;
+  }
 
   static Algebra Hat(const Tangent& xi) {
     Algebra m = Algebra::Zero();
@@ -65,15 +76,18 @@ struct SE2 {
   static Tangent Vee(const Algebra& m) { return Tangent(m(1, 0), m(0, 2), m(1, 2)); }
 
   static Jacobian Adjoint(const Element& x) {
-    Jacobian ad = Jacobian::Zero();
-    ad(0, 0) = 1.0;
-    ad(1, 0) = x(1, 2);
-    ad(2, 0) = -x(0, 2);
+    Jacobian ad;
+    ad.col(0) << 1.0, x(1, 2), -x(0, 2);
+    ad.topRightCorner<1, 2>().setZero();
     ad.bottomRightCorner<2, 2>() = x.topLeftCorner<2, 2>();
     return ad;
   }
 
-  static Element Exp(const Tangent& xi) {
+  // Exp, Jr and JrInv are flattened (every call in them inlined): GCC would
+  // call SinCos out of line from them, and forcing it inline everywhere
+  // instead (always_inline) changes the code of RotationCoefficients, which
+  // made some of SE3's and SE23's functions up to 15% slower.
+  [[gnu::flatten]] static Element Exp(const Tangent& xi) {
     const double phi = xi(0);
     const ExpCoefficients k = ExpCoefficientsOf(phi);
     const double b = phi * k.b;
@@ -89,17 +103,20 @@ struct SE2 {
     const double phi = std::atan2(sc.sin, sc.cos);
     const double h = 0.5 * phi;
     const double t = phi * phi;
-    // h cot h, above the threshold from the matrix's own sine and cosine, whose
-    // scale r it does not depend on (like phi).
-    const double r = std::sqrt(internal::MulAdd(sc.sin, sc.sin, sc.cos * sc.cos));
-    const double hc = std::abs(phi) < internal::kTaylorThresholdD
-                          ? internal::MulAdd(-t, internal::TaylorD(t), 1.0)
-                          : h * internal::CotHalfAngle(sc.sin, sc.cos, r);
+    double hc;  // h cot h
+    if (std::abs(phi) < internal::kPolynomialDMaxTheta) {
+      hc = internal::MulAdd(-t, internal::PolynomialD(t), 1.0);
+    } else {
+      // From the matrix's own sine and cosine, whose scale r it does not
+      // depend on (like phi).
+      const double r = std::sqrt(internal::MulAdd(sc.sin, sc.sin, sc.cos * sc.cos));
+      hc = h * internal::CotHalfAngle(sc.sin, sc.cos, r);
+    }
     return Tangent(phi, internal::MulAdd(hc, x(0, 2), h * x(1, 2)),
                    internal::MulAdd(-h, x(0, 2), hc * x(1, 2)));
   }
 
-  static Jacobian Jr(const Tangent& xi) {
+  [[gnu::flatten]] static Jacobian Jr(const Tangent& xi) {
     const double phi = xi(0);
     const ExpCoefficients k = ExpCoefficientsOf(phi);
     const double t = phi * phi;
@@ -118,15 +135,15 @@ struct SE2 {
   }
   static Jacobian Jl(const Tangent& xi) { return Jr(-xi); }
 
-  static Jacobian JrInv(const Tangent& xi) {
+  [[gnu::flatten]] static Jacobian JrInv(const Tangent& xi) {
     const double phi = xi(0);
     const double theta = std::abs(phi);
     const double t = phi * phi;
     const double h = 0.5 * phi;
     double hc;  // h cot h
     double d;   // D
-    if (theta < internal::kTaylorThresholdD) {
-      d = internal::TaylorD(t);
+    if (theta < internal::kPolynomialDMaxTheta) {
+      d = internal::PolynomialD(t);
       hc = internal::MulAdd(-t, d, 1.0);
     } else {
       const internal::SineCosine sc = internal::SinCos(theta);
@@ -163,15 +180,14 @@ struct SE2 {
   }
 
  private:
-  // sin(phi), cos(phi), A and B (lie/coefficients.h) of theta = |phi|;
-  // always inlined, like SinCos, which GCC would call out of line here.
+  // sin(phi), cos(phi), A and B (lie/coefficients.h) of theta = |phi|.
   struct ExpCoefficients {
     double sin;
     double cos;
     double a;
     double b;
   };
-  [[gnu::always_inline]] static ExpCoefficients ExpCoefficientsOf(double phi) {
+  static ExpCoefficients ExpCoefficientsOf(double phi) {
     const double theta = std::abs(phi);
     const internal::SineCosine sc = internal::SinCos(theta);
     const double sin_phi = std::copysign(sc.sin, phi);

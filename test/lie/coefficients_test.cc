@@ -2,6 +2,7 @@
 // its threshold, and both against long-double references.
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -124,6 +125,23 @@ TEST(CoefficientsTest, TaylorBranchesMatchTheirSeriesSummedToConvergence) {
                   4e-16 * std::abs(static_cast<double>(reference)))
           << c.name << " at theta = " << theta;
     }
+  }
+}
+
+TEST(CoefficientsTest, PolynomialDMatchesTheSeriesOfDUpToItsBound) {
+  // The series of D converges like (theta / 2 pi)^(2m): summed to 30 terms in
+  // long double it is exact to rounding up to theta = 2.
+  constexpr int kTerms = 30;
+  long double terms[kTerms];
+  for (int m = 0; m < kTerms; ++m) terms[m] = SeriesTerm("D", m);
+  constexpr double kEps = std::numeric_limits<double>::epsilon();
+  for (int i = 0; i <= 2000; ++i) {
+    const double theta = kPolynomialDMaxTheta * i / 2000.0;
+    const double t = theta * theta;
+    long double reference = 0.0L, power = 1.0L;
+    for (int m = 0; m < kTerms; ++m, power *= t) reference += terms[m] * power;
+    const double expected = static_cast<double>(reference);
+    EXPECT_NEAR(PolynomialD(t), expected, 2.0 * kEps * expected) << "theta = " << theta;
   }
 }
 

@@ -89,6 +89,27 @@ TYPED_TEST(GroupTest, InverseComposeIdentity) {
   EXPECT_LT((G::Minus(G::Plus(x, G::Log(y)), x) - G::Log(y)).norm(), 1e-12);
 }
 
+// SE2::Compose multiplies only what does not vanish, in the matrix product's
+// order: for any matrices with last rows (0, 0, 1) it is a * b to the bit.
+TEST(SE2Test, ComposeIsTheMatrixProductToTheBit) {
+  std::mt19937 rng(3);
+  std::normal_distribution<double> normal;
+  for (int trial = 0; trial < 1000; ++trial) {
+    SE2::Element a = SE2::Random(rng);
+    SE2::Element b = SE2::Random(rng);
+    if (trial % 2 == 1) {  // not rotations: every entry above the last rows drawn
+      for (int i = 0; i < 2; ++i) {
+        for (int j = 0; j < 3; ++j) {
+          a(i, j) = normal(rng);
+          b(i, j) = normal(rng);
+        }
+      }
+    }
+    const SE2::Element product = a * b;
+    EXPECT_TRUE(SE2::Compose(a, b) == product) << "trial " << trial;
+  }
+}
+
 TYPED_TEST(GroupTest, JacobiansMatchSeriesReferences) {
   using G = TypeParam;
   for (double theta : AngleSweep()) {
