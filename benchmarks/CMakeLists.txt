@@ -4,11 +4,19 @@ add_library(dclipse_heap_allocs OBJECT heap_allocs.cc)
 target_include_directories(dclipse_heap_allocs PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(dclipse_heap_allocs PUBLIC benchmark::benchmark PRIVATE dclipse_options)
 
+# One translation unit per group (see lie_benchmark.h), as objects shared by
+# lie_benchmark and lie_manif_benchmark.
+add_library(dclipse_lie_benchmarks OBJECT lie_benchmark_se2.cc lie_benchmark_se3.cc
+                                          lie_benchmark_se23.cc)
+target_link_libraries(dclipse_lie_benchmarks PUBLIC dclipse::lie benchmark::benchmark
+                                             PRIVATE dclipse_options)
 add_executable(lie_benchmark lie_benchmark.cc)
-target_link_libraries(lie_benchmark PRIVATE dclipse::lie dclipse_heap_allocs dclipse_options)
+target_link_libraries(lie_benchmark PRIVATE dclipse_lie_benchmarks dclipse_heap_allocs
+                                            dclipse_options)
 
-# lie_benchmark with manif's SE2d timed beside dclipse's SE2 on the same inputs,
-# for comparison only: manif is not a dependency, and this target exists only
+# lie_benchmark with manif's SE2d timed beside dclipse's SE2 on the same inputs
+# (lie_manif_se2_benchmark.cc, the only unit that sees manif's headers), for
+# comparison only: manif is not a dependency, and this target exists only
 # when its headers are given, e.g. -DDCLIPSE_MANIF_INCLUDE_DIR=/tmp/manif/include
 # (tl::optional is taken from manif's external/ folder unless found elsewhere).
 set(DCLIPSE_MANIF_INCLUDE_DIR "" CACHE PATH
@@ -19,11 +27,11 @@ if(DCLIPSE_MANIF_INCLUDE_DIR)
   endif()
   find_path(DCLIPSE_TL_OPTIONAL_INCLUDE_DIR tl/optional.hpp
             PATHS "${DCLIPSE_MANIF_INCLUDE_DIR}/../external/tl" REQUIRED)
-  add_executable(lie_manif_benchmark lie_benchmark.cc)
-  target_compile_definitions(lie_manif_benchmark PRIVATE DCLIPSE_BENCHMARK_MANIF)
+  add_executable(lie_manif_benchmark lie_benchmark.cc lie_manif_se2_benchmark.cc)
   target_include_directories(lie_manif_benchmark SYSTEM PRIVATE "${DCLIPSE_MANIF_INCLUDE_DIR}"
                                                                 "${DCLIPSE_TL_OPTIONAL_INCLUDE_DIR}")
-  target_link_libraries(lie_manif_benchmark PRIVATE dclipse::lie dclipse_heap_allocs dclipse_options)
+  target_link_libraries(lie_manif_benchmark PRIVATE dclipse_lie_benchmarks dclipse_heap_allocs
+                                                    dclipse_options)
 endif()
 
 add_executable(ekf_benchmark ekf_benchmark.cc)
