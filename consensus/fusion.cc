@@ -130,6 +130,7 @@ FusionResult FuseWithCeres(Priors priors, const lie::CompositeState& x,
   }
   FusionResult result;
   result.iterations = summary.iterations;
+  result.rejected_steps = summary.rejected_steps;
   result.converged = summary.converged;
   if (!result.converged) {
     LOG_FIRST_N(WARNING, 10) << "FuseBeliefs: stopped without convergence after "

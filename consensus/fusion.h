@@ -79,6 +79,9 @@ struct FusionResult {
   // Ceres' iterations (iteration 0 included), or the direct path's
   // linearizations.
   int iterations = 0;
+  // Ceres' iterations whose step it rejected (0 on the direct path, which
+  // stops at its first step that does not lower the cost).
+  int rejected_steps = 0;
   bool converged = false;
 };
 

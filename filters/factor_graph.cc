@@ -284,6 +284,9 @@ SolveSummary FactorGraph::Solve(const SolveOptions& options) {
   out.usable = summary.IsSolutionUsable();
   out.converged = summary.termination_type == ceres::CONVERGENCE;
   out.iterations = static_cast<int>(summary.iterations.size());
+  for (const ceres::IterationSummary& iteration : summary.iterations) {
+    if (!iteration.step_is_successful) ++out.rejected_steps;
+  }
   out.initial_cost = summary.initial_cost;
   out.final_cost = summary.final_cost;
   out.solve_time_s = summary.total_time_in_seconds;

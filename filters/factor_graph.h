@@ -128,6 +128,7 @@ struct SolveSummary {
   bool usable = false;     // the solution can be used (converged or hit the iteration cap)
   bool converged = false;  // a convergence criterion was met
   int iterations = 0;
+  int rejected_steps = 0;  // iterations whose step did not lower the cost
   double initial_cost = 0.0;
   double final_cost = 0.0;
   double solve_time_s = 0.0;

@@ -234,9 +234,11 @@ TEST(FusionTest, DirectSolverEqualsTheCeresPath) {
             const double p_error = (direct.fused.covariance - p).norm() / p.norm();
             EXPECT_LT(x_error, 1e-6) << "case " << cases;
             EXPECT_LT(p_error, 1e-7) << "case " << cases;
-            // Where both take the same Gauss-Newton steps (the trust
-            // region never binding), they agree to rounding.
-            if (direct.iterations == general.iterations) {
+            // Where both take the same Gauss-Newton steps (as many, and
+            // Ceres rejecting none: the trust region never binding), they
+            // agree to rounding. An equal count alone is no proof: Ceres
+            // may have spent one iteration on a rejected step.
+            if (direct.iterations == general.iterations && general.rejected_steps == 0) {
               ++same_steps;
               EXPECT_LT(x_error, 1e-12) << "case " << cases;
               EXPECT_LT(p_error, 1e-12) << "case " << cases;
