@@ -3,6 +3,7 @@ add_library(dclipse_consensus
   ci.cc
   comm_graph.cc
   fusion.cc
+  lossy_transport.cc
   messages.cc
   protocol.cc
   recondition.cc

@@ -9,6 +9,16 @@
 #include "lie/matrix_checks.h"
 
 namespace dclipse::consensus {
+namespace {
+
+// Propagates `robot`'s blocks in `ekf` with an RMI. The filter clock is the
+// newest block's time: a neighbour block catching up does not move it back
+// (Predict rejects an older time).
+bool Propagate(filters::Ekf& ekf, const RobotModel& model, int robot, const Rmi& rmi) {
+  return ekf.Predict(model.ApplyRmi(ekf.state(), robot, rmi), std::max(ekf.time(), EndTime(rmi)));
+}
+
+}  // namespace
 
 Agent::Agent(int id, std::vector<int> robots, const filters::Belief& initial, TeamModels models,
              AgentOptions options)
@@ -70,12 +80,7 @@ std::optional<RmiMessage> Agent::TakeRmi(double t) {
 }
 
 bool Agent::PropagateWithRmi(int robot, const Rmi& rmi) {
-  // The filter clock is the newest block's time: a neighbour block catching
-  // up does not move it back (Predict rejects an older time).
-  if (!ekf_.Predict(Model(robot).ApplyRmi(ekf_.state(), robot, rmi),
-                    std::max(ekf_.time(), EndTime(rmi)))) {
-    return false;
-  }
+  if (!Propagate(ekf_, Model(robot), robot, rmi)) return false;
   block_time_[robot] = EndTime(rmi);
   return true;
 }
@@ -119,6 +124,16 @@ void Agent::BringForward(int robot, double t) {
   const double gap = t - BlockTime(robot);
   if (robot == id_ || gap <= kSameInstant) return;
   PropagateWithRmi(robot, Model(robot).ZeroRmi(BlockTime(robot), gap));
+}
+
+filters::Belief Agent::BeliefAt(double t) const {
+  filters::Ekf ekf = ekf_;
+  for (int robot : robots_) {
+    const double gap = t - BlockTime(robot);
+    if (robot == id_ || gap <= kSameInstant) continue;
+    Propagate(ekf, Model(robot), robot, Model(robot).ZeroRmi(BlockTime(robot), gap));
+  }
+  return {ekf.state(), ekf.covariance()};
 }
 
 void Agent::CatchUp(double t) {

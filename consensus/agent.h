@@ -82,6 +82,10 @@ class Agent {
   // range to a robot outside its full state carries nothing it estimates).
   bool OnMeasurement(const factors::Factor& factor, double t);
   void CatchUp(double t);
+  // The full belief at time t, the agent unchanged: blocks behind t (a
+  // neighbour whose RMI was lost) brought forward by zero RMIs on a copy of
+  // the filter, as CatchUp(t) would; an estimate to evaluate at t.
+  filters::Belief BeliefAt(double t) const;
 
   // The belief over some held robots (ascending) and over all of them.
   filters::Belief Marginal(const std::vector<int>& robots) const;

@@ -1,11 +1,12 @@
 // The in-process transport of the distributed estimators: every message is
 // serialized once (consensus/messages.h), counted with its size, and what
-// the receivers get is the decoded copy, so that the wire format is on the
-// path of every exchange.
+// every receiver gets is the decoded copy, so that the wire format is on the
+// path of every exchange. It loses nothing.
 #ifndef DCLIPSE_CONSENSUS_BUS_H_
 #define DCLIPSE_CONSENSUS_BUS_H_
 
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "consensus/messages.h"
@@ -15,13 +16,14 @@ namespace dclipse::consensus {
 
 class MessageBus final : public Transport {
  public:
-  RmiMessage Send(const RmiMessage& message) override {
-    return DeserializeRmi(Count(Serialize(message)));
+  Delivery<RmiMessage> Send(const RmiMessage& message, std::vector<int> receivers) override {
+    return {DeserializeRmi(Count(Serialize(message))), std::move(receivers)};
   }
-  SharedStateMessage Send(const SharedStateMessage& message) override {
+  Delivery<SharedStateMessage> Send(const SharedStateMessage& message,
+                                    std::vector<int> receivers) override {
     const std::vector<std::uint8_t> bytes = Count(Serialize(message));
     stats_.state_bytes += static_cast<long>(bytes.size());
-    return DeserializeSharedState(bytes);
+    return {DeserializeSharedState(bytes), std::move(receivers)};
   }
   TransportStats stats() const override { return stats_; }
 

@@ -1,9 +1,12 @@
 #include "consensus/protocol.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <stdexcept>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <glog/logging.h>
 
@@ -15,6 +18,12 @@ bool Overlaps(const Agent& agent, const SharedStateMessage& message) {
     if (agent.Holds(r)) return true;
   }
   return false;
+}
+
+template <class Message>
+bool Reached(const Delivery<Message>& delivery, int robot) {
+  return std::find(delivery.receivers.begin(), delivery.receivers.end(), robot) !=
+         delivery.receivers.end();
 }
 
 }  // namespace
@@ -93,16 +102,20 @@ void Protocol::SendRmis(double t) {
   for (Agent& sender : agents_) {
     const std::optional<RmiMessage> rmi = sender.TakeRmi(t);
     if (!rmi) continue;
-    RmiMessage received;
+    std::vector<int> holders;
+    for (const Agent& receiver : agents_) {
+      if (receiver.id() != sender.id() && receiver.Holds(sender.id())) {
+        holders.push_back(receiver.id());
+      }
+    }
+    Delivery<RmiMessage> delivery;
     try {
-      received = transport_->Send(*rmi);
+      delivery = transport_->Send(*rmi, std::move(holders));
     } catch (const std::invalid_argument& e) {
       Reject("rmi/undecodable", e.what());
       continue;
     }
-    for (Agent& receiver : agents_) {
-      if (receiver.id() != sender.id() && receiver.Holds(sender.id())) receiver.OnRmi(received);
-    }
+    for (int receiver : delivery.receivers) agents_[Index(receiver)].OnRmi(delivery.message);
   }
 }
 
@@ -111,32 +124,47 @@ void Protocol::Exchange(int i, int j, double t) {
   Agent& b = agents_[Index(j)];
   a.CatchUp(t);
   b.CatchUp(t);
-  SharedStateMessage from_a, from_b;
+  const SharedStateMessage out_a = strategy_->Outgoing(a, j, t);
+  const SharedStateMessage out_b = strategy_->Outgoing(b, i, t);
+  Delivery<SharedStateMessage> from_a, from_b;
   try {
-    from_a = transport_->Send(strategy_->Outgoing(a, j, t));
-    from_b = transport_->Send(strategy_->Outgoing(b, i, t));
+    from_a = transport_->Send(out_a, Receivers(out_a, j));
+    from_b = transport_->Send(out_b, Receivers(out_b, i));
   } catch (const std::invalid_argument& e) {
     // A message the receivers cannot decode: nobody fuses anything.
     Reject("consensus/undecodable", e.what());
     return;
   }
   ++exchanges_;
-  // Both robots, and the listeners, fuse the same (decoded) messages.
-  strategy_->Direct(a, from_a, from_b);
-  strategy_->Direct(b, from_b, from_a);
+  // Each robot fuses its own and its partner's (decoded) messages if the
+  // partner's reached it; the listeners fuse what reached them.
+  if (Reached(from_b, i)) strategy_->Direct(a, from_a.message, from_b.message);
+  if (Reached(from_a, j)) strategy_->Direct(b, from_b.message, from_a.message);
   if (!options_.passive_listening) return;
-  const SharedStateMessage& first = i < j ? from_a : from_b;
-  const SharedStateMessage& second = i < j ? from_b : from_a;
+  const Delivery<SharedStateMessage>& first = i < j ? from_a : from_b;
+  const Delivery<SharedStateMessage>& second = i < j ? from_b : from_a;
   for (Agent& listener : agents_) {
     if (listener.id() == i || listener.id() == j) continue;
     std::vector<SharedStateMessage> heard;
-    for (const SharedStateMessage* message : {&first, &second}) {
-      if (Overlaps(listener, *message)) heard.push_back(*message);
+    for (const Delivery<SharedStateMessage>* delivery : {&first, &second}) {
+      if (Reached(*delivery, listener.id())) heard.push_back(delivery->message);
     }
     if (heard.empty()) continue;
     listener.CatchUp(t);
     strategy_->Passive(listener, heard);
   }
+}
+
+std::vector<int> Protocol::Receivers(const SharedStateMessage& message, int partner) const {
+  std::vector<int> receivers{partner};
+  if (!options_.passive_listening) return receivers;
+  for (const Agent& listener : agents_) {
+    const int id = listener.id();
+    if (id != message.sender && id != partner && Overlaps(listener, message)) {
+      receivers.push_back(id);
+    }
+  }
+  return receivers;
 }
 
 }  // namespace dclipse::consensus

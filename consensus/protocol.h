@@ -31,7 +31,12 @@
 // transport cannot deliver (Transport::Send throws std::invalid_argument: a
 // message its codec cannot decode) is counted in rejected() as
 // "rmi/undecodable" or "consensus/undecodable" and dropped; an exchange
-// with such a message does not happen.
+// with such a message does not happen. A delivery the transport loses
+// (consensus/lossy_transport.h) is counted there (TransportStats::lost): a
+// robot that misses an RMI brings the sender's blocks forward with a zero
+// RMI at the next one it gets (Agent::OnRmi), a robot of an exchange that
+// misses its partner's message does not fuse (the partner may), and a
+// listener fuses the messages that reached it.
 #ifndef DCLIPSE_CONSENSUS_PROTOCOL_H_
 #define DCLIPSE_CONSENSUS_PROTOCOL_H_
 
@@ -83,6 +88,9 @@ class Protocol {
   size_t Index(int robot) const;
   void SendRmis(double t);
   void Exchange(int i, int j, double t);
+  // Who a consensus message for `partner` is for: the partner and, with
+  // passive listening, every other robot that holds part of it.
+  std::vector<int> Receivers(const SharedStateMessage& message, int partner) const;
   void Reject(const std::string& key, const std::string& detail);
 
   CommGraph graph_;

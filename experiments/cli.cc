@@ -36,6 +36,11 @@ DEFINE_double(gate_probability, 0.99,
 DEFINE_double(batch_gate_probability, 0.9999,
               "chi-square gate probability of the batch's measurements, tested at its first "
               "solution (>= 1 disables it; see experiments/centralized.h)");
+DEFINE_double(rmi_loss_probability, 0.0,
+              "probability that an RMI does not reach one of its receivers, each delivery "
+              "independently, drawn from (seed, trial) (consensus/lossy_transport.h); 0: none");
+DEFINE_double(consensus_loss_probability, 0.0,
+              "the same for the consensus (shared-state) messages of the exchanges");
 DEFINE_int32(threads, 0, "worker threads for the trials (0: all cores)");
 DEFINE_double(batch_memory_gib, 0.0,
               "memory the batch's trials may use at once, GiB (0: what the system has available, "
@@ -155,6 +160,14 @@ void RequirePositive(const std::string& flag, double value) {
   }
 }
 
+namespace {
+
+void RequireProbability(const std::string& flag, double value) {
+  if (!(value >= 0.0 && value <= 1.0)) throw UsageError{Show(flag, value) + ": must be in [0, 1]"};
+}
+
+}  // namespace
+
 std::vector<std::unique_ptr<Estimator>> MakeEstimators(const std::string& default_omega) {
   RequirePositive("gate_probability", FLAGS_gate_probability);
   RequirePositive("batch_gate_probability", FLAGS_batch_gate_probability);
@@ -163,6 +176,9 @@ std::vector<std::unique_ptr<Estimator>> MakeEstimators(const std::string& defaul
   settings.passive = PassiveOptionsOfFlags();
   settings.ekf.default_gate_probability = FLAGS_gate_probability;
   settings.batch_gate_probability = FLAGS_batch_gate_probability;
+  RequireProbability("rmi_loss_probability", FLAGS_rmi_loss_probability);
+  RequireProbability("consensus_loss_probability", FLAGS_consensus_loss_probability);
+  settings.message_loss = {FLAGS_rmi_loss_probability, FLAGS_consensus_loss_probability};
   const std::vector<std::string> names = SplitList(FLAGS_estimators);
   if (names.empty()) throw UsageError{Show("estimators", FLAGS_estimators) + ": empty list"};
   std::set<std::string> seen;

@@ -103,8 +103,10 @@ int Main() {
     std::cerr << "dclipse_miluv: left out " << count << " measurements: " << reason << "\n";
   }
   StudyOptions options;
-  options.make_trial = [trial](int) -> std::unique_ptr<Trial> {
-    return std::make_unique<MiluvTrial>(*trial);
+  options.make_trial = [trial](int m) -> std::unique_ptr<Trial> {
+    auto copy = std::make_unique<MiluvTrial>(*trial);
+    copy->set_key({FLAGS_seed, m});
+    return copy;
   };
   options.eval_times = trial->EvaluationTimes(FLAGS_eval_rate_hz);
   options.trials = 1;

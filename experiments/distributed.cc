@@ -1,6 +1,9 @@
 #include "experiments/distributed.h"
 
 #include <cmath>
+#include <cstdint>
+#include <optional>
+#include <random>
 #include <stdexcept>
 #include <string>
 #include <variant>
@@ -46,8 +49,9 @@ DistributedEstimator::DistributedEstimator(std::string name, DistributedOptions 
 
 std::unique_ptr<DistributedEstimator> DistributedEstimator::Make(
     const std::string& name, const consensus::CiOptions& ci, const filters::EkfOptions& ekf,
-    const consensus::PassiveOptions& passive) {
+    const consensus::PassiveOptions& passive, consensus::LossProbabilities message_loss) {
   DistributedOptions options;
+  options.message_loss = message_loss;
   options.ci = ci;
   options.passive = passive;
   options.ekf = ekf;
@@ -60,6 +64,17 @@ std::unique_ptr<DistributedEstimator> DistributedEstimator::Make(
   }
   options.passive_listening = name.find("_no_passive") == std::string::npos;
   return std::make_unique<DistributedEstimator>(name, options);
+}
+
+std::unique_ptr<consensus::Transport> DistributedEstimator::MakeTransport(
+    const Trial::Key& key) const {
+  auto bus = std::make_unique<consensus::MessageBus>();
+  if (!Lossy()) return bus;
+  constexpr std::uint64_t kMessageLossPurpose = 1;
+  std::seed_seq seed{static_cast<std::uint64_t>(key.seed), static_cast<std::uint64_t>(key.index),
+                     kMessageLossPurpose};
+  return std::make_unique<consensus::LossyTransport>(std::move(bus), options_.message_loss,
+                                                     std::mt19937_64(seed));
 }
 
 EstimatorOutput DistributedEstimator::Run(const Trial& trial,
@@ -76,7 +91,7 @@ EstimatorOutput DistributedEstimator::Run(const Trial& trial,
   consensus::ProtocolOptions protocol_options;
   protocol_options.passive_listening = options_.passive_listening;
   consensus::Protocol protocol(graph, MakeAgents(trial, graph, agent_options), std::move(strategy),
-                               std::make_unique<consensus::MessageBus>(), protocol_options);
+                               MakeTransport(trial.key()), protocol_options);
 
   EstimatorOutput out;
   for (const consensus::Agent& agent : protocol.agents()) {
@@ -88,7 +103,15 @@ EstimatorOutput DistributedEstimator::Run(const Trial& trial,
   const auto on_evaluate = [&](int k) {
     size_t b = 0;
     for (const consensus::Agent& agent : protocol.agents()) {
+      // With message loss a neighbour whose RMI was lost is evaluated at its
+      // zero-RMI prediction to the evaluation time.
+      std::optional<filters::Belief> caught_up;
+      if (Lossy()) caught_up = agent.BeliefAt(eval_times[k]);
       for (int target : agent.robots()) {
+        if (caught_up) {
+          Record(caught_up->mean, caught_up->covariance, out.beliefs[b++]);
+          continue;
+        }
         // A neighbour's block is brought forward only by its RMIs (at the
         // inter-robot measurements and exchanges): a belief held at another
         // time than the evaluation's would be compared with the wrong truth.
@@ -109,6 +132,7 @@ EstimatorOutput DistributedEstimator::Run(const Trial& trial,
   out.communication.messages = sent.messages;
   out.communication.bytes = sent.bytes;
   out.communication.consensus_bytes = sent.state_bytes;
+  out.communication.deliveries_lost = sent.lost;
   out.communication.exchanges = protocol.exchanges();
   out.communication.exchange_seconds = protocol.exchange_seconds();
   for (const consensus::Agent& agent : protocol.agents()) {

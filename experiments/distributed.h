@@ -21,6 +21,7 @@
 #include "consensus/agent.h"
 #include "consensus/ci.h"
 #include "consensus/comm_graph.h"
+#include "consensus/lossy_transport.h"
 #include "consensus/protocol.h"
 #include "consensus/strategy.h"
 #include "experiments/estimator.h"
@@ -36,6 +37,9 @@ struct DistributedOptions {
   consensus::PassiveOptions passive;  // proposed: how a listener fuses (consensus/strategy.h)
   double sota_weight = 0.99;          // SoTA: handset CI weight
   filters::EkfOptions ekf;
+  // Each delivery (a message to one receiver) lost with these probabilities
+  // (consensus/lossy_transport.h), drawn from the trial's key; 0: no loss.
+  consensus::LossProbabilities message_loss;
 };
 
 // One agent per robot of the trial's team over its full state in `graph`,
@@ -55,7 +59,8 @@ class DistributedEstimator final : public Estimator {
   static std::unique_ptr<DistributedEstimator> Make(const std::string& name,
                                                     const consensus::CiOptions& ci,
                                                     const filters::EkfOptions& ekf,
-                                                    const consensus::PassiveOptions& passive = {});
+                                                    const consensus::PassiveOptions& passive = {},
+                                                    consensus::LossProbabilities message_loss = {});
 
   std::string name() const override { return name_; }
   std::string kind() const override { return "distributed"; }
@@ -63,6 +68,13 @@ class DistributedEstimator final : public Estimator {
   EstimatorOutput Run(const Trial& trial, const std::vector<double>& eval_times) const override;
 
  private:
+  // The in-process bus, behind a LossyTransport seeded from the trial's key
+  // when messages are lost.
+  std::unique_ptr<consensus::Transport> MakeTransport(const Trial::Key& key) const;
+  bool Lossy() const {
+    return options_.message_loss.rmi > 0.0 || options_.message_loss.consensus > 0.0;
+  }
+
   std::string name_;
   DistributedOptions options_;
 };

@@ -29,6 +29,7 @@ struct CommunicationTotals {
   long messages = 0;              // broadcasts: RMIs and consensus messages
   long bytes = 0;                 // their serialized sizes
   long consensus_bytes = 0;       // of which consensus (shared-state) messages
+  long deliveries_lost = 0;       // a message to one receiver (consensus/lossy_transport.h)
   long exchanges = 0;             // scheduled consensus exchanges
   double exchange_seconds = 0.0;  // wall time spent in them (consensus::Protocol)
 };

@@ -27,7 +27,8 @@ std::unique_ptr<Estimator> MakeEstimator(const std::string& name,
     for (const std::string& k : known) list += (list.empty() ? "" : ", ") + k;
     throw std::invalid_argument("unknown estimator '" + name + "' (known: " + list + ")");
   }
-  return DistributedEstimator::Make(name, settings.ci, settings.ekf, settings.passive);
+  return DistributedEstimator::Make(name, settings.ci, settings.ekf, settings.passive,
+                                    settings.message_loss);
 }
 
 std::vector<std::unique_ptr<Estimator>> MakeEstimators(const std::vector<std::string>& names,

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "consensus/ci.h"
+#include "consensus/lossy_transport.h"
 #include "consensus/strategy.h"
 #include "experiments/estimator.h"
 #include "filters/ekf.h"
@@ -24,6 +25,7 @@ struct EstimatorSettings {
   consensus::PassiveOptions passive;  // how its listeners fuse
   filters::EkfOptions ekf;            // every filter's (gates)
   double batch_gate_probability = 0.9999;
+  consensus::LossProbabilities message_loss;  // the distributed estimators' (DistributedOptions)
 };
 
 // Every name above, in that order.

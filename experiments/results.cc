@@ -119,6 +119,7 @@ void WriteResults(const std::string& dir, const RunInfo& info, const StudyResult
       entry["messages"] = c.messages;
       entry["bytes"] = c.bytes;
       entry["consensus_bytes"] = c.consensus_bytes;
+      entry["deliveries_lost"] = c.deliveries_lost;
       entry["exchanges"] = c.exchanges;
       entry["exchange_time_s"] = c.exchange_seconds;
       // The consensus messages of one scheduled exchange (both robots').

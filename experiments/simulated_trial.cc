@@ -74,8 +74,10 @@ template <class Config>
 std::function<std::unique_ptr<Trial>(int)> TrialsOf(const Config& config, std::uint64_t seed) {
   datasets::Validate(config);
   return [config, seed](int m) -> std::unique_ptr<Trial> {
-    return std::make_unique<SimulatedTrial<decltype(datasets::Simulate(config, seed, m))>>(
+    auto trial = std::make_unique<SimulatedTrial<decltype(datasets::Simulate(config, seed, m))>>(
         datasets::Simulate(config, seed, m));
+    trial->set_key({seed, m});
+    return trial;
   };
 }
 

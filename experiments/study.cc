@@ -200,6 +200,7 @@ StudyResult RunStudy(const StudyOptions& options,
       summary.communication.messages += part.output.communication.messages;
       summary.communication.bytes += part.output.communication.bytes;
       summary.communication.consensus_bytes += part.output.communication.consensus_bytes;
+      summary.communication.deliveries_lost += part.output.communication.deliveries_lost;
       summary.communication.exchanges += part.output.communication.exchanges;
       summary.communication.exchange_seconds += part.output.communication.exchange_seconds;
       for (const auto& [reason, count] : part.output.rejected) summary.rejected[reason] += count;

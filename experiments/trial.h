@@ -23,6 +23,7 @@
 #ifndef DCLIPSE_EXPERIMENTS_TRIAL_H_
 #define DCLIPSE_EXPERIMENTS_TRIAL_H_
 
+#include <cstdint>
 #include <functional>
 #include <memory>
 #include <utility>
@@ -73,7 +74,19 @@ Overloaded(Ts...) -> Overloaded<Ts...>;
 
 class Trial {
  public:
+  // Trial m of a study and the study's seed: an estimator's own random draws
+  // (message loss) are seeded with std::seed_seq{seed, m, purpose}, so that,
+  // like the data, they depend on (seed, m) only. Set by the function that
+  // makes the study's trials.
+  struct Key {
+    std::uint64_t seed = 0;
+    int index = 0;
+  };
+
   virtual ~Trial() = default;
+
+  const Key& key() const { return key_; }
+  void set_key(Key key) { key_ = key; }
 
   virtual int num_robots() const = 0;
   // Every robot's model (robot r's at r - 1), all of one kind.
@@ -87,6 +100,9 @@ class Trial {
   // t is not a time of the truth.
   virtual lie::BlockValue TruePose(int robot, double t) const = 0;
   virtual void ForEachEvent(const std::function<void(const TeamEvent&)>& visit) const = 0;
+
+ private:
+  Key key_;
 };
 
 // Evaluation times 0, 1/rate, .., duration; throws std::invalid_argument if

@@ -82,8 +82,8 @@ TEST_F(AgentTest, AfterADirectExchangeBothRobotsHoldTheSameSharedBelief) {
   const SharedStateMessage sent_a = proposed.Outgoing(a, 2, t_);
   const SharedStateMessage sent_b = proposed.Outgoing(b, 1, t_);
   EXPECT_EQ(sent_a.mean.NumBlocks(), 2);  // the shared state (1, 2), not robot 1's full state
-  proposed.Direct(a, sent_a, bus_.Send(sent_b));
-  proposed.Direct(b, sent_b, bus_.Send(sent_a));
+  proposed.Direct(a, sent_a, bus_.Send(sent_b, {a.id()}).message);
+  proposed.Direct(b, sent_b, bus_.Send(sent_a, {b.id()}).message);
   ExpectSameBelief(a.Marginal({1, 2}), b.Marginal({1, 2}), 1e-9);
   // The consensus is the pair consensus a listener computes from the two
   // messages.

@@ -4,8 +4,10 @@
 #include "consensus/protocol.h"
 
 #include <cmath>
+#include <functional>
 #include <memory>
 #include <stdexcept>
+#include <utility>
 #include <variant>
 #include <vector>
 
@@ -28,21 +30,40 @@ struct Sent {
   double time = 0.0;
 };
 
+// Whether the delivery of what `sent` describes to `receiver` is lost.
+using LossRule = std::function<bool(const Sent& sent, int receiver)>;
+
+// Records what was sent and loses the deliveries `lose` names (none by
+// default).
 class RecordingTransport final : public Transport {
  public:
-  explicit RecordingTransport(std::vector<Sent>* log) : log_(log) {}
-  RmiMessage Send(const RmiMessage& message) override {
-    log_->push_back({true, message.sender, 0, message.time});
-    return bus_.Send(message);
+  explicit RecordingTransport(std::vector<Sent>* log, LossRule lose = {})
+      : log_(log), lose_(std::move(lose)) {}
+  Delivery<RmiMessage> Send(const RmiMessage& message, std::vector<int> receivers) override {
+    return Lose({true, message.sender, 0, message.time}, bus_.Send(message, std::move(receivers)));
   }
-  SharedStateMessage Send(const SharedStateMessage& message) override {
-    log_->push_back({false, message.sender, message.partner, message.time});
-    return bus_.Send(message);
+  Delivery<SharedStateMessage> Send(const SharedStateMessage& message,
+                                    std::vector<int> receivers) override {
+    return Lose({false, message.sender, message.partner, message.time},
+                bus_.Send(message, std::move(receivers)));
   }
   TransportStats stats() const override { return bus_.stats(); }
 
  private:
+  template <class Message>
+  Delivery<Message> Lose(const Sent& sent, Delivery<Message> delivery) {
+    log_->push_back(sent);
+    if (!lose_) return delivery;
+    std::vector<int> arrived;
+    for (int receiver : delivery.receivers) {
+      if (!lose_(sent, receiver)) arrived.push_back(receiver);
+    }
+    delivery.receivers = arrived;
+    return delivery;
+  }
+
   std::vector<Sent>* log_;
+  LossRule lose_;
   MessageBus bus_;
 };
 
@@ -55,13 +76,13 @@ class ProtocolTest : public ::testing::Test {
     events_ = experiments::AllEvents(*trial_);
   }
 
-  std::unique_ptr<Protocol> Make(bool passive_listening) {
+  std::unique_ptr<Protocol> Make(bool passive_listening, LossRule lose = {}) {
     ProtocolOptions options;
     options.passive_listening = passive_listening;
-    return std::make_unique<Protocol>(graph_,
-                                      experiments::MakeAgents(*trial_, graph_, AgentOptions{}),
-                                      std::make_unique<ProposedConsensus>(graph_, CiOptions{}),
-                                      std::make_unique<RecordingTransport>(&sent_), options);
+    return std::make_unique<Protocol>(
+        graph_, experiments::MakeAgents(*trial_, graph_, AgentOptions{}),
+        std::make_unique<ProposedConsensus>(graph_, CiOptions{}),
+        std::make_unique<RecordingTransport>(&sent_, std::move(lose)), options);
   }
 
   // Delivers the events up to time t.
@@ -156,6 +177,66 @@ TEST_F(ProtocolTest, PassiveListeningChangesTheListenerOnlyWhenOn) {
       EXPECT_EQ(after.covariance, before.covariance);
     }
   }
+}
+
+bool SameBelief(const filters::Belief& a, const filters::Belief& b) {
+  return a.mean.Minus(b.mean).norm() == 0.0 && a.covariance == b.covariance;
+}
+
+// Exchange (1, 2) at the first slot, robot 2's message lost on its way to
+// robot 1 (the consensus message of robot `lost_from` to `lost_to`): the
+// robot that missed its partner's message keeps its belief, the partner and
+// the listener fuse.
+TEST_F(ProtocolTest, ARobotThatMissesItsPartnersMessageDoesNotFuse) {
+  for (const auto& [lost_from, lost_to] : {std::pair{2, 1}, std::pair{1, 2}}) {
+    next_ = 0;
+    const int from = lost_from, to = lost_to;
+    auto protocol = Make(true, [from, to](const Sent& sent, int receiver) {
+      return !sent.rmi && sent.sender == from && receiver == to;
+    });
+    ASSERT_TRUE(RunToSlot(*protocol));
+    std::vector<filters::Belief> before;
+    for (int r = 1; r <= 3; ++r) before.push_back(protocol->agent(r).FullBelief());
+    RunTo(*protocol, events_[next_].time);
+    ASSERT_EQ(protocol->exchanges(), 1);
+    for (int r = 1; r <= 3; ++r) {
+      const bool fused = !SameBelief(protocol->agent(r).FullBelief(), before[r - 1]);
+      EXPECT_EQ(fused, r != lost_to) << "robot " << r << ", message " << from << " -> " << to;
+    }
+  }
+}
+
+// Robot 3 overhears exchange (1, 2) only if a message reaches it.
+TEST_F(ProtocolTest, AListenerFusesOnlyTheMessagesThatReachedIt) {
+  auto protocol =
+      Make(true, [](const Sent& sent, int receiver) { return !sent.rmi && receiver == 3; });
+  ASSERT_TRUE(RunToSlot(*protocol));
+  const filters::Belief before = protocol->agent(3).FullBelief();
+  RunTo(*protocol, events_[next_].time);
+  ASSERT_EQ(protocol->exchanges(), 1);
+  EXPECT_TRUE(SameBelief(protocol->agent(3).FullBelief(), before));
+}
+
+// Robot 1's RMIs of the first 0.2 s never reach robot 2: robot 2 brings its
+// block of robot 1 forward with zero RMIs (at its range measurements and the
+// next RMI), rejects nothing, and is less certain of robot 1 than without
+// the loss, though no less certain than its prior.
+TEST_F(ProtocolTest, ALostRmiIsBridgedByAZeroRmi) {
+  auto lossless = Make(true);
+  RunTo(*lossless, 0.3);
+  next_ = 0;
+  auto lossy = Make(true, [](const Sent& sent, int receiver) {
+    return sent.rmi && sent.sender == 1 && receiver == 2 && sent.time < 0.2 + 1e-9;
+  });
+  RunTo(*lossy, 0.3);
+  const Agent& robot2 = lossy->agent(2);
+  EXPECT_NEAR(robot2.BlockTime(1), lossless->agent(2).BlockTime(1), 1e-12);
+  EXPECT_TRUE(robot2.rejected().empty());
+  const auto trace_of_robot1 = [](const Agent& agent) {
+    return agent.Marginal({1}).covariance.trace();
+  };
+  EXPECT_GT(trace_of_robot1(robot2), trace_of_robot1(lossless->agent(2)));
+  EXPECT_TRUE(robot2.FullBelief().covariance.allFinite());
 }
 
 TEST_F(ProtocolTest, BadRobotsAndTeamsAreRejected) {

@@ -69,7 +69,7 @@ TEST(ImuRobotTest, AnRmiOverTheWireGivesTheNeighbourTheSendersOwnBelief) {
     const std::optional<RmiMessage> rmi = sender.TakeRmi(t);
     ASSERT_TRUE(rmi.has_value());
     ASSERT_EQ(KindOf(rmi->rmi), RmiKind::kImu);
-    ASSERT_TRUE(receiver.OnRmi(bus.Send(*rmi)));
+    ASSERT_TRUE(receiver.OnRmi(bus.Send(*rmi, {receiver.id()}).message));
     // Mean and covariance of both robots' blocks and their cross terms.
     ExpectSameBelief(receiver.FullBelief(), sender.FullBelief(), 1e-9);
   }

@@ -31,6 +31,16 @@ expect_error "--num_robots=4: miluv_0b has 3 robots" --scenario=miluv_0b --num_r
 expect_error "--comm_rate_hz=-2" --scenario=miluv_0b --comm_rate_hz=-2
 expect_error "unknown command line flag 'no_such_flag'" --no_such_flag=1
 expect_error "--batch_memory_gib=-1: must be >= 0" --batch_memory_gib=-1
+expect_error "--rmi_loss_probability=1.5: must be in [0, 1]" --rmi_loss_probability=1.5
+expect_error "--consensus_loss_probability=nan: must be in [0, 1]" --consensus_loss_probability=nan
+# Lost messages are counted in summary.json.
+expect_run "$dir/loss_log" "run with lost messages" --duration_s=1 --trials=1 \
+  --estimators=proposed --consensus_loss_probability=0.5 --output_dir="$dir/loss" --plot=false \
+  --progress=false
+grep -q '"deliveries_lost": [1-9]' "$dir/loss/summary.json" || {
+  echo "FAIL: summary.json counts no lost delivery"
+  failures=$((failures + 1))
+}
 # A batch that does not fit stops before it starts; without the batch the
 # same study runs.
 expect_error "2 trials at a time (--threads=2) about" --duration_s=2 --trials=4 --threads=2 \

@@ -56,17 +56,19 @@ datasets::Sim2dConfig S1(const std::string& profile, int num_robots) {
 }
 
 StudyResult RunS1(const std::string& profile, int num_robots, int trials, double duration_s,
-                  const std::vector<std::string>& names) {
+                  const std::vector<std::string>& names, consensus::LossProbabilities loss = {},
+                  int threads = 0) {
   datasets::Sim2dConfig config = S1(profile, num_robots);
   config.duration_s = duration_s;
   StudyOptions options;
   options.make_trial = SimulatedTrials(config, 7);
   options.eval_times = EvaluationTimes(duration_s, config.odometry_rate_hz, 50.0);
   options.trials = trials;
+  options.threads = threads;
   std::vector<std::unique_ptr<Estimator>> estimators;
   estimators.push_back(std::make_unique<CentralizedEkf>());
   for (const std::string& name : names) {
-    estimators.push_back(DistributedEstimator::Make(name, consensus::CiOptions{}, {}));
+    estimators.push_back(DistributedEstimator::Make(name, consensus::CiOptions{}, {}, {}, loss));
   }
   StudyResult result = RunStudy(options, estimators);
   std::ostringstream report;
@@ -173,6 +175,50 @@ TEST_P(DistributedTest, PassiveListeningKeepsNeighboursAtTheSelfEstimate) {
         << "N = " << small << " -> " << large;
     EXPECT_EQ(proposed_bytes[small], proposed_bytes[large]);
     EXPECT_GT(sota_bytes[large], 1.5 * sota_bytes[small]);
+  }
+}
+
+// Lost consensus messages (10% and 30% of the deliveries, partners' and
+// listeners' alike) cost exchanges, not consistency: every (observer,
+// target) NEES of the proposed method stays within the bounds. Lost RMIs
+// are bridged by zero RMIs: counted, every estimate finite (their
+// consistency is reported in the README, not claimed).
+TEST(MessageLossTest, LostConsensusMessagesKeepTheProposedMethodConsistent) {
+  const int trials = DCLIPSE_CLAIMS_TRIALS;
+  const filters::NeesBounds bounds = filters::AverageNeesBounds(trials, 3);
+  for (const consensus::LossProbabilities loss :
+       {consensus::LossProbabilities{0.0, 0.1}, consensus::LossProbabilities{0.0, 0.3},
+        consensus::LossProbabilities{0.1, 0.0}}) {
+    // Finiteness needs fewer trials than the NEES bounds.
+    const StudyResult result = RunS1("defaults", 3, loss.rmi > 0.0 ? 5 : trials,
+                                     DCLIPSE_CLAIMS_DURATION_S, {"proposed", "sota"}, loss);
+    for (const std::string name : {"proposed", "sota"}) {
+      const EstimatorSummary& estimator = FindEstimator(result, name);
+      EXPECT_GT(estimator.communication.deliveries_lost, 0) << name;
+      for (const EstimateSummary& e : estimator.estimates) {
+        ASSERT_TRUE(std::isfinite(e.nees) && std::isfinite(e.position_armse_m))
+            << name << ", observer " << e.observer << ", target " << e.target;
+        if (name != "proposed" || loss.rmi > 0.0) continue;
+        EXPECT_GT(e.nees, bounds.lower) << "observer " << e.observer << ", target " << e.target;
+        EXPECT_LT(e.nees, bounds.upper) << "observer " << e.observer << ", target " << e.target;
+      }
+    }
+  }
+}
+
+// The losses are drawn from (seed, trial): a study gives the same numbers on
+// one thread and on two.
+TEST(MessageLossTest, LossesDoNotDependOnTheThreadCount) {
+  const consensus::LossProbabilities loss{0.1, 0.3};
+  const StudyResult one = RunS1("defaults", 3, 4, 5.0, {"proposed"}, loss, 1);
+  const StudyResult two = RunS1("defaults", 3, 4, 5.0, {"proposed"}, loss, 2);
+  const EstimatorSummary& a = FindEstimator(one, "proposed");
+  const EstimatorSummary& b = FindEstimator(two, "proposed");
+  EXPECT_EQ(a.communication.deliveries_lost, b.communication.deliveries_lost);
+  ASSERT_EQ(a.estimates.size(), b.estimates.size());
+  for (size_t k = 0; k < a.estimates.size(); ++k) {
+    EXPECT_EQ(a.estimates[k].nees_trials, b.estimates[k].nees_trials);
+    EXPECT_EQ(a.estimates[k].position_armse_m, b.estimates[k].position_armse_m);
   }
 }
 
