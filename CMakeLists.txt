@@ -25,6 +25,7 @@ add_subdirectory(factors)
 add_subdirectory(filters)
 add_subdirectory(datasets)
 add_subdirectory(consensus)
+add_subdirectory(comm)
 add_subdirectory(experiments)
 
 if(DCLIPSE_BUILD_TESTS)

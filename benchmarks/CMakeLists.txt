@@ -41,6 +41,11 @@ add_executable(consensus_benchmark consensus_benchmark.cc)
 target_link_libraries(consensus_benchmark PRIVATE dclipse::consensus benchmark::benchmark
                                                   dclipse_options)
 
+add_executable(comm_benchmark comm_benchmark.cc)
+target_link_libraries(comm_benchmark PRIVATE dclipse::comm benchmark::benchmark dclipse_options)
+target_compile_definitions(comm_benchmark PRIVATE
+                           DCLIPSE_DDS_LOOPBACK_URI="${DCLIPSE_DDS_LOOPBACK_URI}")
+
 add_executable(experiment_benchmark experiment_benchmark.cc)
 target_link_libraries(experiment_benchmark PRIVATE dclipse::experiments benchmark::benchmark
                                                    dclipse_options)

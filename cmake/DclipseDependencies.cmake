@@ -13,6 +13,8 @@ if(DCLIPSE_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
 endif()
 find_package(nlohmann_json 3 REQUIRED)
+# comm/: Eclipse Cyclone DDS's C API and its IDL compiler, idlc.
+find_package(CycloneDDS 0.10 REQUIRED)
 
 # The figures need Debian's python3 with python3-matplotlib; /usr/bin comes
 # first so that a python3 of another installation (pyenv, conda) earlier on

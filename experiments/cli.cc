@@ -41,6 +41,10 @@ DEFINE_double(rmi_loss_probability, 0.0,
               "independently, drawn from (seed, trial) (consensus/lossy_transport.h); 0: none");
 DEFINE_double(consensus_loss_probability, 0.0,
               "the same for the consensus (shared-state) messages of the exchanges");
+DEFINE_string(transport, "bus",
+              "how the distributed estimators' messages travel: bus (in process) or dds (Cyclone "
+              "DDS, every robot a node of this process, CYCLONEDDS_URI's configuration; the same "
+              "results)");
 DEFINE_int32(threads, 0, "worker threads for the trials (0: all cores)");
 DEFINE_double(batch_memory_gib, 0.0,
               "memory the batch's trials may use at once, GiB (0: what the system has available, "
@@ -179,6 +183,11 @@ std::vector<std::unique_ptr<Estimator>> MakeEstimators(const std::string& defaul
   RequireProbability("rmi_loss_probability", FLAGS_rmi_loss_probability);
   RequireProbability("consensus_loss_probability", FLAGS_consensus_loss_probability);
   settings.message_loss = {FLAGS_rmi_loss_probability, FLAGS_consensus_loss_probability};
+  try {
+    settings.transport = ParseTransportKind(FLAGS_transport);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError{Show("transport", FLAGS_transport) + ": " + e.what()};
+  }
   const std::vector<std::string> names = SplitList(FLAGS_estimators);
   if (names.empty()) throw UsageError{Show("estimators", FLAGS_estimators) + ": empty list"};
   std::set<std::string> seen;

@@ -8,6 +8,7 @@
 #include <string>
 #include <variant>
 
+#include "comm/dds_transport.h"
 #include "consensus/bus.h"
 #include "consensus/robot_model.h"
 #include "consensus/strategy.h"
@@ -49,9 +50,11 @@ DistributedEstimator::DistributedEstimator(std::string name, DistributedOptions 
 
 std::unique_ptr<DistributedEstimator> DistributedEstimator::Make(
     const std::string& name, const consensus::CiOptions& ci, const filters::EkfOptions& ekf,
-    const consensus::PassiveOptions& passive, consensus::LossProbabilities message_loss) {
+    const consensus::PassiveOptions& passive, consensus::LossProbabilities message_loss,
+    TransportKind transport) {
   DistributedOptions options;
   options.message_loss = message_loss;
+  options.transport = transport;
   options.ci = ci;
   options.passive = passive;
   options.ekf = ekf;
@@ -66,14 +69,28 @@ std::unique_ptr<DistributedEstimator> DistributedEstimator::Make(
   return std::make_unique<DistributedEstimator>(name, options);
 }
 
+TransportKind ParseTransportKind(const std::string& text) {
+  if (text == "bus") return TransportKind::kBus;
+  if (text == "dds") return TransportKind::kDds;
+  throw std::invalid_argument("unknown transport '" + text + "' (known: bus, dds)");
+}
+
 std::unique_ptr<consensus::Transport> DistributedEstimator::MakeTransport(
-    const Trial::Key& key) const {
-  auto bus = std::make_unique<consensus::MessageBus>();
-  if (!Lossy()) return bus;
+    const Trial& trial) const {
+  std::unique_ptr<consensus::Transport> link;
+  if (options_.transport == TransportKind::kDds) {
+    std::vector<int> robots;
+    for (int r = 1; r <= trial.num_robots(); ++r) robots.push_back(r);
+    link = std::make_unique<comm::DdsTransport>(robots);
+  } else {
+    link = std::make_unique<consensus::MessageBus>();
+  }
+  if (!Lossy()) return link;
+  const Trial::Key& key = trial.key();
   constexpr std::uint64_t kMessageLossPurpose = 1;
   std::seed_seq seed{static_cast<std::uint64_t>(key.seed), static_cast<std::uint64_t>(key.index),
                      kMessageLossPurpose};
-  return std::make_unique<consensus::LossyTransport>(std::move(bus), options_.message_loss,
+  return std::make_unique<consensus::LossyTransport>(std::move(link), options_.message_loss,
                                                      std::mt19937_64(seed));
 }
 
@@ -91,7 +108,7 @@ EstimatorOutput DistributedEstimator::Run(const Trial& trial,
   consensus::ProtocolOptions protocol_options;
   protocol_options.passive_listening = options_.passive_listening;
   consensus::Protocol protocol(graph, MakeAgents(trial, graph, agent_options), std::move(strategy),
-                               MakeTransport(trial.key()), protocol_options);
+                               MakeTransport(trial), protocol_options);
 
   EstimatorOutput out;
   for (const consensus::Agent& agent : protocol.agents()) {

@@ -29,6 +29,11 @@
 namespace dclipse::experiments {
 
 enum class Method { kProposed, kSota };
+// How the robots' messages travel: the in-process bus (consensus/bus.h) or
+// Cyclone DDS with every robot a node in this process (comm/dds_transport.h;
+// the same results to the bit, slower).
+enum class TransportKind { kBus, kDds };
+TransportKind ParseTransportKind(const std::string& text);
 
 struct DistributedOptions {
   Method method = Method::kProposed;
@@ -40,6 +45,7 @@ struct DistributedOptions {
   // Each delivery (a message to one receiver) lost with these probabilities
   // (consensus/lossy_transport.h), drawn from the trial's key; 0: no loss.
   consensus::LossProbabilities message_loss;
+  TransportKind transport = TransportKind::kBus;
 };
 
 // One agent per robot of the trial's team over its full state in `graph`,
@@ -60,7 +66,8 @@ class DistributedEstimator final : public Estimator {
                                                     const consensus::CiOptions& ci,
                                                     const filters::EkfOptions& ekf,
                                                     const consensus::PassiveOptions& passive = {},
-                                                    consensus::LossProbabilities message_loss = {});
+                                                    consensus::LossProbabilities message_loss = {},
+                                                    TransportKind transport = TransportKind::kBus);
 
   std::string name() const override { return name_; }
   std::string kind() const override { return "distributed"; }
@@ -68,9 +75,9 @@ class DistributedEstimator final : public Estimator {
   EstimatorOutput Run(const Trial& trial, const std::vector<double>& eval_times) const override;
 
  private:
-  // The in-process bus, behind a LossyTransport seeded from the trial's key
-  // when messages are lost.
-  std::unique_ptr<consensus::Transport> MakeTransport(const Trial::Key& key) const;
+  // The bus or DDS (one node per robot), behind a LossyTransport seeded from
+  // the trial's key when messages are lost.
+  std::unique_ptr<consensus::Transport> MakeTransport(const Trial& trial) const;
   bool Lossy() const {
     return options_.message_loss.rmi > 0.0 || options_.message_loss.consensus > 0.0;
   }

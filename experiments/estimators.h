@@ -15,6 +15,7 @@
 #include "consensus/ci.h"
 #include "consensus/lossy_transport.h"
 #include "consensus/strategy.h"
+#include "experiments/distributed.h"
 #include "experiments/estimator.h"
 #include "filters/ekf.h"
 
@@ -26,6 +27,7 @@ struct EstimatorSettings {
   filters::EkfOptions ekf;            // every filter's (gates)
   double batch_gate_probability = 0.9999;
   consensus::LossProbabilities message_loss;  // the distributed estimators' (DistributedOptions)
+  TransportKind transport = TransportKind::kBus;
 };
 
 // Every name above, in that order.

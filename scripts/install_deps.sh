@@ -8,6 +8,7 @@ packages=(
   libeigen3-dev libceres-dev libsuitesparse-dev libgoogle-glog-dev libgflags-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libyaml-cpp-dev nlohmann-json3-dev
+  cyclonedds-dev cyclonedds-tools
   python3 python3-matplotlib
 )
 

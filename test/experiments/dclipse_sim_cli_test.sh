@@ -33,6 +33,7 @@ expect_error "unknown command line flag 'no_such_flag'" --no_such_flag=1
 expect_error "--batch_memory_gib=-1: must be >= 0" --batch_memory_gib=-1
 expect_error "--rmi_loss_probability=1.5: must be in [0, 1]" --rmi_loss_probability=1.5
 expect_error "--consensus_loss_probability=nan: must be in [0, 1]" --consensus_loss_probability=nan
+expect_error "--transport=udp: unknown transport 'udp' (known: bus, dds)" --transport=udp
 # Lost messages are counted in summary.json.
 expect_run "$dir/loss_log" "run with lost messages" --duration_s=1 --trials=1 \
   --estimators=proposed --consensus_loss_probability=0.5 --output_dir="$dir/loss" --plot=false \

@@ -1,0 +1,102 @@
+// consensus::Transport over Eclipse Cyclone DDS, the middleware under ROS 2.
+//
+// Every robot of this process is a node: a domain participant with, per
+// message kind, a writer and a reader on the kind's topic ("dclipse_rmi",
+// "dclipse_consensus"; sample type comm/wire_message.idl). A send publishes
+// the message's wire bytes (consensus/messages.h) from the sender's node,
+// and every other node takes the sample from its reader; the receivers
+// among them decode it with the in-process bus's codecs. Send returns when
+// every other node has taken its sample or the delivery timeout has passed;
+// a receiver whose sample did not arrive in time is a lost delivery
+// (TransportStats::lost). With every robot in one process a run is therefore
+// deterministic and gives the in-process bus's results bit for bit.
+//
+// QoS, both topics:
+//   - RELIABLE: a sample is resent until its readers acknowledge it (an RMI
+//     lost for good costs consistency, README "Lost messages"); a writer
+//     blocks at most the delivery timeout for room in its history;
+//   - KEEP_ALL history: nothing is overwritten before it is taken;
+//   - VOLATILE durability: a late joiner gets nothing sent before it joined
+//     (RMIs and consensus messages are about the present);
+//   - ignore-local per participant: a node does not take its own samples;
+//   - one partition per transport (its session name), so that transports
+//     sharing a domain (parallel trials, other processes' studies) never
+//     see each other's samples.
+// A sample that is not the awaited one (another sender, another number,
+// invalid data) is taken, logged and counted in foreign(), and changes
+// nothing.
+//
+// The configuration comes from Cyclone's CYCLONEDDS_URI; comm/loopback.xml
+// keeps every participant on 127.0.0.1 (what the tests use).
+#ifndef DCLIPSE_COMM_DDS_TRANSPORT_H_
+#define DCLIPSE_COMM_DDS_TRANSPORT_H_
+
+#include <chrono>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "consensus/transport.h"
+
+namespace dclipse::comm {
+
+struct DdsOptions {
+  std::uint32_t domain_id = 0;
+  // The partition of this transport's samples; empty: a name unique to this
+  // process and transport.
+  std::string session;
+  // How long a send waits for a sample to arrive at each node, and the
+  // constructor for the nodes to discover each other.
+  std::chrono::milliseconds delivery_timeout{2000};
+};
+
+class DdsTransport final : public consensus::Transport {
+ public:
+  // One node per robot id (distinct, >= 1). Throws std::runtime_error naming
+  // the DDS call that failed (no participant, no topic) or the nodes that did
+  // not discover each other within the delivery timeout, and
+  // std::invalid_argument for bad ids.
+  explicit DdsTransport(std::vector<int> robots, DdsOptions options = {});
+  ~DdsTransport() override;
+  DdsTransport(const DdsTransport&) = delete;
+  DdsTransport& operator=(const DdsTransport&) = delete;
+
+  // The sender and every receiver must be nodes of this transport
+  // (std::invalid_argument otherwise). Throws std::invalid_argument if the
+  // received bytes do not decode, as the bus does.
+  consensus::Delivery<consensus::RmiMessage> Send(const consensus::RmiMessage& message,
+                                                  std::vector<int> receivers) override;
+  consensus::Delivery<consensus::SharedStateMessage> Send(
+      const consensus::SharedStateMessage& message, std::vector<int> receivers) override;
+  consensus::TransportStats stats() const override { return stats_; }
+
+  // Samples taken that were not the awaited one.
+  long foreign() const { return foreign_; }
+  const std::string& session() const { return options_.session; }
+
+ private:
+  struct Node;
+  enum Kind { kRmi = 0, kConsensus = 1 };
+
+  // Publishes `bytes` from `sender`'s node on the kind's topic; returns the
+  // bytes each receiver took in time, in the receivers' order.
+  std::vector<std::pair<int, std::vector<std::uint8_t>>> Publish(
+      Kind kind, int sender, const std::vector<std::uint8_t>& bytes,
+      const std::vector<int>& receivers);
+  // Takes samples from `node`'s reader of the kind until the one numbered
+  // `number` from `sender` arrives (its bytes) or the deadline passes.
+  bool Await(Node& node, Kind kind, int sender, std::uint64_t number,
+             std::chrono::steady_clock::time_point deadline, std::vector<std::uint8_t>* bytes);
+  Node& NodeOf(int robot, const char* role);
+
+  DdsOptions options_;
+  std::map<int, std::unique_ptr<Node>> nodes_;
+  consensus::TransportStats stats_;
+  long foreign_ = 0;
+};
+
+}  // namespace dclipse::comm
+
+#endif  // DCLIPSE_COMM_DDS_TRANSPORT_H_
