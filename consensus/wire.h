@@ -1,8 +1,10 @@
 // The wire's encoding primitives (consensus/messages.h has the format):
 // little-endian integers, IEEE-754 doubles by their bits, symmetric
-// matrices by their upper triangle, written into a buffer reserved to the
-// message's size and read back with every read checked against the input's
-// end. They know nothing of messages; the codecs in messages.cc do.
+// matrices by their upper triangle, strings by their length and bytes,
+// written into a buffer reserved to the message's size and read back with
+// every read checked against the input's end. They know nothing of
+// messages; the codecs in messages.cc do (and experiments/trial_result.cc,
+// a Monte Carlo trial's result between the processes of an MPI job).
 #ifndef DCLIPSE_CONSENSUS_WIRE_H_
 #define DCLIPSE_CONSENSUS_WIRE_H_
 
@@ -36,6 +38,11 @@ class ByteWriter {
     std::memcpy(&bits, &value, sizeof(bits));
     Unsigned(bits, 4);
   }
+  void I64(std::int64_t value) {
+    std::uint64_t bits;
+    std::memcpy(&bits, &value, sizeof(bits));
+    Unsigned(bits, 8);
+  }
   void F64(double value) {
     static_assert(sizeof(double) == 8 && std::numeric_limits<double>::is_iec559,
                   "the wire format sends IEEE-754 doubles");
@@ -52,6 +59,11 @@ class ByteWriter {
     for (Eigen::Index i = 0; i < p.rows(); ++i) {
       for (Eigen::Index j = i; j < p.cols(); ++j) F64(p(i, j));
     }
+  }
+  // Its length (U32), then its bytes.
+  void String(const std::string& text) {
+    U32(static_cast<std::uint32_t>(text.size()));
+    bytes_.insert(bytes_.end(), text.begin(), text.end());
   }
 
   std::vector<std::uint8_t> Take() { return std::move(bytes_); }
@@ -97,6 +109,12 @@ class ByteReader {
     std::memcpy(&value, &bits, sizeof(value));
     return value;
   }
+  std::int64_t I64(const char* field) {
+    const std::uint64_t bits = Unsigned(8, field);
+    std::int64_t value;
+    std::memcpy(&value, &bits, sizeof(value));
+    return value;
+  }
   double F64(const char* field) {
     const std::uint64_t bits = Unsigned(8, field);
     double value;
@@ -109,6 +127,22 @@ class ByteReader {
     Eigen::Matrix<double, N, 1> values;
     for (int i = 0; i < N; ++i) values(i) = F64(field);
     return values;
+  }
+  // n doubles; checks the input holds them before allocating.
+  Eigen::VectorXd Doubles(std::uint32_t n, const char* field) {
+    Need(n * std::uint64_t{kDoubleBytes}, field);
+    Eigen::VectorXd values(n);
+    for (Eigen::Index i = 0; i < values.size(); ++i) values(i) = F64(field);
+    return values;
+  }
+  // A string written by ByteWriter::String.
+  std::string String(const char* field) {
+    const std::uint32_t size = U32(field);
+    Need(size, field);
+    std::string text(bytes_.begin() + static_cast<std::ptrdiff_t>(position_),
+                     bytes_.begin() + static_cast<std::ptrdiff_t>(position_ + size));
+    position_ += size;
+    return text;
   }
   // An n x n symmetric matrix from its upper triangle; checks the input holds
   // it before allocating.

@@ -9,6 +9,7 @@ add_library(dclipse_experiments
   distributed.cc
   monte_carlo.cc
   study.cc
+  trial_result.cc
   results.cc)
 add_library(dclipse::experiments ALIAS dclipse_experiments)
 target_include_directories(dclipse_experiments PUBLIC ${PROJECT_SOURCE_DIR})

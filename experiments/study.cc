@@ -6,6 +6,7 @@
 #include <mutex>
 #include <set>
 #include <stdexcept>
+#include <utility>
 
 #include "experiments/metrics.h"
 #include "experiments/monte_carlo.h"
@@ -14,24 +15,6 @@ namespace dclipse::experiments {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-// What one trial contributes to one (estimator, observer, target).
-struct EstimateTrial {
-  lie::GroupKind pose_kind = lie::GroupKind::kSE2;
-  std::vector<Eigen::VectorXd> errors;  // per evaluation time
-  double nees = 0.0;
-  std::optional<double> w2_mean;  // time averages
-  std::optional<double> w2_cov;
-  std::vector<TimeseriesRow> rows;  // trial 0 only
-};
-
-struct EstimatorTrial {
-  double wall_time_s = 0.0;
-  EstimatorOutput output;  // beliefs are dropped once reduced to `estimates`
-  std::vector<EstimateTrial> estimates;
-};
-
-using TrialResult = std::vector<EstimatorTrial>;
 
 const TrackedBelief* FindTarget(const EstimatorOutput& output, int target) {
   for (const TrackedBelief& belief : output.beliefs) {
@@ -50,6 +33,8 @@ EstimateTrial Evaluate(const Trial& trial, const std::vector<double>& times,
                            std::to_string(times.size()) + " evaluation times");
   }
   EstimateTrial out;
+  out.observer = belief.observer;
+  out.target = belief.target;
   if (!times.empty()) out.pose_kind = lie::KindOf(belief.mean.front());
   NeesAccumulator nees;
   double w2_mean_sum = 0.0;
@@ -148,6 +133,7 @@ StudyResult RunStudy(const StudyOptions& options,
     const std::unique_ptr<Trial> trial_data = options.make_trial(m);
     const Trial& trial = *trial_data;
     TrialResult out(estimators.size());
+    std::vector<EstimatorOutput> outputs(estimators.size());
     // The centralized estimate first: the others' W2 is measured against it.
     std::vector<size_t> order;
     if (centralized >= 0) order.push_back(centralized);
@@ -157,15 +143,17 @@ StudyResult RunStudy(const StudyOptions& options,
     for (size_t e : order) {
       if (progress != nullptr) progress->Running(m, estimators[e]->name());
       const auto t0 = Clock::now();
-      out[e].output = estimators[e]->Run(trial, times);
+      outputs[e] = estimators[e]->Run(trial, times);
       out[e].wall_time_s = std::chrono::duration<double>(Clock::now() - t0).count();
+      out[e].communication = outputs[e].communication;
+      out[e].rejected = std::move(outputs[e].rejected);
       if (options.on_run) {
         const std::lock_guard<std::mutex> lock(on_run_mutex);
         options.on_run(estimators[e]->name(), m, out[e].wall_time_s);
       }
-      for (const TrackedBelief& belief : out[e].output.beliefs) {
+      for (const TrackedBelief& belief : outputs[e].beliefs) {
         const TrackedBelief* reference = centralized >= 0 && static_cast<int>(e) != centralized
-                                             ? FindTarget(out[centralized].output, belief.target)
+                                             ? FindTarget(outputs[centralized], belief.target)
                                              : nullptr;
         out[e].estimates.push_back(Evaluate(trial, times, belief, reference, m == 0));
       }
@@ -183,11 +171,11 @@ StudyResult RunStudy(const StudyOptions& options,
         summary.name = estimators[e]->name();
         summary.kind = estimators[e]->kind();
         summary.communicates = estimators[e]->communicates();
-        for (const TrackedBelief& belief : part.output.beliefs) {
+        for (const EstimateTrial& trial_estimate : part.estimates) {
           EstimateSummary estimate;
-          estimate.observer = belief.observer;
-          estimate.target = belief.target;
-          estimate.pose_kind = part.estimates[summary.estimates.size()].pose_kind;
+          estimate.observer = trial_estimate.observer;
+          estimate.target = trial_estimate.target;
+          estimate.pose_kind = trial_estimate.pose_kind;
           summary.estimates.push_back(estimate);
           accumulators[e].emplace_back(num_times);
         }
@@ -197,13 +185,13 @@ StudyResult RunStudy(const StudyOptions& options,
                                std::to_string(m));
       }
       summary.wall_time_s += part.wall_time_s;
-      summary.communication.messages += part.output.communication.messages;
-      summary.communication.bytes += part.output.communication.bytes;
-      summary.communication.consensus_bytes += part.output.communication.consensus_bytes;
-      summary.communication.deliveries_lost += part.output.communication.deliveries_lost;
-      summary.communication.exchanges += part.output.communication.exchanges;
-      summary.communication.exchange_seconds += part.output.communication.exchange_seconds;
-      for (const auto& [reason, count] : part.output.rejected) summary.rejected[reason] += count;
+      summary.communication.messages += part.communication.messages;
+      summary.communication.bytes += part.communication.bytes;
+      summary.communication.consensus_bytes += part.communication.consensus_bytes;
+      summary.communication.deliveries_lost += part.communication.deliveries_lost;
+      summary.communication.exchanges += part.communication.exchanges;
+      summary.communication.exchange_seconds += part.communication.exchange_seconds;
+      for (const auto& [reason, count] : part.rejected) summary.rejected[reason] += count;
       for (size_t i = 0; i < part.estimates.size(); ++i) {
         EstimateTrial& estimate = part.estimates[i];
         EstimateAccumulator& acc = accumulators[e][i];

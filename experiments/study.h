@@ -24,6 +24,7 @@
 
 #include "experiments/estimator.h"
 #include "experiments/trial.h"
+#include "experiments/trial_result.h"
 
 namespace dclipse::experiments {
 
@@ -39,16 +40,6 @@ struct StudyOptions {
   // estimator's name, the trial and the run's wall time (s), one call at a
   // time (from the worker threads): progress within a long trial.
   std::function<void(const std::string&, int, double)> on_run;
-};
-
-// One evaluation time of trial 0.
-struct TimeseriesRow {
-  double time = 0.0;
-  Eigen::VectorXd error;   // e in the pose's tangent
-  Eigen::VectorXd sigma3;  // 3 sqrt(diag(P))
-  double nees = 0.0;       // e^T P^-1 e / n
-  std::optional<double> w2_mean;
-  std::optional<double> w2_cov;
 };
 
 struct EstimateSummary {
