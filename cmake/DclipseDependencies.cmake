@@ -15,6 +15,10 @@ endif()
 find_package(nlohmann_json 3 REQUIRED)
 # comm/: Eclipse Cyclone DDS's C API and its IDL compiler, idlc.
 find_package(CycloneDDS 0.10 REQUIRED)
+# Studies over several processes (experiments/mpi_trials.h): Open MPI's C API.
+# FindMPI checks it with the C compiler (gcc, which g++ depends on).
+enable_language(C)
+find_package(MPI REQUIRED COMPONENTS C)
 
 # The figures need Debian's python3 with python3-matplotlib; /usr/bin comes
 # first so that a python3 of another installation (pyenv, conda) earlier on

@@ -17,13 +17,16 @@ target_link_libraries(dclipse_experiments
   PUBLIC Eigen3::Eigen dclipse::consensus dclipse::comm dclipse::datasets dclipse::filters Threads::Threads dclipse_options
   PRIVATE nlohmann_json::nlohmann_json)
 
-# What the experiment binaries share (flags, estimators by name, the report).
-add_library(dclipse_experiments_cli cli.cc sim2d_flags.cc)
+# What the experiment binaries share (flags, estimators by name, the report,
+# their studies over the ranks of an MPI job). MPI's C API, without Open
+# MPI's deprecated C++ bindings, which mpi.h would otherwise pull in.
+add_library(dclipse_experiments_cli cli.cc sim2d_flags.cc mpi_trials.cc)
 target_link_libraries(dclipse_experiments_cli PUBLIC dclipse::experiments gflags glog::glog
-                                              dclipse_options)
+                                              dclipse_options PRIVATE MPI::MPI_C)
 target_compile_definitions(dclipse_experiments_cli PRIVATE
   DCLIPSE_PYTHON="${DCLIPSE_PYTHON}"
-  DCLIPSE_PLOT_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/plots/plot_results.py")
+  DCLIPSE_PLOT_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/plots/plot_results.py"
+  OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)
 
 add_executable(dclipse_sim dclipse_sim.cc)
 target_link_libraries(dclipse_sim PRIVATE dclipse_experiments_cli dclipse_options)

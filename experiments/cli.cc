@@ -15,6 +15,7 @@
 #include "experiments/centralized.h"
 #include "experiments/estimators.h"
 #include "experiments/monte_carlo.h"
+#include "experiments/mpi_trials.h"
 
 DEFINE_string(estimators, "centralized,batch,proposed,proposed_no_passive,sota,sota_no_passive",
               "comma list of: centralized, batch, proposed, proposed_no_passive, sota, "
@@ -45,7 +46,9 @@ DEFINE_string(transport, "bus",
               "how the distributed estimators' messages travel: bus (in process) or dds (Cyclone "
               "DDS, every robot a node of this process, CYCLONEDDS_URI's configuration; the same "
               "results)");
-DEFINE_int32(threads, 0, "worker threads for the trials (0: all cores)");
+DEFINE_int32(threads, 0,
+             "worker threads for the trials (0: all cores; under mpirun, per rank, and 0 shares "
+             "the host's cores among its ranks)");
 DEFINE_double(batch_memory_gib, 0.0,
               "memory the batch's trials may use at once, GiB (0: what the system has available, "
               "MemAvailable in /proc/meminfo); a study that needs more stops before it starts");
@@ -140,19 +143,26 @@ void RequireBatchMemory(const StudyOptions& options,
   if (!available) return;  // no way to tell: run
   const long measurements = CentralizedBatch::CountMeasurements(*options.make_trial(0));
   const double per_trial = CentralizedBatch::kBytesPerMeasurement * measurements;
-  const int at_once = std::max(1, std::min(ResolveThreads(FLAGS_threads), options.trials));
+  // Every rank of an MPI job on this host runs as many trials at a time.
+  const int ranks = mpi::Size();
+  const int rank_trials = (options.trials + ranks - 1) / ranks;
+  const int ranks_here = std::min(mpi::RanksOnHost(), options.trials);
+  const int at_once = std::max(1, std::min(options.threads, rank_trials)) * ranks_here;
   if (per_trial * at_once <= *available) return;
+  const std::string how = ranks_here > 1 ? Show("threads", FLAGS_threads) + " on each of " +
+                                               std::to_string(ranks_here) + " ranks on this host"
+                                         : Show("threads", FLAGS_threads);
   char text[512];
-  std::snprintf(
-      text, sizeof(text),
-      ": the batch of one trial needs about %.3g GiB (%ld measurements at about %.0f "
-      "KiB each), %d trials at a time (%s) about %.3g GiB, and %.3g GiB are available "
-      "(%s). Leave batch out of --estimators, or run fewer trials at a time "
-      "(--threads), fewer robots or a shorter trial.",
-      GiB(per_trial), measurements, CentralizedBatch::kBytesPerMeasurement / 1024.0, at_once,
-      Show("threads", FLAGS_threads).c_str(), GiB(per_trial * at_once), GiB(*available),
-      FLAGS_batch_memory_gib > 0.0 ? Show("batch_memory_gib", FLAGS_batch_memory_gib).c_str()
-                                   : "MemAvailable in /proc/meminfo");
+  std::snprintf(text, sizeof(text),
+                ": the batch of one trial needs about %.3g GiB (%ld measurements at about %.0f "
+                "KiB each), %d trials at a time (%s) about %.3g GiB, and %.3g GiB are available "
+                "(%s). Leave batch out of --estimators, or run fewer trials at a time "
+                "(--threads), fewer robots or a shorter trial.",
+                GiB(per_trial), measurements, CentralizedBatch::kBytesPerMeasurement / 1024.0,
+                at_once, how.c_str(), GiB(per_trial * at_once), GiB(*available),
+                FLAGS_batch_memory_gib > 0.0
+                    ? Show("batch_memory_gib", FLAGS_batch_memory_gib).c_str()
+                    : "MemAvailable in /proc/meminfo");
   throw UsageError{Show("estimators", FLAGS_estimators) + text};
 }
 
@@ -208,19 +218,22 @@ StudyResult Run(StudyOptions options, const std::vector<std::unique_ptr<Estimato
   if (FLAGS_batch_memory_gib < 0.0 || !std::isfinite(FLAGS_batch_memory_gib)) {
     throw UsageError{Show("batch_memory_gib", FLAGS_batch_memory_gib) + ": must be >= 0"};
   }
-  options.threads = FLAGS_threads;
+  options.threads = ResolveThreads(FLAGS_threads, mpi::RanksOnHost());
   options.progress = FLAGS_progress ? &std::cerr : nullptr;
+  options.ranks = mpi::Ranks();
   RequireBatchMemory(options, estimators);
   return RunStudy(options, estimators);
 }
 
 int Report(const std::string& program, const StudyResult& result, RunInfo info,
            const std::string& output_dir) {
+  if (!result.reduced) return 0;
   info.flags = FlagsOf({program + ".cc", "experiments/cli.cc", "experiments/sim2d_flags.cc"});
   WriteResults(output_dir, info, result);
   PrintReport(result, std::cout);
-  std::cout << "\nwall time " << result.wall_time_s << " s on " << result.threads
-            << " threads; results in " << output_dir << "\n";
+  std::cout << "\nwall time " << result.wall_time_s << " s on ";
+  if (result.ranks > 1) std::cout << result.ranks << " processes x ";
+  std::cout << result.threads << " threads; results in " << output_dir << "\n";
   if (!FLAGS_plot) return 0;
   const std::string command =
       Quote(DCLIPSE_PYTHON) + " " + Quote(DCLIPSE_PLOT_SCRIPT) + " " + Quote(output_dir);
@@ -230,6 +243,11 @@ int Report(const std::string& program, const StudyResult& result, RunInfo info,
   }
   std::cout << "figures in " << output_dir << "/figures\n";
   return 0;
+}
+
+std::ostream& Messages() {
+  static std::ostream nowhere(nullptr);  // no buffer: discards what it is given
+  return mpi::Rank() == 0 ? std::cerr : nowhere;
 }
 
 int Main(int argc, char** argv, const std::string& program, const std::string& usage,
@@ -242,19 +260,25 @@ int Main(int argc, char** argv, const std::string& program, const std::string& u
     std::cerr << program << ": unexpected argument '" << argv[1] << "' (flags are --name=value)\n";
     return 2;
   }
+  std::string message;
+  int status = 1;
   try {
-    return main();
+    mpi::Init();
+    status = main();
+    mpi::Finalize();
+    return status;
   } catch (const UsageError& e) {
-    std::cerr << program << ": " << e.message << "\n";
-    return 2;
+    message = e.message;
+    status = 2;
   } catch (const std::exception& e) {
-    if (is_usage_error && is_usage_error(e)) {
-      std::cerr << program << ": " << e.what() << "\n";
-      return 2;
-    }
-    std::cerr << program << ": error: " << e.what() << "\n";
-    return 1;
+    const bool usage_error = is_usage_error && is_usage_error(e);
+    message = (usage_error ? "" : "error: ") + std::string(e.what());
+    status = usage_error ? 2 : 1;
   }
+  if (mpi::Active()) mpi::Abort(program, message, status);
+  std::cerr << program << ": " << message << "\n";
+  mpi::Finalize();
+  return status;
 }
 
 }  // namespace dclipse::experiments::cli

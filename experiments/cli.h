@@ -59,19 +59,30 @@ void RequirePositive(const std::string& flag, double value);
 // naming the flag for an unknown, repeated or empty entry or a bad weight.
 std::vector<std::unique_ptr<Estimator>> MakeEstimators(const std::string& default_omega);
 
-// Runs the study with --threads and --progress; throws UsageError before it
+// Runs the study with --threads and --progress, over the ranks of the MPI
+// job if the binary runs under mpirun (experiments/mpi_trials.h; --threads=0
+// then shares this host's cores among its ranks); throws UsageError before it
 // starts if the batch is asked for and its trials at a time need more memory
 // than --batch_memory_gib or the system has available.
 StudyResult Run(StudyOptions options, const std::vector<std::unique_ptr<Estimator>>& estimators);
 
 // Writes the result files into `output_dir` (RunInfo.flags: every flag of
 // `program`'s own file, of this one and of sim2d_flags.h), prints the table and, with --plot,
-// draws the figures. Returns the exit status (1 if plotting failed).
+// draws the figures. Returns the exit status (1 if plotting failed). Does
+// nothing on an MPI rank other than 0 (the result is not `reduced` there).
 int Report(const std::string& program, const StudyResult& result, RunInfo info,
            const std::string& output_dir);
 
-// Parses the flags, runs `main` and maps what it throws to the exit status
-// (UsageError and `usage_errors` to 2 with "<program>: <message>").
+// Where a binary's messages go: std::cerr, or nowhere on an MPI rank other
+// than 0, so that a job prints each message once.
+std::ostream& Messages();
+
+// Parses the flags, starts MPI if an MPI launcher started the binary
+// (experiments/mpi_trials.h), runs `main` and maps what it throws to the
+// exit status (UsageError and `usage_errors` to 2 with "<program>:
+// <message>", anything else to 1 with "<program>: error: <message>"). Under
+// MPI a rank that fails prints its rank before the message and ends the
+// whole job (MPI_Abort) with that status, so that no rank waits for it.
 int Main(int argc, char** argv, const std::string& program, const std::string& usage,
          const std::function<int()>& main,
          const std::function<bool(const std::exception&)>& is_usage_error = nullptr);

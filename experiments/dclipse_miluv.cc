@@ -19,6 +19,7 @@
 #include "datasets/sim3d.h"
 #include "experiments/cli.h"
 #include "experiments/miluv_trial.h"
+#include "experiments/mpi_trials.h"
 
 DEFINE_string(miluv_root, "",
               "root of a downloaded MILUV data set (its config/ and data/ folders); empty: the "
@@ -40,16 +41,21 @@ namespace {
 constexpr double kSyntheticDuration = 60.0;
 
 // Writes the simulated paper experiment as a MILUV root; returns the root.
+// Under MPI rank 0 writes it and every rank reads it from there.
 std::string WriteSyntheticExperiment(const std::string& output_dir) {
   datasets::Sim3dConfig config = datasets::Scenario3d("miluv_0b", FLAGS_consensus_rate_hz);
   config.duration_s =
       FLAGS_start_s + (FLAGS_duration_s > 0.0 ? FLAGS_duration_s : kSyntheticDuration);
   const std::string root = output_dir + "/synthetic_miluv";
-  datasets::WriteMiluv(
-      datasets::FromSimulation(datasets::Simulate(config, FLAGS_seed, 0), FLAGS_experiment), root);
-  std::cerr << "dclipse_miluv: no --miluv_root; wrote a synthetic experiment '" << FLAGS_experiment
-            << "' (" << config.duration_s << " s, 3D simulator, seed " << FLAGS_seed << ") to "
-            << root << " and runs on it\n";
+  if (mpi::Rank() == 0) {
+    datasets::WriteMiluv(
+        datasets::FromSimulation(datasets::Simulate(config, FLAGS_seed, 0), FLAGS_experiment),
+        root);
+  }
+  mpi::Barrier();
+  cli::Messages() << "dclipse_miluv: no --miluv_root; wrote a synthetic experiment '"
+                  << FLAGS_experiment << "' (" << config.duration_s << " s, 3D simulator, seed "
+                  << FLAGS_seed << ") to " << root << " and runs on it\n";
   return root;
 }
 
@@ -100,7 +106,7 @@ int Main() {
 
   const std::shared_ptr<const MiluvTrial> trial = LoadTrial(root);
   for (const auto& [reason, count] : trial->dropped()) {
-    std::cerr << "dclipse_miluv: left out " << count << " measurements: " << reason << "\n";
+    cli::Messages() << "dclipse_miluv: left out " << count << " measurements: " << reason << "\n";
   }
   StudyOptions options;
   options.make_trial = [trial](int m) -> std::unique_ptr<Trial> {
@@ -111,15 +117,16 @@ int Main() {
   options.eval_times = trial->EvaluationTimes(FLAGS_eval_rate_hz);
   options.trials = 1;
   options.threads = FLAGS_threads;
-  std::cerr << "dclipse_miluv: " << FLAGS_experiment << ", " << trial->duration_s() << " s from "
-            << FLAGS_start_s << " s, consensus at " << FLAGS_consensus_rate_hz << " Hz, estimators "
-            << FLAGS_estimators << "\n";
+  options.ranks = mpi::Ranks();  // its one trial runs on rank 0
+  cli::Messages() << "dclipse_miluv: " << FLAGS_experiment << ", " << trial->duration_s()
+                  << " s from " << FLAGS_start_s << " s, consensus at " << FLAGS_consensus_rate_hz
+                  << " Hz, estimators " << FLAGS_estimators << "\n";
   // One trial: a line per estimator run instead of the trials' progress line.
   size_t runs = 0;
   if (FLAGS_progress) {
     options.on_run = [&](const std::string& name, int, double seconds) {
-      std::cerr << "dclipse_miluv: [" << ++runs << "/" << estimators.size() << "] " << name
-                << " done in " << seconds << " s\n";
+      cli::Messages() << "dclipse_miluv: [" << ++runs << "/" << estimators.size() << "] " << name
+                      << " done in " << seconds << " s\n";
     };
   }
   const StudyResult result = RunStudy(options, estimators);

@@ -7,6 +7,7 @@
 //   dclipse_sim --scenario=S1 --num_robots=3 --trials=20 --output_dir=out
 //   dclipse_sim --scenario=miluv_0b --comm_rate_hz=2 --trials=100
 //   dclipse_sim --flagfile=saved.flags
+//   mpirun -n 4 dclipse_sim --trials=200     (the trials over 4 processes)
 #include <algorithm>
 #include <cmath>
 #include <functional>
@@ -174,9 +175,9 @@ int Main() {
   options.make_trial = scenario.make_trial;
   options.eval_times = scenario.eval_times;
   options.trials = FLAGS_trials;
-  std::cerr << "dclipse_sim: " << FLAGS_scenario << " N = " << scenario.num_robots << ", "
-            << FLAGS_trials << " trials of " << scenario.duration_s << " s, estimators "
-            << FLAGS_estimators << "\n";
+  cli::Messages() << "dclipse_sim: " << FLAGS_scenario << " N = " << scenario.num_robots << ", "
+                  << FLAGS_trials << " trials of " << scenario.duration_s << " s, estimators "
+                  << FLAGS_estimators << "\n";
   const StudyResult result = cli::Run(options, estimators);
 
   RunInfo info;

@@ -1,5 +1,6 @@
 #include "experiments/monte_carlo.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -82,10 +83,10 @@ void ProgressLine::Tick() {
   }
 }
 
-int ResolveThreads(int requested) {
+int ResolveThreads(int requested, int processes_on_host) {
   if (requested > 0) return requested;
-  const unsigned cores = std::thread::hardware_concurrency();
-  return cores == 0 ? 1 : static_cast<int>(cores);
+  const int cores = static_cast<int>(std::thread::hardware_concurrency());
+  return std::max(1, cores / std::max(1, processes_on_host));
 }
 
 }  // namespace dclipse::experiments

@@ -102,7 +102,8 @@ void WriteResults(const std::string& dir, const RunInfo& info, const StudyResult
   summary["duration_s"] = info.duration_s;
   summary["flags"] = info.flags;
   summary["wall_time_s"] = result.wall_time_s;
-  summary["threads"] = result.threads;
+  summary["threads"] = result.threads;  // per process
+  summary["ranks"] = result.ranks;      // processes (MPI ranks)
   summary["evaluation_times"] = result.eval_times.size();
   // Every target's pose is of one group (the team's robot model).
   const EstimateSummary& any = result.estimators.at(0).estimates.at(0);

@@ -121,13 +121,16 @@ StudyResult RunStudy(const StudyOptions& options,
   const auto start = Clock::now();
   StudyResult result;
   result.eval_times = options.eval_times;
+  result.ranks = options.ranks != nullptr ? options.ranks->size() : 1;
+  result.reduced = options.ranks == nullptr || options.ranks->rank() == 0;
   result.threads = ResolveThreads(options.threads);
   const std::vector<double>& times = result.eval_times;
   const int num_times = static_cast<int>(times.size());
 
   std::mutex on_run_mutex;
-  ProgressLine progress_line(options.trials, options.progress);
-  ProgressLine* progress = options.progress != nullptr ? &progress_line : nullptr;
+  std::ostream* const progress_out = result.reduced ? options.progress : nullptr;
+  ProgressLine progress_line(options.trials, progress_out);
+  ProgressLine* progress = progress_out != nullptr ? &progress_line : nullptr;
   const std::function<TrialResult(int)> run = [&](int m) {
     if (progress != nullptr) progress->Running(m, "trial data");
     const std::unique_ptr<Trial> trial_data = options.make_trial(m);
@@ -207,7 +210,13 @@ StudyResult RunStudy(const StudyOptions& options,
     }
   };
 
-  RunTrials<TrialResult>(options.trials, result.threads, run, reduce, progress);
+  RunTrials<TrialResult>(options.trials, result.threads, run, reduce, progress, options.ranks,
+                         {EncodeTrial, DecodeTrial});
+  if (!result.reduced) {
+    result.estimators.clear();
+    result.wall_time_s = std::chrono::duration<double>(Clock::now() - start).count();
+    return result;
+  }
 
   for (size_t e = 0; e < estimators.size(); ++e) {
     for (size_t i = 0; i < result.estimators[e].estimates.size(); ++i) {

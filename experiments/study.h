@@ -23,6 +23,7 @@
 #include <Eigen/Core>
 
 #include "experiments/estimator.h"
+#include "experiments/monte_carlo.h"
 #include "experiments/trial.h"
 #include "experiments/trial_result.h"
 
@@ -40,6 +41,12 @@ struct StudyOptions {
   // estimator's name, the trial and the run's wall time (s), one call at a
   // time (from the worker threads): progress within a long trial.
   std::function<void(const std::string&, int, double)> on_run;
+  // The processes of an MPI job that share the trials (trial m on rank
+  // m % size, each on `threads` threads; experiments/mpi_trials.h): rank 0
+  // reduces every trial, in trial order, and prints the progress line; the
+  // others send it their trials' results. nullptr: this process runs them
+  // all.
+  TrialRanks* ranks = nullptr;
 };
 
 struct EstimateSummary {
@@ -73,7 +80,11 @@ struct StudyResult {
   std::vector<double> eval_times;
   std::vector<EstimatorSummary> estimators;  // in the order given
   double wall_time_s = 0.0;
-  int threads = 1;
+  int threads = 1;  // per process
+  int ranks = 1;    // processes of an MPI job
+  // False on the ranks other than 0 of an MPI job: they ran their share of
+  // the trials and hold no results.
+  bool reduced = true;
 };
 
 // Runs the study. The estimators are shared by the worker threads (Run is

@@ -9,6 +9,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libyaml-cpp-dev nlohmann-json3-dev
   cyclonedds-dev cyclonedds-tools
+  openmpi-bin libopenmpi-dev
   python3 python3-matplotlib
 )
 

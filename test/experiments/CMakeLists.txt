@@ -1,5 +1,5 @@
 dclipse_add_test(experiments_test SOURCES metrics_test.cc study_test.cc distributed_test.cc
-                                          trial_result_test.cc
+                                          trial_result_test.cc mpi_study_test.cc
                  LIBS dclipse::experiments dclipse_experiments_cli nlohmann_json::nlohmann_json)
 # The claims tests read the profiles as dclipse_sim --flagfile does.
 set(DCLIPSE_PROFILES_DIR "${PROJECT_SOURCE_DIR}/experiments/profiles")
