@@ -134,6 +134,11 @@ void Barrier() {
 
 void Finalize() {
   if (!initialized) return;
+  // The ranks that are done wait here, sleeping, for the others: a rank
+  // that fails meanwhile (rank 0 writing the results) aborts the job while
+  // none is inside MPI_Finalize, where Open MPI 4.1's mpirun was seen to
+  // crash tearing the job down (exit status 139 instead of the rank's).
+  Barrier();
   initialized = false;
   MPI_Finalize();
 }

@@ -42,7 +42,8 @@ TrialRanks* Ranks();
 // MPI_Barrier would spin a core.
 void Barrier();
 
-// Ends MPI (MPI_Finalize) if Init started it.
+// Ends MPI if Init started it: waits (Barrier) for every rank, then
+// MPI_Finalize.
 void Finalize();
 
 // Prints "<program>: rank r of K: <message>" on stderr and ends the whole
