@@ -59,6 +59,13 @@ add_test(NAME dclipse_miluv_cli_test
                  $<TARGET_FILE:dclipse_miluv>)
 set_tests_properties(dclipse_miluv_cli_test PROPERTIES LABELS unit)
 
+# dclipse_sim and dclipse_miluv under `mpirun -n 2`: the same results as one
+# process, and a failure on any rank ends the job.
+add_test(NAME mpi_study_test
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/mpi_study_test.sh ${MPIEXEC_EXECUTABLE}
+                 ${DCLIPSE_PYTHON} $<TARGET_FILE:dclipse_sim> $<TARGET_FILE:dclipse_miluv>)
+set_tests_properties(mpi_study_test PROPERTIES LABELS unit TIMEOUT 600)
+
 # The Table I fit's search and report with a stand-in for dclipse_sim.
 add_test(NAME fit_paper_profile_test
          COMMAND ${DCLIPSE_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/fit_paper_profile_test.py)
