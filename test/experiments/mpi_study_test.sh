@@ -29,9 +29,6 @@ mpirun_options="--oversubscribe --bind-to none --mca btl self,vader \
   --mca btl_vader_single_copy_mechanism none"
 if [ "$(id -u)" -eq 0 ]; then mpirun_options="$mpirun_options --allow-run-as-root"; fi
 
-# A rank that ends the job by MPI_Abort leaves nothing to leak-check.
-export ASAN_OPTIONS="${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0"
-
 # run <log> <what> <command...>: runs it with a time limit (a hang fails).
 run() {
   log="$1"
@@ -47,8 +44,11 @@ run() {
   return "$status"
 }
 
-# Unquoted where used: word splitting gives the options.
-mpirun2="$mpiexec $mpirun_options -n 2"
+# Unquoted where used: word splitting gives the options. In a sanitizer
+# build (debug-sanitize) LeakSanitizer reports Open MPI's own allocations,
+# which MPI_Finalize does not free (about 120 KB per rank), as leaks: off for
+# the ranks only.
+mpirun2="env ASAN_OPTIONS=${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0 $mpiexec $mpirun_options -n 2"
 
 # expect_same <name> <program> <flags...>: one process, then two ranks.
 expect_same() {
