@@ -64,7 +64,8 @@ set_tests_properties(dclipse_miluv_cli_test PROPERTIES LABELS unit)
 add_test(NAME mpi_study_test
          COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/mpi_study_test.sh ${MPIEXEC_EXECUTABLE}
                  ${DCLIPSE_PYTHON} $<TARGET_FILE:dclipse_sim> $<TARGET_FILE:dclipse_miluv>)
-set_tests_properties(mpi_study_test PROPERTIES LABELS unit TIMEOUT 600)
+set_tests_properties(mpi_study_test PROPERTIES LABELS unit TIMEOUT 600
+                     ENVIRONMENT "CYCLONEDDS_URI=${DCLIPSE_DDS_LOOPBACK_URI}")
 
 # The Table I fit's search and report with a stand-in for dclipse_sim.
 add_test(NAME fit_paper_profile_test

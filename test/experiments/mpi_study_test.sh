@@ -1,10 +1,11 @@
 #!/bin/sh
 # dclipse_sim and dclipse_miluv under `mpirun -n 2` on this machine: the same
 # summary.json (every result, exactly; timing fields left out) and time
-# series as one process, for a trial count that 2 does not divide, for fewer
-# trials than ranks and for dclipse_miluv's one trial; rank 0's progress
-# line counts the other rank's trials; a failure on any rank ends the job
-# with a non-zero status and the rank in the message, and nothing hangs.
+# series as one process, for a trial count that 2 does not divide (with lost
+# messages), for fewer trials than ranks, over DDS and for dclipse_miluv's
+# one trial; rank 0's progress line counts the other rank's trials; a
+# failure on any rank ends the job with a non-zero status and the rank in
+# the message, and nothing hangs.
 #   mpi_study_test.sh <mpiexec> <python3> <dclipse_sim> <dclipse_miluv>
 set -u
 mpiexec="$1"
@@ -87,9 +88,21 @@ expect_same() {
   fi
 }
 
-# S1, N = 3, every estimator: 3 trials over 2 ranks, and 1 trial over 2.
-expect_same s1_3_trials "$sim" --scenario=S1 --num_robots=3 --trials=3 --duration_s=2
+# S1, N = 3, every estimator: 3 trials over 2 ranks (with a tenth of the
+# consensus messages lost: deliveries_lost counts), and 1 trial over 2.
+expect_same s1_3_trials "$sim" --scenario=S1 --num_robots=3 --trials=3 --duration_s=2 \
+  --consensus_loss_probability=0.1
 expect_same s1_1_trial "$sim" --scenario=S1 --num_robots=3 --trials=1 --duration_s=1
+# The distributed estimators over DDS: every rank's trials in their own
+# partitions, on the loopback configuration (CYCLONEDDS_URI, set by ctest).
+case "${CYCLONEDDS_URI:-}" in
+  *loopback.xml)
+    expect_same s1_dds "$sim" --scenario=S1 --num_robots=3 --trials=3 --duration_s=1 \
+      --estimators=centralized,proposed,sota --transport=dds ;;
+  *)
+    echo "FAIL: CYCLONEDDS_URI is '${CYCLONEDDS_URI:-}', not comm/loopback.xml"
+    failures=$((failures + 1)) ;;
+esac
 # dclipse_miluv's synthetic experiment (written by rank 0 alone), its one
 # trial on rank 0.
 expect_same miluv "$miluv" --duration_s=4 --consensus_rate_hz=2
