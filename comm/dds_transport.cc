@@ -165,7 +165,15 @@ std::vector<std::pair<int, std::vector<std::uint8_t>>> DdsTransport::Publish(
     Kind kind, int sender, const std::vector<std::uint8_t>& bytes,
     const std::vector<int>& receivers) {
   Node& from = NodeOf(sender, "sender");
-  for (int receiver : receivers) NodeOf(receiver, "receiver");
+  // A node does not take its own samples (ignore-local), nor one sample twice.
+  for (size_t k = 0; k < receivers.size(); ++k) {
+    NodeOf(receivers[k], "receiver");
+    if (receivers[k] == sender || std::find(receivers.begin(), receivers.begin() + k,
+                                            receivers[k]) != receivers.begin() + k) {
+      throw std::invalid_argument("DdsTransport: receiver " + std::to_string(receivers[k]) +
+                                  " is the sender or listed twice");
+    }
+  }
   std::vector<std::int32_t> addressed(receivers.begin(), receivers.end());
   std::vector<std::uint8_t> payload = bytes;
   dclipse_comm_WireMessage sample{};

@@ -63,9 +63,9 @@ class DdsTransport final : public consensus::Transport {
   DdsTransport(const DdsTransport&) = delete;
   DdsTransport& operator=(const DdsTransport&) = delete;
 
-  // The sender and every receiver must be nodes of this transport
-  // (std::invalid_argument otherwise). Throws std::invalid_argument if the
-  // received bytes do not decode, as the bus does.
+  // The sender and every receiver must be nodes of this transport, the
+  // receivers distinct and not the sender (std::invalid_argument otherwise). Throws
+  // std::invalid_argument if the received bytes do not decode, as the bus does.
   consensus::Delivery<consensus::RmiMessage> Send(const consensus::RmiMessage& message,
                                                   std::vector<int> receivers) override;
   consensus::Delivery<consensus::SharedStateMessage> Send(

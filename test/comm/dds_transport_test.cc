@@ -78,6 +78,9 @@ TEST(DdsTransportTest, BadNodesAreRefused) {
   from_robot_5.sender = 5;
   EXPECT_THROW(dds.Send(from_robot_5, {1}), std::invalid_argument);
   EXPECT_THROW(dds.Send(AnRmi(), {3}), std::invalid_argument);
+  EXPECT_THROW(dds.Send(AnRmi(), {1}), std::invalid_argument);         // the sender
+  EXPECT_THROW(dds.Send(AnRmi(), {2, 2}), std::invalid_argument);      // twice
+  EXPECT_EQ(dds.Send(AnRmi(), {2}).receivers, (std::vector<int>{2}));  // still working
 }
 
 // Another publisher in the transport's partition writes a sample that is
