@@ -18,7 +18,6 @@ target_include_directories(dclipse_comm PUBLIC ${PROJECT_SOURCE_DIR}
                                         PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
 target_link_libraries(dclipse_comm PUBLIC dclipse::consensus PRIVATE CycloneDDS::ddsc
                                                                      dclipse_options)
-add_dependencies(dclipse_comm dclipse_comm_messages)
 
 # The loopback-only configuration every test selects (CYCLONEDDS_URI).
 set(DCLIPSE_DDS_LOOPBACK_URI "file://${CMAKE_CURRENT_SOURCE_DIR}/loopback.xml"

@@ -161,9 +161,11 @@ bool DdsTransport::Await(Node& node, Kind kind, int sender, std::uint64_t number
   }
 }
 
-std::vector<std::pair<int, std::vector<std::uint8_t>>> DdsTransport::Publish(
-    Kind kind, int sender, const std::vector<std::uint8_t>& bytes,
-    const std::vector<int>& receivers) {
+template <class Message>
+consensus::Delivery<Message> DdsTransport::Publish(
+    Kind kind, const Message& message, const std::vector<int>& receivers,
+    Message (*decode)(const std::vector<std::uint8_t>&)) {
+  const int sender = message.sender;
   Node& from = NodeOf(sender, "sender");
   // A node does not take its own samples (ignore-local), nor one sample twice.
   for (size_t k = 0; k < receivers.size(); ++k) {
@@ -175,7 +177,7 @@ std::vector<std::pair<int, std::vector<std::uint8_t>>> DdsTransport::Publish(
     }
   }
   std::vector<std::int32_t> addressed(receivers.begin(), receivers.end());
-  std::vector<std::uint8_t> payload = bytes;
+  std::vector<std::uint8_t> payload = consensus::Serialize(message);
   dclipse_comm_WireMessage sample{};
   sample.sender = sender;
   sample.number = ++from.sent[kind];
@@ -188,16 +190,18 @@ std::vector<std::pair<int, std::vector<std::uint8_t>>> DdsTransport::Publish(
   sample.bytes._release = false;
   Check(dds_write(from.writer[kind], &sample), "write");
   ++stats_.messages;
-  stats_.bytes += static_cast<long>(bytes.size());
+  stats_.bytes += static_cast<long>(payload.size());
+  if (kind == kConsensus) stats_.state_bytes += static_cast<long>(payload.size());
 
   // Every other node takes the sample (a node it is not for drops it), so
   // that no reader keeps what nobody awaits.
   const auto deadline = std::chrono::steady_clock::now() + options_.delivery_timeout;
-  std::vector<std::pair<int, std::vector<std::uint8_t>>> arrived;
+  consensus::Delivery<Message> delivery;
+  std::vector<std::uint8_t> first, got;
   for (int receiver : receivers) {
-    std::vector<std::uint8_t> got;
     if (Await(*nodes_.at(receiver), kind, sender, sample.number, deadline, &got)) {
-      arrived.emplace_back(receiver, std::move(got));
+      if (delivery.receivers.empty()) first = std::move(got);
+      delivery.receivers.push_back(receiver);
     } else {
       ++stats_.lost;
     }
@@ -207,32 +211,20 @@ std::vector<std::pair<int, std::vector<std::uint8_t>>> DdsTransport::Publish(
         std::find(receivers.begin(), receivers.end(), robot) != receivers.end()) {
       continue;
     }
-    std::vector<std::uint8_t> ignored;
-    Await(*node, kind, sender, sample.number, deadline, &ignored);
+    Await(*node, kind, sender, sample.number, deadline, &got);
   }
-  return arrived;
+  if (!delivery.receivers.empty()) delivery.message = decode(first);
+  return delivery;
 }
 
 consensus::Delivery<consensus::RmiMessage> DdsTransport::Send(const consensus::RmiMessage& message,
                                                               std::vector<int> receivers) {
-  const auto arrived = Publish(kRmi, message.sender, consensus::Serialize(message), receivers);
-  consensus::Delivery<consensus::RmiMessage> delivery;
-  for (const auto& [robot, bytes] : arrived) delivery.receivers.push_back(robot);
-  if (!arrived.empty()) delivery.message = consensus::DeserializeRmi(arrived.front().second);
-  return delivery;
+  return Publish(kRmi, message, receivers, &consensus::DeserializeRmi);
 }
 
 consensus::Delivery<consensus::SharedStateMessage> DdsTransport::Send(
     const consensus::SharedStateMessage& message, std::vector<int> receivers) {
-  const std::vector<std::uint8_t> bytes = consensus::Serialize(message);
-  stats_.state_bytes += static_cast<long>(bytes.size());
-  const auto arrived = Publish(kConsensus, message.sender, bytes, receivers);
-  consensus::Delivery<consensus::SharedStateMessage> delivery;
-  for (const auto& [robot, received] : arrived) delivery.receivers.push_back(robot);
-  if (!arrived.empty()) {
-    delivery.message = consensus::DeserializeSharedState(arrived.front().second);
-  }
-  return delivery;
+  return Publish(kConsensus, message, receivers, &consensus::DeserializeSharedState);
 }
 
 }  // namespace dclipse::comm

@@ -80,11 +80,13 @@ class DdsTransport final : public consensus::Transport {
   struct Node;
   enum Kind { kRmi = 0, kConsensus = 1 };
 
-  // Publishes `bytes` from `sender`'s node on the kind's topic; returns the
-  // bytes each receiver took in time, in the receivers' order.
-  std::vector<std::pair<int, std::vector<std::uint8_t>>> Publish(
-      Kind kind, int sender, const std::vector<std::uint8_t>& bytes,
-      const std::vector<int>& receivers);
+  // Serializes `message`, publishes it from its sender's node on the kind's
+  // topic and returns the receivers that took it in time, in their order,
+  // with the copy they got (`decode` of the bytes the first one took).
+  template <class Message>
+  consensus::Delivery<Message> Publish(Kind kind, const Message& message,
+                                       const std::vector<int>& receivers,
+                                       Message (*decode)(const std::vector<std::uint8_t>&));
   // Takes samples from `node`'s reader of the kind until the one numbered
   // `number` from `sender` arrives (its bytes) or the deadline passes.
   bool Await(Node& node, Kind kind, int sender, std::uint64_t number,

@@ -120,18 +120,21 @@ bool Agent::OnRmi(const RmiMessage& message) {
   return PropagateWithRmi(message.sender, message.rmi);
 }
 
-void Agent::BringForward(int robot, double t) {
+std::optional<Rmi> Agent::ZeroRmiTo(int robot, double t) const {
   const double gap = t - BlockTime(robot);
-  if (robot == id_ || gap <= kSameInstant) return;
-  PropagateWithRmi(robot, Model(robot).ZeroRmi(BlockTime(robot), gap));
+  if (robot == id_ || gap <= kSameInstant) return std::nullopt;
+  return Model(robot).ZeroRmi(BlockTime(robot), gap);
+}
+
+void Agent::BringForward(int robot, double t) {
+  if (const std::optional<Rmi> rmi = ZeroRmiTo(robot, t)) PropagateWithRmi(robot, *rmi);
 }
 
 filters::Belief Agent::BeliefAt(double t) const {
   filters::Ekf ekf = ekf_;
   for (int robot : robots_) {
-    const double gap = t - BlockTime(robot);
-    if (robot == id_ || gap <= kSameInstant) continue;
-    Propagate(ekf, Model(robot), robot, Model(robot).ZeroRmi(BlockTime(robot), gap));
+    if (const std::optional<Rmi> rmi = ZeroRmiTo(robot, t))
+      Propagate(ekf, Model(robot), robot, *rmi);
   }
   return {ekf.state(), ekf.covariance()};
 }

@@ -107,6 +107,9 @@ class Agent {
  private:
   // A neighbour block brought to t with the zero RMI (nothing if it is at t
   // already, or it is the agent's own block).
+  // The zero RMI that brings a neighbour's blocks from their time to t;
+  // none for the agent's own or a block not behind t.
+  std::optional<Rmi> ZeroRmiTo(int robot, double t) const;
   void BringForward(int robot, double t);
   // False (counted by the filter) if the filter refuses the propagation.
   bool PropagateWithRmi(int robot, const Rmi& rmi);

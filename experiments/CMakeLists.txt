@@ -14,8 +14,8 @@ add_library(dclipse_experiments
 add_library(dclipse::experiments ALIAS dclipse_experiments)
 target_include_directories(dclipse_experiments PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(dclipse_experiments
-  PUBLIC Eigen3::Eigen dclipse::consensus dclipse::comm dclipse::datasets dclipse::filters Threads::Threads dclipse_options
-  PRIVATE nlohmann_json::nlohmann_json)
+  PUBLIC Eigen3::Eigen dclipse::consensus dclipse::datasets dclipse::filters Threads::Threads dclipse_options
+  PRIVATE dclipse::comm nlohmann_json::nlohmann_json)
 
 # What the experiment binaries share (flags, estimators by name, the report,
 # their studies over the ranks of an MPI job). MPI's C API, without Open

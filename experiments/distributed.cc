@@ -2,7 +2,6 @@
 
 #include <cmath>
 #include <cstdint>
-#include <optional>
 #include <random>
 #include <stdexcept>
 #include <string>
@@ -118,29 +117,38 @@ EstimatorOutput DistributedEstimator::Run(const Trial& trial,
   }
   const auto on_event = [&](const TeamEvent& event) { Deliver(event, protocol); };
   const auto on_evaluate = [&](int k) {
+    const double t = eval_times[k];
     size_t b = 0;
     for (const consensus::Agent& agent : protocol.agents()) {
-      // With message loss a neighbour whose RMI was lost is evaluated at its
-      // zero-RMI prediction to the evaluation time.
-      std::optional<filters::Belief> caught_up;
-      if (Lossy()) caught_up = agent.BeliefAt(eval_times[k]);
+      bool behind = false;
       for (int target : agent.robots()) {
-        if (caught_up) {
-          Record(caught_up->mean, caught_up->covariance, out.beliefs[b++]);
-          continue;
-        }
         // A neighbour's block is brought forward only by its RMIs (at the
         // inter-robot measurements and exchanges): a belief held at another
         // time than the evaluation's would be compared with the wrong truth.
-        if (std::abs(agent.BlockTime(target) - eval_times[k]) > consensus::kSameInstant) {
+        // One behind it is a lost RMI when messages are lost, and is then
+        // evaluated at its zero-RMI prediction (Agent::BeliefAt).
+        const double block_time = agent.BlockTime(target);
+        const bool late = block_time < t - consensus::kSameInstant;
+        behind |= late;
+        if (block_time > t + consensus::kSameInstant || (late && !Lossy())) {
           throw std::invalid_argument(
-              name_ + ": at evaluation time " + std::to_string(eval_times[k]) + " s robot " +
+              name_ + ": at evaluation time " + std::to_string(t) + " s robot " +
               std::to_string(agent.id()) + "'s belief of robot " + std::to_string(target) +
-              " is at " + std::to_string(agent.BlockTime(target)) +
+              " is at " + std::to_string(block_time) +
               " s; evaluate at times of inter-robot measurements (the evaluation rate must "
               "divide their rate)");
         }
-        Record(agent.ekf().state(), agent.ekf().covariance(), out.beliefs[b++]);
+      }
+      const lie::CompositeState* mean = &agent.ekf().state();
+      const Eigen::MatrixXd* covariance = &agent.ekf().covariance();
+      filters::Belief caught_up;  // a copy of the filter only when a block is behind
+      if (behind) {
+        caught_up = agent.BeliefAt(t);
+        mean = &caught_up.mean;
+        covariance = &caught_up.covariance;
+      }
+      for (size_t i = 0; i < agent.robots().size(); ++i) {
+        Record(*mean, *covariance, out.beliefs[b++]);
       }
     }
   };

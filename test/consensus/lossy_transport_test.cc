@@ -50,7 +50,7 @@ TEST(LossyTransportTest, WithoutLossEveryReceiverGetsTheBussCopy) {
   MessageBus bus;
   const Delivery<RmiMessage> rmi = lossy.Send(AnRmi(), kReceivers);
   EXPECT_EQ(rmi.receivers, kReceivers);
-  EXPECT_EQ(rmi.message.time, bus.Send(AnRmi(), kReceivers).message.time);
+  EXPECT_EQ(Serialize(rmi.message), Serialize(bus.Send(AnRmi(), kReceivers).message));
   const Delivery<SharedStateMessage> state = lossy.Send(AConsensusMessage(), kReceivers);
   EXPECT_EQ(state.receivers, kReceivers);
   EXPECT_EQ(state.message.covariance, AConsensusMessage().covariance);
