@@ -9,7 +9,9 @@ add_library(dclipse_consensus
   recondition.cc
   robot_model.cc
   shared_state.cc
-  strategy.cc)
+  state_estimator.cc
+  strategy.cc
+  window_estimator.cc)
 add_library(dclipse::consensus ALIAS dclipse_consensus)
 target_include_directories(dclipse_consensus PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(dclipse_consensus PUBLIC dclipse::filters glog::glog

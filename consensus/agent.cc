@@ -11,21 +11,20 @@
 namespace dclipse::consensus {
 namespace {
 
-// Propagates `robot`'s blocks in `ekf` with an RMI. The filter clock is the
-// newest block's time: a neighbour block catching up does not move it back
-// (Predict rejects an older time).
-bool Propagate(filters::Ekf& ekf, const RobotModel& model, int robot, const Rmi& rmi) {
-  return ekf.Predict(model.ApplyRmi(ekf.state(), robot, rmi), std::max(ekf.time(), EndTime(rmi)));
+std::unique_ptr<StateEstimator> MakeEstimator(int id, const filters::Belief& initial,
+                                              const TeamModels& models,
+                                              const AgentOptions& options) {
+  if (options.window) {
+    return std::make_unique<WindowEstimator>(id, initial, models, *options.window, options.ekf);
+  }
+  return std::make_unique<EkfEstimator>(initial, 0.0, options.ekf);
 }
 
 }  // namespace
 
 Agent::Agent(int id, std::vector<int> robots, const filters::Belief& initial, TeamModels models,
              AgentOptions options)
-    : id_(id),
-      robots_(std::move(robots)),
-      ekf_(initial.mean, initial.covariance, 0.0, options.ekf),
-      models_(std::move(models)) {
+    : id_(id), robots_(std::move(robots)), models_(std::move(models)) {
   RequireOneKind(models_, "Agent " + std::to_string(id_));
   if (!std::is_sorted(robots_.begin(), robots_.end()) || !Holds(id_) || robots_.front() < 1 ||
       robots_.back() > num_robots()) {
@@ -33,8 +32,9 @@ Agent::Agent(int id, std::vector<int> robots, const filters::Belief& initial, Te
                                 ": the full state must be ascending robots of the team and hold "
                                 "the agent");
   }
+  estimator_ = MakeEstimator(id_, initial, models_, options);
   preintegrator_ = Model(id_).MakePreintegrator();
-  preintegrator_->Reset(ekf_.state(), id_, 0.0);
+  preintegrator_->Reset(estimator_->state(), id_, 0.0);
   for (int r : robots_) block_time_[r] = 0.0;
 }
 
@@ -61,8 +61,8 @@ void Agent::OnInput(const Input& u, double dt, double t) {
            {"non_finite", "input or dt = " + std::to_string(dt) + " is not finite (or dt <= 0)"});
     return;
   }
-  // A step the filter refuses (counted by it) is not shared either.
-  if (!ekf_.Predict(Model(id_).Propagate(ekf_.state(), id_, u, dt), t)) return;
+  // A step the estimator refuses (counted by it) is not shared either.
+  if (!estimator_->Propagate(Model(id_), id_, u, dt, t)) return;
   preintegrator_->Integrate(u, dt);
   block_time_[id_] = t;
 }
@@ -75,12 +75,12 @@ std::optional<RmiMessage> Agent::TakeRmi(double t) {
   message.rmi = preintegrator_->rmi();
   // The next RMI starts where this one ends: at the own blocks' time (the
   // last input), which the broadcast time t may be later than.
-  preintegrator_->Reset(ekf_.state(), id_, BlockTime(id_));
+  preintegrator_->Reset(estimator_->state(), id_, BlockTime(id_));
   return message;
 }
 
 bool Agent::PropagateWithRmi(int robot, const Rmi& rmi) {
-  if (!Propagate(ekf_, Model(robot), robot, rmi)) return false;
+  if (!estimator_->ApplyRmi(Model(robot), robot, rmi)) return false;
   block_time_[robot] = EndTime(rmi);
   return true;
 }
@@ -131,12 +131,11 @@ void Agent::BringForward(int robot, double t) {
 }
 
 filters::Belief Agent::BeliefAt(double t) const {
-  filters::Ekf ekf = ekf_;
+  EkfEstimator ekf(estimator_->Full(), time(), filters::EkfOptions{});
   for (int robot : robots_) {
-    if (const std::optional<Rmi> rmi = ZeroRmiTo(robot, t))
-      Propagate(ekf, Model(robot), robot, *rmi);
+    if (const std::optional<Rmi> rmi = ZeroRmiTo(robot, t)) ekf.ApplyRmi(Model(robot), robot, *rmi);
   }
-  return {ekf.state(), ekf.covariance()};
+  return ekf.Full();
 }
 
 void Agent::CatchUp(double t) {
@@ -148,22 +147,20 @@ bool Agent::OnMeasurement(const factors::Factor& factor, double t) {
     if (!Holds(spec.key.robot)) return false;
   }
   for (const factors::BlockSpec& spec : factor.blocks()) BringForward(spec.key.robot, t);
-  ekf_.Update(factor, t);
+  estimator_->Update(factor, t);
   return true;
 }
 
 filters::Belief Agent::Marginal(const std::vector<int>& robots) const {
-  return ekf_.Marginal(Keys(robots));
+  return estimator_->Marginal(Keys(robots));
 }
 
-filters::Belief Agent::FullBelief() const { return {ekf_.state(), ekf_.covariance()}; }
+filters::Belief Agent::FullBelief() const { return estimator_->Full(); }
 
-void Agent::SetBelief(const filters::Belief& belief) {
-  ekf_.SetBelief(belief.mean, belief.covariance);
-}
+void Agent::SetBelief(const filters::Belief& belief) { estimator_->SetBelief(belief); }
 
 filters::UpdateResult Agent::ApplyUpdate(const factors::Factor& factor, double t) {
-  return ekf_.Update(factor, t);
+  return estimator_->Update(factor, t);
 }
 
 MessageProblem Agent::Inspect(const SharedStateMessage& message, bool require_held) const {
@@ -171,7 +168,7 @@ MessageProblem Agent::Inspect(const SharedStateMessage& message, bool require_he
   if (!problem.ok()) return problem;
   if (require_held) {
     for (const lie::CompositeState::Block& block : message.mean.blocks()) {
-      if (!ekf_.state().Contains(block.key)) {
+      if (!estimator_->state().Contains(block.key)) {
         return {"unknown_block",
                 "agent " + std::to_string(id_) + " does not hold " + lie::ToString(block.key)};
       }
@@ -192,7 +189,7 @@ void Agent::Reject(const std::string& kind, const MessageProblem& problem) {
 
 std::map<std::string, long> Agent::rejected() const {
   std::map<std::string, long> all = rejected_;
-  for (const auto& [key, count] : ekf_.stats().rejected) all[key] += count;
+  for (const auto& [key, count] : estimator_->rejected()) all[key] += count;
   return all;
 }
 

@@ -1,6 +1,7 @@
-// One robot of a distributed estimator (ARCHITECTURE.md, "Data flow"): an
-// on-manifold EKF over its full state X_i (itself and its one-hop
-// neighbours, each robot's blocks as its RobotModel names them),
+// One robot of a distributed estimator (ARCHITECTURE.md, "Data flow"): a
+// belief of its full state X_i (itself and its one-hop neighbours, each
+// robot's blocks as its RobotModel names them), kept by an estimator
+// (consensus/state_estimator.h: the paper's EKF, or a fixed-lag smoother),
 // propagated with its own inputs and with the RMIs its neighbours
 // broadcast, updated with the measurements it takes (factors over its own
 // blocks and, for inter-robot measurements, a neighbour's), and changed by
@@ -19,7 +20,7 @@
 // after its broadcast or older than the agent's state is rejected: counted
 // in rejected() as "rmi/<reason>" or
 // "consensus/<reason>", logged, and the estimate is left unchanged. A bad
-// measurement is rejected and counted by the filter (filters/ekf.h).
+// measurement is rejected and counted by the estimator (filters/ekf.h).
 #ifndef DCLIPSE_CONSENSUS_AGENT_H_
 #define DCLIPSE_CONSENSUS_AGENT_H_
 
@@ -33,6 +34,8 @@
 
 #include "consensus/messages.h"
 #include "consensus/robot_model.h"
+#include "consensus/state_estimator.h"
+#include "consensus/window_estimator.h"
 #include "factors/factor.h"
 #include "filters/ekf.h"
 
@@ -43,7 +46,11 @@ namespace dclipse::consensus {
 constexpr double kSameInstant = 1e-9;
 
 struct AgentOptions {
+  // The EKF's gates, for the smoother's too.
   filters::EkfOptions ekf;
+  // Set: the belief is kept by a fixed-lag smoother over these nodes
+  // (WindowEstimator) instead of the EKF.
+  std::optional<WindowOptions> window;
 };
 
 class Agent {
@@ -60,15 +67,15 @@ class Agent {
   int num_robots() const { return static_cast<int>(models_.size()); }
   const std::vector<int>& robots() const { return robots_; }
   bool Holds(int robot) const;
-  const filters::Ekf& ekf() const { return ekf_; }
+  const StateEstimator& estimator() const { return *estimator_; }
   // The time of the most recent block (the agent's own).
-  double time() const { return ekf_.time(); }
+  double time() const { return estimator_->time(); }
   double BlockTime(int robot) const;
 
   // Own input u held over (t - dt, t]: propagates the own blocks and adds
   // the step to the RMI being preintegrated (neither if u or dt is not
-  // finite or dt <= 0, counted as "input/non_finite", nor if the filter
-  // refuses it, e.g. a t older than its time, counted by the filter).
+  // finite or dt <= 0, counted as "input/non_finite", nor if the estimator
+  // refuses it, e.g. a t older than its time, counted by it).
   void OnInput(const Input& u, double dt, double t);
   // The RMI since the previous one (nothing if no step since), broadcast at
   // t; the next one starts at the own blocks' time.
@@ -83,8 +90,9 @@ class Agent {
   bool OnMeasurement(const factors::Factor& factor, double t);
   void CatchUp(double t);
   // The full belief at time t, the agent unchanged: blocks behind t (a
-  // neighbour whose RMI was lost) brought forward by zero RMIs on a copy of
-  // the filter, as CatchUp(t) would; an estimate to evaluate at t.
+  // neighbour whose RMI was lost) brought forward by zero RMIs, as
+  // CatchUp(t) would with the EKF (on an EKF started from the belief); an
+  // estimate to evaluate at t.
   filters::Belief BeliefAt(double t) const;
 
   // The belief over some held robots (ascending) and over all of them.
@@ -105,19 +113,19 @@ class Agent {
   std::map<std::string, long> rejected() const;
 
  private:
-  // A neighbour block brought to t with the zero RMI (nothing if it is at t
-  // already, or it is the agent's own block).
   // The zero RMI that brings a neighbour's blocks from their time to t;
   // none for the agent's own or a block not behind t.
   std::optional<Rmi> ZeroRmiTo(int robot, double t) const;
+  // A neighbour block brought to t with the zero RMI (nothing if it is at t
+  // already, or it is the agent's own block).
   void BringForward(int robot, double t);
-  // False (counted by the filter) if the filter refuses the propagation.
+  // False (counted by the estimator) if it refuses the propagation.
   bool PropagateWithRmi(int robot, const Rmi& rmi);
   std::vector<lie::BlockKey> Keys(const std::vector<int>& robots) const;
 
   int id_;
   std::vector<int> robots_;
-  filters::Ekf ekf_;
+  std::unique_ptr<StateEstimator> estimator_;
   // Throws std::out_of_range for a robot outside the team.
   const RobotModel& Model(int robot) const { return *models_.at(robot - 1); }
 

@@ -46,6 +46,12 @@ DEFINE_string(transport, "bus",
               "how the distributed estimators' messages travel: bus (in process) or dds (Cyclone "
               "DDS, every robot a node of this process, CYCLONEDDS_URI's configuration; the same "
               "results)");
+DEFINE_int32(window_nodes, 10,
+             "proposed_window: the key nodes K each robot keeps in its fixed-lag smoother");
+DEFINE_double(window_rate_hz, 50.0,
+              "proposed_window: the key nodes' rate (nodes off its grid are marginalized when the "
+              "next comes)");
+DEFINE_int32(window_iterations, 10, "proposed_window: Gauss-Newton iterations per solve");
 DEFINE_int32(threads, 0,
              "worker threads for the trials (0: all cores; under mpirun, per rank, and 0 shares "
              "the host's cores among its ranks)");
@@ -198,6 +204,13 @@ std::vector<std::unique_ptr<Estimator>> MakeEstimators(const std::string& defaul
   } catch (const std::invalid_argument& e) {
     throw UsageError{Show("transport", FLAGS_transport) + ": " + e.what()};
   }
+  if (FLAGS_window_nodes < 1)
+    throw UsageError{Show("window_nodes", FLAGS_window_nodes) + ": must be >= 1"};
+  if (FLAGS_window_iterations < 1) {
+    throw UsageError{Show("window_iterations", FLAGS_window_iterations) + ": must be >= 1"};
+  }
+  RequirePositive("window_rate_hz", FLAGS_window_rate_hz);
+  settings.window = {FLAGS_window_nodes, FLAGS_window_rate_hz, FLAGS_window_iterations};
   const std::vector<std::string> names = SplitList(FLAGS_estimators);
   if (names.empty()) throw UsageError{Show("estimators", FLAGS_estimators) + ": empty list"};
   std::set<std::string> seen;

@@ -50,7 +50,7 @@ DistributedEstimator::DistributedEstimator(std::string name, DistributedOptions 
 std::unique_ptr<DistributedEstimator> DistributedEstimator::Make(
     const std::string& name, const consensus::CiOptions& ci, const filters::EkfOptions& ekf,
     const consensus::PassiveOptions& passive, consensus::LossProbabilities message_loss,
-    TransportKind transport) {
+    TransportKind transport, const consensus::WindowOptions& window) {
   DistributedOptions options;
   options.message_loss = message_loss;
   options.transport = transport;
@@ -59,6 +59,9 @@ std::unique_ptr<DistributedEstimator> DistributedEstimator::Make(
   options.ekf = ekf;
   if (name == "proposed" || name == "proposed_no_passive") {
     options.method = Method::kProposed;
+  } else if (name == "proposed_window") {
+    options.method = Method::kProposed;
+    options.window = window;
   } else if (name == "sota" || name == "sota_no_passive") {
     options.method = Method::kSota;
   } else {
@@ -104,6 +107,7 @@ EstimatorOutput DistributedEstimator::Run(const Trial& trial,
   }
   consensus::AgentOptions agent_options;
   agent_options.ekf = options_.ekf;
+  agent_options.window = options_.window;
   consensus::ProtocolOptions protocol_options;
   protocol_options.passive_listening = options_.passive_listening;
   consensus::Protocol protocol(graph, MakeAgents(trial, graph, agent_options), std::move(strategy),
@@ -139,16 +143,9 @@ EstimatorOutput DistributedEstimator::Run(const Trial& trial,
               "divide their rate)");
         }
       }
-      const lie::CompositeState* mean = &agent.ekf().state();
-      const Eigen::MatrixXd* covariance = &agent.ekf().covariance();
-      filters::Belief caught_up;  // a copy of the filter only when a block is behind
-      if (behind) {
-        caught_up = agent.BeliefAt(t);
-        mean = &caught_up.mean;
-        covariance = &caught_up.covariance;
-      }
+      const filters::Belief belief = behind ? agent.BeliefAt(t) : agent.FullBelief();
       for (size_t i = 0; i < agent.robots().size(); ++i) {
-        Record(*mean, *covariance, out.beliefs[b++]);
+        Record(belief.mean, belief.covariance, out.beliefs[b++]);
       }
     }
   };

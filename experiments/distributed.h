@@ -10,11 +10,13 @@
 // neighbour's belief is current only where its RMI arrived (at inter-robot
 // measurements and exchanges), so Run throws std::invalid_argument if an
 // evaluation time finds a belief at another time.
-// Names: proposed, proposed_no_passive, sota, sota_no_passive.
+// Names: proposed, proposed_no_passive, sota, sota_no_passive, and
+// proposed_window (the proposed method, each agent a fixed-lag smoother).
 #ifndef DCLIPSE_EXPERIMENTS_DISTRIBUTED_H_
 #define DCLIPSE_EXPERIMENTS_DISTRIBUTED_H_
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -24,6 +26,7 @@
 #include "consensus/lossy_transport.h"
 #include "consensus/protocol.h"
 #include "consensus/strategy.h"
+#include "consensus/window_estimator.h"
 #include "experiments/estimator.h"
 
 namespace dclipse::experiments {
@@ -46,6 +49,9 @@ struct DistributedOptions {
   // (consensus/lossy_transport.h), drawn from the trial's key; 0: no loss.
   consensus::LossProbabilities message_loss;
   TransportKind transport = TransportKind::kBus;
+  // Set: every agent keeps its belief in a fixed-lag smoother
+  // (consensus/window_estimator.h) instead of the EKF.
+  std::optional<consensus::WindowOptions> window;
 };
 
 // One agent per robot of the trial's team over its full state in `graph`,
@@ -61,13 +67,12 @@ class DistributedEstimator final : public Estimator {
  public:
   DistributedEstimator(std::string name, DistributedOptions options);
   // The four of the paper: "proposed", "proposed_no_passive", "sota",
-  // "sota_no_passive"; throws std::invalid_argument for another name.
-  static std::unique_ptr<DistributedEstimator> Make(const std::string& name,
-                                                    const consensus::CiOptions& ci,
-                                                    const filters::EkfOptions& ekf,
-                                                    const consensus::PassiveOptions& passive = {},
-                                                    consensus::LossProbabilities message_loss = {},
-                                                    TransportKind transport = TransportKind::kBus);
+  // "sota_no_passive", and "proposed_window" (with `window`); throws
+  // std::invalid_argument for another name.
+  static std::unique_ptr<DistributedEstimator> Make(
+      const std::string& name, const consensus::CiOptions& ci, const filters::EkfOptions& ekf,
+      const consensus::PassiveOptions& passive = {}, consensus::LossProbabilities message_loss = {},
+      TransportKind transport = TransportKind::kBus, const consensus::WindowOptions& window = {});
 
   std::string name() const override { return name_; }
   std::string kind() const override { return "distributed"; }

@@ -10,7 +10,8 @@ namespace dclipse::experiments {
 
 const std::vector<std::string>& EstimatorNames() {
   static const std::vector<std::string> names = {"centralized",         "batch", "proposed",
-                                                 "proposed_no_passive", "sota",  "sota_no_passive"};
+                                                 "proposed_no_passive", "sota",  "sota_no_passive",
+                                                 "proposed_window"};
   return names;
 }
 
@@ -28,7 +29,7 @@ std::unique_ptr<Estimator> MakeEstimator(const std::string& name,
     throw std::invalid_argument("unknown estimator '" + name + "' (known: " + list + ")");
   }
   return DistributedEstimator::Make(name, settings.ci, settings.ekf, settings.passive,
-                                    settings.message_loss, settings.transport);
+                                    settings.message_loss, settings.transport, settings.window);
 }
 
 std::vector<std::unique_ptr<Estimator>> MakeEstimators(const std::vector<std::string>& names,

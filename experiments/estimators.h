@@ -5,6 +5,8 @@
 //   proposed_no_passive  D-CLIPSE without
 //   sota                 the SoTA baseline with passive listening
 //   sota_no_passive      the SoTA without
+//   proposed_window      D-CLIPSE with passive listening, each robot's belief
+//                        kept by a fixed-lag smoother (consensus/window_estimator.h)
 #ifndef DCLIPSE_EXPERIMENTS_ESTIMATORS_H_
 #define DCLIPSE_EXPERIMENTS_ESTIMATORS_H_
 
@@ -28,6 +30,7 @@ struct EstimatorSettings {
   double batch_gate_probability = 0.9999;
   consensus::LossProbabilities message_loss;  // the distributed estimators' (DistributedOptions)
   TransportKind transport = TransportKind::kBus;
+  consensus::WindowOptions window;  // proposed_window's smoother
 };
 
 // Every name above, in that order.

@@ -14,6 +14,23 @@
 // blocks or a block with non-finite entries, or if the covariance is not a
 // mean.Dim() x mean.Dim() symmetric positive-definite matrix (through
 // NoiseModel). Evaluate returns false only if the residual is not finite.
+//
+// LinearizedPrior: what a linearized problem leaves on some blocks when
+// others are marginalized out (filters::FactorGraph::Marginalize), kept at
+// its linearization point X_bar with first-estimate Jacobians:
+//
+//   r = r_0 + A [X_1 (-) X_bar_1; ..; X_n (-) X_bar_n],   dr/dxi_i = A_i,
+//
+// with A = [A_1 .. A_n] (m x dim) and r_0 whitened already (unit noise).
+// Its cost 1/2 |r|^2 is the marginal's to second order at X_bar, and its
+// Jacobian stays the one at X_bar wherever the blocks move (the derivative
+// of r is A_i JrInv(X_i (-) X_bar_i), equal at X_bar): the information the
+// marginalization fixed, A^T A, is never re-derived at another point, which
+// is the first-estimate remedy for the inconsistency that relinearizing
+// marginalized information causes. A^T A may be singular (m < dim: a range
+// informs some directions of a block only). Contract: throws
+// std::invalid_argument for a point as Prior's mean, A without point.Dim()
+// columns or with rows other than r_0's size, or non-finite A or r_0.
 #ifndef DCLIPSE_FACTORS_PRIOR_H_
 #define DCLIPSE_FACTORS_PRIOR_H_
 
@@ -46,6 +63,23 @@ class Prior final : public CopyableFactor<Prior> {
   // X_bar, in block order; its keys are those the prior was built with,
   // which Rekeyed does not change (blocks() holds the factor's keys).
   lie::CompositeState mean_;
+};
+
+class LinearizedPrior final : public CopyableFactor<LinearizedPrior> {
+ public:
+  static constexpr char kType[] = "linearized_prior";
+
+  LinearizedPrior(lie::CompositeState linearization_point, Eigen::MatrixXd a, Eigen::VectorXd r0);
+
+  bool Evaluate(double const* const* parameters, double* residual,
+                double** jacobians) const override;
+
+  const lie::CompositeState& linearization_point() const { return point_; }
+
+ private:
+  lie::CompositeState point_;  // X_bar, with the keys it was built with
+  Eigen::MatrixXd a_;
+  Eigen::VectorXd r0_;
 };
 
 }  // namespace dclipse::factors

@@ -54,7 +54,7 @@ const lie::CompositeState::Block* FindBlock(const lie::CompositeState& x,
 }  // namespace
 
 Ekf::Ekf(lie::CompositeState x0, Eigen::MatrixXd p0, double t0, EkfOptions options)
-    : x_(std::move(x0)), p_(std::move(p0)), t_(t0), options_(std::move(options)) {
+    : x_(std::move(x0)), p_(std::move(p0)), t_(t0), options_(std::move(options)), gate_(options_) {
   if (!std::isfinite(t0)) throw std::invalid_argument("Ekf: initial time is not finite");
   lie::RequireCovariance(p_, x_.Dim(), "Ekf", "initial covariance");
   // Predict and Update keep P exactly symmetric; start it so.
@@ -125,19 +125,14 @@ bool Ekf::Predict(const Propagation& propagation, double t) {
   }
 
   for (size_t i = 0; i < propagation.keys.size(); ++i) {
-    std::visit(
-        [&](const auto& v) {
-          using G = typename std::decay_t<decltype(v)>::Group;
-          x_.Set<G>(propagation.keys[i], v.element);
-        },
-        propagation.values[i]);
+    x_.SetValue(propagation.keys[i], propagation.values[i]);
   }
   t_ = std::max(t_, t);
   ++stats_.predictions;
   return true;
 }
 
-double Ekf::GateThreshold(const std::string& type, int dof) const {
+double GateThresholds::Threshold(const std::string& type, int dof) const {
   for (const Gate& gate : gates_) {
     if (gate.dof == dof && gate.type == type) return gate.threshold;
   }
@@ -239,7 +234,7 @@ UpdateResult Ekf::Update(const factors::Factor& factor, double t) {
   // C = P H^T L^-T (S = L L^T), as m rank-one updates: each entry is then
   // computed once from c_i c_j = c_j c_i, and P stays exactly symmetric.
   s.delta.resize(n);
-  const double threshold = GateThreshold(type, m);
+  const double threshold = gate_.Threshold(type, m);
   if (m == 1) {
     const double s00 = s.s(0, 0);
     // As the LLT of a 1x1 matrix: a NaN passes here and is gated.

@@ -56,6 +56,25 @@ struct EkfOptions {
   double time_tolerance_s = 1e-9;
 };
 
+// The NIS gate of updates: for a factor type's updates with `dof`
+// residuals, the chi-square quantile of the type's gate probability
+// (EkfOptions; infinity if the gate is off), cached on first use. The
+// EKF's, and every estimator's that gates as it does.
+class GateThresholds {
+ public:
+  explicit GateThresholds(const EkfOptions& options) : options_(options) {}
+  double Threshold(const std::string& type, int dof) const;
+
+ private:
+  struct Gate {
+    std::string type;
+    int dof;
+    double threshold;
+  };
+  EkfOptions options_;
+  mutable std::vector<Gate> gates_;  // few: one per factor type and size
+};
+
 // What happened to one update.
 enum class UpdateStatus { kApplied, kGated, kRejected };
 
@@ -148,15 +167,6 @@ class Ekf {
     std::vector<Eigen::Index> w_offsets;
   };
 
-  // The chi-square gate of a factor type's updates with `dof` residuals
-  // (infinity if the gate is off), cached on first use.
-  struct Gate {
-    std::string type;
-    int dof;
-    double threshold;
-  };
-
-  double GateThreshold(const std::string& type, int dof) const;
   void Count(const std::string& type, const std::string& reason, const std::string& detail);
 
   lie::CompositeState x_;
@@ -164,7 +174,7 @@ class Ekf {
   double t_;
   EkfOptions options_;
   EkfStats stats_;
-  mutable std::vector<Gate> gates_;  // few: one per factor type and size
+  GateThresholds gate_;
   Scratch scratch_;
   CovariancePropagator propagator_;
 };

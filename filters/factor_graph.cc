@@ -11,9 +11,11 @@
 #include <ceres/solver.h>
 
 #include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 #include <Eigen/SparseCore>
 
 #include "factors/ceres_cost.h"
+#include "factors/prior.h"
 #include "filters/selected_inversion.h"
 #include "lie/ceres_manifold.h"
 #include "lie/matrix_checks.h"
@@ -70,19 +72,12 @@ std::vector<Eigen::MatrixXd> Assemble(const std::vector<std::vector<const Variab
   return out;
 }
 
-// S_f J_fi: the factor's whitened tangent Jacobian w.r.t. each of its
-// variables at their values; empty if the factor cannot be evaluated there.
-template <class VariablePointer>
-std::optional<std::vector<Eigen::MatrixXd>> WhitenedBlocks(
-    const factors::Factor& factor, const std::vector<VariablePointer>& variables) {
-  std::vector<const double*> parameters;
-  for (const VariablePointer variable : variables) {
-    parameters.push_back(lie::AmbientData(variable->value));
-  }
-  std::optional<factors::WhitenedLinearization> linearization =
-      factors::LinearizeWhitened(factor, parameters.data());
-  if (!linearization) return std::nullopt;
-  return std::move(linearization->jacobians);
+// X (-) Y for two values of one group.
+Eigen::VectorXd MinusValue(const lie::BlockValue& x, const lie::BlockValue& y) {
+  lie::CompositeState a, b;
+  a.AddValue({}, x);
+  b.AddValue({}, y);
+  return a.Minus(b);
 }
 
 // Appends `block` at (row, col) to a sparse matrix's triplets.
@@ -212,6 +207,7 @@ void FactorGraph::AddVariable(const lie::BlockKey& key, const lie::BlockValue& i
   }
   Variable& variable = variables_[key];
   insertion_order_.push_back(&variable);
+  variable.key = key;
   variable.value = initial;
   variable.manifold = lie::MakeManifold(lie::KindOf(initial), lie::TangentDim(initial));
   problem_->AddParameterBlock(lie::MutableAmbientData(variable.value), ambient,
@@ -276,6 +272,158 @@ void FactorGraph::Drop(size_t index) {
   for (Variable* variable : bound.variables) --variable->num_factors;
 }
 
+std::vector<size_t> FactorGraph::FactorsOf(const std::vector<const Variable*>& variables) const {
+  std::vector<size_t> out;
+  for (size_t f = 0; f < factors_.size(); ++f) {
+    const BoundFactor& bound = factors_[f];
+    if (bound.marginalized) continue;
+    for (const Variable* variable : bound.variables) {
+      if (std::find(variables.begin(), variables.end(), variable) != variables.end()) {
+        out.push_back(f);
+        break;
+      }
+    }
+  }
+  return out;
+}
+
+std::optional<factors::WhitenedLinearization> FactorGraph::LinearizeAt(const BoundFactor& bound,
+                                                                       const Values* point) const {
+  bool at_point = point != nullptr;
+  for (const Variable* variable : bound.variables) {
+    at_point = at_point && point->count(variable->key) > 0;
+  }
+  std::vector<const double*> parameters;
+  for (const Variable* variable : bound.variables) {
+    parameters.push_back(lie::AmbientData(at_point ? point->at(variable->key) : variable->value));
+  }
+  std::optional<factors::WhitenedLinearization> linearization =
+      factors::LinearizeWhitened(*bound.factor, parameters.data());
+  if (!linearization || !at_point) return linearization;
+  // Moved along the step to the current values: r + sum_i J_i (X_i (-) X_point_i).
+  for (size_t i = 0; i < bound.variables.size(); ++i) {
+    const Variable* variable = bound.variables[i];
+    linearization->residual +=
+        linearization->jacobians[i] * MinusValue(variable->value, point->at(variable->key));
+  }
+  return linearization;
+}
+
+void FactorGraph::Remove(const std::vector<const Variable*>& variables,
+                         const std::vector<size_t>& factors) {
+  // Ceres removes a parameter block with the residual blocks over it: a
+  // stack's members are over the same variables, so they all go.
+  for (const Variable* variable : variables) {
+    problem_->RemoveParameterBlock(const_cast<double*>(lie::AmbientData(variable->value)));
+  }
+  for (size_t f : factors) {
+    BoundFactor& bound = factors_[f];
+    if (!bound.dropped) {
+      for (Variable* variable : bound.variables) --variable->num_factors;
+    }
+    bound = BoundFactor{nullptr, {}, nullptr, 0, true, true};
+  }
+  for (const Variable* variable : variables) {
+    insertion_order_.erase(std::find(insertion_order_.begin(), insertion_order_.end(), variable));
+    const lie::BlockKey key = variable->key;  // erase destroys the variable
+    variables_.erase(key);
+  }
+}
+
+std::shared_ptr<const factors::Factor> FactorGraph::Marginalize(
+    const std::vector<lie::BlockKey>& keys, const Values* linearization_point) {
+  CloseStack();  // an open stack's factors are in the problem from here on
+  std::vector<const Variable*> marginalized;
+  for (const lie::BlockKey& key : keys) {
+    const Variable* variable = &Find(key, "Marginalize");
+    if (std::find(marginalized.begin(), marginalized.end(), variable) != marginalized.end()) {
+      throw std::invalid_argument("FactorGraph::Marginalize: variable " + lie::ToString(key) +
+                                  " is named twice");
+    }
+    marginalized.push_back(variable);
+  }
+  const std::vector<size_t> factors = FactorsOf(marginalized);
+  // The columns: M in the order asked, then the blanket K in order of
+  // appearance in the factors.
+  std::vector<const Variable*> columns = marginalized;
+  std::map<const Variable*, int> offsets;
+  int dim = 0;
+  const auto add_column = [&](const Variable* variable) {
+    if (offsets.count(variable) > 0) return;
+    if (offsets.size() >= marginalized.size()) columns.push_back(variable);
+    offsets[variable] = dim;
+    dim += lie::TangentDim(variable->value);
+  };
+  for (const Variable* variable : marginalized) add_column(variable);
+  const int dim_m = dim;
+  int rows = 0;
+  for (size_t f : factors) {
+    if (factors_[f].dropped) continue;
+    for (const Variable* variable : factors_[f].variables) add_column(variable);
+    rows += factors_[f].factor->num_residuals();
+  }
+  Eigen::MatrixXd j = Eigen::MatrixXd::Zero(rows, dim);
+  Eigen::VectorXd r(rows);
+  int row = 0;
+  for (size_t f : factors) {
+    const BoundFactor& bound = factors_[f];
+    if (bound.dropped) continue;
+    const std::optional<factors::WhitenedLinearization> linearization =
+        LinearizeAt(bound, linearization_point);
+    if (!linearization) {
+      throw std::runtime_error("FactorGraph::Marginalize: factor " + bound.factor->type() +
+                               " cannot be evaluated at the current values");
+    }
+    const int m = bound.factor->num_residuals();
+    r.segment(row, m) = linearization->residual;
+    for (size_t i = 0; i < bound.variables.size(); ++i) {
+      const int offset = offsets.at(bound.variables[i]);
+      j.block(row, offset, m, linearization->jacobians[i].cols()) += linearization->jacobians[i];
+    }
+    row += m;
+  }
+  const Eigen::MatrixXd h = j.transpose() * j;
+  const Eigen::VectorXd b = j.transpose() * r;
+  const int dim_k = dim - dim_m;
+  const Eigen::LLT<Eigen::MatrixXd> h_mm(h.topLeftCorner(dim_m, dim_m));
+  if (h_mm.info() != Eigen::Success || !(h_mm.rcond() >= kMinReciprocalCondition)) {
+    throw std::runtime_error(
+        "FactorGraph::Marginalize: the marginalized variables are not fully constrained");
+  }
+  // Lambda = V D V^T over its informative directions (eigenvalues above
+  // rounding): A = D^1/2 V^T, r_0 = D^-1/2 V^T b, so that A^T A = Lambda and
+  // A^T r_0 = b; a marginal that informs nothing leaves no factor.
+  std::shared_ptr<const factors::Factor> prior;
+  if (dim_k > 0) {
+    const Eigen::MatrixXd h_km = h.bottomLeftCorner(dim_k, dim_m);
+    Eigen::MatrixXd lambda =
+        h.bottomRightCorner(dim_k, dim_k) - h_km * h_mm.solve(h_km.transpose());
+    lambda = 0.5 * (lambda + lambda.transpose());
+    const Eigen::VectorXd gradient = b.tail(dim_k) - h_km * h_mm.solve(b.head(dim_m));
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(lambda);
+    const Eigen::VectorXd& d = eigen.eigenvalues();
+    const double floor = kMinReciprocalCondition * d.cwiseAbs().maxCoeff();
+    std::vector<int> kept;
+    for (int i = 0; i < dim_k; ++i) {
+      if (d(i) > floor) kept.push_back(i);
+    }
+    if (!kept.empty()) {
+      const Eigen::MatrixXd v = eigen.eigenvectors()(Eigen::all, kept);
+      const Eigen::VectorXd sqrt_d = d(kept).cwiseSqrt();
+      lie::CompositeState point;
+      for (size_t c = marginalized.size(); c < columns.size(); ++c) {
+        point.AddValue(columns[c]->key, columns[c]->value);
+      }
+      prior = std::make_shared<factors::LinearizedPrior>(
+          std::move(point), sqrt_d.asDiagonal() * v.transpose(),
+          sqrt_d.cwiseInverse().asDiagonal() * (v.transpose() * gradient));
+    }
+  }
+  Remove(marginalized, factors);
+  if (prior != nullptr) AddFactor(prior);
+  return prior;
+}
+
 SolveSummary FactorGraph::Solve(const SolveOptions& options) {
   CloseStack();
   ceres::Solver::Summary summary;
@@ -307,6 +455,24 @@ const lie::BlockValue& FactorGraph::Value(const lie::BlockKey& key) const {
   return Find(key, "Value").value;
 }
 
+void FactorGraph::SetValue(const lie::BlockKey& key, const lie::BlockValue& value) {
+  Variable& variable = const_cast<Variable&>(Find(key, "SetValue"));
+  if (lie::KindOf(value) != lie::KindOf(variable.value) ||
+      lie::TangentDim(value) != lie::TangentDim(variable.value)) {
+    throw std::invalid_argument(
+        "FactorGraph::SetValue: variable " + lie::ToString(key) + " is " +
+        Describe(lie::KindOf(variable.value), lie::TangentDim(variable.value)) + ", the value " +
+        Describe(lie::KindOf(value), lie::TangentDim(value)));
+  }
+  const int ambient = lie::AmbientSize(value);
+  if (!lie::AllFinite(Eigen::Map<const Eigen::VectorXd>(lie::AmbientData(value), ambient))) {
+    throw std::invalid_argument("FactorGraph::SetValue: the value of " + lie::ToString(key) +
+                                " is not finite");
+  }
+  // In place: Ceres holds the storage's address.
+  std::copy_n(lie::AmbientData(value), ambient, lie::MutableAmbientData(variable.value));
+}
+
 std::vector<lie::BlockKey> FactorGraph::Keys() const {
   std::vector<lie::BlockKey> keys;
   keys.reserve(variables_.size());
@@ -331,7 +497,7 @@ std::vector<std::vector<const FactorGraph::Variable*>> FactorGraph::SetVariables
   return out;
 }
 
-std::optional<FactorGraph::Jacobian> FactorGraph::ComputeJacobian() const {
+std::optional<FactorGraph::Jacobian> FactorGraph::ComputeJacobian(const Values* point) const {
   Jacobian out;
   int dim = 0;
   for (const Variable* variable : insertion_order_) {
@@ -343,9 +509,9 @@ std::optional<FactorGraph::Jacobian> FactorGraph::ComputeJacobian() const {
   int rows = 0;
   for (const BoundFactor& bound : factors_) {
     if (bound.dropped) continue;
-    const std::optional<std::vector<Eigen::MatrixXd>> blocks =
-        WhitenedBlocks(*bound.factor, bound.variables);
-    if (!blocks) return std::nullopt;
+    const std::optional<factors::WhitenedLinearization> linearization = LinearizeAt(bound, point);
+    if (!linearization) return std::nullopt;
+    const std::vector<Eigen::MatrixXd>* blocks = &linearization->jacobians;
     for (size_t i = 0; i < blocks->size(); ++i) {
       AddBlock((*blocks)[i], rows, out.offsets.at(bound.variables[i]), triplets);
     }
@@ -357,14 +523,15 @@ std::optional<FactorGraph::Jacobian> FactorGraph::ComputeJacobian() const {
 }
 
 std::optional<std::vector<Eigen::MatrixXd>> FactorGraph::MarginalCovariances(
-    const std::vector<std::vector<lie::BlockKey>>& sets, const SolveOptions& options) {
+    const std::vector<std::vector<lie::BlockKey>>& sets, const SolveOptions& options,
+    const Values* linearization_point) {
   const std::vector<std::vector<const Variable*>> set_variables = SetVariables(sets);
   for (const auto& variables : set_variables) {
     for (const Variable* variable : variables) {
       if (variable->num_factors == 0) return std::nullopt;
     }
   }
-  const std::optional<Jacobian> jacobian = ComputeJacobian();
+  const std::optional<Jacobian> jacobian = ComputeJacobian(linearization_point);
   if (!jacobian) return std::nullopt;
   const std::map<const Variable*, int>& offsets = jacobian->offsets;
   if (options.linear_algebra == LinearAlgebra::kDense) {

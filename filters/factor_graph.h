@@ -168,22 +168,58 @@ class FactorGraph {
   // the elimination) as it was.
   void Drop(size_t index);
 
+  // Marginalizes the variables `keys` (M) out of the problem, as a sliding
+  // window drops its oldest node: every factor that involves one of them is
+  // linearized at the current values, 1/2 |S r + J delta|^2 with
+  // J = [J_M J_K] over M and the other variables K those factors involve
+  // (the Markov blanket), and these factors and M are replaced by their
+  // marginal, min over delta_M, a quadratic over K in the tangent space at
+  // K's current values X_bar_K (the Schur complement):
+  //   H = J^T J,  b = J^T S r,
+  //   information  Lambda = H_KK - H_KM H_MM^-1 H_MK,
+  //   gradient     g = b_K - H_KM H_MM^-1 b_M,
+  // added as a factors::LinearizedPrior over K at X_bar_K
+  // (A^T A = Lambda, A^T r_0 = g, over Lambda's informative directions) and
+  // returned (null if K is empty or Lambda informs nothing). The prior keeps
+  // its linearization point X_bar_K for as long as it lives; a later
+  // marginalization linearizes it, like every factor, where the variables
+  // are then.
+  // With a linearization point, a factor whose variables all have a value
+  // there is linearized there instead, and moved along the step to the
+  // current values: S r + J (X (-) X_point), the same J (the first-estimate
+  // convention; a solver's last step linearized its factors there).
+  // Throws std::invalid_argument for a key that is not a variable or is
+  // named twice, and std::runtime_error (the problem unchanged) if a factor
+  // cannot be evaluated or H_MM is not positive definite (M not fully
+  // constrained by the factors that involve it).
+  using Values = std::map<lie::BlockKey, lie::BlockValue>;
+  std::shared_ptr<const factors::Factor> Marginalize(const std::vector<lie::BlockKey>& keys,
+                                                     const Values* linearization_point = nullptr);
+
   // Minimizes the cost from the variables' current values, which it leaves
   // at the solution.
   SolveSummary Solve(const SolveOptions& options = {});
 
   const lie::BlockValue& Value(const lie::BlockKey& key) const;
+  // Sets a variable's value (e.g. back to a linearization point); throws
+  // std::invalid_argument for a key that is not a variable, a value of
+  // another group or size, or a non-finite value.
+  void SetValue(const lie::BlockKey& key, const lie::BlockValue& value);
+  bool HasVariable(const lie::BlockKey& key) const { return variables_.count(key) > 0; }
   // The variables' keys, in key order.
   std::vector<lie::BlockKey> Keys() const;
 
   // The joint tangent-space covariance of each set of variables (distinct
   // keys) at the current values, with options.linear_algebra's
-  // factorization (on one thread).
+  // factorization (on one thread); with a linearization point, each
+  // factor's Jacobian there as Marginalize's.
   std::optional<std::vector<Eigen::MatrixXd>> MarginalCovariances(
-      const std::vector<std::vector<lie::BlockKey>>& sets, const SolveOptions& options = {});
+      const std::vector<std::vector<lie::BlockKey>>& sets, const SolveOptions& options = {},
+      const Values* linearization_point = nullptr);
 
  private:
   struct Variable {
+    lie::BlockKey key;
     lie::BlockValue value;  // the parameter block's storage: Ceres holds its address
     std::unique_ptr<ceres::Manifold> manifold;
     int num_factors = 0;  // the factors that involve it
@@ -196,6 +232,7 @@ class FactorGraph {
     StackedCost* stack;                // its residual block's cost
     int member;                        // its place in it
     bool dropped = false;
+    bool marginalized = false;  // removed with its residual block (then also dropped)
   };
   // S J, the whitened tangent Jacobian at the current values: a row block
   // per factor, in the order added, and a column block per variable that
@@ -213,7 +250,17 @@ class FactorGraph {
   std::vector<std::vector<const Variable*>> SetVariables(
       const std::vector<std::vector<lie::BlockKey>>& sets) const;
   // Empty if a residual cannot be evaluated.
-  std::optional<Jacobian> ComputeJacobian() const;
+  std::optional<Jacobian> ComputeJacobian(const Values* point = nullptr) const;
+  // A factor's whitened linearization at the current values, or at `point`
+  // (moved to the current values) if it has all the factor's variables;
+  // empty if it cannot be evaluated.
+  std::optional<factors::WhitenedLinearization> LinearizeAt(const BoundFactor& bound,
+                                                            const Values* point) const;
+  // The factors (indices into factors_) that involve one of `variables`.
+  std::vector<size_t> FactorsOf(const std::vector<const Variable*>& variables) const;
+  // Removes the variables, with the factors that involve them, from the
+  // problem and from the graph.
+  void Remove(const std::vector<const Variable*>& variables, const std::vector<size_t>& factors);
 
   std::map<lie::BlockKey, Variable> variables_;  // node-stable
   std::vector<const Variable*> insertion_order_;

@@ -136,6 +136,17 @@ class CompositeState {
     v->element = element;
   }
 
+  // Set for a value of any group: throws as Set<G> if the block is of
+  // another group or size.
+  void SetValue(const BlockKey& key, const BlockValue& value) {
+    std::visit(
+        [&](const auto& v) {
+          using G = typename std::decay_t<decltype(v)>::Group;
+          Set<G>(key, v.element);
+        },
+        value);
+  }
+
   // Blockwise X (+) xi and X (-) Y (this minus `other`, which must have the
   // same keys, groups and sizes in the same order).
   void PlusInPlace(const Eigen::VectorXd& xi);

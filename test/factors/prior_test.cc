@@ -1,4 +1,5 @@
-// Prior over one or several blocks of any group with a joint covariance, and
+// Prior over one or several blocks of any group with a joint covariance,
+// LinearizedPrior (a marginal kept at its linearization point) and
 // BiasRandomWalk: Jacobians, values, whitening through FactorCostFunction,
 // and bad input.
 #include <limits>
@@ -152,6 +153,50 @@ TEST(PriorTest, BadInputThrows) {
   bad.Set<lie::SE2>({2, 0}, nan_pose);
   ExpectThrowsWith([&] { Prior(bad, Eigen::MatrixXd::Identity(6, 6)); },
                    "prior: mean block (robot 2, part 0)");
+}
+
+// r = r_0 + A (X (-) X_bar), fewer rows than the tangent (a singular
+// information), over every kind of block: the residual everywhere, its
+// derivative at the linearization point, the first-estimate Jacobian A
+// away from it.
+TEST(LinearizedPriorTest, ResidualAndFirstEstimateJacobians) {
+  std::mt19937 rng(15);
+  for (int trial = 0; trial < 20; ++trial) {
+    const lie::CompositeState point = MixedState(rng);
+    const lie::CompositeState x = point.Plus(FarTangent(point, rng));
+    const int rows = point.Dim() - 1 - trial % 4;
+    const Eigen::MatrixXd a = Eigen::MatrixXd::Random(rows, point.Dim());
+    const Eigen::VectorXd r0 = Eigen::VectorXd::Random(rows);
+    auto prior = std::make_shared<LinearizedPrior>(point, a, r0);
+    EXPECT_EQ(prior->type(), "linearized_prior");
+    EXPECT_EQ(prior->num_residuals(), rows);
+    SCOPED_TRACE(::testing::Message() << "trial " << trial);
+    testing::ExpectJacobiansCorrect(prior, point);
+    const testing::Evaluation e = EvaluateAt(*prior, x);
+    ASSERT_TRUE(e.ok);
+    EXPECT_LT((e.residual - (r0 + a * x.Minus(point))).norm(), 1e-12);
+    const testing::Evaluation at_point = EvaluateAt(*prior, point);
+    EXPECT_LT((at_point.residual - r0).norm(), 1e-14);
+    for (size_t i = 0; i < point.blocks().size(); ++i) {
+      const lie::CompositeState::Block& block = point.blocks()[i];
+      EXPECT_EQ(e.jacobians[i], a.middleCols(block.offset, block.dim));
+    }
+  }
+}
+
+TEST(LinearizedPriorTest, BadInputThrows) {
+  lie::CompositeState point;
+  point.Add<lie::SE2>({1, 0}, lie::SE2::Identity());
+  ExpectThrowsWith(
+      [&] { LinearizedPrior(point, Eigen::MatrixXd::Ones(2, 2), Eigen::Vector2d(1, 2)); },
+      "linearized_prior: A is 2x2, expected 2x3");
+  Eigen::MatrixXd a = Eigen::MatrixXd::Ones(2, 3);
+  a(1, 2) = std::numeric_limits<double>::infinity();
+  ExpectThrowsWith([&] { LinearizedPrior(point, a, Eigen::Vector2d(1, 2)); },
+                   "linearized_prior: A");
+  ExpectThrowsWith(
+      [&] { LinearizedPrior(lie::CompositeState(), Eigen::MatrixXd(1, 0), Eigen::VectorXd(1)); },
+      "prior: mean has no blocks");
 }
 
 TEST(BiasRandomWalkTest, JacobiansAndValues) {

@@ -291,6 +291,138 @@ TEST(FactorGraphTest, StackedResidualBlocksSolveTheSameProblem) {
   EXPECT_THROW(FactorGraph(0), std::invalid_argument);
 }
 
+const Eigen::VectorXd& VectorOf(const FactorGraph& graph, const BlockKey& key) {
+  return std::get<GroupValue<EuclideanX>>(graph.Value(key)).element;
+}
+
+// A linear-Gaussian problem marginalized away from its optimum: the rest of
+// the problem then has the full problem's solution and covariances (the
+// marginal is exact for linear factors, its offset carries the gradient the
+// marginalized factors had), and the marginalized factors' indices are no
+// longer factors.
+TEST(FactorGraphMarginalizeTest, ALinearProblemKeepsTheSolutionAndCovariancesOfTheRest) {
+  const std::vector<BlockKey> keys = {{1, 0}, {2, 0}, {3, 0}, {4, 0}};
+  const std::vector<int> sizes = {2, 3, 1, 2};
+  std::mt19937 rng(21);
+  std::vector<std::shared_ptr<const factors::Factor>> factors;
+  for (const std::vector<size_t>& blocks :
+       std::vector<std::vector<size_t>>{{0}, {0, 1}, {1, 2}, {0, 2}, {2, 3}, {3}, {1}}) {
+    std::vector<BlockKey> factor_keys;
+    std::vector<int> factor_sizes;
+    for (size_t b : blocks) {
+      factor_keys.push_back(keys[b]);
+      factor_sizes.push_back(sizes[b]);
+    }
+    factors.push_back(Linear(factor_keys, factor_sizes, rng));
+  }
+  const auto build = [&] {
+    auto graph = std::make_unique<FactorGraph>();
+    std::mt19937 values(5);
+    for (size_t i = 0; i < keys.size(); ++i) {
+      graph->AddVariable(keys[i], Vector(RandomMatrix(sizes[i], 1, values)));
+    }
+    for (const auto& factor : factors) graph->AddFactor(factor);
+    return graph;
+  };
+  const auto full = build();
+  ASSERT_TRUE(full->Solve().converged);
+  const auto full_covariance = full->MarginalCovariances({{keys[2], keys[3]}});
+  ASSERT_TRUE(full_covariance.has_value());
+
+  const auto reduced = build();
+  const std::shared_ptr<const factors::Factor> prior = reduced->Marginalize({keys[1], keys[0]});
+  ASSERT_NE(prior, nullptr);
+  ASSERT_EQ(prior->blocks().size(), 1u);  // the blanket: the factors' other variable
+  EXPECT_EQ(prior->blocks()[0].key, keys[2]);
+  EXPECT_EQ(reduced->Keys(), (std::vector<BlockKey>{keys[2], keys[3]}));
+  EXPECT_THROW(reduced->Value(keys[0]), std::invalid_argument);
+  ASSERT_TRUE(reduced->Solve().converged);
+  const auto covariance = reduced->MarginalCovariances({{keys[2], keys[3]}});
+  ASSERT_TRUE(covariance.has_value());
+  const double scale = (*full_covariance)[0].cwiseAbs().maxCoeff();
+  EXPECT_LE(((*covariance)[0] - (*full_covariance)[0]).cwiseAbs().maxCoeff(), 1e-9 * scale);
+  for (size_t i = 2; i < keys.size(); ++i) {
+    EXPECT_LE((VectorOf(*reduced, keys[i]) - VectorOf(*full, keys[i])).cwiseAbs().maxCoeff(), 1e-9)
+        << lie::ToString(keys[i]);
+  }
+  // Factor 1 (over the marginalized pair) is no longer a factor: dropping
+  // it changes nothing; factor 4 (between the remaining two) still is one.
+  const auto d_covariance = [&](FactorGraph& graph) {
+    return (*graph.MarginalCovariances({{keys[3]}}))[0];
+  };
+  reduced->Drop(1);
+  EXPECT_LE((d_covariance(*reduced) - d_covariance(*full)).cwiseAbs().maxCoeff(), 1e-9 * scale);
+  reduced->Drop(4);
+  EXPECT_GT((d_covariance(*reduced) - d_covariance(*full)).cwiseAbs().maxCoeff(), 1e-3 * scale);
+  // A variable whose factors involve nothing else leaves no prior.
+  EXPECT_EQ(reduced->Marginalize({keys[2], keys[3]}), nullptr);
+  EXPECT_TRUE(reduced->Keys().empty());
+}
+
+TEST(FactorGraphMarginalizeTest, RejectsUnknownRepeatedAndUnconstrainedVariables) {
+  std::mt19937 rng(22);
+  FactorGraph graph;
+  graph.AddVariable({1, 0}, Vector(RandomMatrix(2, 1, rng)));
+  graph.AddVariable({2, 0}, Vector(RandomMatrix(2, 1, rng)));
+  graph.AddFactor(Linear({{1, 0}, {2, 0}}, {2, 2}, rng));
+  graph.AddFactor(Linear({{1, 0}}, {2}, rng));
+  ExpectInvalidArgument(
+      [&] {
+        graph.Marginalize({{3, 0}});
+      },
+      {"FactorGraph::Marginalize", "(robot 3, part 0)"});
+  ExpectInvalidArgument([&] { graph.Marginalize({{1, 0}, {1, 0}}); }, {"named twice"});
+  // A variable no factor involves is not constrained; nothing changes on a
+  // refusal.
+  graph.AddVariable({3, 0}, Vector(RandomMatrix(2, 1, rng)));
+  try {
+    graph.Marginalize({{3, 0}});
+    ADD_FAILURE() << "no std::runtime_error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("not fully constrained"));
+  }
+  EXPECT_EQ(graph.Keys().size(), 3u);
+  EXPECT_NE(graph.Marginalize({{1, 0}}), nullptr);
+  EXPECT_EQ(graph.Keys().size(), 2u);
+}
+
+// A nonlinear problem (SE(2) poses, priors, ranges) at its optimum: the
+// Schur-complement prior that replaces pose 1 and its factors gives the
+// other poses the covariance of the full linearized problem, to 1e-9, and
+// leaves their optimum where it was.
+TEST(FactorGraphMarginalizeTest, TheSchurPriorIsTheDenseMarginalOfTheLinearizedProblem) {
+  for (int seed = 30; seed < 35; ++seed) {
+    SCOPED_TRACE(::testing::Message() << "seed " << seed);
+    std::mt19937 rng(seed);
+    std::vector<lie::SE2::Element> truth;
+    const auto factors = RangeProblem(truth, rng);
+    const std::vector<BlockKey> keys = {{1, 0}, {2, 0}, {3, 0}};
+    FactorGraph graph;
+    for (int r = 0; r < 3; ++r) graph.AddVariable(keys[r], GroupValue<lie::SE2>{truth[r]});
+    for (const auto& factor : factors) graph.AddFactor(factor);
+    SolveOptions options;
+    options.linear_algebra = LinearAlgebra::kDense;
+    ASSERT_TRUE(graph.Solve(options).converged);
+    const auto full = graph.MarginalCovariances({{keys[1], keys[2]}}, options);
+    ASSERT_TRUE(full.has_value());
+    std::vector<lie::SE2::Element> optimum;
+    for (const BlockKey& key : keys) {
+      optimum.push_back(std::get<GroupValue<lie::SE2>>(graph.Value(key)).element);
+    }
+
+    ASSERT_NE(graph.Marginalize({keys[0]}), nullptr);
+    const auto marginal = graph.MarginalCovariances({{keys[1], keys[2]}}, options);
+    ASSERT_TRUE(marginal.has_value());
+    EXPECT_LE(((*marginal)[0] - (*full)[0]).cwiseAbs().maxCoeff(),
+              1e-9 * (*full)[0].cwiseAbs().maxCoeff());
+    ASSERT_TRUE(graph.Solve(options).usable);
+    for (int r = 1; r < 3; ++r) {
+      const auto& x = std::get<GroupValue<lie::SE2>>(graph.Value(keys[r])).element;
+      EXPECT_LE(lie::SE2::Minus(x, optimum[r]).norm(), 1e-9) << lie::ToString(keys[r]);
+    }
+  }
+}
+
 lie::BlockValue RandomValue(const factors::BlockSpec& spec, std::mt19937& rng) {
   switch (spec.kind) {
     case lie::GroupKind::kSO2:
