@@ -104,6 +104,11 @@ class PlanarUnicycleRobot final : public RobotModel {
   std::vector<std::shared_ptr<const factors::Factor>> RmiFactors(int robot, int step_p, int step_q,
                                                                  const Rmi& rmi) const override;
 
+  // What it was built from (a robot's stream records them,
+  // experiments/robot_stream.h).
+  const filters::UnicycleModel& model() const { return model_; }
+  const Eigen::Vector3d& zero_rmi_variance_rate() const { return zero_rmi_variance_rate_; }
+
  private:
   filters::UnicycleModel model_;
   Eigen::Vector3d zero_rmi_variance_rate_;
@@ -132,6 +137,12 @@ class ImuRobot final : public RobotModel {
   // factors::BiasRandomWalk between the biases with the RMI's bias block.
   std::vector<std::shared_ptr<const factors::Factor>> RmiFactors(int robot, int step_p, int step_q,
                                                                  const Rmi& rmi) const override;
+
+  // What it was built from.
+  const filters::ImuModel& model() const { return model_; }
+  const filters::ImuPreintegrator::VarianceRate& zero_rmi_variance_rate() const {
+    return zero_rmi_variance_rate_;
+  }
 
  private:
   filters::ImuModel model_;

@@ -10,6 +10,7 @@ add_library(dclipse_experiments
   monte_carlo.cc
   study.cc
   trial_result.cc
+  robot_stream.cc
   results.cc)
 add_library(dclipse::experiments ALIAS dclipse_experiments)
 target_include_directories(dclipse_experiments PUBLIC ${PROJECT_SOURCE_DIR})

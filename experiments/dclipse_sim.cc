@@ -7,6 +7,7 @@
 //   dclipse_sim --scenario=S1 --num_robots=3 --trials=20 --output_dir=out
 //   dclipse_sim --scenario=miluv_0b --comm_rate_hz=2 --trials=100
 //   dclipse_sim --flagfile=saved.flags
+//   dclipse_sim --write_robot_streams=streams   (also trial 0's per-robot streams)
 //   mpirun -n 4 dclipse_sim --trials=200     (the trials over 4 processes)
 #include <algorithm>
 #include <cmath>
@@ -18,9 +19,12 @@
 
 #include <gflags/gflags.h>
 
+#include "datasets/csv.h"
 #include "datasets/sim2d.h"
 #include "datasets/sim3d.h"
 #include "experiments/cli.h"
+#include "experiments/mpi_trials.h"
+#include "experiments/robot_stream.h"
 #include "experiments/sim2d_flags.h"
 #include "experiments/simulated_trial.h"
 #include "experiments/study.h"
@@ -46,6 +50,9 @@ DEFINE_double(comm_rate_hz, 0.0,
               "miluv_0b: 3, the paper's experiment also ran 2)");
 DEFINE_bool(ranges_initiator_only, kDefaults.ranges_initiator_only,
             "each inter-robot range reaches only its initiator");
+DEFINE_string(write_robot_streams, "",
+              "if set, a directory into which trial 0's per-robot event streams are written "
+              "(robot_<k>.stream, experiments/robot_stream.h) before the study runs");
 namespace dclipse::experiments {
 namespace {
 
@@ -164,9 +171,23 @@ Scenario MakeScenario() {
   throw cli::UsageError{Show("scenario", FLAGS_scenario) + ": expected S1, S2 or miluv_0b"};
 }
 
+// Trial 0's robot streams into --write_robot_streams (by rank 0 only under
+// MPI, which writes every output).
+void WriteTrialZerosStreams(const Scenario& scenario) {
+  if (FLAGS_write_robot_streams.empty() || mpi::Rank() != 0) return;
+  try {
+    WriteRobotStreams(*scenario.make_trial(0), FLAGS_write_robot_streams);
+  } catch (const datasets::DataFileError& e) {
+    throw cli::UsageError{Show("write_robot_streams", FLAGS_write_robot_streams) + ": " + e.what()};
+  }
+  cli::Messages() << "dclipse_sim: trial 0's robot streams in " << FLAGS_write_robot_streams
+                  << " (robot_1.stream .. robot_" << scenario.num_robots << ".stream)\n";
+}
+
 int Main() {
   if (FLAGS_trials < 1) throw cli::UsageError{Show("trials", FLAGS_trials) + ": must be >= 1"};
   const Scenario scenario = MakeScenario();
+  WriteTrialZerosStreams(scenario);
   const std::vector<std::unique_ptr<Estimator>> estimators = cli::MakeEstimators(scenario.omega);
   const std::string output_dir = FLAGS_output_dir.empty() ? "results/" + FLAGS_scenario + "_N" +
                                                                 std::to_string(scenario.num_robots)

@@ -23,6 +23,7 @@
 #include "experiments/distributed.h"
 #include "experiments/simulated_trial.h"
 #include "filters/preintegration.h"
+#include "lie/same_state.h"
 #include "wire_message.h"
 
 namespace dclipse::comm {
@@ -164,21 +165,6 @@ std::vector<filters::Belief> RunTeam(const TeamCase& team, const experiments::Tr
   return beliefs;
 }
 
-// Every block's ambient entries equal (X (-) X is not exactly 0 on SE_2(3):
-// X^-1 X rounds).
-bool SameBits(const lie::CompositeState& a, const lie::CompositeState& b) {
-  if (!a.SameLayout(b)) return false;
-  for (size_t k = 0; k < a.blocks().size(); ++k) {
-    const lie::BlockValue& x = a.blocks()[k].value;
-    const lie::BlockValue& y = b.blocks()[k].value;
-    if (!std::equal(lie::AmbientData(x), lie::AmbientData(x) + lie::AmbientSize(x),
-                    lie::AmbientData(y))) {
-      return false;
-    }
-  }
-  return true;
-}
-
 class DdsProtocolTest : public ::testing::TestWithParam<TeamCase> {};
 
 TEST_P(DdsProtocolTest, ATeamOverDdsHoldsTheBussBeliefsToTheBit) {
@@ -193,7 +179,7 @@ TEST_P(DdsProtocolTest, ATeamOverDdsHoldsTheBussBeliefsToTheBit) {
   EXPECT_GT(bus_stats.state_bytes, 0) << "no exchange took place";
   ASSERT_EQ(over_bus.size(), over_dds.size());
   for (size_t k = 0; k < over_bus.size(); ++k) {
-    EXPECT_TRUE(SameBits(over_dds[k].mean, over_bus[k].mean)) << "robot " << k + 1;
+    EXPECT_TRUE(lie::SameState(over_dds[k].mean, over_bus[k].mean)) << "robot " << k + 1;
     EXPECT_TRUE(over_dds[k].covariance == over_bus[k].covariance) << "robot " << k + 1;
   }
   EXPECT_EQ(dds_stats.messages, bus_stats.messages);

@@ -1,6 +1,10 @@
 dclipse_add_test(experiments_test SOURCES metrics_test.cc study_test.cc distributed_test.cc
                                           trial_result_test.cc mpi_study_test.cc
                  LIBS dclipse::experiments dclipse_experiments_cli nlohmann_json::nlohmann_json)
+# Per-robot event streams: the format, the union of a trial's streams, the
+# distributed estimators on them, every bad input.
+dclipse_add_test(robot_stream_test SOURCES robot_stream_test.cc LIBS dclipse::experiments)
+
 # The claims tests read the profiles as dclipse_sim --flagfile does.
 set(DCLIPSE_PROFILES_DIR "${PROJECT_SOURCE_DIR}/experiments/profiles")
 target_compile_definitions(experiments_test PRIVATE

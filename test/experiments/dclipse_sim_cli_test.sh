@@ -76,5 +76,19 @@ expect_run "$dir/paper_log" "run with the paper profile" --flagfile="$profile" -
   --duration_s=1 --estimators=proposed --output_dir="$dir/paper" --plot=false --progress=false
 expect_grep "\"range_pattern\": \"$pattern\"" "$dir/paper/summary.json" \
   "summary.json does not record the profile's range pattern"
+# Trial 0's per-robot streams, 2D and 3D, and a directory that cannot be made.
+expect_run "$dir/streams_log" "run writing robot streams" --duration_s=1 --trials=1 \
+  --estimators=centralized --write_robot_streams="$dir/streams" --output_dir="$dir/streams_run" \
+  --plot=false --progress=false
+expect_files "$dir/streams" robot_1.stream robot_2.stream robot_3.stream
+expect_grep "dclipse.robot_stream.v1" "$dir/streams/robot_2.stream" "robot 2's stream has no header"
+expect_grep "model 1 planar_unicycle" "$dir/streams/robot_1.stream" "no planar model in S1's stream"
+expect_run "$dir/streams3d_log" "3D run writing robot streams" --scenario=miluv_0b \
+  --duration_s=1 --trials=1 --estimators=centralized --write_robot_streams="$dir/streams3d" \
+  --output_dir="$dir/streams3d_run" --plot=false --progress=false
+expect_files "$dir/streams3d" robot_1.stream robot_2.stream robot_3.stream
+expect_grep "range_to_anchor SE23" "$dir/streams3d/robot_2.stream" "no anchor range in robot 2's"
+expect_error "--write_robot_streams=$dir/streams/robot_1.stream/x: " --duration_s=1 --trials=1 \
+  --estimators=centralized --write_robot_streams="$dir/streams/robot_1.stream/x"
 echo "$failures failure(s)"
 [ "$failures" -eq 0 ]

@@ -1,0 +1,950 @@
+#include "experiments/robot_stream.h"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <variant>
+
+#include "consensus/comm_graph.h"
+#include "datasets/csv.h"
+#include "factors/altitude.h"
+#include "factors/global_position.h"
+#include "factors/inter_robot_range.h"
+#include "factors/pose.h"
+#include "factors/range_to_anchor.h"
+#include "lie/matrix_checks.h"
+#include "lie/same_state.h"
+
+namespace dclipse::experiments {
+namespace {
+
+constexpr char kMagic[] = "dclipse.robot_stream.v1";
+
+// ---------------------------------------------------------------- writing
+
+// One record's text: its tag, then each field after a blank.
+class Fields {
+ public:
+  explicit Fields(std::string_view tag) : text_(tag) {}
+
+  Fields& Text(std::string_view text) {
+    text_ += ' ';
+    text_ += text;
+    return *this;
+  }
+  Fields& Int(long long value) { return Text(std::to_string(value)); }
+  Fields& Unsigned(unsigned long long value) { return Text(std::to_string(value)); }
+  Fields& Double(double value) { return Text(datasets::FormatDouble(value)); }
+  // The entries in Eigen's storage order (a vector's in order).
+  template <class Derived>
+  Fields& Doubles(const Eigen::DenseBase<Derived>& values) {
+    for (Eigen::Index i = 0; i < values.size(); ++i) Double(values.derived().data()[i]);
+    return *this;
+  }
+  Fields& Key(const lie::BlockKey& key) { return Int(key.robot).Int(key.part).Int(key.step); }
+
+  const std::string& text() const { return text_; }
+
+ private:
+  std::string text_;
+};
+
+// ---------------------------------------------------------------- reading
+
+// One line's fields, read in order; every problem a DataFileError at the
+// file, the line and the field.
+class Record {
+ public:
+  Record(const std::string& file, long line, std::string_view text, int num_robots)
+      : file_(&file), line_(line), num_robots_(num_robots) {
+    size_t begin = text.find_first_not_of(" \t");
+    while (begin != std::string_view::npos) {
+      const size_t end = std::min(text.find_first_of(" \t", begin), text.size());
+      tokens_.emplace_back(text.substr(begin, end - begin));
+      begin = text.find_first_not_of(" \t", end);
+    }
+    if (tokens_.empty()) Fail("", "empty line");
+  }
+
+  const std::string& tag() const { return tokens_[0]; }
+
+  [[noreturn]] void Fail(const std::string& field, const std::string& problem) const {
+    throw datasets::DataFileError(*file_, line_, field, problem);
+  }
+
+  std::string_view Next(const std::string& field) {
+    if (next_ >= tokens_.size()) Truncated(field);
+    return tokens_[next_++];
+  }
+  double Finite(const std::string& field) {
+    const std::string_view text = Next(field);
+    if (const std::optional<double> value = FastFinite(text)) return *value;
+    return datasets::ParseFinite(text, {*file_, line_, field});  // its error
+  }
+  // Entry i of a vector field, named "field[i]".
+  double Entry(const std::string& field, long i) {
+    if (next_ >= tokens_.size()) Truncated(Indexed(field, i));
+    const std::string_view text = tokens_[next_++];
+    if (const std::optional<double> value = FastFinite(text)) return *value;
+    return datasets::ParseFinite(text, {*file_, line_, Indexed(field, i)});  // its error
+  }
+  double Positive(const std::string& field) {
+    const double value = Finite(field);
+    if (!(value > 0.0)) Fail(field, "must be > 0, is " + datasets::FormatDouble(value));
+    return value;
+  }
+  double NonNegative(const std::string& field) {
+    const double value = Finite(field);
+    if (!(value >= 0.0)) Fail(field, "must be >= 0, is " + datasets::FormatDouble(value));
+    return value;
+  }
+  long Integer(const std::string& field, long min = std::numeric_limits<long>::min(),
+               long max = std::numeric_limits<long>::max()) {
+    const long value = ParsedInteger(field);
+    if (value < min || value > max) {
+      Fail(field, std::to_string(value) + " is outside [" + std::to_string(min) + ", " +
+                      std::to_string(max) + "]");
+    }
+    return value;
+  }
+  std::uint64_t Unsigned(const std::string& field) {
+    const std::string_view text = Next(field);
+    const std::optional<std::uint64_t> value = Fast<std::uint64_t>(text);
+    if (!value) Fail(field, "malformed unsigned integer \"" + std::string(text) + "\"");
+    return *value;
+  }
+  // A robot id of the team, 1..N.
+  int Robot(const std::string& field) {
+    const long robot = ParsedInteger(field);
+    if (robot < 1 || robot > num_robots_) {
+      Fail(field, "unknown robot id " + std::to_string(robot) + " (the team is robots 1.." +
+                      std::to_string(num_robots_) + ")");
+    }
+    return static_cast<int>(robot);
+  }
+  lie::BlockKey Key(const std::string& field) {
+    lie::BlockKey key;
+    key.robot = Robot(field + ".robot");
+    key.part = static_cast<int>(Integer(field + ".part", 0, std::numeric_limits<int>::max()));
+    key.step = static_cast<int>(Integer(field + ".step", 0, std::numeric_limits<int>::max()));
+    return key;
+  }
+  template <int N>
+  Eigen::Matrix<double, N, 1> Vector(const std::string& field) {
+    Eigen::Matrix<double, N, 1> values;
+    for (int i = 0; i < N; ++i) values(i) = Entry(field, i);
+    return values;
+  }
+  Eigen::VectorXd Vector(const std::string& field, long size) {
+    const long remaining = static_cast<long>(tokens_.size() - next_);
+    if (size > remaining) Truncated(Indexed(field, remaining));
+    Eigen::VectorXd values(size);
+    for (long i = 0; i < size; ++i) values(i) = Entry(field, i);
+    return values;
+  }
+  // Throws unless every field was read.
+  void Done() const {
+    if (next_ < tokens_.size()) {
+      Fail("", "\"" + tag() + "\" record with extra fields from field " + std::to_string(next_) +
+                   ", \"" + tokens_[next_] + "\"");
+    }
+  }
+
+ private:
+  static std::string Indexed(const std::string& field, long i) {
+    return field + "[" + std::to_string(i) + "]";
+  }
+  // The number a whole token spells, parsed without building an error's
+  // location (the common case); nullopt for anything else, which
+  // datasets::ParseFinite or ParseInteger then reads or rejects with its error.
+  template <class T>
+  static std::optional<T> Fast(std::string_view text) {
+    T value{};
+    const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), value);
+    if (error != std::errc() || end != text.data() + text.size()) return std::nullopt;
+    return value;
+  }
+  static std::optional<double> FastFinite(std::string_view text) {
+    const std::optional<double> value = Fast<double>(text);
+    return value && std::isfinite(*value) ? value : std::nullopt;
+  }
+  long ParsedInteger(const std::string& field) {
+    const std::string_view text = Next(field);
+    if (const std::optional<long> value = Fast<long>(text)) return *value;
+    return datasets::ParseInteger(text, {*file_, line_, field});  // its error
+  }
+  [[noreturn]] void Truncated(const std::string& field) const {
+    Fail(field, "truncated record: \"" + tag() + "\" ends after " +
+                    std::to_string(tokens_.size() - 1) + " fields, before this one");
+  }
+
+  const std::string* file_;
+  long line_;
+  int num_robots_;
+  std::vector<std::string> tokens_;
+  size_t next_ = 1;  // after the tag
+};
+
+// The file's records in order, with one record of look-ahead.
+class RecordSource {
+ public:
+  explicit RecordSource(std::string path) : path_(std::move(path)), in_(path_) {
+    if (!in_) throw datasets::DataFileError(path_, 0, "", "missing file (or not readable)");
+  }
+
+  const std::string& path() const { return path_; }
+  long line() const { return line_; }
+  void set_num_robots(int num_robots) { num_robots_ = num_robots; }
+
+  // The first line, which must be the format's name and version.
+  void ExpectMagic() {
+    std::string text;
+    if (!std::getline(in_, text) || text != kMagic) {
+      throw datasets::DataFileError(
+          path_, 1, "", std::string("not a robot stream: the first line must be ") + kMagic);
+    }
+    line_ = 1;
+  }
+  // The next record; nullopt at the end of the file.
+  std::optional<Record> Next() {
+    if (peeked_) return std::exchange(peeked_, std::nullopt);
+    std::string text;
+    if (!std::getline(in_, text)) return std::nullopt;
+    return Record(path_, ++line_, text, num_robots_);
+  }
+  // The next record, which must be a `tag` record.
+  Record Expect(const std::string& tag) {
+    std::optional<Record> record = Next();
+    if (!record) {
+      throw datasets::DataFileError(
+          path_, line_, "", "truncated: the file ends where a \"" + tag + "\" record was expected");
+    }
+    if (record->tag() != tag) {
+      record->Fail("", "expected a \"" + tag + "\" record, found \"" + record->tag() + "\"");
+    }
+    return std::move(*record);
+  }
+  // The next record if it is a `tag` record (else it stays next).
+  std::optional<Record> NextIf(const std::string& tag) {
+    std::optional<Record> record = Next();
+    if (record && record->tag() == tag) return record;
+    peeked_ = std::move(record);
+    return std::nullopt;
+  }
+
+ private:
+  std::string path_;
+  std::ifstream in_;
+  long line_ = 0;
+  int num_robots_ = 0;
+  std::optional<Record> peeked_;
+};
+
+// ---------------------------------------------------------------- factors
+
+double Variance(const factors::Factor& factor) { return factor.noise().covariance()(0, 0); }
+
+template <class G>
+using SpaceVector = typename factors::PoseTraits<G>::Vector;
+template <class G>
+constexpr int kSpaceDim = factors::PoseTraits<G>::kSpaceDim;
+
+// One factor class's fields: Write appends them, Read rebuilds the factor.
+template <class G>
+struct RangeToAnchorCodec {
+  using Factor = factors::RangeToAnchor<G>;
+  static constexpr char kType[] = "range_to_anchor";
+  static void Write(const Factor& f, Fields& out) {
+    out.Key(f.blocks()[0].key).Double(f.measurement()(0)).Double(Variance(f));
+    out.Doubles(f.anchor()).Doubles(f.lever_arm());
+  }
+  static Factor Read(Record& in) {
+    const lie::BlockKey key = in.Key("key");
+    const double range = in.Finite("range");
+    const double variance = in.Positive("variance");
+    const SpaceVector<G> anchor = in.Vector<kSpaceDim<G>>("anchor");
+    const SpaceVector<G> lever_arm = in.Vector<kSpaceDim<G>>("lever_arm");
+    return Factor(key, range, anchor, variance, lever_arm);
+  }
+};
+
+template <class G>
+struct InterRobotRangeCodec {
+  using Factor = factors::InterRobotRange<G>;
+  static constexpr char kType[] = "inter_robot_range";
+  static void Write(const Factor& f, Fields& out) {
+    out.Key(f.blocks()[0].key).Key(f.blocks()[1].key).Double(f.measurement()(0));
+    out.Double(Variance(f)).Doubles(f.lever_arm_a()).Doubles(f.lever_arm_b());
+  }
+  static Factor Read(Record& in) {
+    const lie::BlockKey key_i = in.Key("key_i");
+    const lie::BlockKey key_j = in.Key("key_j");
+    const double range = in.Finite("range");
+    const double variance = in.Positive("variance");
+    const SpaceVector<G> lever_arm_a = in.Vector<kSpaceDim<G>>("lever_arm_a");
+    const SpaceVector<G> lever_arm_b = in.Vector<kSpaceDim<G>>("lever_arm_b");
+    return Factor(key_i, key_j, range, variance, lever_arm_a, lever_arm_b);
+  }
+};
+
+template <class G>
+struct GlobalPositionCodec {
+  using Factor = factors::GlobalPosition<G>;
+  static constexpr char kType[] = "global_position";
+  static constexpr int kDim = kSpaceDim<G>;
+  using Covariance = Eigen::Matrix<double, kDim, kDim, Eigen::RowMajor>;
+  static void Write(const Factor& f, Fields& out) {
+    out.Key(f.blocks()[0].key).Doubles(f.measurement());
+    out.Doubles(Covariance(f.noise().covariance())).Doubles(f.lever_arm());
+  }
+  static Factor Read(Record& in) {
+    const lie::BlockKey key = in.Key("key");
+    const SpaceVector<G> measurement = in.Vector<kDim>("measurement");
+    const Eigen::Matrix<double, kDim * kDim, 1> entries = in.Vector<kDim * kDim>("covariance");
+    const SpaceVector<G> lever_arm = in.Vector<kSpaceDim<G>>("lever_arm");
+    const Covariance covariance = Eigen::Map<const Covariance>(entries.data());
+    return Factor(key, measurement, covariance, lever_arm);
+  }
+};
+
+template <class G>
+struct AltitudeCodec {
+  using Factor = factors::Altitude<G>;
+  static constexpr char kType[] = "altitude";
+  static void Write(const Factor& f, Fields& out) {
+    out.Key(f.blocks()[0].key).Double(f.measurement()(0)).Double(Variance(f)).Double(f.bias());
+  }
+  static Factor Read(Record& in) {
+    const lie::BlockKey key = in.Key("key");
+    const double measurement = in.Finite("measurement");
+    const double variance = in.Positive("variance");
+    const double bias = in.Finite("bias");
+    return Factor(key, measurement, variance, bias);
+  }
+};
+
+template <class G>
+struct AltitudeWithBiasCodec {
+  using Factor = factors::AltitudeWithBias<G>;
+  static constexpr char kType[] = "altitude_with_bias";
+  static void Write(const Factor& f, Fields& out) {
+    out.Key(f.blocks()[0].key).Key(f.blocks()[1].key).Double(f.measurement()(0));
+    out.Double(Variance(f));
+  }
+  static Factor Read(Record& in) {
+    const lie::BlockKey pose_key = in.Key("pose_key");
+    const lie::BlockKey bias_key = in.Key("bias_key");
+    const double measurement = in.Finite("measurement");
+    const double variance = in.Positive("variance");
+    return Factor(pose_key, bias_key, measurement, variance);
+  }
+};
+
+// A factor class of one group: its type and group fields, and its codec.
+struct FactorCodec {
+  const char* type;
+  lie::GroupKind group;
+  // Appends the type, the group and the fields; false (nothing appended) if
+  // the factor is not of this class.
+  bool (*write)(const factors::Factor& factor, Fields& out);
+  std::shared_ptr<const factors::Factor> (*read)(Record& in);
+};
+
+template <template <class> class Codec, class G>
+FactorCodec CodecOf() {
+  return {Codec<G>::kType, lie::KindOf<G>(),
+          [](const factors::Factor& factor, Fields& out) {
+            const auto* typed = dynamic_cast<const typename Codec<G>::Factor*>(&factor);
+            if (typed == nullptr) return false;
+            out.Text(Codec<G>::kType).Text(lie::GroupName(lie::KindOf<G>()));
+            Codec<G>::Write(*typed, out);
+            return true;
+          },
+          [](Record& in) -> std::shared_ptr<const factors::Factor> {
+            return std::make_shared<typename Codec<G>::Factor>(Codec<G>::Read(in));
+          }};
+}
+
+const std::vector<FactorCodec>& FactorCodecs() {
+  using lie::SE2;
+  using lie::SE23;
+  using lie::SE3;
+  static const std::vector<FactorCodec> codecs = {
+      CodecOf<RangeToAnchorCodec, SE2>(),     CodecOf<RangeToAnchorCodec, SE3>(),
+      CodecOf<RangeToAnchorCodec, SE23>(),    CodecOf<InterRobotRangeCodec, SE2>(),
+      CodecOf<InterRobotRangeCodec, SE3>(),   CodecOf<InterRobotRangeCodec, SE23>(),
+      CodecOf<GlobalPositionCodec, SE2>(),    CodecOf<GlobalPositionCodec, SE3>(),
+      CodecOf<GlobalPositionCodec, SE23>(),   CodecOf<AltitudeCodec, SE3>(),
+      CodecOf<AltitudeCodec, SE23>(),         CodecOf<AltitudeWithBiasCodec, SE3>(),
+      CodecOf<AltitudeWithBiasCodec, SE23>(),
+  };
+  return codecs;
+}
+
+void AppendFactor(const factors::Factor& factor, Fields& out) {
+  for (const FactorCodec& codec : FactorCodecs()) {
+    if (codec.write(factor, out)) return;
+  }
+  throw std::invalid_argument("robot stream: a factor of type \"" + factor.type() + "\" (group " +
+                              lie::GroupName(factor.blocks().at(0).kind) +
+                              ") has no record in the format");
+}
+
+// The group a field names; fails naming the field otherwise.
+lie::GroupKind ReadGroup(Record& in, const std::string& field) {
+  const std::string_view name = in.Next(field);
+  std::string known;
+  for (int k = 0; k <= static_cast<int>(lie::GroupKind::kEuclidean); ++k) {
+    const auto kind = static_cast<lie::GroupKind>(k);
+    if (name == lie::GroupName(kind)) return kind;
+    known += std::string(k == 0 ? "" : ", ") + lie::GroupName(kind);
+  }
+  in.Fail(field, "unknown group \"" + std::string(name) + "\" (known: " + known + ")");
+}
+
+std::shared_ptr<const factors::Factor> ReadFactor(Record& in) {
+  const std::string type(in.Next("type"));
+  const FactorCodec* of_type = nullptr;
+  std::string known;
+  for (const FactorCodec& codec : FactorCodecs()) {
+    if (type == codec.type) of_type = &codec;
+    if (known.find(codec.type) == std::string::npos) {
+      known += std::string(known.empty() ? "" : ", ") + codec.type;
+    }
+  }
+  if (of_type == nullptr) {
+    in.Fail("type", "unknown factor type \"" + type + "\" (known: " + known + ")");
+  }
+  const lie::GroupKind group = ReadGroup(in, "group");
+  for (const FactorCodec& codec : FactorCodecs()) {
+    if (type != codec.type || group != codec.group) continue;
+    try {
+      return codec.read(in);
+    } catch (const std::invalid_argument& e) {
+      in.Fail(type, e.what());
+    }
+  }
+  in.Fail("group", "factor type \"" + type + "\" has no group " + lie::GroupName(group));
+}
+
+// ---------------------------------------------------------------- models
+
+Fields ModelRecord(int robot, const consensus::RobotModel& model) {
+  Fields out("model");
+  out.Int(robot);
+  if (const auto* planar = dynamic_cast<const consensus::PlanarUnicycleRobot*>(&model)) {
+    const filters::UnicycleNoise& noise = planar->model().noise();
+    out.Text("planar_unicycle").Double(noise.gyro_std).Double(noise.speed_std);
+    out.Double(noise.lateral_std).Doubles(planar->zero_rmi_variance_rate());
+    return out;
+  }
+  if (const auto* imu = dynamic_cast<const consensus::ImuRobot*>(&model)) {
+    const filters::ImuNoise& noise = imu->model().noise();
+    out.Text("imu").Double(noise.gyro_density).Double(noise.accel_density);
+    out.Double(noise.gyro_bias_walk).Double(noise.accel_bias_walk);
+    out.Doubles(imu->model().gravity()).Doubles(imu->zero_rmi_variance_rate());
+    return out;
+  }
+  throw std::invalid_argument("robot stream: robot " + std::to_string(robot) +
+                              "'s model is of a kind the format does not have");
+}
+
+std::shared_ptr<const consensus::RobotModel> ReadModel(Record& in, int robot) {
+  if (in.Integer("robot") != robot) {
+    in.Fail("robot", "expected robot " + std::to_string(robot) +
+                         "'s model (one per robot, in the order 1..N)");
+  }
+  const std::string kind(in.Next("kind"));
+  if (kind == "planar_unicycle") {
+    filters::UnicycleNoise noise;
+    noise.gyro_std = in.NonNegative("gyro_std");
+    noise.speed_std = in.NonNegative("speed_std");
+    noise.lateral_std = in.NonNegative("lateral_std");
+    const Eigen::Vector3d rate = in.Vector<3>("zero_rmi_rate");
+    in.Done();
+    return std::make_shared<consensus::PlanarUnicycleRobot>(filters::UnicycleModel(noise), rate);
+  }
+  if (kind == "imu") {
+    filters::ImuNoise noise;
+    noise.gyro_density = in.NonNegative("gyro_density");
+    noise.accel_density = in.NonNegative("accel_density");
+    noise.gyro_bias_walk = in.NonNegative("gyro_bias_walk");
+    noise.accel_bias_walk = in.NonNegative("accel_bias_walk");
+    const Eigen::Vector3d gravity = in.Vector<3>("gravity");
+    const filters::ImuPreintegrator::VarianceRate rate = in.Vector<15>("zero_rmi_rate");
+    in.Done();
+    return std::make_shared<consensus::ImuRobot>(filters::ImuModel(noise, gravity), rate);
+  }
+  in.Fail("kind", "unknown robot model \"" + kind + "\" (known: planar_unicycle, imu)");
+}
+
+// ---------------------------------------------------------------- belief
+
+// A block of the group with `size` ambient entries (a Euclidean block's
+// size; a group's own is fixed).
+lie::BlockValue BlankValue(lie::GroupKind kind, long size) {
+  switch (kind) {
+    case lie::GroupKind::kSO2:
+      return lie::GroupValue<lie::SO2>{lie::SO2::Element::Zero()};
+    case lie::GroupKind::kSE2:
+      return lie::GroupValue<lie::SE2>{lie::SE2::Element::Zero()};
+    case lie::GroupKind::kSO3:
+      return lie::GroupValue<lie::SO3>{lie::SO3::Element::Zero()};
+    case lie::GroupKind::kSE3:
+      return lie::GroupValue<lie::SE3>{lie::SE3::Element::Zero()};
+    case lie::GroupKind::kSE23:
+      return lie::GroupValue<lie::SE23>{lie::SE23::Element::Zero()};
+    case lie::GroupKind::kEuclidean:
+      break;
+  }
+  return lie::GroupValue<lie::EuclideanX>{Eigen::VectorXd::Zero(size)};
+}
+
+void WriteBelief(const filters::Belief& belief, std::ostream& out) {
+  out << Fields("belief").Int(belief.mean.NumBlocks()).Int(belief.mean.Dim()).text() << '\n';
+  for (const lie::CompositeState::Block& block : belief.mean.blocks()) {
+    Fields record("block");
+    record.Key(block.key).Text(lie::GroupName(block.value)).Int(lie::AmbientSize(block.value));
+    const double* data = lie::AmbientData(block.value);
+    for (int i = 0; i < lie::AmbientSize(block.value); ++i) record.Double(data[i]);
+    out << record.text() << '\n';
+  }
+  for (Eigen::Index i = 0; i < belief.covariance.rows(); ++i) {
+    out << Fields("covariance").Int(i).Doubles(belief.covariance.row(i).eval()).text() << '\n';
+  }
+}
+
+void ReadBlock(Record& in, lie::CompositeState& mean) {
+  const lie::BlockKey key = in.Key("key");
+  const lie::GroupKind kind = ReadGroup(in, "group");
+  const bool euclidean = kind == lie::GroupKind::kEuclidean;
+  const long fixed = euclidean ? 0 : lie::AmbientSize(BlankValue(kind, 0));
+  const long size =
+      euclidean ? in.Integer("ambient_size", 1, 1 << 20) : in.Integer("ambient_size", fixed, fixed);
+  lie::BlockValue value = BlankValue(kind, size);
+  const Eigen::VectorXd values = in.Vector("value", size);
+  std::copy(values.data(), values.data() + size, lie::MutableAmbientData(value));
+  in.Done();
+  if (mean.Contains(key)) in.Fail("key", "block " + lie::ToString(key) + " appears twice");
+  mean.AddValue(key, std::move(value));
+}
+
+// The initial belief, which must be of robot `robot`'s full state.
+filters::Belief ReadBelief(RecordSource& source, const RobotStart& start) {
+  Record head = source.Expect("belief");
+  const long num_blocks = head.Integer("num_blocks", 1);
+  const long dim = head.Integer("dim", 1);
+  head.Done();
+  filters::Belief belief;
+  for (long b = 0; b < num_blocks; ++b) {
+    Record block = source.Expect("block");
+    ReadBlock(block, belief.mean);
+  }
+  if (belief.mean.Dim() != dim) {
+    head.Fail("dim", std::to_string(dim) + ", but the blocks' tangent dimensions add up to " +
+                         std::to_string(belief.mean.Dim()));
+  }
+  belief.covariance.resize(dim, dim);
+  for (long i = 0; i < dim; ++i) {
+    Record row = source.Expect("covariance");
+    row.Integer("row", i, i);
+    belief.covariance.row(i) = row.Vector("value", dim).transpose();
+    row.Done();
+  }
+  const consensus::CommGraph graph(start.num_robots, start.edges);
+  std::vector<lie::BlockKey> expected;
+  for (int r : graph.FullState(start.robot)) {
+    const std::vector<lie::BlockKey> keys = start.models[r - 1]->Keys(r);
+    expected.insert(expected.end(), keys.begin(), keys.end());
+  }
+  if (belief.mean.Keys() != expected) {
+    head.Fail("block", "the blocks are not robot " + std::to_string(start.robot) +
+                           "'s full state (its own and its neighbours' blocks, ascending)");
+  }
+  try {
+    lie::RequireCovariance(belief.covariance, dim, "belief", "covariance");
+  } catch (const std::invalid_argument& e) {
+    head.Fail("covariance", e.what());
+  }
+  return belief;
+}
+
+// ---------------------------------------------------------------- head
+
+void WriteStart(const RobotStart& start, std::ostream& out) {
+  out << kMagic << '\n';
+  out << Fields("robot").Int(start.robot).text() << '\n';
+  out << Fields("team").Int(start.num_robots).text() << '\n';
+  out << Fields("trial").Unsigned(start.key.seed).Int(start.key.index).text() << '\n';
+  for (int r = 1; r <= start.num_robots; ++r) {
+    out << ModelRecord(r, *start.models.at(r - 1)).text() << '\n';
+  }
+  for (const auto& [i, j] : start.edges) out << Fields("edge").Int(i).Int(j).text() << '\n';
+  WriteBelief(start.initial, out);
+}
+
+RobotStart ReadStart(RecordSource& source) {
+  constexpr long kMaxTeam = 1 << 16;
+  RobotStart start;
+  source.ExpectMagic();
+  Record robot = source.Expect("robot");
+  const long id = robot.Integer("robot", 1, kMaxTeam);
+  robot.Done();
+  Record team = source.Expect("team");
+  start.num_robots = static_cast<int>(team.Integer("num_robots", 1, kMaxTeam));
+  team.Done();
+  if (id > start.num_robots) {
+    robot.Fail("robot", "unknown robot id " + std::to_string(id) + " (the team is robots 1.." +
+                            std::to_string(start.num_robots) + ")");
+  }
+  start.robot = static_cast<int>(id);
+  source.set_num_robots(start.num_robots);
+  Record trial = source.Expect("trial");
+  start.key.seed = trial.Unsigned("seed");
+  start.key.index = static_cast<int>(trial.Integer("index", 0, std::numeric_limits<int>::max()));
+  trial.Done();
+  for (int r = 1; r <= start.num_robots; ++r) {
+    Record model = source.Expect("model");
+    start.models.push_back(ReadModel(model, r));
+  }
+  while (std::optional<Record> edge = source.NextIf("edge")) {
+    const int i = edge->Robot("i");
+    const int j = edge->Robot("j");
+    edge->Done();
+    try {
+      std::vector<std::pair<int, int>> edges = start.edges;
+      edges.emplace_back(i, j);
+      const consensus::CommGraph check(start.num_robots, edges);
+      start.edges = std::move(edges);
+    } catch (const std::invalid_argument& e) {
+      edge->Fail("", e.what());
+    }
+  }
+  start.initial = ReadBelief(source, start);
+  return start;
+}
+
+// ---------------------------------------------------------------- events
+
+std::string EventRecord(const StreamEvent& stream_event) {
+  const TeamEvent& event = stream_event.event;
+  return std::visit(
+      Overloaded{
+          [&](const RobotInput& input) {
+            Fields out("input");
+            out.Int(stream_event.sequence).Double(event.time).Double(input.dt);
+            return out.Int(input.u.size()).Doubles(input.u).text();
+          },
+          [&](const RobotMeasurement& measurement) {
+            Fields out("measurement");
+            out.Int(stream_event.sequence).Double(event.time).Int(measurement.observers.size());
+            for (int observer : measurement.observers) out.Int(observer);
+            AppendFactor(*measurement.factor, out);
+            return out.text();
+          },
+          [&](const ExchangeSlot& slot) {
+            Fields out("slot");
+            return out.Int(stream_event.sequence).Double(event.time).Int(slot.index).text();
+          },
+      },
+      event.data);
+}
+
+RobotMeasurement ReadMeasurement(Record& in, int robot) {
+  RobotMeasurement measurement;
+  const long count = in.Integer("num_observers", 1, std::numeric_limits<int>::max());
+  for (long k = 0; k < count; ++k) {
+    const std::string field = "observers[" + std::to_string(k) + "]";
+    const int observer = in.Robot(field);
+    if (std::count(measurement.observers.begin(), measurement.observers.end(), observer) > 0) {
+      in.Fail(field, "robot " + std::to_string(observer) + " is listed twice");
+    }
+    measurement.observers.push_back(observer);
+  }
+  if (std::count(measurement.observers.begin(), measurement.observers.end(), robot) == 0) {
+    in.Fail("observers",
+            "robot " + std::to_string(robot) + "'s stream holds a measurement it does not observe");
+  }
+  measurement.factor = ReadFactor(in);
+  return measurement;
+}
+
+// The event of an input, measurement or slot record (sequence and time
+// checked against the previous event's).
+// The size of a robot's input sample: [omega, v] or [gyro; accel].
+long InputSize(const consensus::RobotModel& model) {
+  return dynamic_cast<const consensus::ImuRobot*>(&model) != nullptr ? 6 : 2;
+}
+
+StreamEvent ReadEvent(Record& in, const RobotStart& start, const StreamEvent* previous) {
+  const int robot = start.robot;
+  const std::string& tag = in.tag();
+  if (tag != "input" && tag != "measurement" && tag != "slot") {
+    in.Fail("", "unknown record \"" + tag + "\" (expected input, measurement, slot or end)");
+  }
+  StreamEvent out;
+  out.sequence = in.Integer("sequence", 0);
+  if (previous != nullptr && out.sequence <= previous->sequence) {
+    in.Fail("sequence", std::to_string(out.sequence) + " does not follow the previous event's " +
+                            std::to_string(previous->sequence));
+  }
+  out.event.time = in.Finite("time");
+  if (previous != nullptr && out.event.time < previous->event.time) {
+    in.Fail("time", "out-of-order timestamp " + datasets::FormatDouble(out.event.time) +
+                        " s, before the previous event's " +
+                        datasets::FormatDouble(previous->event.time) + " s");
+  }
+  if (tag == "input") {
+    RobotInput input;
+    input.robot = robot;
+    input.dt = in.Positive("dt");
+    const long size = InputSize(*start.models[robot - 1]);
+    in.Integer("size", size, size);
+    input.u = in.Vector("u", size);
+    out.event.data = std::move(input);
+  } else if (tag == "measurement") {
+    out.event.data = ReadMeasurement(in, robot);
+  } else {
+    out.event.data = ExchangeSlot{in.Integer("index", 0)};
+  }
+  in.Done();
+  return out;
+}
+
+std::vector<StreamEvent> ReadEvents(RecordSource& source, const RobotStart& start) {
+  std::vector<StreamEvent> events;
+  while (true) {
+    std::optional<Record> record = source.Next();
+    if (!record) {
+      throw datasets::DataFileError(source.path(), source.line(), "",
+                                    "truncated: the file ends before its \"end\" record");
+    }
+    if (record->tag() == "end") {
+      record->Integer("num_events", static_cast<long>(events.size()),
+                      static_cast<long>(events.size()));
+      record->Done();
+      if (std::optional<Record> after = source.Next()) {
+        after->Fail("", "a \"" + after->tag() + "\" record after the \"end\" record");
+      }
+      return events;
+    }
+    events.push_back(ReadEvent(*record, start, events.empty() ? nullptr : &events.back()));
+  }
+}
+
+// ---------------------------------------------------------------- the team
+
+[[noreturn]] void Disagree(const std::string& what) {
+  throw std::invalid_argument("robot streams: " + what);
+}
+
+// Robot r's blocks of a belief that holds them, with their marginal.
+filters::Belief OwnBlocks(const filters::Belief& belief, int robot) {
+  filters::Belief own;
+  own.mean = belief.mean.SubsetByRobots({robot});
+  const std::vector<int> indices = belief.mean.TangentIndices(own.mean.Keys());
+  own.covariance = belief.covariance(indices, indices);
+  return own;
+}
+
+// The robots that must hold an event: an input its robot, a measurement its
+// observers, a slot everyone.
+std::vector<int> Holders(const TeamEvent& event, int num_robots) {
+  return std::visit(Overloaded{
+                        [](const RobotInput& input) { return std::vector<int>{input.robot}; },
+                        [](const RobotMeasurement& m) {
+                          std::vector<int> robots = m.observers;
+                          std::sort(robots.begin(), robots.end());
+                          return robots;
+                        },
+                        [&](const ExchangeSlot&) {
+                          std::vector<int> robots(num_robots);
+                          for (int r = 1; r <= num_robots; ++r) robots[r - 1] = r;
+                          return robots;
+                        },
+                    },
+                    event.data);
+}
+
+// The event's record without its sequence number: two streams' copies of
+// one event are the same event if these agree.
+std::string EventText(const TeamEvent& event) { return EventRecord({0, event}); }
+
+// The streams' events in sequence order, once each.
+std::vector<TeamEvent> MergeEvents(const std::vector<RobotStream>& streams) {
+  struct Held {
+    long sequence;
+    int robot;
+    const TeamEvent* event;
+  };
+  std::vector<Held> held;
+  for (const RobotStream& stream : streams) {
+    for (const StreamEvent& e : stream.events) {
+      held.push_back({e.sequence, stream.start.robot, &e.event});
+    }
+  }
+  std::stable_sort(held.begin(), held.end(),
+                   [](const Held& a, const Held& b) { return a.sequence < b.sequence; });
+  std::vector<TeamEvent> events;
+  for (size_t begin = 0; begin < held.size();) {
+    size_t end = begin;
+    std::vector<int> robots;
+    const std::string text = EventText(*held[begin].event);
+    for (; end < held.size() && held[end].sequence == held[begin].sequence; ++end) {
+      robots.push_back(held[end].robot);
+      if (end > begin && EventText(*held[end].event) != text) {
+        Disagree("event " + std::to_string(held[begin].sequence) + ": robot " +
+                 std::to_string(held[end].robot) + "'s differs from robot " +
+                 std::to_string(held[begin].robot) + "'s");
+      }
+    }
+    if (robots != Holders(*held[begin].event, static_cast<int>(streams.size()))) {
+      Disagree("event " + std::to_string(held[begin].sequence) + " (" + text +
+               ") is not in the stream of every robot that sees it, or in another's");
+    }
+    events.push_back(*held[begin].event);
+    begin = end;
+  }
+  return events;
+}
+
+}  // namespace
+
+std::vector<RobotStream> SplitIntoRobotStreams(const Trial& trial) {
+  const int n = trial.num_robots();
+  const consensus::CommGraph graph(n, trial.edges());
+  std::vector<RobotStream> streams(n);
+  for (int r = 1; r <= n; ++r) {
+    RobotStart& start = streams[r - 1].start;
+    start = {r, n, trial.key(), trial.robot_models(), trial.edges(), {}};
+    start.initial = trial.InitialBelief(graph.FullState(r));
+  }
+  long sequence = 0;
+  trial.ForEachEvent([&](const TeamEvent& event) {
+    for (int r : Holders(event, n)) {
+      if (r < 1 || r > n) {
+        throw std::invalid_argument("SplitIntoRobotStreams: event " + std::to_string(sequence) +
+                                    " names robot " + std::to_string(r) + " of a team of " +
+                                    std::to_string(n));
+      }
+      streams[r - 1].events.push_back({sequence, event});
+    }
+    ++sequence;
+  });
+  return streams;
+}
+
+void WriteRobotStream(const RobotStream& stream, const std::string& path) {
+  std::ofstream out(path);
+  if (!out) throw datasets::DataFileError(path, 0, "", "cannot create the file");
+  WriteStart(stream.start, out);
+  for (const StreamEvent& event : stream.events) out << EventRecord(event) << '\n';
+  out << Fields("end").Int(static_cast<long>(stream.events.size())).text() << '\n';
+  out.close();
+  if (!out) throw datasets::DataFileError(path, 0, "", "writing the file failed");
+}
+
+RobotStream ReadRobotStream(const std::string& path) {
+  RecordSource source(path);
+  RobotStream stream;
+  stream.start = ReadStart(source);
+  stream.events = ReadEvents(source, stream.start);
+  return stream;
+}
+
+std::string RobotStreamPath(const std::string& dir, int robot) {
+  return (std::filesystem::path(dir) / ("robot_" + std::to_string(robot) + ".stream")).string();
+}
+
+std::vector<std::string> WriteRobotStreams(const Trial& trial, const std::string& dir) {
+  std::error_code error;
+  std::filesystem::create_directories(dir, error);
+  if (error) throw datasets::DataFileError(dir, 0, "", "cannot create the directory");
+  std::vector<std::string> paths;
+  for (const RobotStream& stream : SplitIntoRobotStreams(trial)) {
+    paths.push_back(RobotStreamPath(dir, stream.start.robot));
+    WriteRobotStream(stream, paths.back());
+  }
+  return paths;
+}
+
+StreamedTrial::StreamedTrial(std::vector<RobotStream> streams) {
+  const int n = static_cast<int>(streams.size());
+  if (n == 0) Disagree("no stream");
+  std::sort(streams.begin(), streams.end(), [](const RobotStream& a, const RobotStream& b) {
+    return a.start.robot < b.start.robot;
+  });
+  const RobotStart& first = streams[0].start;
+  for (int r = 1; r <= n; ++r) {
+    const RobotStart& start = streams[r - 1].start;
+    if (start.robot != r || start.num_robots != n) {
+      Disagree("expected one stream per robot 1.." + std::to_string(n) + ", found robot " +
+               std::to_string(start.robot) + " of a team of " + std::to_string(start.num_robots));
+    }
+    if (start.key.seed != first.key.seed || start.key.index != first.key.index ||
+        start.edges != first.edges) {
+      Disagree("robot " + std::to_string(r) + "'s trial key or edges differ from robot 1's");
+    }
+    for (int m = 1; m <= n; ++m) {
+      if (ModelRecord(m, *start.models.at(m - 1)).text() !=
+          ModelRecord(m, *streams[m - 1].start.models.at(m - 1)).text()) {
+        Disagree("robot " + std::to_string(r) + "'s model of robot " + std::to_string(m) +
+                 " differs from robot " + std::to_string(m) + "'s own");
+      }
+    }
+    models_.push_back(start.models[r - 1]);
+    own_blocks_.push_back(OwnBlocks(start.initial, r));
+  }
+  set_key(first.key);
+  edges_ = first.edges;
+  for (const RobotStream& stream : streams) {
+    const filters::Belief& initial = stream.start.initial;
+    const filters::Belief assembled = InitialBelief(initial.mean.Robots());
+    if (!lie::SameState(initial.mean, assembled.mean) ||
+        initial.covariance != assembled.covariance) {
+      Disagree("robot " + std::to_string(stream.start.robot) +
+               "'s initial belief is not the robots' own blocks, block-diagonal");
+    }
+  }
+  events_ = MergeEvents(streams);
+}
+
+filters::Belief StreamedTrial::InitialBelief(const std::vector<int>& robots) const {
+  filters::Belief belief;
+  int dim = 0;
+  for (int r : robots) {
+    if (r < 1 || r > num_robots()) Disagree("no stream of robot " + std::to_string(r));
+    dim += own_blocks_[r - 1].mean.Dim();
+  }
+  belief.covariance = Eigen::MatrixXd::Zero(dim, dim);
+  for (int r : robots) {
+    const filters::Belief& own = own_blocks_[r - 1];
+    const int offset = belief.mean.Dim();
+    for (const lie::CompositeState::Block& block : own.mean.blocks()) {
+      belief.mean.AddValue(block.key, block.value);
+    }
+    belief.covariance.block(offset, offset, own.mean.Dim(), own.mean.Dim()) = own.covariance;
+  }
+  return belief;
+}
+
+lie::BlockValue StreamedTrial::TruePose(int robot, double t) const {
+  throw std::out_of_range("StreamedTrial: robot streams hold no truth (robot " +
+                          std::to_string(robot) + " at " + std::to_string(t) + " s)");
+}
+
+void StreamedTrial::ForEachEvent(const std::function<void(const TeamEvent&)>& visit) const {
+  for (const TeamEvent& event : events_) visit(event);
+}
+
+}  // namespace dclipse::experiments
