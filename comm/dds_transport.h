@@ -1,8 +1,9 @@
 // consensus::Transport over Eclipse Cyclone DDS, the middleware under ROS 2.
 //
-// Every robot of this process is a node: a domain participant with, per
-// message kind, a writer and a reader on the kind's topic ("dclipse_rmi",
-// "dclipse_consensus"; sample type comm/wire_message.idl). A send publishes
+// Every robot of this process is a node (comm/dds_node.h): a domain
+// participant with, per message kind, a writer and a reader on the kind's
+// topic ("dclipse_rmi", "dclipse_consensus"; sample type
+// comm/wire_message.idl). A send publishes
 // the message's wire bytes (consensus/messages.h) from the sender's node,
 // and every other node takes the sample from its reader; the receivers
 // among them decode it with the in-process bus's codecs. Send returns when
@@ -38,19 +39,10 @@
 #include <string>
 #include <vector>
 
+#include "comm/dds_node.h"
 #include "consensus/transport.h"
 
 namespace dclipse::comm {
-
-struct DdsOptions {
-  std::uint32_t domain_id = 0;
-  // The partition of this transport's samples; empty: a name unique to this
-  // process and transport.
-  std::string session;
-  // How long a send waits for a sample to arrive at each node, and the
-  // constructor for the nodes to discover each other.
-  std::chrono::milliseconds delivery_timeout{2000};
-};
 
 class DdsTransport final : public consensus::Transport {
  public:
@@ -73,30 +65,22 @@ class DdsTransport final : public consensus::Transport {
   consensus::TransportStats stats() const override { return stats_; }
 
   // Samples taken that were not the awaited one.
-  long foreign() const { return foreign_; }
+  long foreign() const;
   const std::string& session() const { return options_.session; }
 
  private:
-  struct Node;
-  enum Kind { kRmi = 0, kConsensus = 1 };
-
   // Serializes `message`, publishes it from its sender's node on the kind's
   // topic and returns the receivers that took it in time, in their order,
   // with the copy they got (`decode` of the bytes the first one took).
   template <class Message>
-  consensus::Delivery<Message> Publish(Kind kind, const Message& message,
+  consensus::Delivery<Message> Publish(DdsTopic topic, const Message& message,
                                        const std::vector<int>& receivers,
                                        Message (*decode)(const std::vector<std::uint8_t>&));
-  // Takes samples from `node`'s reader of the kind until the one numbered
-  // `number` from `sender` arrives (its bytes) or the deadline passes.
-  bool Await(Node& node, Kind kind, int sender, std::uint64_t number,
-             std::chrono::steady_clock::time_point deadline, std::vector<std::uint8_t>* bytes);
-  Node& NodeOf(int robot, const char* role);
+  DdsNode& NodeOf(int robot, const char* role);
 
   DdsOptions options_;
-  std::map<int, std::unique_ptr<Node>> nodes_;
+  std::map<int, std::unique_ptr<DdsNode>> nodes_;
   consensus::TransportStats stats_;
-  long foreign_ = 0;
 };
 
 }  // namespace dclipse::comm

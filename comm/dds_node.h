@@ -1,0 +1,74 @@
+// One DDS node: a robot's domain participant with, per message kind, a
+// writer and a reader on the kind's topic ("dclipse_rmi",
+// "dclipse_consensus"; sample type comm/wire_message.idl) in one session's
+// partition, with the QoS that comm/dds_transport.h documents, and its two
+// operations: a sample written (the message's bytes, numbered per topic)
+// and a sample awaited. DdsTransport is a team of nodes in one process; a
+// robot in a process of its own is one node (benchmarks/comm_roundtrip.cc
+// times the round trip between two processes).
+//
+// Contract: the constructor throws std::runtime_error naming the DDS call
+// that failed and std::invalid_argument for an empty session; Write and
+// Await throw std::runtime_error naming the call that failed.
+#ifndef DCLIPSE_COMM_DDS_NODE_H_
+#define DCLIPSE_COMM_DDS_NODE_H_
+
+#include <chrono>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace dclipse::comm {
+
+struct DdsOptions {
+  std::uint32_t domain_id = 0;
+  // The partition of this transport's samples; empty: a name unique to this
+  // process and transport (a DdsNode needs it set).
+  std::string session;
+  // How long a send waits for a sample to arrive at each node, and the
+  // constructor for the nodes to discover each other.
+  std::chrono::milliseconds delivery_timeout{2000};
+};
+
+enum class DdsTopic { kRmi = 0, kConsensus = 1 };
+const char* TopicName(DdsTopic topic);
+
+class DdsNode {
+ public:
+  DdsNode(int robot, const DdsOptions& options);
+  ~DdsNode();
+  DdsNode(const DdsNode&) = delete;
+  DdsNode& operator=(const DdsNode&) = delete;
+
+  int robot() const { return robot_; }
+
+  // Publishes `bytes`, addressed to `receivers`, as this node's next sample
+  // on the topic; returns its number (1 for the first on the topic).
+  std::uint64_t Write(DdsTopic topic, const std::vector<std::uint8_t>& bytes,
+                      const std::vector<int>& receivers);
+  // Takes samples from the topic's reader until the one numbered `number`
+  // from `sender` arrives (its bytes into `bytes`; true) or the deadline
+  // passes (false). Every other sample taken (another sender's or number,
+  // invalid data) is logged and counted in foreign(), and changes nothing.
+  bool Await(DdsTopic topic, int sender, std::uint64_t number,
+             std::chrono::steady_clock::time_point deadline, std::vector<std::uint8_t>* bytes);
+  // The readers this node's writer on the topic has matched, once they are
+  // at least `count` or the deadline has passed.
+  std::uint32_t WaitForReaders(DdsTopic topic, std::uint32_t count,
+                               std::chrono::steady_clock::time_point deadline);
+
+  long foreign() const { return foreign_; }
+
+ private:
+  int robot_;
+  std::int32_t participant_ = 0;  // dds_entity_t
+  std::int32_t writer_[2] = {0, 0};
+  std::int32_t reader_[2] = {0, 0};
+  std::int32_t waitset_[2] = {0, 0};
+  std::uint64_t sent_[2] = {0, 0};
+  long foreign_ = 0;
+};
+
+}  // namespace dclipse::comm
+
+#endif  // DCLIPSE_COMM_DDS_NODE_H_
