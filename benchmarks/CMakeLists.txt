@@ -46,6 +46,18 @@ target_link_libraries(comm_benchmark PRIVATE dclipse::comm benchmark::benchmark 
 target_compile_definitions(comm_benchmark PRIVATE
                            DCLIPSE_DDS_LOOPBACK_URI="${DCLIPSE_DDS_LOOPBACK_URI}")
 
+# The round trip of a shared-state message between two processes over DDS
+# (comm_roundtrip.cc), and a short run of it as a test when tests are built.
+add_executable(comm_roundtrip comm_roundtrip.cc)
+target_link_libraries(comm_roundtrip PRIVATE dclipse::comm dclipse_options)
+target_compile_definitions(comm_roundtrip PRIVATE
+                           DCLIPSE_DDS_LOOPBACK_URI="${DCLIPSE_DDS_LOOPBACK_URI}")
+if(DCLIPSE_BUILD_TESTS)
+  add_test(NAME comm_roundtrip_test COMMAND comm_roundtrip --round_trips=50 --warmup=5)
+  set_tests_properties(comm_roundtrip_test PROPERTIES LABELS unit TIMEOUT 120
+                       ENVIRONMENT "CYCLONEDDS_URI=${DCLIPSE_DDS_LOOPBACK_URI}")
+endif()
+
 add_executable(experiment_benchmark experiment_benchmark.cc)
 target_link_libraries(experiment_benchmark PRIVATE dclipse::experiments benchmark::benchmark
                                                    dclipse_options)

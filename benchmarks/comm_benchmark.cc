@@ -2,32 +2,23 @@
 // selected here unless CYCLONEDDS_URI is set): one send of a consensus
 // message, the pair shared state of S1 (two SE(2) poses, 260 bytes), from
 // robot 1 to the other N - 1 robots of a team of N nodes in this process
-// (partner and listeners), until every node has taken it: the round trip
-// of a shared-state message, for N = 3 and 17, beside the in-process bus.
-// items_per_second is the number of sends per second.
+// (partner and listeners), until every node has taken it, for N = 3 and 17,
+// beside the in-process bus. items_per_second is the number of sends per
+// second. The round trip between two processes: comm_roundtrip.cc.
 #include <cstdlib>
 #include <memory>
 #include <vector>
 
 #include <benchmark/benchmark.h>
 
+#include "benchmarks/shared_state_messages.h"
 #include "comm/dds_transport.h"
 #include "consensus/bus.h"
-#include "lie/se2.h"
 
 namespace dclipse::comm {
 namespace {
 
-consensus::SharedStateMessage PairSharedState() {
-  consensus::SharedStateMessage message;
-  message.sender = 1;
-  message.partner = 2;
-  message.time = 1.0;
-  message.mean.Add<lie::SE2>({1, 0}, lie::SE2::Make(0.3, Eigen::Vector2d(1.0, -2.0)));
-  message.mean.Add<lie::SE2>({2, 0}, lie::SE2::Make(-1.2, Eigen::Vector2d(0.5, 4.0)));
-  message.covariance = 1e-3 * Eigen::MatrixXd::Identity(6, 6);
-  return message;
-}
+using benchmarks::PairSharedState;
 
 template <class Transport>
 void SendToTeam(benchmark::State& state, Transport& transport) {
