@@ -636,28 +636,26 @@ RobotStart ReadStart(RecordSource& source) {
 
 // ---------------------------------------------------------------- events
 
-std::string EventRecord(const StreamEvent& stream_event) {
-  const TeamEvent& event = stream_event.event;
-  return std::visit(
-      Overloaded{
-          [&](const RobotInput& input) {
-            Fields out("input");
-            out.Int(stream_event.sequence).Double(event.time).Double(input.dt);
-            return out.Int(input.u.size()).Doubles(input.u).text();
-          },
-          [&](const RobotMeasurement& measurement) {
-            Fields out("measurement");
-            out.Int(stream_event.sequence).Double(event.time).Int(measurement.observers.size());
-            for (int observer : measurement.observers) out.Int(observer);
-            AppendFactor(*measurement.factor, out);
-            return out.text();
-          },
-          [&](const ExchangeSlot& slot) {
-            Fields out("slot");
-            return out.Int(stream_event.sequence).Double(event.time).Int(slot.index).text();
-          },
-      },
-      event.data);
+std::string EventRecord(long sequence, const TeamEvent& event) {
+  return std::visit(Overloaded{
+                        [&](const RobotInput& input) {
+                          Fields out("input");
+                          out.Int(sequence).Double(event.time).Double(input.dt);
+                          return out.Int(input.u.size()).Doubles(input.u).text();
+                        },
+                        [&](const RobotMeasurement& measurement) {
+                          Fields out("measurement");
+                          out.Int(sequence).Double(event.time).Int(measurement.observers.size());
+                          for (int observer : measurement.observers) out.Int(observer);
+                          AppendFactor(*measurement.factor, out);
+                          return out.text();
+                        },
+                        [&](const ExchangeSlot& slot) {
+                          Fields out("slot");
+                          return out.Int(sequence).Double(event.time).Int(slot.index).text();
+                        },
+                    },
+                    event.data);
 }
 
 RobotMeasurement ReadMeasurement(Record& in, int robot) {
@@ -778,7 +776,7 @@ std::vector<int> Holders(const TeamEvent& event, int num_robots) {
 
 // The event's record without its sequence number: two streams' copies of
 // one event are the same event if these agree.
-std::string EventText(const TeamEvent& event) { return EventRecord({0, event}); }
+std::string EventText(const TeamEvent& event) { return EventRecord(0, event); }
 
 // The streams' events in sequence order, once each.
 std::vector<TeamEvent> MergeEvents(const std::vector<RobotStream>& streams) {
@@ -818,40 +816,80 @@ std::vector<TeamEvent> MergeEvents(const std::vector<RobotStream>& streams) {
   return events;
 }
 
-}  // namespace
-
-std::vector<RobotStream> SplitIntoRobotStreams(const Trial& trial) {
+// Every robot's start of the trial, robot r's at r - 1.
+std::vector<RobotStart> StartsOf(const Trial& trial) {
   const int n = trial.num_robots();
   const consensus::CommGraph graph(n, trial.edges());
-  std::vector<RobotStream> streams(n);
+  std::vector<RobotStart> starts;
   for (int r = 1; r <= n; ++r) {
-    RobotStart& start = streams[r - 1].start;
-    start = {r, n, trial.key(), trial.robot_models(), trial.edges(), {}};
-    start.initial = trial.InitialBelief(graph.FullState(r));
+    starts.push_back({r, n, trial.key(), trial.robot_models(), trial.edges(), {}});
+    starts.back().initial = trial.InitialBelief(graph.FullState(r));
   }
+  return starts;
+}
+
+// visit(r, sequence, event) for every robot r that holds an event, the
+// events in the trial's order; throws std::invalid_argument for an event
+// that names a robot outside the team.
+void ForEachHeldEvent(const Trial& trial,
+                      const std::function<void(int, long, const TeamEvent&)>& visit) {
+  const int n = trial.num_robots();
   long sequence = 0;
   trial.ForEachEvent([&](const TeamEvent& event) {
     for (int r : Holders(event, n)) {
       if (r < 1 || r > n) {
-        throw std::invalid_argument("SplitIntoRobotStreams: event " + std::to_string(sequence) +
+        throw std::invalid_argument("robot streams: event " + std::to_string(sequence) +
                                     " names robot " + std::to_string(r) + " of a team of " +
                                     std::to_string(n));
       }
-      streams[r - 1].events.push_back({sequence, event});
+      visit(r, sequence, event);
     }
     ++sequence;
+  });
+}
+
+// One robot's stream file being written: its start, then its events'
+// records, then the end record.
+class StreamFile {
+ public:
+  StreamFile(std::string path, const RobotStart& start) : path_(std::move(path)), out_(path_) {
+    if (!out_) throw datasets::DataFileError(path_, 0, "", "cannot create the file");
+    WriteStart(start, out_);
+  }
+  void Add(const std::string& record) {
+    out_ << record << '\n';
+    ++count_;
+  }
+  // Writes the end record and closes the file; throws if a write failed.
+  void Finish() {
+    out_ << Fields("end").Int(count_).text() << '\n';
+    out_.close();
+    if (!out_) throw datasets::DataFileError(path_, 0, "", "writing the file failed");
+  }
+
+ private:
+  std::string path_;
+  std::ofstream out_;
+  long count_ = 0;
+};
+
+}  // namespace
+
+std::vector<RobotStream> SplitIntoRobotStreams(const Trial& trial) {
+  std::vector<RobotStream> streams;
+  for (RobotStart& start : StartsOf(trial)) streams.push_back({std::move(start), {}});
+  ForEachHeldEvent(trial, [&](int robot, long sequence, const TeamEvent& event) {
+    streams[robot - 1].events.push_back({sequence, event});
   });
   return streams;
 }
 
 void WriteRobotStream(const RobotStream& stream, const std::string& path) {
-  std::ofstream out(path);
-  if (!out) throw datasets::DataFileError(path, 0, "", "cannot create the file");
-  WriteStart(stream.start, out);
-  for (const StreamEvent& event : stream.events) out << EventRecord(event) << '\n';
-  out << Fields("end").Int(static_cast<long>(stream.events.size())).text() << '\n';
-  out.close();
-  if (!out) throw datasets::DataFileError(path, 0, "", "writing the file failed");
+  StreamFile file(path, stream.start);
+  for (const StreamEvent& event : stream.events) {
+    file.Add(EventRecord(event.sequence, event.event));
+  }
+  file.Finish();
 }
 
 RobotStream ReadRobotStream(const std::string& path) {
@@ -871,10 +909,22 @@ std::vector<std::string> WriteRobotStreams(const Trial& trial, const std::string
   std::filesystem::create_directories(dir, error);
   if (error) throw datasets::DataFileError(dir, 0, "", "cannot create the directory");
   std::vector<std::string> paths;
-  for (const RobotStream& stream : SplitIntoRobotStreams(trial)) {
-    paths.push_back(RobotStreamPath(dir, stream.start.robot));
-    WriteRobotStream(stream, paths.back());
+  std::vector<std::unique_ptr<StreamFile>> files;
+  for (const RobotStart& start : StartsOf(trial)) {
+    paths.push_back(RobotStreamPath(dir, start.robot));
+    files.push_back(std::make_unique<StreamFile>(paths.back(), start));
   }
+  // One pass over the trial, each record formatted once for all its robots.
+  long formatted = -1;
+  std::string record;
+  ForEachHeldEvent(trial, [&](int robot, long sequence, const TeamEvent& event) {
+    if (sequence != formatted) {
+      record = EventRecord(sequence, event);
+      formatted = sequence;
+    }
+    files[robot - 1]->Add(record);
+  });
+  for (const std::unique_ptr<StreamFile>& file : files) file->Finish();
   return paths;
 }
 

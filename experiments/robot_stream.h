@@ -114,8 +114,11 @@ RobotStream ReadRobotStream(const std::string& path);
 
 // `dir`/robot_<r>.stream.
 std::string RobotStreamPath(const std::string& dir, int robot);
-// Every robot's stream of the trial into `dir` (created if missing); returns
-// the paths, robot r's at r - 1.
+// Every robot's stream of the trial into `dir` (created if missing), written
+// in one pass over the trial's events as they come (its memory does not grow
+// with the trial); returns the paths, robot r's at r - 1. Throws as
+// SplitIntoRobotStreams and WriteRobotStream do, and datasets::DataFileError
+// if the directory cannot be made.
 std::vector<std::string> WriteRobotStreams(const Trial& trial, const std::string& dir);
 
 // The team's trial put back together from all its robots' streams: the

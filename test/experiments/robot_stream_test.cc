@@ -251,8 +251,42 @@ TEST(RobotStream, AFactorTheFormatDoesNotHaveIsAnErrorOnWriting) {
 
 // ------------------------------------------------------------- the team
 
+// The same kind of robot with the same parameters, to the bit.
+::testing::AssertionResult SameModel(const consensus::RobotModel& a,
+                                     const consensus::RobotModel& b) {
+  const auto* pa = dynamic_cast<const consensus::PlanarUnicycleRobot*>(&a);
+  const auto* pb = dynamic_cast<const consensus::PlanarUnicycleRobot*>(&b);
+  if (pa != nullptr && pb != nullptr) {
+    const filters::UnicycleNoise& x = pa->model().noise();
+    const filters::UnicycleNoise& y = pb->model().noise();
+    if (Bits(x.gyro_std) == Bits(y.gyro_std) && Bits(x.speed_std) == Bits(y.speed_std) &&
+        Bits(x.lateral_std) == Bits(y.lateral_std) &&
+        SameBits(pa->zero_rmi_variance_rate(), pb->zero_rmi_variance_rate())) {
+      return ::testing::AssertionSuccess();
+    }
+    return ::testing::AssertionFailure() << "planar parameters differ";
+  }
+  const auto* ia = dynamic_cast<const consensus::ImuRobot*>(&a);
+  const auto* ib = dynamic_cast<const consensus::ImuRobot*>(&b);
+  if (ia == nullptr || ib == nullptr) return ::testing::AssertionFailure() << "kinds differ";
+  const filters::ImuNoise& x = ia->model().noise();
+  const filters::ImuNoise& y = ib->model().noise();
+  if (Bits(x.gyro_density) == Bits(y.gyro_density) &&
+      Bits(x.accel_density) == Bits(y.accel_density) &&
+      Bits(x.gyro_bias_walk) == Bits(y.gyro_bias_walk) &&
+      Bits(x.accel_bias_walk) == Bits(y.accel_bias_walk) &&
+      SameBits(ia->model().gravity(), ib->model().gravity()) &&
+      SameBits(ia->zero_rmi_variance_rate(), ib->zero_rmi_variance_rate())) {
+    return ::testing::AssertionSuccess();
+  }
+  return ::testing::AssertionFailure() << "IMU parameters differ";
+}
+
 void ExpectSameTrial(const Trial& original, const Trial& streamed) {
   ASSERT_EQ(streamed.num_robots(), original.num_robots());
+  for (int r = 1; r <= original.num_robots(); ++r) {
+    EXPECT_TRUE(SameModel(*original.robot_models()[r - 1], *streamed.robot_models()[r - 1])) << r;
+  }
   EXPECT_EQ(streamed.edges(), original.edges());
   EXPECT_EQ(streamed.key().seed, original.key().seed);
   const std::vector<TeamEvent> a = AllEvents(original);
