@@ -161,14 +161,28 @@ std::unique_ptr<Trial> Miluv0b(double duration_s) {
   return trial;
 }
 
-// A fresh directory under the test's temporary directory.
-std::string TempDir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() /
-                       ("dclipse_robot_stream_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir.string();
-}
+// A fresh directory under the system's temporary directory, removed with
+// what it holds when the test ends.
+class ScratchDir {
+ public:
+  explicit ScratchDir(const std::string& name)
+      : path_((fs::temp_directory_path() /
+               ("dclipse_robot_stream_" + name + "_" + std::to_string(::getpid())))
+                  .string()) {
+    fs::remove_all(path_);
+    fs::create_directories(path_);
+  }
+  ~ScratchDir() {
+    std::error_code ignored;
+    fs::remove_all(path_, ignored);
+  }
+  ScratchDir(const ScratchDir&) = delete;
+  ScratchDir& operator=(const ScratchDir&) = delete;
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+};
 
 StreamedTrial ReadBack(const Trial& trial, const std::string& dir) {
   std::vector<RobotStream> streams;
@@ -220,7 +234,8 @@ TEST(RobotStream, EveryFactorTypeRoundTripsBitForBit) {
     event.event.data = RobotMeasurement{factors[k], {1}};
     stream.events.push_back(event);
   }
-  const std::string path = TempDir("factors") + "/robot_1.stream";
+  const ScratchDir dir("factors");
+  const std::string path = dir.path() + "/robot_1.stream";
   WriteRobotStream(stream, path);
   const RobotStream read = ReadRobotStream(path);
   ASSERT_EQ(read.events.size(), factors.size());
@@ -242,7 +257,8 @@ TEST(RobotStream, AFactorTheFormatDoesNotHaveIsAnErrorOnWriting) {
   stream.events.clear();
   stream.events.push_back(prior);
   try {
-    WriteRobotStream(stream, TempDir("prior") + "/robot_1.stream");
+    const ScratchDir dir("prior");
+    WriteRobotStream(stream, dir.path() + "/robot_1.stream");
     FAIL() << "a prior was written";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("\"prior\""), std::string::npos) << e.what();
@@ -309,12 +325,14 @@ void ExpectSameTrial(const Trial& original, const Trial& streamed) {
 
 TEST(RobotStream, TheUnionOfTheRobotsStreamsIsTheTrialsEvents) {
   const std::unique_ptr<Trial> trial = S1(3, 10.0);
-  ExpectSameTrial(*trial, ReadBack(*trial, TempDir("union_s1")));
+  const ScratchDir dir("union_s1");
+  ExpectSameTrial(*trial, ReadBack(*trial, dir.path()));
 }
 
 TEST(RobotStream, TheUnionOfThe3dRobotsStreamsIsTheTrialsEvents) {
   const std::unique_ptr<Trial> trial = Miluv0b(3.0);
-  ExpectSameTrial(*trial, ReadBack(*trial, TempDir("union_3d")));
+  const ScratchDir dir("union_3d");
+  ExpectSameTrial(*trial, ReadBack(*trial, dir.path()));
 }
 
 TEST(RobotStream, ARobotsStreamHoldsWhatItSees) {
@@ -344,6 +362,9 @@ TEST(RobotStream, ARobotsStreamHoldsWhatItSees) {
 struct EstimatorCase {
   std::string scenario;
   std::string estimator;
+  // Consensus messages lost with this probability, drawn from the trial's
+  // key (which the streams carry).
+  double loss = 0.0;
 };
 
 void PrintTo(const EstimatorCase& c, std::ostream* out) {
@@ -356,15 +377,22 @@ TEST_P(StreamedEstimatorTest, TheStreamsGiveTheTrialsBeliefsBitForBit) {
   const EstimatorCase c = GetParam();
   const bool planar = c.scenario == "S1";
   const std::unique_ptr<Trial> trial = planar ? S1(3, 10.0) : Miluv0b(5.0);
-  const StreamedTrial streamed = ReadBack(*trial, TempDir("estimator_" + c.estimator));
+  const ScratchDir dir("estimator");
+  const StreamedTrial streamed = ReadBack(*trial, dir.path());
   const std::vector<double> eval_times =
       planar ? EvaluationTimes(10.0, 100.0, 50.0) : EvaluationTimes(5.0, 200.0, 4.0);
-  const auto estimator = DistributedEstimator::Make(c.estimator, {}, {});
+  consensus::LossProbabilities loss;
+  loss.consensus = c.loss;
+  const auto estimator = DistributedEstimator::Make(c.estimator, {}, {}, {}, loss);
   const EstimatorOutput a = estimator->Run(*trial, eval_times);
   const EstimatorOutput b = estimator->Run(streamed, eval_times);
   EXPECT_GT(a.communication.exchanges, 0);
   EXPECT_EQ(a.communication.messages, b.communication.messages);
   EXPECT_EQ(a.communication.bytes, b.communication.bytes);
+  EXPECT_EQ(a.communication.deliveries_lost, b.communication.deliveries_lost);
+  if (c.loss > 0.0) {
+    EXPECT_GT(a.communication.deliveries_lost, 0);
+  }
   ASSERT_EQ(a.beliefs.size(), b.beliefs.size());
   for (size_t k = 0; k < a.beliefs.size(); ++k) {
     const TrackedBelief& x = a.beliefs[k];
@@ -380,9 +408,11 @@ TEST_P(StreamedEstimatorTest, TheStreamsGiveTheTrialsBeliefsBitForBit) {
 INSTANTIATE_TEST_SUITE_P(Estimators, StreamedEstimatorTest,
                          ::testing::Values(EstimatorCase{"S1", "proposed"},
                                            EstimatorCase{"S1", "sota"},
+                                           EstimatorCase{"S1", "proposed", 0.2},
                                            EstimatorCase{"miluv_0b", "proposed"}),
                          [](const ::testing::TestParamInfo<EstimatorCase>& param) {
-                           return param.param.scenario + "_" + param.param.estimator;
+                           return param.param.scenario + "_" + param.param.estimator +
+                                  (param.param.loss > 0.0 ? "_lossy" : "");
                          });
 
 TEST(RobotStream, StreamsThatDisagreeAreRejected) {
@@ -592,7 +622,8 @@ class BadStreamTest : public ::testing::TestWithParam<BadCase> {};
 
 TEST_P(BadStreamTest, IsTheDocumentedError) {
   const BadCase& bad = GetParam();
-  const std::string dir = TempDir("bad_" + bad.name);
+  const ScratchDir scratch("bad_" + bad.name);
+  const std::string& dir = scratch.path();
   const std::string good = RobotStreamPath(dir, 1);
   WriteRobotStream(SplitIntoRobotStreams(*S1(3, 0.5))[0], good);
   ASSERT_NO_THROW(ReadRobotStream(good));
@@ -623,7 +654,8 @@ INSTANTIATE_TEST_SUITE_P(Cases, BadStreamTest, ::testing::ValuesIn(BadCases()),
                          });
 
 TEST(RobotStream, AMissingFileIsAnError) {
-  const std::string path = TempDir("missing") + "/robot_9.stream";
+  const ScratchDir dir("missing");
+  const std::string path = dir.path() + "/robot_9.stream";
   try {
     ReadRobotStream(path);
     FAIL();
