@@ -61,7 +61,9 @@ class DdsNode {
 
  private:
   int robot_;
-  std::int32_t participant_ = 0;  // dds_entity_t
+  // dds_entity_t handles (int32_t), so that Cyclone's headers stay out of
+  // this one; per topic, indexed by DdsTopic.
+  std::int32_t participant_ = 0;
   std::int32_t writer_[2] = {0, 0};
   std::int32_t reader_[2] = {0, 0};
   std::int32_t waitset_[2] = {0, 0};

@@ -36,8 +36,8 @@
 //                                        SE3, SE23 or Euclidean; values in
 //                                        lie::AmbientData's order)
 //   covariance <row> <dim values>       (rows 0..dim-1)
-//   input <seq> <t> <dt> <size> <u..>  (size 2, [omega, v], for a planar robot;
-//                                        6, [gyro; accel], for an IMU robot)
+//   input <seq> <t> <dt> <size> <u..>   (size 2, [omega, v], for a planar
+//                                        robot; 6, [gyro; accel], for an IMU)
 //   measurement <seq> <t> <num_observers> <observers..> <factor>
 //   slot <seq> <t> <index>
 //   end <num_events>
@@ -68,10 +68,12 @@
 // robot, an edge's, an observer's, a key's, a block's), a measurement the
 // stream's robot does not observe, sequence numbers that do not increase,
 // a time before the previous event's (out of order), a dt or a variance that
-// is not positive, an input of another size than its robot's model takes, a model, factor or
-// covariance its constructor or lie::RequireCovariance rejects, a belief whose blocks are not its
-// robot's full state, no end record (a truncated file), an end record whose count differs, or
-// anything after it.
+// is not positive, an input of another size than its robot's model takes, a
+// model, factor or covariance its constructor or lie::RequireCovariance
+// rejects, a belief whose blocks are not its robot's full state, no end
+// record (a truncated file), an end record whose count differs, or anything
+// after it. E.g. `streams/robot_1.stream:412: column "type": unknown factor
+// type "bearing" (known: range_to_anchor, inter_robot_range, ...)`.
 #ifndef DCLIPSE_EXPERIMENTS_ROBOT_STREAM_H_
 #define DCLIPSE_EXPERIMENTS_ROBOT_STREAM_H_
 
