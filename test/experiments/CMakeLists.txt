@@ -57,15 +57,17 @@ gtest_discover_tests(experiment3d_montecarlo_test TEST_PREFIX "montecarlo."
                      PROPERTIES LABELS montecarlo TIMEOUT 7200 DISCOVERY_TIMEOUT 60)
 
 # The sliding-window agent: its equivalences and, on reduced trial counts,
-# its consistency; 100 trials of 30 s (S1, N = 3 and 9) with the label
-# montecarlo.
+# its consistency; 100 trials of 30 s (S1, N = 3 and 9; the 3D scenario)
+# with the label montecarlo.
 dclipse_add_test(window_test SOURCES window_test.cc LIBS dclipse::experiments)
 add_executable(window_montecarlo_test window_test.cc)
 target_link_libraries(window_montecarlo_test PRIVATE dclipse::experiments GTest::gtest
                                                      GTest::gtest_main dclipse_options)
 target_compile_definitions(window_montecarlo_test PRIVATE DCLIPSE_WINDOW_TRIALS=100
                                                           DCLIPSE_WINDOW_DURATION_S=30.0
-                                                          "DCLIPSE_WINDOW_TEAM_SIZES=3,9")
+                                                          "DCLIPSE_WINDOW_TEAM_SIZES=3,9"
+                                                          DCLIPSE_WINDOW_3D_TRIALS=100
+                                                          DCLIPSE_WINDOW_3D_DURATION_S=30.0)
 gtest_discover_tests(window_montecarlo_test TEST_PREFIX "montecarlo."
                      PROPERTIES LABELS montecarlo TIMEOUT 7200 DISCOVERY_TIMEOUT 60)
 

@@ -1,10 +1,10 @@
 // The paper's claims on the simulation, on reduced trial counts: the
-// proposed method is consistent and closer to the centralized estimate than
-// the SoTA, passive listening keeps the neighbours' estimate of robot 1 at
-// its self-estimate while without it the gap grows with N, and the proposed
-// method's exchanges are smaller. Each claim is checked with the default
-// sensors and with the paper profile (experiments/profiles/paper.flags, the
-// noise levels and ranging pattern fitted to the paper's Table I).
+// proposed method (as the paper's EKF and as the sliding window) is
+// consistent and closer to the centralized estimate than the SoTA, passive listening keeps the
+// neighbours' estimate of robot 1 at its self-estimate while without it the gap grows with N, and
+// the proposed method's exchanges are smaller. Each claim is checked with the default sensors and
+// with the paper profile (experiments/profiles/paper.flags, the noise levels and ranging pattern
+// fitted to the paper's Table I).
 #include "experiments/distributed.h"
 
 #include <cmath>
@@ -102,12 +102,15 @@ Robot1 Robot1Armse(const EstimatorSummary& estimator) {
 
 class DistributedTest : public ::testing::TestWithParam<std::string> {};
 
-TEST_P(DistributedTest, ProposedIsConsistentAndCloserToCentralizedThanSota) {
+// The paper's claims for the proposed method as `proposed` runs it (its
+// EKF, or the sliding window of consensus/window_estimator.h).
+void ExpectConsistentAndCloserToCentralizedThanSota(const std::string& profile,
+                                                    const std::string& proposed_name) {
   const int trials = DCLIPSE_CLAIMS_TRIALS;
   const StudyResult result =
-      RunS1(GetParam(), 3, trials, DCLIPSE_CLAIMS_DURATION_S, {"proposed", "sota"});
+      RunS1(profile, 3, trials, DCLIPSE_CLAIMS_DURATION_S, {proposed_name, "sota"});
   const filters::NeesBounds bounds = filters::AverageNeesBounds(trials, 3);
-  const EstimatorSummary& proposed = FindEstimator(result, "proposed");
+  const EstimatorSummary& proposed = FindEstimator(result, proposed_name);
   const EstimatorSummary& sota = FindEstimator(result, "sota");
   ASSERT_EQ(proposed.estimates.size(), sota.estimates.size());
   double proposed_nees_gap = 0.0, sota_nees_gap = 0.0;
@@ -137,6 +140,14 @@ TEST_P(DistributedTest, ProposedIsConsistentAndCloserToCentralizedThanSota) {
   EXPECT_LT(proposed_nees_gap, sota_nees_gap);
   EXPECT_LT(proposed_w2_mean, sota_w2_mean);
   EXPECT_LT(proposed_w2_cov, sota_w2_cov);
+}
+
+TEST_P(DistributedTest, ProposedIsConsistentAndCloserToCentralizedThanSota) {
+  ExpectConsistentAndCloserToCentralizedThanSota(GetParam(), "proposed");
+}
+
+TEST_P(DistributedTest, TheClaimsHoldForTheSlidingWindow) {
+  ExpectConsistentAndCloserToCentralizedThanSota(GetParam(), "proposed_window");
 }
 
 TEST_P(DistributedTest, PassiveListeningKeepsNeighboursAtTheSelfEstimate) {

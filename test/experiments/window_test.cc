@@ -4,7 +4,8 @@
 //     EKF/one-step-GN equivalence), consensus included;
 //   - a window as long as the trial, without consensus, is the batch of the
 //     robot's own measurements;
-//   - NEES of every (observer, target) pair within the 99% bounds on S1.
+//   - NEES of every (observer, target) pair within the 99% bounds on S1 and
+//     on the 3D scenario.
 #include <cmath>
 #include <iostream>
 #include <memory>
@@ -13,6 +14,7 @@
 
 #include <gtest/gtest.h>
 
+#include "datasets/sim3d.h"
 #include "experiments/centralized.h"
 #include "experiments/distributed.h"
 #include "experiments/results.h"
@@ -20,10 +22,14 @@
 #include "experiments/study.h"
 #include "filters/chi_square.h"
 
+// The default run on reduced trial counts; the `montecarlo` build of this
+// file (window_montecarlo_test) on 100 trials of 30 s.
 #ifndef DCLIPSE_WINDOW_TRIALS
 #define DCLIPSE_WINDOW_TRIALS 20
 #define DCLIPSE_WINDOW_DURATION_S 10.0
 #define DCLIPSE_WINDOW_TEAM_SIZES 3
+#define DCLIPSE_WINDOW_3D_TRIALS 10
+#define DCLIPSE_WINDOW_3D_DURATION_S 5.0
 #endif
 
 namespace dclipse::experiments {
@@ -173,6 +179,26 @@ TEST(WindowEstimatorTest, AWindowAsLongAsTheTrialIsTheBatchAtItsEnd) {
   EXPECT_GT(lie::SE2::Minus(w0, b0).norm(), 1e-6);
 }
 
+// Every (observer, target) NEES of proposed_window within the 99% bounds,
+// with the EKF's beside it in the report.
+void ExpectConsistent(const std::string& scenario, StudyOptions options, int pose_dof) {
+  std::vector<std::unique_ptr<Estimator>> estimators;
+  estimators.push_back(std::make_unique<CentralizedEkf>());
+  estimators.push_back(DistributedEstimator::Make("proposed", consensus::CiOptions{}, {}));
+  estimators.push_back(Window({10, 50.0, 10}));
+  const StudyResult result = RunStudy(options, estimators);
+  std::ostringstream report;
+  PrintReport(result, report);
+  std::cout << scenario << ", " << options.trials << " trials\n" << report.str();
+  const filters::NeesBounds bounds = filters::AverageNeesBounds(options.trials, pose_dof);
+  for (const EstimateSummary& e : FindEstimator(result, "proposed_window").estimates) {
+    EXPECT_GT(e.nees, bounds.lower)
+        << scenario << ", observer " << e.observer << ", target " << e.target;
+    EXPECT_LT(e.nees, bounds.upper)
+        << scenario << ", observer " << e.observer << ", target " << e.target;
+  }
+}
+
 TEST(WindowEstimatorTest, IsConsistentOnS1) {
   for (int num_robots : {DCLIPSE_WINDOW_TEAM_SIZES}) {
     datasets::Sim2dConfig config = datasets::Scenario("S1", num_robots);
@@ -181,20 +207,19 @@ TEST(WindowEstimatorTest, IsConsistentOnS1) {
     options.make_trial = SimulatedTrials(config, 11);
     options.eval_times = EvaluationTimes(config.duration_s, config.odometry_rate_hz, 10.0);
     options.trials = DCLIPSE_WINDOW_TRIALS;
-    std::vector<std::unique_ptr<Estimator>> estimators;
-    estimators.push_back(std::make_unique<CentralizedEkf>());
-    estimators.push_back(DistributedEstimator::Make("proposed", consensus::CiOptions{}, {}));
-    estimators.push_back(Window({10, 50.0, 10}));
-    const StudyResult result = RunStudy(options, estimators);
-    std::ostringstream report;
-    PrintReport(result, report);
-    std::cout << "S1, N = " << num_robots << ", " << options.trials << " trials\n" << report.str();
-    const filters::NeesBounds bounds = filters::AverageNeesBounds(options.trials, 3);
-    for (const EstimateSummary& e : FindEstimator(result, "proposed_window").estimates) {
-      EXPECT_GT(e.nees, bounds.lower) << "observer " << e.observer << ", target " << e.target;
-      EXPECT_LT(e.nees, bounds.upper) << "observer " << e.observer << ", target " << e.target;
-    }
+    ExpectConsistent("S1, N = " + std::to_string(num_robots), options, 3);
   }
+}
+
+TEST(WindowEstimatorTest, IsConsistentOnThe3dScenario) {
+  datasets::Sim3dConfig config = datasets::Scenario3d("miluv_0b");
+  config.duration_s = DCLIPSE_WINDOW_3D_DURATION_S;
+  StudyOptions options;
+  options.make_trial = SimulatedTrials(config, 13);
+  options.eval_times =
+      EvaluationTimes(config.duration_s, config.imu_rate_hz, config.inter_robot_range_rate_hz);
+  options.trials = DCLIPSE_WINDOW_3D_TRIALS;
+  ExpectConsistent("3D (miluv_0b)", options, 9);
 }
 
 }  // namespace
