@@ -323,6 +323,7 @@ filters::UpdateResult WindowEstimator::Update(const factors::Factor& factor, dou
   }
   std::vector<lie::BlockKey> keys;
   for (const factors::BlockSpec& spec : factor.blocks()) keys.push_back(spec.key);
+  Latest(keys);  // throws for a block the state does not hold, before anything changes
   FlushOwn();
   std::shared_ptr<const factors::Factor> at_nodes = factor.Rekeyed(Latest(keys));
   if (!Gate(*at_nodes, result)) return result;

@@ -20,6 +20,9 @@ expect_error "--range_std=0: must be finite and > 0" --range_std=0
 expect_error "--gps_std=-1" --gps_std=-1
 expect_error "--duration_s=nan" --duration_s=nan
 expect_error "--comm_rate_hz=3: must divide odometry_rate_hz" --comm_rate_hz=3
+expect_error "--window_nodes=0: must be >= 1" --window_nodes=0
+expect_error "--window_iterations=0: must be >= 1" --window_iterations=0
+expect_error "--window_rate_hz=-5: must be finite and > 0" --window_rate_hz=-5
 expect_error "--eval_rate_hz=7" --eval_rate_hz=7
 expect_error "--threads=-1" --threads=-1
 expect_error "--batch_gate_probability=0" --batch_gate_probability=0

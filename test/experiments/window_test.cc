@@ -88,7 +88,7 @@ EstimatorOutput RunOneNodeWindowAndEkf(const datasets::Sim2dConfig& config, Gap*
   return windowed;
 }
 
-TEST(WindowEstimatorTest, OneNodeAndOneIterationIsTheProposedEkf) {
+TEST(SlidingWindowTrialTest, OneNodeAndOneIterationIsTheProposedEkf) {
   // Two robots, one range per ranging epoch, no GPS: one measurement per
   // node, consensus on every exchange slot.
   datasets::Sim2dConfig config = datasets::Scenario("S1", 2);
@@ -103,7 +103,7 @@ TEST(WindowEstimatorTest, OneNodeAndOneIterationIsTheProposedEkf) {
   EXPECT_LT(gap.covariance, 1e-6);
 }
 
-TEST(WindowEstimatorTest, OneNodeWithSeveralMeasurementsDiffersFromTheEkfAtSecondOrder) {
+TEST(SlidingWindowTrialTest, OneNodeWithSeveralMeasurementsDiffersFromTheEkfAtSecondOrder) {
   for (const datasets::RangePattern pattern :
        {datasets::RangePattern::kTagPairInTurn, datasets::RangePattern::kAllPairs}) {
     datasets::Sim2dConfig config = datasets::Scenario("S1", 3);
@@ -149,7 +149,7 @@ class OwnMeasurements final : public Trial {
   std::unique_ptr<Trial> team_;
 };
 
-TEST(WindowEstimatorTest, AWindowAsLongAsTheTrialIsTheBatchAtItsEnd) {
+TEST(SlidingWindowTrialTest, AWindowAsLongAsTheTrialIsTheBatchAtItsEnd) {
   datasets::Sim2dConfig config = datasets::Scenario("S1", 2);
   config.duration_s = 4.0;
   const OwnMeasurements trial(SimulatedTrials(config, 3)(0));
@@ -199,7 +199,7 @@ void ExpectConsistent(const std::string& scenario, StudyOptions options, int pos
   }
 }
 
-TEST(WindowEstimatorTest, IsConsistentOnS1) {
+TEST(SlidingWindowTrialTest, IsConsistentOnS1) {
   for (int num_robots : {DCLIPSE_WINDOW_TEAM_SIZES}) {
     datasets::Sim2dConfig config = datasets::Scenario("S1", num_robots);
     config.duration_s = DCLIPSE_WINDOW_DURATION_S;
@@ -211,7 +211,7 @@ TEST(WindowEstimatorTest, IsConsistentOnS1) {
   }
 }
 
-TEST(WindowEstimatorTest, IsConsistentOnThe3dScenario) {
+TEST(SlidingWindowTrialTest, IsConsistentOnThe3dScenario) {
   datasets::Sim3dConfig config = datasets::Scenario3d("miluv_0b");
   config.duration_s = DCLIPSE_WINDOW_3D_DURATION_S;
   StudyOptions options;
