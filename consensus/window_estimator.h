@@ -1,8 +1,9 @@
 // The optimization-based agent (the paper's conclusion: "extending the
 // framework to an optimization-based approach"): a fixed-lag smoother over
 // the agent's full state X_i on a window of time nodes, in one Ceres
-// problem kept across steps (filters::FactorGraph), with the factors the
-// EKF and the batch use:
+// problem kept across the steps between consensus events (nodes added and
+// marginalized as the window slides; restarted by a consensus, below;
+// filters::FactorGraph), with the factors the EKF and the batch use:
 //
 //   each robot r of X_i has a chain of nodes X_r^k, created when its blocks
 //   move: the own robot's when a factor needs its state (its own inputs
@@ -61,7 +62,8 @@
 // std::invalid_argument for options out of range (nodes < 1,
 // node_rate_hz <= 0, max_iterations < 1) or a belief that
 // filters::Ekf would refuse. Update throws std::invalid_argument for a
-// factor over a block the state does not hold.
+// factor over a block the state does not hold (nothing changes), ApplyRmi
+// for the own robot (its blocks move with its inputs).
 #ifndef DCLIPSE_CONSENSUS_WINDOW_ESTIMATOR_H_
 #define DCLIPSE_CONSENSUS_WINDOW_ESTIMATOR_H_
 
