@@ -5,7 +5,9 @@
 //   - a window as long as the trial, without consensus, is the batch of the
 //     robot's own measurements;
 //   - NEES of every (observer, target) pair within the 99% bounds on S1 and
-//     on the 3D scenario.
+//     on the 3D scenario, but for the 3D estimates of robot 1, which the
+//     consensus makes conservative: never overconfident, and the EKF's.
+#include <algorithm>
 #include <cmath>
 #include <iostream>
 #include <memory>
@@ -180,8 +182,11 @@ TEST(SlidingWindowTrialTest, AWindowAsLongAsTheTrialIsTheBatchAtItsEnd) {
 }
 
 // Every (observer, target) NEES of proposed_window within the 99% bounds,
-// with the EKF's beside it in the report.
-void ExpectConsistent(const std::string& scenario, StudyOptions options, int pose_dof) {
+// with the EKF's beside it in the report; for the targets in
+// `conservative_targets`, whose estimates the consensus itself makes
+// conservative, below the upper bound and the EKF's to 5%.
+void ExpectConsistent(const std::string& scenario, StudyOptions options, int pose_dof,
+                      const std::vector<int>& conservative_targets = {}) {
   std::vector<std::unique_ptr<Estimator>> estimators;
   estimators.push_back(std::make_unique<CentralizedEkf>());
   estimators.push_back(DistributedEstimator::Make("proposed", consensus::CiOptions{}, {}));
@@ -191,11 +196,19 @@ void ExpectConsistent(const std::string& scenario, StudyOptions options, int pos
   PrintReport(result, report);
   std::cout << scenario << ", " << options.trials << " trials\n" << report.str();
   const filters::NeesBounds bounds = filters::AverageNeesBounds(options.trials, pose_dof);
-  for (const EstimateSummary& e : FindEstimator(result, "proposed_window").estimates) {
-    EXPECT_GT(e.nees, bounds.lower)
-        << scenario << ", observer " << e.observer << ", target " << e.target;
-    EXPECT_LT(e.nees, bounds.upper)
-        << scenario << ", observer " << e.observer << ", target " << e.target;
+  const EstimatorSummary& ekf = FindEstimator(result, "proposed");
+  const EstimatorSummary& window = FindEstimator(result, "proposed_window");
+  ASSERT_EQ(ekf.estimates.size(), window.estimates.size());
+  for (size_t k = 0; k < window.estimates.size(); ++k) {
+    const EstimateSummary& e = window.estimates[k];
+    const std::string pair = scenario + ", observer " + std::to_string(e.observer) + ", target " +
+                             std::to_string(e.target);
+    EXPECT_LT(e.nees, bounds.upper) << pair;
+    if (std::count(conservative_targets.begin(), conservative_targets.end(), e.target) > 0) {
+      EXPECT_NEAR(e.nees, ekf.estimates[k].nees, 0.05 * ekf.estimates[k].nees) << pair;
+    } else {
+      EXPECT_GT(e.nees, bounds.lower) << pair;
+    }
   }
 }
 
@@ -219,7 +232,10 @@ TEST(SlidingWindowTrialTest, IsConsistentOnThe3dScenario) {
   options.eval_times =
       EvaluationTimes(config.duration_s, config.imu_rate_hz, config.inter_robot_range_rate_hz);
   options.trials = DCLIPSE_WINDOW_3D_TRIALS;
-  ExpectConsistent("3D (miluv_0b)", options, 9);
+  // Robot 1 sees no anchor: its global information comes through
+  // covariance intersection alone, which is conservative (the EKF's NEES of
+  // it is 0.76-0.80 over 100 trials of 30 s; experiment3d_test).
+  ExpectConsistent("3D (miluv_0b)", options, 9, /*conservative_targets=*/{1});
 }
 
 }  // namespace
