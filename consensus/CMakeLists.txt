@@ -6,6 +6,7 @@ add_library(dclipse_consensus
   lossy_transport.cc
   messages.cc
   protocol.cc
+  robot_protocol.cc
   recondition.cc
   robot_model.cc
   shared_state.cc

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cmath>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -12,13 +11,6 @@
 
 namespace dclipse::consensus {
 namespace {
-
-bool Overlaps(const Agent& agent, const SharedStateMessage& message) {
-  for (int r : RobotsOf(message)) {
-    if (agent.Holds(r)) return true;
-  }
-  return false;
-}
 
 template <class Message>
 bool Reached(const Delivery<Message>& delivery, int robot) {
@@ -31,12 +23,8 @@ bool Reached(const Delivery<Message>& delivery, int robot) {
 Protocol::Protocol(CommGraph graph, std::vector<Agent> agents,
                    std::unique_ptr<ConsensusStrategy> strategy,
                    std::unique_ptr<Transport> transport, ProtocolOptions options)
-    : graph_(std::move(graph)),
-      agents_(std::move(agents)),
-      strategy_(std::move(strategy)),
-      transport_(std::move(transport)),
-      options_(options) {
-  if (strategy_ == nullptr || transport_ == nullptr) {
+    : graph_(std::move(graph)), agents_(std::move(agents)), transport_(std::move(transport)) {
+  if (strategy == nullptr || transport_ == nullptr) {
     throw std::invalid_argument("Protocol: a strategy and a transport are required");
   }
   if (static_cast<int>(agents_.size()) != graph_.num_robots()) {
@@ -55,6 +43,8 @@ Protocol::Protocol(CommGraph graph, std::vector<Agent> agents,
                                   " does not hold its full state in the graph");
     }
   }
+  const std::shared_ptr<const ConsensusStrategy> shared(std::move(strategy));
+  for (const Agent& agent : agents_) robots_.emplace_back(agent.id(), graph_, shared, options);
 }
 
 size_t Protocol::Index(int robot) const {
@@ -77,12 +67,8 @@ void Protocol::OnInput(int robot, const Input& u, double dt, double t) {
 
 void Protocol::OnMeasurement(int robot, const factors::Factor& factor, double t) {
   Agent& agent = agents_[Index(robot)];
-  for (const factors::BlockSpec& spec : factor.blocks()) {
-    if (spec.key.robot != robot) {
-      SendRmis(t);  // an inter-robot measurement: neighbours' blocks current first
-      break;
-    }
-  }
+  // An inter-robot measurement: neighbours' blocks current first.
+  if (RobotProtocol::IsInterRobot(robot, factor)) SendRmis(t);
   agent.OnMeasurement(factor, t);
 }
 
@@ -91,26 +77,20 @@ void Protocol::OnExchangeSlot(long slot, double t) {
   const Edge& edge = graph_.EdgeOfSlot(slot);  // throws before anything is sent
   SendRmis(t);
   const auto start = std::chrono::steady_clock::now();
-  Exchange(edge.first, edge.second, t);
+  Exchange(edge, t);
   exchange_seconds_ +=
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
 void Protocol::SendRmis(double t) {
-  if (std::abs(t - last_rmi_time_) < kSameInstant) return;
-  last_rmi_time_ = t;
-  for (Agent& sender : agents_) {
-    const std::optional<RmiMessage> rmi = sender.TakeRmi(t);
+  // Every robot holds every round, so their round clocks agree.
+  if (!robots_.front().RmiRoundDue(t)) return;
+  for (size_t k = 0; k < agents_.size(); ++k) {
+    const std::optional<RmiMessage> rmi = robots_[k].StartRmiRound(agents_[k], t);
     if (!rmi) continue;
-    std::vector<int> holders;
-    for (const Agent& receiver : agents_) {
-      if (receiver.id() != sender.id() && receiver.Holds(sender.id())) {
-        holders.push_back(receiver.id());
-      }
-    }
     Delivery<RmiMessage> delivery;
     try {
-      delivery = transport_->Send(*rmi, std::move(holders));
+      delivery = transport_->Send(*rmi, robots_[k].RmiReceivers());
     } catch (const std::invalid_argument& e) {
       Reject("rmi/undecodable", e.what());
       continue;
@@ -119,52 +99,28 @@ void Protocol::SendRmis(double t) {
   }
 }
 
-void Protocol::Exchange(int i, int j, double t) {
-  Agent& a = agents_[Index(i)];
-  Agent& b = agents_[Index(j)];
-  a.CatchUp(t);
-  b.CatchUp(t);
-  const SharedStateMessage out_a = strategy_->Outgoing(a, j, t);
-  const SharedStateMessage out_b = strategy_->Outgoing(b, i, t);
+void Protocol::Exchange(const Edge& edge, double t) {
+  const auto [i, j] = edge;
+  const SharedStateMessage out_a = robots_[Index(i)].Outgoing(agents_[Index(i)], j, t);
+  const SharedStateMessage out_b = robots_[Index(j)].Outgoing(agents_[Index(j)], i, t);
   Delivery<SharedStateMessage> from_a, from_b;
   try {
-    from_a = transport_->Send(out_a, Receivers(out_a, j));
-    from_b = transport_->Send(out_b, Receivers(out_b, i));
+    from_a = transport_->Send(out_a, robots_[Index(i)].ConsensusReceivers(out_a, j));
+    from_b = transport_->Send(out_b, robots_[Index(j)].ConsensusReceivers(out_b, i));
   } catch (const std::invalid_argument& e) {
     // A message the receivers cannot decode: nobody fuses anything.
     Reject("consensus/undecodable", e.what());
     return;
   }
   ++exchanges_;
-  // Each robot fuses its own and its partner's (decoded) messages if the
-  // partner's reached it; the listeners fuse what reached them.
-  if (Reached(from_b, i)) strategy_->Direct(a, from_a.message, from_b.message);
-  if (Reached(from_a, j)) strategy_->Direct(b, from_b.message, from_a.message);
-  if (!options_.passive_listening) return;
-  const Delivery<SharedStateMessage>& first = i < j ? from_a : from_b;
-  const Delivery<SharedStateMessage>& second = i < j ? from_b : from_a;
-  for (Agent& listener : agents_) {
-    if (listener.id() == i || listener.id() == j) continue;
-    std::vector<SharedStateMessage> heard;
-    for (const Delivery<SharedStateMessage>* delivery : {&first, &second}) {
-      if (Reached(*delivery, listener.id())) heard.push_back(delivery->message);
-    }
-    if (heard.empty()) continue;
-    listener.CatchUp(t);
-    strategy_->Passive(listener, heard);
+  // Each robot concludes the exchange with what reached it (a partner has
+  // its own message as its receivers got it).
+  for (size_t k = 0; k < agents_.size(); ++k) {
+    const int id = agents_[k].id();
+    const SharedStateMessage* heard_a = id == i || Reached(from_a, id) ? &from_a.message : nullptr;
+    const SharedStateMessage* heard_b = id == j || Reached(from_b, id) ? &from_b.message : nullptr;
+    robots_[k].OnExchange(agents_[k], edge, heard_a, heard_b, t);
   }
-}
-
-std::vector<int> Protocol::Receivers(const SharedStateMessage& message, int partner) const {
-  std::vector<int> receivers{partner};
-  if (!options_.passive_listening) return receivers;
-  for (const Agent& listener : agents_) {
-    const int id = listener.id();
-    if (id != message.sender && id != partner && Overlaps(listener, message)) {
-      receivers.push_back(id);
-    }
-  }
-  return receivers;
 }
 
 }  // namespace dclipse::consensus

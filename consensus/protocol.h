@@ -23,6 +23,10 @@
 //     a message brings its neighbours to t and runs passive consensus on the
 //     messages it holds part of (lower sender first).
 //
+// Each robot's side of these rules is a consensus::RobotProtocol
+// (consensus/robot_protocol.h), the one a robot in a process of its own runs
+// too; this object holds the team's and carries the messages between them.
+//
 // Contract: the constructor throws std::invalid_argument unless there is one
 // agent per robot 1..N of the graph, in order, each over its full state in
 // the graph. Events naming a robot outside 1..N (and every event after
@@ -50,15 +54,12 @@
 
 #include "consensus/agent.h"
 #include "consensus/comm_graph.h"
+#include "consensus/robot_protocol.h"
 #include "consensus/strategy.h"
 #include "consensus/transport.h"
 #include "factors/factor.h"
 
 namespace dclipse::consensus {
-
-struct ProtocolOptions {
-  bool passive_listening = true;
-};
 
 class Protocol {
  public:
@@ -87,18 +88,13 @@ class Protocol {
  private:
   size_t Index(int robot) const;
   void SendRmis(double t);
-  void Exchange(int i, int j, double t);
-  // Who a consensus message for `partner` is for: the partner and, with
-  // passive listening, every other robot that holds part of it.
-  std::vector<int> Receivers(const SharedStateMessage& message, int partner) const;
+  void Exchange(const Edge& edge, double t);
   void Reject(const std::string& key, const std::string& detail);
 
   CommGraph graph_;
   std::vector<Agent> agents_;
-  std::unique_ptr<ConsensusStrategy> strategy_;
+  std::vector<RobotProtocol> robots_;  // agent k's rules at k
   std::unique_ptr<Transport> transport_;
-  ProtocolOptions options_;
-  double last_rmi_time_ = -1.0;
   long exchanges_ = 0;
   double exchange_seconds_ = 0.0;
   std::map<std::string, long> rejected_;
