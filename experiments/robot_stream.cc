@@ -492,24 +492,6 @@ std::shared_ptr<const consensus::RobotModel> ReadModel(Record& in, int robot) {
 
 // A block of the group with `size` ambient entries (a Euclidean block's
 // size; a group's own is fixed).
-lie::BlockValue BlankValue(lie::GroupKind kind, long size) {
-  switch (kind) {
-    case lie::GroupKind::kSO2:
-      return lie::GroupValue<lie::SO2>{lie::SO2::Element::Zero()};
-    case lie::GroupKind::kSE2:
-      return lie::GroupValue<lie::SE2>{lie::SE2::Element::Zero()};
-    case lie::GroupKind::kSO3:
-      return lie::GroupValue<lie::SO3>{lie::SO3::Element::Zero()};
-    case lie::GroupKind::kSE3:
-      return lie::GroupValue<lie::SE3>{lie::SE3::Element::Zero()};
-    case lie::GroupKind::kSE23:
-      return lie::GroupValue<lie::SE23>{lie::SE23::Element::Zero()};
-    case lie::GroupKind::kEuclidean:
-      break;
-  }
-  return lie::GroupValue<lie::EuclideanX>{Eigen::VectorXd::Zero(size)};
-}
-
 void WriteBelief(const filters::Belief& belief, std::ostream& out) {
   out << Fields("belief").Int(belief.mean.NumBlocks()).Int(belief.mean.Dim()).text() << '\n';
   for (const lie::CompositeState::Block& block : belief.mean.blocks()) {
@@ -528,10 +510,10 @@ void ReadBlock(Record& in, lie::CompositeState& mean) {
   const lie::BlockKey key = in.Key("key");
   const lie::GroupKind kind = ReadGroup(in, "group");
   const bool euclidean = kind == lie::GroupKind::kEuclidean;
-  const long fixed = euclidean ? 0 : lie::AmbientSize(BlankValue(kind, 0));
+  const long fixed = euclidean ? 0 : lie::AmbientSize(lie::BlankValue(kind, 0));
   const long size =
       euclidean ? in.Integer("ambient_size", 1, 1 << 20) : in.Integer("ambient_size", fixed, fixed);
-  lie::BlockValue value = BlankValue(kind, size);
+  lie::BlockValue value = lie::BlankValue(kind, size);
   const Eigen::VectorXd values = in.Vector("value", size);
   std::copy(values.data(), values.data() + size, lie::MutableAmbientData(value));
   in.Done();

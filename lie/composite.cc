@@ -267,4 +267,22 @@ void CompositeState::RecomputeOffsets() {
   }
 }
 
+BlockValue BlankValue(GroupKind kind, long size) {
+  switch (kind) {
+    case GroupKind::kSO2:
+      return GroupValue<SO2>{SO2::Element::Zero()};
+    case GroupKind::kSE2:
+      return GroupValue<SE2>{SE2::Element::Zero()};
+    case GroupKind::kSO3:
+      return GroupValue<SO3>{SO3::Element::Zero()};
+    case GroupKind::kSE3:
+      return GroupValue<SE3>{SE3::Element::Zero()};
+    case GroupKind::kSE23:
+      return GroupValue<SE23>{SE23::Element::Zero()};
+    case GroupKind::kEuclidean:
+      break;
+  }
+  return GroupValue<EuclideanX>{Eigen::VectorXd::Zero(size)};
+}
+
 }  // namespace dclipse::lie

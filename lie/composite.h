@@ -190,6 +190,9 @@ const char* GroupName(GroupKind kind);
 const char* GroupName(const BlockValue& value);
 // Tangent dimension of a block value.
 int TangentDim(const BlockValue& value);
+// A block of the group with every ambient entry 0 (`size` entries for a
+// Euclidean block), to be filled through MutableAmbientData.
+BlockValue BlankValue(GroupKind kind, long size);
 
 }  // namespace dclipse::lie
 
