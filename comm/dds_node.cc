@@ -3,6 +3,7 @@
 #include <stdexcept>
 #include <string>
 #include <thread>
+#include <utility>
 
 #include <glog/logging.h>
 
@@ -12,9 +13,9 @@
 namespace dclipse::comm {
 namespace {
 
-constexpr const char* kTopicNames[] = {"dclipse_rmi", "dclipse_consensus"};
+constexpr const char* kTopicNames[] = {"dclipse_rmi", "dclipse_consensus", "dclipse_clock"};
 constexpr int kTakeBatch = 16;
-constexpr DdsTopic kTopics[] = {DdsTopic::kRmi, DdsTopic::kConsensus};
+constexpr DdsTopic kTopics[] = {DdsTopic::kRmi, DdsTopic::kConsensus, DdsTopic::kClock};
 
 int Index(DdsTopic topic) { return static_cast<int>(topic); }
 
@@ -96,33 +97,54 @@ std::uint64_t DdsNode::Write(DdsTopic topic, const std::vector<std::uint8_t>& by
 bool DdsNode::Await(DdsTopic topic, int sender, std::uint64_t number,
                     std::chrono::steady_clock::time_point deadline,
                     std::vector<std::uint8_t>* bytes) {
-  const int k = Index(topic);
   for (;;) {
-    void* samples[kTakeBatch] = {nullptr};
-    dds_sample_info_t infos[kTakeBatch];
-    const dds_return_t taken =
-        Check(dds_take(reader_[k], samples, infos, kTakeBatch, kTakeBatch), "take");
+    std::vector<DdsSample> samples;
+    const int taken = TakeArrived(topic, deadline, &samples);
     bool found = false;
-    for (dds_return_t s = 0; s < taken; ++s) {
-      const auto* sample = static_cast<const dclipse_comm_WireMessage*>(samples[s]);
-      if (infos[s].valid_data && sample->sender == sender && sample->number == number && !found) {
-        bytes->assign(sample->bytes._buffer, sample->bytes._buffer + sample->bytes._length);
+    for (DdsSample& sample : samples) {
+      if (!found && sample.sender == sender && sample.number == number) {
+        *bytes = std::move(sample.bytes);
         found = true;
         continue;
       }
       ++foreign_;
       LOG_FIRST_N(WARNING, 20) << "DDS node " << robot_ << ": ignored a sample on "
-                               << kTopicNames[k]
-                               << (infos[s].valid_data
-                                       ? " from robot " + std::to_string(sample->sender) +
-                                             " numbered " + std::to_string(sample->number)
-                                       : std::string(" without data"))
-                               << " while waiting for robot " << sender << "'s " << number;
+                               << kTopicNames[Index(topic)] << " from robot " << sample.sender
+                               << " numbered " << sample.number << " while waiting for robot "
+                               << sender << "'s " << number;
     }
-    if (taken > 0) dds_return_loan(reader_[k], samples, taken);
     if (found) return true;
+    if (taken == 0) return false;  // the deadline passed
+  }
+}
+
+int DdsNode::TakeArrived(DdsTopic topic, std::chrono::steady_clock::time_point deadline,
+                         std::vector<DdsSample>* samples) {
+  const int k = Index(topic);
+  for (;;) {
+    void* loaned[kTakeBatch] = {nullptr};
+    dds_sample_info_t infos[kTakeBatch];
+    const dds_return_t taken =
+        Check(dds_take(reader_[k], loaned, infos, kTakeBatch, kTakeBatch), "take");
+    int kept = 0;
+    for (dds_return_t s = 0; s < taken; ++s) {
+      if (!infos[s].valid_data) {
+        ++foreign_;
+        continue;
+      }
+      const auto* sample = static_cast<const dclipse_comm_WireMessage*>(loaned[s]);
+      DdsSample& out = samples->emplace_back();
+      out.sender = sample->sender;
+      out.number = sample->number;
+      out.receivers.assign(sample->receivers._buffer,
+                           sample->receivers._buffer + sample->receivers._length);
+      out.bytes.assign(sample->bytes._buffer, sample->bytes._buffer + sample->bytes._length);
+      ++kept;
+    }
+    if (taken > 0) dds_return_loan(reader_[k], loaned, taken);
+    if (kept > 0) return kept;
     const auto now = std::chrono::steady_clock::now();
-    if (now >= deadline) return false;
+    if (now >= deadline) return 0;
     const auto wait = std::chrono::duration_cast<std::chrono::microseconds>(deadline - now);
     Check(dds_waitset_wait(waitset_[k], nullptr, 0, DDS_USECS(wait.count())), "wait");
   }

@@ -1,0 +1,144 @@
+#include "comm/lockstep.h"
+
+#include <stdexcept>
+#include <string>
+#include <utility>
+
+#include <glog/logging.h>
+
+#include "consensus/wire.h"
+
+namespace dclipse::comm {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+constexpr std::uint8_t kTickKind = 1;
+constexpr std::uint8_t kAckKind = 2;
+
+std::vector<std::uint8_t> Encode(std::uint8_t kind, const SyncPoint& point) {
+  consensus::wire::ByteWriter out(1 + 8 + consensus::wire::kDoubleBytes);
+  out.U8(kind);
+  out.I64(point.sequence);
+  out.F64(point.time);
+  return out.Take();
+}
+
+SyncPoint Decode(std::uint8_t kind, const std::vector<std::uint8_t>& bytes, const char* function) {
+  consensus::wire::ByteReader in(bytes, function);
+  const std::uint8_t found = in.U8("kind");
+  if (found != kind) {
+    in.Fail("kind " + std::to_string(found) + " where " + std::to_string(kind) + " was expected");
+  }
+  SyncPoint point;
+  point.sequence = in.I64("sequence");
+  point.time = in.F64("time");
+  in.ExpectEnd();
+  return point;
+}
+
+}  // namespace
+
+std::vector<std::uint8_t> EncodeTick(const SyncPoint& tick) { return Encode(kTickKind, tick); }
+SyncPoint DecodeTick(const std::vector<std::uint8_t>& bytes) {
+  return Decode(kTickKind, bytes, "DecodeTick");
+}
+std::vector<std::uint8_t> EncodeAck(const SyncPoint& next) { return Encode(kAckKind, next); }
+SyncPoint DecodeAck(const std::vector<std::uint8_t>& bytes) {
+  return Decode(kAckKind, bytes, "DecodeAck");
+}
+
+Mailbox::Mailbox(DdsNode& node, std::chrono::milliseconds timeout,
+                 std::function<bool(DdsTopic, int)> wanted)
+    : node_(node), timeout_(timeout), wanted_(std::move(wanted)) {}
+
+DdsSample Mailbox::Await(DdsTopic topic, int sender, std::uint64_t number) {
+  const auto key = std::make_tuple(static_cast<int>(topic), sender, number);
+  const auto deadline = Clock::now() + timeout_;
+  for (;;) {
+    const auto it = pending_.find(key);
+    if (it != pending_.end()) {
+      DdsSample sample = std::move(it->second);
+      pending_.erase(it);
+      return sample;
+    }
+    std::vector<DdsSample> arrived;
+    if (node_.TakeArrived(topic, deadline, &arrived) == 0 && Clock::now() >= deadline) {
+      throw std::runtime_error("node " + std::to_string(node_.robot()) + ": sample " +
+                               std::to_string(number) + " of node " + std::to_string(sender) +
+                               " on " + TopicName(topic) + " did not arrive within " +
+                               std::to_string(timeout_.count()) + " ms");
+    }
+    for (DdsSample& sample : arrived) {
+      if (!wanted_(topic, sample.sender)) {
+        ++dropped_;
+        continue;
+      }
+      const auto at = std::make_tuple(static_cast<int>(topic), sample.sender, sample.number);
+      if (!pending_.emplace(at, std::move(sample)).second) {
+        ++dropped_;
+        LOG_FIRST_N(WARNING, 20) << "node " << node_.robot() << ": a second sample "
+                                 << std::get<2>(at) << " of node " << std::get<1>(at) << " on "
+                                 << TopicName(topic) << " was dropped";
+      }
+    }
+  }
+}
+
+void Mailbox::Drain(DdsTopic topic) {
+  std::vector<DdsSample> arrived;
+  node_.TakeArrived(topic, Clock::now(), &arrived);
+  dropped_ += static_cast<long>(arrived.size());
+}
+
+void WaitForNodes(DdsNode& node, std::uint32_t others, std::chrono::milliseconds timeout) {
+  const auto deadline = Clock::now() + timeout;
+  for (DdsTopic topic : {DdsTopic::kRmi, DdsTopic::kConsensus, DdsTopic::kClock}) {
+    const std::uint32_t found = node.WaitForReaders(topic, others, deadline);
+    if (found < others) {
+      throw std::runtime_error("node " + std::to_string(node.robot()) + "'s writer on " +
+                               TopicName(topic) + " found " + std::to_string(found) + " of " +
+                               std::to_string(others) + " readers within " +
+                               std::to_string(timeout.count()) + " ms");
+    }
+  }
+}
+
+long RunCoordinator(const CoordinatorOptions& options) {
+  if (options.num_robots < 1) throw std::invalid_argument("RunCoordinator: no robots");
+  DdsNode node(kCoordinator, options.dds);
+  WaitForNodes(node, static_cast<std::uint32_t>(options.num_robots), options.start_timeout);
+  Mailbox mailbox(node, options.start_timeout, [](DdsTopic topic, int sender) {
+    return topic == DdsTopic::kClock && sender > 0;
+  });
+  long ticks = 0;
+  auto last_report = Clock::now();
+  for (;;) {
+    // Every robot's acknowledgement of the last tick: the earliest point next.
+    SyncPoint next;
+    for (int robot = 1; robot <= options.num_robots; ++robot) {
+      const DdsSample sample =
+          mailbox.Await(DdsTopic::kClock, robot, static_cast<std::uint64_t>(ticks) + 1);
+      const SyncPoint named = DecodeAck(sample.bytes);
+      if (!named.none() && (next.none() || named.sequence < next.sequence)) next = named;
+    }
+    mailbox.set_timeout(options.timeout);
+    mailbox.Drain(DdsTopic::kRmi);
+    mailbox.Drain(DdsTopic::kConsensus);
+    if (options.progress != nullptr && Clock::now() - last_report > std::chrono::seconds(1)) {
+      last_report = Clock::now();
+      *options.progress << "coordinator: tick " << ticks << ", t = " << next.time << " s"
+                        << std::endl;
+    }
+    node.Write(DdsTopic::kClock, EncodeTick(next), {});
+    ++ticks;
+    if (next.none()) break;
+  }
+  // The finish's acknowledgements: every robot has written its estimates.
+  for (int robot = 1; robot <= options.num_robots; ++robot) {
+    mailbox.Await(DdsTopic::kClock, robot, static_cast<std::uint64_t>(ticks) + 1);
+  }
+  return ticks;
+}
+
+}  // namespace dclipse::comm
