@@ -11,12 +11,14 @@ add_library(dclipse_experiments
   study.cc
   trial_result.cc
   robot_stream.cc
+  robot_process.cc
   results.cc)
 add_library(dclipse::experiments ALIAS dclipse_experiments)
 target_include_directories(dclipse_experiments PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(dclipse_experiments
-  PUBLIC Eigen3::Eigen dclipse::consensus dclipse::datasets dclipse::filters Threads::Threads dclipse_options
-  PRIVATE dclipse::comm nlohmann_json::nlohmann_json)
+  PUBLIC Eigen3::Eigen dclipse::comm dclipse::consensus dclipse::datasets dclipse::filters
+         Threads::Threads dclipse_options
+  PRIVATE nlohmann_json::nlohmann_json)
 
 # What the experiment binaries share (flags, estimators by name, the report,
 # their studies over the ranks of an MPI job). MPI's C API, without Open
@@ -31,6 +33,9 @@ target_compile_definitions(dclipse_experiments_cli PRIVATE
 
 add_executable(dclipse_sim dclipse_sim.cc)
 target_link_libraries(dclipse_sim PRIVATE dclipse_experiments_cli dclipse_options)
+
+add_executable(dclipse_robot dclipse_robot.cc)
+target_link_libraries(dclipse_robot PRIVATE dclipse_experiments_cli dclipse_options)
 
 add_executable(dclipse_miluv dclipse_miluv.cc)
 target_link_libraries(dclipse_miluv PRIVATE dclipse_experiments_cli dclipse_options)

@@ -96,22 +96,56 @@ std::unique_ptr<consensus::Transport> DistributedEstimator::MakeTransport(
                                                      std::mt19937_64(seed));
 }
 
-EstimatorOutput DistributedEstimator::Run(const Trial& trial,
-                                          const std::vector<double>& eval_times) const {
-  const consensus::CommGraph graph(trial.num_robots(), trial.edges());
-  std::unique_ptr<consensus::ConsensusStrategy> strategy;
+std::unique_ptr<consensus::ConsensusStrategy> DistributedEstimator::MakeStrategy(
+    const consensus::CommGraph& graph) const {
   if (options_.method == Method::kProposed) {
-    strategy = std::make_unique<consensus::ProposedConsensus>(graph, options_.ci, options_.passive);
-  } else {
-    strategy = std::make_unique<consensus::SotaConsensus>(options_.sota_weight);
+    return std::make_unique<consensus::ProposedConsensus>(graph, options_.ci, options_.passive);
   }
+  return std::make_unique<consensus::SotaConsensus>(options_.sota_weight);
+}
+
+consensus::AgentOptions DistributedEstimator::agent_options() const {
   consensus::AgentOptions agent_options;
   agent_options.ekf = options_.ekf;
   agent_options.window = options_.window;
+  return agent_options;
+}
+
+consensus::ProtocolOptions DistributedEstimator::protocol_options() const {
   consensus::ProtocolOptions protocol_options;
   protocol_options.passive_listening = options_.passive_listening;
-  consensus::Protocol protocol(graph, MakeAgents(trial, graph, agent_options), std::move(strategy),
-                               MakeTransport(trial), protocol_options);
+  return protocol_options;
+}
+
+filters::Belief DistributedEstimator::BeliefToEvaluate(const consensus::Agent& agent,
+                                                       double t) const {
+  bool behind = false;
+  for (int target : agent.robots()) {
+    // A neighbour's block is brought forward only by its RMIs (at the
+    // inter-robot measurements and exchanges): a belief held at another
+    // time than the evaluation's would be compared with the wrong truth.
+    // One behind it is a lost RMI when messages are lost, and is then
+    // evaluated at its zero-RMI prediction (Agent::BeliefAt).
+    const double block_time = agent.BlockTime(target);
+    const bool late = block_time < t - consensus::kSameInstant;
+    behind |= late;
+    if (block_time > t + consensus::kSameInstant || (late && !Lossy())) {
+      throw std::invalid_argument(
+          name_ + ": at evaluation time " + std::to_string(t) + " s robot " +
+          std::to_string(agent.id()) + "'s belief of robot " + std::to_string(target) + " is at " +
+          std::to_string(block_time) +
+          " s; evaluate at times of inter-robot measurements (the evaluation rate must "
+          "divide their rate)");
+    }
+  }
+  return behind ? agent.BeliefAt(t) : agent.FullBelief();
+}
+
+EstimatorOutput DistributedEstimator::Run(const Trial& trial,
+                                          const std::vector<double>& eval_times) const {
+  const consensus::CommGraph graph(trial.num_robots(), trial.edges());
+  consensus::Protocol protocol(graph, MakeAgents(trial, graph, agent_options()),
+                               MakeStrategy(graph), MakeTransport(trial), protocol_options());
 
   EstimatorOutput out;
   for (const consensus::Agent& agent : protocol.agents()) {
@@ -121,29 +155,9 @@ EstimatorOutput DistributedEstimator::Run(const Trial& trial,
   }
   const auto on_event = [&](const TeamEvent& event) { Deliver(event, protocol); };
   const auto on_evaluate = [&](int k) {
-    const double t = eval_times[k];
     size_t b = 0;
     for (const consensus::Agent& agent : protocol.agents()) {
-      bool behind = false;
-      for (int target : agent.robots()) {
-        // A neighbour's block is brought forward only by its RMIs (at the
-        // inter-robot measurements and exchanges): a belief held at another
-        // time than the evaluation's would be compared with the wrong truth.
-        // One behind it is a lost RMI when messages are lost, and is then
-        // evaluated at its zero-RMI prediction (Agent::BeliefAt).
-        const double block_time = agent.BlockTime(target);
-        const bool late = block_time < t - consensus::kSameInstant;
-        behind |= late;
-        if (block_time > t + consensus::kSameInstant || (late && !Lossy())) {
-          throw std::invalid_argument(
-              name_ + ": at evaluation time " + std::to_string(t) + " s robot " +
-              std::to_string(agent.id()) + "'s belief of robot " + std::to_string(target) +
-              " is at " + std::to_string(block_time) +
-              " s; evaluate at times of inter-robot measurements (the evaluation rate must "
-              "divide their rate)");
-        }
-      }
-      const filters::Belief belief = behind ? agent.BeliefAt(t) : agent.FullBelief();
+      const filters::Belief belief = BeliefToEvaluate(agent, eval_times[k]);
       for (size_t i = 0; i < agent.robots().size(); ++i) {
         Record(belief.mean, belief.covariance, out.beliefs[b++]);
       }

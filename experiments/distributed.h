@@ -79,6 +79,19 @@ class DistributedEstimator final : public Estimator {
   bool communicates() const override { return true; }
   EstimatorOutput Run(const Trial& trial, const std::vector<double>& eval_times) const override;
 
+  // What Run gives every robot, for a robot that runs in a process of its
+  // own (experiments/robot_process.h): the team's strategy, the agents' and
+  // the protocol's options.
+  std::unique_ptr<consensus::ConsensusStrategy> MakeStrategy(
+      const consensus::CommGraph& graph) const;
+  consensus::AgentOptions agent_options() const;
+  consensus::ProtocolOptions protocol_options() const;
+  bool lossy() const { return Lossy(); }
+  // The belief of `agent` that is evaluated at t: its full belief, or, with
+  // messages lost, blocks behind t brought forward (Agent::BeliefAt). Throws
+  // std::invalid_argument if a block is past t, or behind t without loss.
+  filters::Belief BeliefToEvaluate(const consensus::Agent& agent, double t) const;
+
  private:
   // The bus or DDS (one node per robot), behind a LossyTransport seeded from
   // the trial's key when messages are lost.

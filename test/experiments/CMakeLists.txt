@@ -88,3 +88,13 @@ set_tests_properties(mpi_study_test PROPERTIES LABELS unit TIMEOUT 600
 add_test(NAME fit_paper_profile_test
          COMMAND ${DCLIPSE_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/fit_paper_profile_test.py)
 set_tests_properties(fit_paper_profile_test PROPERTIES LABELS unit)
+
+# dclipse_robot in lockstep: robot processes over DDS on the loopback
+# interface, started by scripts/run_robots.sh, against the in-process run.
+dclipse_add_test(robot_process_test SOURCES robot_process_test.cc
+                 LIBS dclipse::experiments dclipse_experiments_cli
+                 ENVIRONMENT "CYCLONEDDS_URI=${DCLIPSE_DDS_LOOPBACK_URI}")
+target_compile_definitions(robot_process_test PRIVATE
+  DCLIPSE_LAUNCHER="${PROJECT_SOURCE_DIR}/scripts/run_robots.sh"
+  DCLIPSE_BUILD_DIR="${PROJECT_BINARY_DIR}")
+add_dependencies(robot_process_test dclipse_robot dclipse_sim)

@@ -1,0 +1,127 @@
+// dclipse_robot: one robot of a team in a process of its own, talking to the
+// others over Cyclone DDS, or the lockstep coordinator that steps them
+// (issue 15, lockstep mode; experiments/robot_process.h and comm/lockstep.h
+// have the protocol, scripts/run_robots.sh starts a team).
+//
+//   dclipse_robot --id=2 --stream=streams/robot_2.stream --output=out/robot_2.estimates
+//                 --session=run42 --duration_s=10 --estimators=proposed   (one line)
+//   dclipse_robot --mode=coordinator --num_robots=3 --session=run42
+//
+// Every process of a run needs the same --session (the DDS partition) and
+// CYCLONEDDS_URI (comm/loopback.xml on one machine). A robot takes the
+// estimator flags of dclipse_sim (--estimators: exactly one distributed
+// estimator, --omega, --passive_fusion, --passive_omega, --gate_probability)
+// and must be given the same values as the simulation it is to reproduce,
+// and the evaluation times' --duration_s, --grid_rate_hz and --eval_rate_hz.
+// Exit status: 0 done, 2 a bad flag or a bad stream, 1 anything else (a
+// robot that stopped answering: the others time out).
+#include <chrono>
+#include <iostream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <gflags/gflags.h>
+
+#include "comm/lockstep.h"
+#include "datasets/csv.h"
+#include "experiments/cli.h"
+#include "experiments/distributed.h"
+#include "experiments/robot_process.h"
+#include "experiments/robot_stream.h"
+
+DEFINE_string(mode, "robot", "robot or coordinator");
+DEFINE_int32(id, 0, "robot: its id, 1..N");
+DEFINE_string(stream, "", "robot: its stream (dclipse_sim --write_robot_streams)");
+DEFINE_string(output, "", "robot: its estimates file (experiments/robot_process.h)");
+DEFINE_int32(num_robots, 0, "coordinator: the team's size N");
+DEFINE_string(session, "", "the run's DDS partition, the same for every process of a run");
+DEFINE_double(duration_s, 0.0, "robot: the trial's length, s (the evaluation times' end)");
+DEFINE_double(grid_rate_hz, 100.0, "robot: the rate of the data's time grid (the inputs'), Hz");
+DEFINE_double(eval_rate_hz, 50.0, "robot: the evaluation rate, Hz (dividing --grid_rate_hz)");
+DEFINE_double(timeout_s, 30.0, "how long a process waits for another's sample before it stops");
+DEFINE_double(start_timeout_s, 60.0, "how long a process waits for the others to start");
+
+namespace dclipse::experiments {
+namespace {
+
+using cli::Show;
+using cli::UsageError;
+
+std::chrono::milliseconds Millis(const std::string& flag, double seconds) {
+  cli::RequirePositive(flag, seconds);
+  return std::chrono::milliseconds(static_cast<long>(seconds * 1000.0));
+}
+
+comm::DdsOptions DdsOptionsOfFlags() {
+  if (FLAGS_session.empty()) throw UsageError{"--session is required"};
+  comm::DdsOptions dds;
+  dds.session = FLAGS_session;
+  dds.delivery_timeout = Millis("start_timeout_s", FLAGS_start_timeout_s);
+  return dds;
+}
+
+int Coordinate() {
+  comm::CoordinatorOptions options;
+  if (FLAGS_num_robots < 1) {
+    throw UsageError{Show("num_robots", FLAGS_num_robots) + ": must be >= 1"};
+  }
+  options.num_robots = FLAGS_num_robots;
+  options.dds = DdsOptionsOfFlags();
+  options.start_timeout = Millis("start_timeout_s", FLAGS_start_timeout_s);
+  options.timeout = Millis("timeout_s", FLAGS_timeout_s);
+  options.progress = &std::cerr;
+  const long ticks = comm::RunCoordinator(options);
+  std::cerr << "dclipse_robot: coordinator: " << ticks << " ticks, every robot done\n";
+  return 0;
+}
+
+int RunRobot() {
+  if (FLAGS_stream.empty()) throw UsageError{"--stream is required"};
+  if (FLAGS_output.empty()) throw UsageError{"--output is required"};
+  cli::RequirePositive("duration_s", FLAGS_duration_s);
+  const std::vector<std::unique_ptr<Estimator>> estimators = cli::MakeEstimators("trace");
+  const auto* estimator = dynamic_cast<const DistributedEstimator*>(estimators.front().get());
+  if (estimators.size() != 1 || estimator == nullptr) {
+    throw UsageError{Show("estimators", FLAGS_estimators) +
+                     ": a robot runs one distributed estimator"};
+  }
+  RobotProcessOptions options;
+  try {
+    options.eval_times = EvaluationTimes(FLAGS_duration_s, FLAGS_grid_rate_hz, FLAGS_eval_rate_hz);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError{Show("eval_rate_hz", FLAGS_eval_rate_hz) + ": " + e.what()};
+  }
+  options.dds = DdsOptionsOfFlags();
+  options.start_timeout = Millis("start_timeout_s", FLAGS_start_timeout_s);
+  options.timeout = Millis("timeout_s", FLAGS_timeout_s);
+  const RobotStream stream = ReadRobotStream(FLAGS_stream);
+  if (stream.start.robot != FLAGS_id) {
+    throw UsageError{Show("id", FLAGS_id) + ": " + FLAGS_stream + " is robot " +
+                     std::to_string(stream.start.robot) + "'s stream"};
+  }
+  const RobotEstimates estimates = RunLockstepRobot(stream, *estimator, options);
+  WriteRobotEstimates(estimates, FLAGS_output);
+  std::cerr << "dclipse_robot: robot " << FLAGS_id << ": " << estimates.ticks << " ticks, "
+            << estimates.communication.messages << " messages sent ("
+            << estimates.communication.bytes << " bytes), estimates in " << FLAGS_output << "\n";
+  return 0;
+}
+
+int Main() {
+  if (FLAGS_mode == "coordinator") return Coordinate();
+  if (FLAGS_mode == "robot") return RunRobot();
+  throw UsageError{Show("mode", FLAGS_mode) + ": expected robot or coordinator"};
+}
+
+}  // namespace
+}  // namespace dclipse::experiments
+
+int main(int argc, char** argv) {
+  gflags::SetCommandLineOptionWithMode("estimators", "proposed", gflags::SET_FLAGS_DEFAULT);
+  return dclipse::experiments::cli::Main(
+      argc, argv, "dclipse_robot", "one robot over DDS, or the lockstep coordinator; see README.md",
+      dclipse::experiments::Main, [](const std::exception& e) {
+        return dynamic_cast<const dclipse::datasets::DataFileError*>(&e) != nullptr;
+      });
+}

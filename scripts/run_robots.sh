@@ -1,0 +1,140 @@
+#!/bin/bash
+# A team of robot processes in lockstep over DDS on this machine (issue 15):
+# writes trial 0's per-robot streams with dclipse_sim, starts the lockstep
+# coordinator and one dclipse_robot per robot on comm/loopback.xml, shows a
+# progress line, waits, and gathers the robots' estimates into the output
+# directory. If one process fails (or on Ctrl-C) it stops every process it
+# started and exits 1.
+#
+#   scripts/run_robots.sh [options] [-- flags for dclipse_sim and every robot]
+#     --build_dir=DIR    the build's folder (default build/release)
+#     --output_dir=DIR   where streams/, logs/ and robot_<k>.estimates go
+#                        (default results/robots)
+#     --scenario=S1|S2|miluv_0b  --num_robots=N  --duration_s=D
+#     --estimator=NAME   proposed (default), proposed_no_passive, sota, sota_no_passive
+#     --grid_rate_hz=R --eval_rate_hz=R   the evaluation times (by default the
+#                        scenario's, as dclipse_sim has them: 100 and 50 Hz in S1
+#                        and S2, 200 and 4 Hz in miluv_0b)
+#     --robot_flags="F.."  more flags for the robots only (e.g. --timeout_s=5)
+# The proposed method's CI weight is dclipse_sim's default for the scenario
+# (trace; 0.5 in miluv_0b) unless --omega is among the flags after --.
+#
+#   scripts/run_robots.sh --num_robots=3 --duration_s=10
+#   scripts/run_robots.sh --scenario=miluv_0b --grid_rate_hz=200 --eval_rate_hz=4 -- --omega=0.5
+#
+# Output: <output_dir>/robot_<k>.estimates (experiments/robot_process.h),
+# <output_dir>/estimates.list (their paths, one a line, robot order), the
+# streams, and each process's log in <output_dir>/logs/.
+set -u
+repo="$(cd "$(dirname "$0")/.." && pwd)"
+build_dir="$repo/build/release"
+output_dir="results/robots"
+scenario=S1
+num_robots=3
+duration_s=10
+estimator=proposed
+grid_rate_hz=""
+eval_rate_hz=""
+robot_flags=""
+extra=()
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --build_dir=*) build_dir="${1#*=}" ;;
+    --output_dir=*) output_dir="${1#*=}" ;;
+    --scenario=*) scenario="${1#*=}" ;;
+    --num_robots=*) num_robots="${1#*=}" ;;
+    --duration_s=*) duration_s="${1#*=}" ;;
+    --estimator=*) estimator="${1#*=}" ;;
+    --grid_rate_hz=*) grid_rate_hz="${1#*=}" ;;
+    --eval_rate_hz=*) eval_rate_hz="${1#*=}" ;;
+    --robot_flags=*) robot_flags="${1#*=}" ;;
+    --) shift; extra=("$@"); break ;;
+    *) echo "run_robots.sh: unknown option '$1' (see the script's header)" >&2; exit 2 ;;
+  esac
+  shift
+done
+omega=trace
+if [ "$scenario" = miluv_0b ]; then
+  omega=0.5
+  grid_rate_hz="${grid_rate_hz:-200}"
+  eval_rate_hz="${eval_rate_hz:-4}"
+fi
+grid_rate_hz="${grid_rate_hz:-100}"
+eval_rate_hz="${eval_rate_hz:-50}"
+sim="$build_dir/experiments/dclipse_sim"
+robot="$build_dir/experiments/dclipse_robot"
+for binary in "$sim" "$robot"; do
+  if [ ! -x "$binary" ]; then echo "run_robots.sh: $binary is not built" >&2; exit 2; fi
+done
+export CYCLONEDDS_URI="${CYCLONEDDS_URI:-file://$repo/comm/loopback.xml}"
+mkdir -p "$output_dir/logs" || exit 1
+rm -f "$output_dir"/robot_*.estimates "$output_dir/estimates.list"
+
+echo "run_robots.sh: writing the streams ($scenario, N = $num_robots, $duration_s s)"
+if ! "$sim" --scenario="$scenario" --num_robots="$num_robots" --duration_s="$duration_s" \
+    --trials=1 --estimators="$estimator" --plot=false --progress=false \
+    --output_dir="$output_dir/sim" --eval_rate_hz="$eval_rate_hz" \
+    --write_robot_streams="$output_dir/streams" "${extra[@]}" \
+    > "$output_dir/logs/sim.log" 2>&1; then
+  echo "run_robots.sh: dclipse_sim failed:" >&2; tail -5 "$output_dir/logs/sim.log" >&2; exit 1
+fi
+
+session="dclipse-robots-$$-$(date +%s%N)"
+pids=()
+names=()
+stop_all() {
+  for pid in "${pids[@]}"; do kill "$pid" 2> /dev/null; done
+  wait 2> /dev/null
+}
+interrupted() {
+  echo "run_robots.sh: interrupted, stopping every process" >&2
+  stop_all
+  exit 1
+}
+trap interrupted INT TERM
+"$robot" --mode=coordinator --num_robots="$num_robots" --session="$session" \
+  > "$output_dir/logs/coordinator.log" 2>&1 &
+pids+=($!); names+=(coordinator)
+for ((k = 1; k <= num_robots; ++k)); do
+  "$robot" --id="$k" --stream="$output_dir/streams/robot_$k.stream" \
+    --output="$output_dir/robot_$k.estimates" --session="$session" --estimators="$estimator" \
+    --duration_s="$duration_s" --grid_rate_hz="$grid_rate_hz" --eval_rate_hz="$eval_rate_hz" \
+    --omega="$omega" "${extra[@]}" $robot_flags > "$output_dir/logs/robot_$k.log" 2>&1 &
+  pids+=($!); names+=("robot $k")
+done
+echo "${pids[@]}" > "$output_dir/logs/pids"
+echo "run_robots.sh: started the coordinator and $num_robots robots (session $session)"
+
+start=$(date +%s)
+declare -A ended
+shown=""
+while :; do
+  alive=0
+  for i in "${!pids[@]}"; do
+    pid="${pids[$i]}"
+    if [ -n "${ended[$pid]:-}" ]; then continue; fi
+    if kill -0 "$pid" 2> /dev/null; then alive=$((alive + 1)); continue; fi
+    wait "$pid"
+    status=$?
+    ended[$pid]=1
+    if [ "$status" -ne 0 ]; then
+      echo "run_robots.sh: ${names[$i]} failed (exit status $status), stopping every process:" >&2
+      tail -5 "$output_dir/logs/${names[$i]// /_}.log" >&2
+      stop_all
+      exit 1
+    fi
+  done
+  if [ "$alive" -eq 0 ]; then break; fi
+  progress=$(grep "tick" "$output_dir/logs/coordinator.log" 2> /dev/null | tail -n 1)
+  if [ -n "$progress" ] && [ "$progress" != "$shown" ]; then
+    echo "run_robots.sh: $(( $(date +%s) - start )) s: $alive processes running; $progress"
+    shown="$progress"
+  fi
+  sleep 0.2
+done
+
+for ((k = 1; k <= num_robots; ++k)); do
+  echo "$output_dir/robot_$k.estimates" >> "$output_dir/estimates.list"
+done
+echo "run_robots.sh: every process done in $(( $(date +%s) - start )) s; estimates listed in" \
+     "$output_dir/estimates.list"

@@ -1,0 +1,222 @@
+// dclipse_robot in lockstep (issue 15): a team of robot processes over DDS
+// on the loopback interface, started by scripts/run_robots.sh, gives every
+// robot the in-process simulation's estimates (the distributed estimator on
+// the same streams, which robot_stream_test shows to be the simulated
+// trial's to the bit); and the estimates file's reader rejects bad input.
+#include "experiments/robot_process.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <gflags/gflags.h>
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include "datasets/csv.h"
+#include "experiments/cli.h"
+#include "experiments/distributed.h"
+#include "experiments/robot_stream.h"
+
+namespace dclipse::experiments {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path TempDir(const std::string& name) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("robot_process_test_" + std::to_string(getpid()) + "_" + name);
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+struct Team {
+  std::string scenario = "S1";
+  int num_robots = 3;
+  double duration_s = 10.0;
+  std::string estimator = "proposed";
+  std::string omega = "trace";  // dclipse_sim's for the scenario (the launcher's)
+};
+
+// Runs the launcher; returns its exit status.
+int Launch(const Team& team, const fs::path& dir, const std::string& extra = "") {
+  const std::string command = std::string(DCLIPSE_LAUNCHER) + " --build_dir=" DCLIPSE_BUILD_DIR +
+                              " --output_dir=" + dir.string() + " --scenario=" + team.scenario +
+                              " --num_robots=" + std::to_string(team.num_robots) +
+                              " --duration_s=" + std::to_string(team.duration_s) +
+                              " --estimator=" + team.estimator + extra + " > " +
+                              (dir / "launcher.log").string() + " 2>&1";
+  const int status = std::system(command.c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+// The in-process run on the team's streams, with the estimator the robots
+// build from the same flags (dclipse_robot's defaults).
+EstimatorOutput InProcess(const Team& team, const fs::path& dir,
+                          const std::vector<double>& eval_times) {
+  std::vector<RobotStream> streams;
+  for (int r = 1; r <= team.num_robots; ++r) {
+    streams.push_back(ReadRobotStream(RobotStreamPath((dir / "streams").string(), r)));
+  }
+  const StreamedTrial trial(std::move(streams));
+  gflags::FlagSaver saver;
+  FLAGS_estimators = team.estimator;
+  FLAGS_omega = team.omega;
+  const std::vector<std::unique_ptr<Estimator>> estimators = cli::MakeEstimators("trace");
+  return estimators.front()->Run(trial, eval_times);
+}
+
+// The largest difference between two estimates of every observer and target
+// at every evaluation time (ambient entries and covariance entries).
+double LargestDifference(const TrackedBelief& a, const TrackedBelief& b) {
+  EXPECT_EQ(a.mean.size(), b.mean.size());
+  double largest = 0.0;
+  for (size_t k = 0; k < a.mean.size() && k < b.mean.size(); ++k) {
+    const int size = lie::AmbientSize(a.mean[k]);
+    EXPECT_EQ(size, lie::AmbientSize(b.mean[k]));
+    for (int i = 0; i < size; ++i) {
+      largest = std::max(largest,
+                         std::abs(lie::AmbientData(a.mean[k])[i] - lie::AmbientData(b.mean[k])[i]));
+    }
+    largest = std::max(largest, (a.covariance[k] - b.covariance[k]).cwiseAbs().maxCoeff());
+  }
+  return largest;
+}
+
+void ExpectLockstepEqualsInProcess(const Team& team, const std::string& name) {
+  const fs::path dir = TempDir(name);
+  ASSERT_EQ(Launch(team, dir), 0) << "see " << (dir / "launcher.log");
+  std::vector<RobotEstimates> robots;
+  for (int r = 1; r <= team.num_robots; ++r) {
+    robots.push_back(
+        ReadRobotEstimates((dir / ("robot_" + std::to_string(r) + ".estimates")).string()));
+  }
+  const EstimatorOutput expected = InProcess(team, dir, robots.front().times);
+  ASSERT_GT(expected.communication.exchanges, 0);
+  size_t matched = 0;
+  double largest = 0.0;
+  for (const TrackedBelief& want : expected.beliefs) {
+    const RobotEstimates& robot = robots[want.observer - 1];
+    ASSERT_EQ(robot.observer, want.observer);
+    for (const TrackedBelief& got : robot.beliefs) {
+      if (got.target != want.target) continue;
+      const double difference = LargestDifference(got, want);
+      EXPECT_LE(difference, 1e-9) << "observer " << want.observer << ", target " << want.target;
+      largest = std::max(largest, difference);
+      ++matched;
+    }
+  }
+  // Every (observer, target) of the in-process run, and no other.
+  EXPECT_EQ(matched, expected.beliefs.size());
+  size_t held = 0;
+  for (const RobotEstimates& robot : robots) held += robot.beliefs.size();
+  EXPECT_EQ(held, expected.beliefs.size());
+  std::cout << "largest difference to the in-process run: " << largest << "\n";
+  fs::remove_all(dir);
+}
+
+TEST(RobotProcess, LockstepS1ThreeRobotsProposedEqualsInProcess) {
+  ExpectLockstepEqualsInProcess({"S1", 3, 10.0, "proposed"}, "s1_n3_proposed");
+}
+
+TEST(RobotProcess, LockstepS1ThreeRobotsSotaEqualsInProcess) {
+  ExpectLockstepEqualsInProcess({"S1", 3, 10.0, "sota"}, "s1_n3_sota");
+}
+
+TEST(RobotProcess, LockstepS1FiveRobotsProposedEqualsInProcess) {
+  ExpectLockstepEqualsInProcess({"S1", 5, 10.0, "proposed"}, "s1_n5_proposed");
+}
+
+TEST(RobotProcess, Lockstep3dEqualsInProcess) {
+  ExpectLockstepEqualsInProcess({"miluv_0b", 3, 10.0, "proposed", "0.5"}, "miluv_0b_proposed");
+}
+
+TEST(RobotProcess, ALauncherStopsEveryProcessWhenOneFails) {
+  const fs::path dir = TempDir("failure");
+  // Every robot refuses the flag and exits 2; the coordinator waits for them.
+  EXPECT_EQ(Launch({"S1", 3, 10.0, "proposed"}, dir, " --robot_flags=--gate_probability=-1"), 1);
+  std::ifstream pids(dir / "logs" / "pids");
+  int count = 0;
+  for (pid_t pid; pids >> pid; ++count) {
+    EXPECT_NE(kill(pid, 0), 0) << "process " << pid << " still runs";
+  }
+  EXPECT_EQ(count, 4);  // the coordinator and 3 robots
+  fs::remove_all(dir);
+}
+
+// An estimates file with `line` (1-based) replaced by `text`; the error
+// names that line and `field`.
+void ExpectRejected(const std::vector<std::string>& good, size_t line, const std::string& text,
+                    const std::string& field) {
+  const fs::path path = TempDir("bad") / "robot.estimates";
+  {
+    std::ofstream out(path);
+    for (size_t k = 0; k < good.size(); ++k) {
+      if (k + 1 == line) {
+        if (!text.empty()) out << text << "\n";
+      } else {
+        out << good[k] << "\n";
+      }
+    }
+  }
+  try {
+    ReadRobotEstimates(path.string());
+    ADD_FAILURE() << "accepted line " << line << " as '" << text << "'";
+  } catch (const datasets::DataFileError& e) {
+    EXPECT_EQ(e.line(), static_cast<long>(line)) << e.what();
+    EXPECT_EQ(e.column(), field) << e.what();
+  }
+  fs::remove_all(path.parent_path());
+}
+
+TEST(RobotProcess, EstimatesReadBackToTheBitAndBadFilesAreRejected) {
+  RobotEstimates estimates;
+  estimates.observer = 2;
+  estimates.times = {0.0, 0.1};
+  for (int target : {1, 2}) {
+    TrackedBelief belief{2, target, {}, {}};
+    for (int k = 0; k < 2; ++k) {
+      belief.mean.push_back(
+          lie::GroupValue<lie::SE2>{lie::SE2::Exp(Eigen::Vector3d(0.1 * k, 1.0 / 3.0, -2.0))});
+      belief.covariance.push_back(Eigen::Matrix3d::Identity() * (0.1 + k) / 7.0);
+    }
+    estimates.beliefs.push_back(belief);
+  }
+  const fs::path dir = TempDir("good");
+  const std::string path = (dir / "robot_2.estimates").string();
+  WriteRobotEstimates(estimates, path);
+  const RobotEstimates back = ReadRobotEstimates(path);
+  ASSERT_EQ(back.beliefs.size(), 2u);
+  EXPECT_EQ(back.observer, 2);
+  EXPECT_EQ(back.times, estimates.times);
+  for (size_t b = 0; b < 2; ++b) {
+    EXPECT_EQ(LargestDifference(back.beliefs[b], estimates.beliefs[b]), 0.0);
+  }
+  std::vector<std::string> good;
+  std::ifstream in(path);
+  for (std::string line; std::getline(in, line);) good.push_back(line);
+  ASSERT_EQ(good.size(), 8u);  // header, observer, times, 4 estimates, end
+  ExpectRejected(good, 1, "dclipse.robot_estimates.v0", "tag");
+  ExpectRejected(good, 2, "observer two", "observer");
+  ExpectRejected(good, 3, "times 2 0", "time");
+  ExpectRejected(good, 4, good[3] + " 1", "");
+  ExpectRejected(good, 4, "estimate 1 0 SE4 9 1 0 0 0 1 0 0 0 1 3 1 0 0 0 1 0 0 0 1", "group");
+  ExpectRejected(good, 5, "estimate 1 2 SE2 9 1 0 0 0 1 0 0 0 1 3 1 0 0 0 1 0 0 0 1", "k");
+  ExpectRejected(good, 5, "estimate 1 1 SE2 9 1 0 0 0 1 0 nan 0 1 3 1 0 0 0 1 0 0 0 1", "value");
+  ExpectRejected(good, 5, "", "target");  // target 1 has 1 of 2 estimates at line 5
+  ExpectRejected(good, 8, "end 5", "num_estimates");
+  ExpectRejected(good, 8, "", "");  // no end record
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace dclipse::experiments
