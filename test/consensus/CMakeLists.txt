@@ -5,5 +5,5 @@ dclipse_add_test(consensus_test
 # Agents and the protocol on the 2D simulator's data (experiments/distributed.h
 # maps its events onto the protocol).
 dclipse_add_test(protocol_test
-  SOURCES agent_test.cc protocol_test.cc
+  SOURCES agent_test.cc protocol_test.cc robot_protocol_test.cc
   LIBS dclipse::experiments)
