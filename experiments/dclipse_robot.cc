@@ -86,6 +86,11 @@ int RunRobot() {
     throw UsageError{Show("estimators", FLAGS_estimators) +
                      ": a robot runs one distributed estimator"};
   }
+  if (estimator->lossy()) {
+    throw UsageError{
+        "--rmi_loss_probability and --consensus_loss_probability must be 0: a robot "
+        "process does not lose messages at random"};
+  }
   RobotProcessOptions options;
   try {
     options.eval_times = EvaluationTimes(FLAGS_duration_s, FLAGS_grid_rate_hz, FLAGS_eval_rate_hz);

@@ -11,8 +11,10 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <iterator>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <gflags/gflags.h>
@@ -150,6 +152,39 @@ TEST(RobotProcess, ALauncherStopsEveryProcessWhenOneFails) {
     EXPECT_NE(kill(pid, 0), 0) << "process " << pid << " still runs";
   }
   EXPECT_EQ(count, 4);  // the coordinator and 3 robots
+  fs::remove_all(dir);
+}
+
+// dclipse_robot's exit status and messages for bad flags: 2, naming the flag
+// or the file, before any DDS traffic.
+TEST(RobotProcess, BadFlagsAreUsageErrors) {
+  const fs::path dir = TempDir("flags");
+  const Team team;
+  ASSERT_EQ(Launch(team, dir), 0);
+  const std::string stream = RobotStreamPath((dir / "streams").string(), 1);
+  const std::string robot = " --session=s --output=" + (dir / "out").string() + " --duration_s=1";
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"--mode=x", "--mode=x: expected robot or coordinator"},
+      {"--mode=coordinator --session=s", "--num_robots=0: must be >= 1"},
+      {"--mode=coordinator --num_robots=2", "--session is required"},
+      {robot, "--stream is required"},
+      {robot + " --stream=" + (dir / "none").string(), "missing file"},
+      {robot + " --stream=" + stream + " --id=2", "--id=2: "},
+      {robot + " --stream=" + stream + " --id=1 --estimators=centralized",
+       "a robot runs one distributed estimator"},
+      {robot + " --stream=" + stream + " --id=1 --rmi_loss_probability=0.1", "must be 0"},
+      {robot + " --stream=" + stream + " --id=1 --eval_rate_hz=33", "--eval_rate_hz=33"},
+      {robot + " --stream=" + stream + " --id=1 --timeout_s=-1", "--timeout_s=-1"},
+  };
+  for (const auto& [flags, message] : cases) {
+    const std::string log = (dir / "robot.log").string();
+    const int status = std::system(
+        (DCLIPSE_BUILD_DIR "/experiments/dclipse_robot " + flags + " 2> " + log).c_str());
+    EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 2) << flags;
+    std::ifstream in(log);
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    EXPECT_NE(text.find(message), std::string::npos) << flags << ": " << text;
+  }
   fs::remove_all(dir);
 }
 
