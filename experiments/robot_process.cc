@@ -338,7 +338,9 @@ void WriteRobotEstimates(const RobotEstimates& estimates, const std::string& pat
   out << kEstimatesHeader << "\nobserver " << estimates.observer << "\ntimes "
       << estimates.times.size();
   for (double t : estimates.times) out << ' ' << datasets::FormatDouble(t);
-  out << '\n';
+  const CommunicationTotals& sent = estimates.communication;
+  out << "\nsent " << sent.messages << ' ' << sent.bytes << ' ' << sent.consensus_bytes << ' '
+      << sent.exchanges << '\n';
   long count = 0;
   for (const TrackedBelief& belief : estimates.beliefs) {
     for (size_t k = 0; k < belief.mean.size(); ++k, ++count) {
@@ -389,6 +391,16 @@ RobotEstimates ReadRobotEstimates(const std::string& path) {
     const long count = times.Integer("count");
     for (long k = 0; k < count; ++k) estimates.times.push_back(times.Double("time"));
     times.Done();
+  }
+  {
+    Line sent = next();
+    sent.Expect("sent");
+    CommunicationTotals& totals = estimates.communication;
+    totals.messages = sent.Integer("messages");
+    totals.bytes = sent.Integer("bytes");
+    totals.consensus_bytes = sent.Integer("consensus_bytes");
+    totals.exchanges = sent.Integer("exchanges");
+    sent.Done();
   }
   long count = 0;
   for (;;) {

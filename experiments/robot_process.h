@@ -29,6 +29,11 @@
 //   dclipse.robot_estimates.v1
 //   observer <id>
 //   times <count> <t..>
+//   sent <messages> <bytes> <consensus_bytes> <exchanges>
+//                                (what this robot sent: its RMIs and consensus
+//                                 messages, their sizes, and the exchanges it was
+//                                 a partner of; the team's totals are the sums,
+//                                 exchanges counted by both partners)
 //   estimate <target> <k> <group> <ambient_size> <values..> <dim> <covariance row-major>
 //                                (every target of the observer's full state,
 //                                 ascending, each at k = 0..count-1)
@@ -62,7 +67,7 @@ struct RobotEstimates {
   int observer = 0;
   std::vector<double> times;
   std::vector<TrackedBelief> beliefs;  // by target, ascending
-  CommunicationTotals communication;   // what this robot sent
+  CommunicationTotals communication;   // what this robot sent (no losses, no wall time)
   std::map<std::string, long> rejected;
   long ticks = 0;
 };

@@ -120,8 +120,20 @@ void ExpectLockstepEqualsInProcess(const Team& team, const std::string& name) {
   // Every (observer, target) of the in-process run, and no other.
   EXPECT_EQ(matched, expected.beliefs.size());
   size_t held = 0;
-  for (const RobotEstimates& robot : robots) held += robot.beliefs.size();
+  CommunicationTotals sent;
+  for (const RobotEstimates& robot : robots) {
+    held += robot.beliefs.size();
+    sent.messages += robot.communication.messages;
+    sent.bytes += robot.communication.bytes;
+    sent.consensus_bytes += robot.communication.consensus_bytes;
+    sent.exchanges += robot.communication.exchanges;
+  }
   EXPECT_EQ(held, expected.beliefs.size());
+  // The same messages, of the same sizes.
+  EXPECT_EQ(sent.messages, expected.communication.messages);
+  EXPECT_EQ(sent.bytes, expected.communication.bytes);
+  EXPECT_EQ(sent.consensus_bytes, expected.communication.consensus_bytes);
+  EXPECT_EQ(sent.exchanges, 2 * expected.communication.exchanges);  // counted by both partners
   std::cout << "largest difference to the in-process run: " << largest << "\n";
   fs::remove_all(dir);
 }
@@ -217,6 +229,7 @@ TEST(RobotProcess, EstimatesReadBackToTheBitAndBadFilesAreRejected) {
   RobotEstimates estimates;
   estimates.observer = 2;
   estimates.times = {0.0, 0.1};
+  estimates.communication = {7, 1200, 520, 0, 2, 0.0};  // messages, bytes, .., exchanges
   for (int target : {1, 2}) {
     TrackedBelief belief{2, target, {}, {}};
     for (int k = 0; k < 2; ++k) {
@@ -233,23 +246,26 @@ TEST(RobotProcess, EstimatesReadBackToTheBitAndBadFilesAreRejected) {
   ASSERT_EQ(back.beliefs.size(), 2u);
   EXPECT_EQ(back.observer, 2);
   EXPECT_EQ(back.times, estimates.times);
+  EXPECT_EQ(back.communication.bytes, 1200);
+  EXPECT_EQ(back.communication.exchanges, 2);
   for (size_t b = 0; b < 2; ++b) {
     EXPECT_EQ(LargestDifference(back.beliefs[b], estimates.beliefs[b]), 0.0);
   }
   std::vector<std::string> good;
   std::ifstream in(path);
   for (std::string line; std::getline(in, line);) good.push_back(line);
-  ASSERT_EQ(good.size(), 8u);  // header, observer, times, 4 estimates, end
+  ASSERT_EQ(good.size(), 9u);  // header, observer, times, sent, 4 estimates, end
   ExpectRejected(good, 1, "dclipse.robot_estimates.v0", "tag");
   ExpectRejected(good, 2, "observer two", "observer");
   ExpectRejected(good, 3, "times 2 0", "time");
-  ExpectRejected(good, 4, good[3] + " 1", "");
-  ExpectRejected(good, 4, "estimate 1 0 SE4 9 1 0 0 0 1 0 0 0 1 3 1 0 0 0 1 0 0 0 1", "group");
-  ExpectRejected(good, 5, "estimate 1 2 SE2 9 1 0 0 0 1 0 0 0 1 3 1 0 0 0 1 0 0 0 1", "k");
-  ExpectRejected(good, 5, "estimate 1 1 SE2 9 1 0 0 0 1 0 nan 0 1 3 1 0 0 0 1 0 0 0 1", "value");
-  ExpectRejected(good, 5, "", "target");  // target 1 has 1 of 2 estimates at line 5
-  ExpectRejected(good, 8, "end 5", "num_estimates");
-  ExpectRejected(good, 8, "", "");  // no end record
+  ExpectRejected(good, 4, "sent 1 2 3", "exchanges");
+  ExpectRejected(good, 5, good[4] + " 1", "");
+  ExpectRejected(good, 5, "estimate 1 0 SE4 9 1 0 0 0 1 0 0 0 1 3 1 0 0 0 1 0 0 0 1", "group");
+  ExpectRejected(good, 6, "estimate 1 2 SE2 9 1 0 0 0 1 0 0 0 1 3 1 0 0 0 1 0 0 0 1", "k");
+  ExpectRejected(good, 6, "estimate 1 1 SE2 9 1 0 0 0 1 0 nan 0 1 3 1 0 0 0 1 0 0 0 1", "value");
+  ExpectRejected(good, 6, "", "target");  // target 1 has 1 of 2 estimates at line 6
+  ExpectRejected(good, 9, "end 5", "num_estimates");
+  ExpectRejected(good, 9, "", "");  // no end record
   fs::remove_all(dir);
 }
 
