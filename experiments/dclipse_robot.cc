@@ -110,6 +110,10 @@ int RunRobot() {
   std::cerr << "dclipse_robot: robot " << FLAGS_id << ": " << estimates.ticks << " ticks, "
             << estimates.communication.messages << " messages sent ("
             << estimates.communication.bytes << " bytes), estimates in " << FLAGS_output << "\n";
+  for (const auto& [reason, count] : estimates.rejected) {
+    std::cerr << "dclipse_robot: robot " << FLAGS_id << ": rejected " << reason << ": " << count
+              << "\n";
+  }
   return 0;
 }
 
