@@ -260,13 +260,7 @@ void WindowEstimator::FlushOwn() {
 
 void WindowEstimator::Count(const std::string& type, const std::string& reason,
                             const std::string& detail) {
-  ++rejected_[type + "/" + reason];
-  if (reason == "gated") {
-    VLOG(1) << "WindowEstimator: " << type << " gated: " << detail;
-  } else {
-    LOG_FIRST_N(WARNING, 20) << "WindowEstimator: rejected " << type << " (" << reason
-                             << "): " << detail;
-  }
+  filters::CountRejection(rejected_, "WindowEstimator", type, reason, detail);
 }
 
 bool WindowEstimator::Gate(const factors::Factor& at_nodes, filters::UpdateResult& result) {
@@ -352,10 +346,10 @@ filters::Belief WindowEstimator::Full() const {
   // The own inputs since the own latest node: the window's belief with a
   // node for them, which only their RMI factor constrains, is the EKF's
   // propagation of its latest nodes' belief with that RMI.
-  for (const Track& track : tracks_) {
-    for (const lie::BlockKey& key : track.keys) {
-      belief.mean.SetValue(key, graph_->Value({key.robot, key.part, track.nodes.back().step}));
-    }
+  // (state_ holds the own blocks moved by them: back to the own node.)
+  const Track& own = TrackOf(id_);
+  for (const lie::BlockKey& key : own.keys) {
+    belief.mean.SetValue(key, graph_->Value({key.robot, key.part, own.nodes.back().step}));
   }
   EkfEstimator ekf(belief, time_, filters::EkfOptions{});
   ekf.ApplyRmi(*models_.at(id_ - 1), id_, own_motion_->rmi());

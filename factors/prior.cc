@@ -41,32 +41,6 @@ NoiseModel PriorNoise(const lie::CompositeState& mean, const Eigen::MatrixXd& co
   return internal::MakeNoise(covariance, mean.Dim(), "prior");
 }
 
-// X (-) X_bar blockwise into `delta` (dim entries) and, if `jr_inv` is
-// set, each block's JrInv(X_i (-) X_bar_i) (dof_i x dof_i; the identity for
-// a vector block) into (*jr_inv)[i].
-void Deviation(const lie::CompositeState& mean, double const* const* parameters,
-               Eigen::VectorXd& delta, std::vector<Eigen::MatrixXd>* jr_inv) {
-  const std::vector<lie::CompositeState::Block>& blocks = mean.blocks();
-  for (size_t i = 0; i < blocks.size(); ++i) {
-    const lie::CompositeState::Block& block = blocks[i];
-    std::visit(
-        [&](const auto& value) {
-          using G = typename std::decay_t<decltype(value)>::Group;
-          if constexpr (G::kDof == Eigen::Dynamic) {
-            const Eigen::Map<const Eigen::VectorXd> x(parameters[i], block.dim);
-            delta.segment(block.offset, block.dim) = x - value.element;
-            if (jr_inv != nullptr) (*jr_inv)[i] = Eigen::MatrixXd::Identity(block.dim, block.dim);
-          } else {
-            const typename G::Element x = Eigen::Map<const typename G::Element>(parameters[i]);
-            const typename G::Tangent e = G::Minus(x, value.element);
-            delta.template segment<G::kDof>(block.offset) = e;
-            if (jr_inv != nullptr) (*jr_inv)[i] = G::JrInv(e);
-          }
-        },
-        block.value);
-  }
-}
-
 }  // namespace
 
 Prior::Prior(lie::CompositeState mean, const Eigen::MatrixXd& covariance)
@@ -75,18 +49,33 @@ Prior::Prior(lie::CompositeState mean, const Eigen::MatrixXd& covariance)
 bool Prior::Evaluate(double const* const* parameters, double* residual, double** jacobians) const {
   const int m = num_residuals();
   Eigen::Map<Eigen::VectorXd> r(residual, m);
-  thread_local Eigen::VectorXd delta;
-  thread_local std::vector<Eigen::MatrixXd> jr_inv;
-  delta.resize(m);
-  jr_inv.resize(mean_.blocks().size());
-  Deviation(mean_, parameters, delta, jacobians != nullptr ? &jr_inv : nullptr);
-  r = delta;
-  for (size_t i = 0; jacobians != nullptr && i < mean_.blocks().size(); ++i) {
-    if (jacobians[i] == nullptr) continue;
-    const lie::CompositeState::Block& block = mean_.blocks()[i];
-    auto j = MapJacobian(jacobians[i], m, block.dim);
-    j.setZero();
-    j.middleRows(block.offset, block.dim) = jr_inv[i];
+  const std::vector<lie::CompositeState::Block>& blocks = mean_.blocks();
+  for (size_t i = 0; i < blocks.size(); ++i) {
+    const lie::CompositeState::Block& block = blocks[i];
+    double* jacobian = jacobians != nullptr ? jacobians[i] : nullptr;
+    std::visit(
+        [&](const auto& value) {
+          using G = typename std::decay_t<decltype(value)>::Group;
+          if constexpr (G::kDof == Eigen::Dynamic) {
+            const Eigen::Map<const Eigen::VectorXd> x(parameters[i], block.dim);
+            r.segment(block.offset, block.dim) = x - value.element;
+            if (jacobian != nullptr) {
+              auto j = MapJacobian(jacobian, m, block.dim);
+              j.setZero();
+              j.middleRows(block.offset, block.dim).setIdentity();
+            }
+          } else {
+            const typename G::Element x = Eigen::Map<const typename G::Element>(parameters[i]);
+            const typename G::Tangent e = G::Minus(x, value.element);
+            r.template segment<G::kDof>(block.offset) = e;
+            if (jacobian != nullptr) {
+              auto j = MapJacobian(jacobian, m, G::kDof);
+              j.setZero();
+              j.template middleRows<G::kDof>(block.offset) = G::JrInv(e);
+            }
+          }
+        },
+        block.value);
   }
   return lie::AllFinite(r);
 }
@@ -96,13 +85,15 @@ LinearizedPrior::LinearizedPrior(lie::CompositeState linearization_point, Eigen:
     : CopyableFactor(BlocksOf(linearization_point),
                      NoiseModel::FromCovariance(Eigen::MatrixXd::Identity(r0.size(), r0.size()),
                                                 "linearized_prior", static_cast<int>(r0.size()))),
-      point_(std::move(linearization_point)),
+      deviation_(linearization_point,
+                 Eigen::MatrixXd::Identity(linearization_point.Dim(), linearization_point.Dim())),
       a_(std::move(a)),
       r0_(std::move(r0)) {
-  if (a_.cols() != point_.Dim() || a_.rows() != r0_.size()) {
+  if (a_.cols() != linearization_point.Dim() || a_.rows() != r0_.size()) {
     throw std::invalid_argument("linearized_prior: A is " + std::to_string(a_.rows()) + "x" +
                                 std::to_string(a_.cols()) + ", expected " +
-                                std::to_string(r0_.size()) + "x" + std::to_string(point_.Dim()));
+                                std::to_string(r0_.size()) + "x" +
+                                std::to_string(linearization_point.Dim()));
   }
   internal::RequireFinite(a_, "linearized_prior", "A");
   internal::RequireFinite(r0_, "linearized_prior", "r_0");
@@ -110,16 +101,19 @@ LinearizedPrior::LinearizedPrior(lie::CompositeState linearization_point, Eigen:
 
 bool LinearizedPrior::Evaluate(double const* const* parameters, double* residual,
                                double** jacobians) const {
+  // X (-) X_bar: the unwhitened residual of a Prior at X_bar.
   thread_local Eigen::VectorXd delta;
-  delta.resize(point_.Dim());
-  Deviation(point_, parameters, delta, nullptr);
+  delta.resize(a_.cols());
+  if (!deviation_.Evaluate(parameters, delta.data(), nullptr)) return false;
   Eigen::Map<Eigen::VectorXd> r(residual, r0_.size());
   r = r0_ + a_ * delta;
-  for (size_t i = 0; jacobians != nullptr && i < point_.blocks().size(); ++i) {
-    if (jacobians[i] == nullptr) continue;
-    const lie::CompositeState::Block& block = point_.blocks()[i];
-    MapJacobian(jacobians[i], static_cast<int>(r0_.size()), block.dim) =
-        a_.middleCols(block.offset, block.dim);
+  for (size_t i = 0, offset = 0; jacobians != nullptr && i < blocks().size(); ++i) {
+    const int dof = blocks()[i].dof;
+    if (jacobians[i] != nullptr) {
+      MapJacobian(jacobians[i], static_cast<int>(r0_.size()), dof) =
+          a_.middleCols(static_cast<Eigen::Index>(offset), dof);
+    }
+    offset += static_cast<size_t>(dof);
   }
   return lie::AllFinite(r);
 }

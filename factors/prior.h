@@ -74,10 +74,8 @@ class LinearizedPrior final : public CopyableFactor<LinearizedPrior> {
   bool Evaluate(double const* const* parameters, double* residual,
                 double** jacobians) const override;
 
-  const lie::CompositeState& linearization_point() const { return point_; }
-
  private:
-  lie::CompositeState point_;  // X_bar, with the keys it was built with
+  Prior deviation_;  // at X_bar, identity covariance: its residual is X (-) X_bar
   Eigen::MatrixXd a_;
   Eigen::VectorXd r0_;
 };

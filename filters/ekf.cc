@@ -61,13 +61,18 @@ Ekf::Ekf(lie::CompositeState x0, Eigen::MatrixXd p0, double t0, EkfOptions optio
   p_ = 0.5 * (p_ + p_.transpose()).eval();
 }
 
-void Ekf::Count(const std::string& type, const std::string& reason, const std::string& detail) {
-  ++stats_.rejected[type + "/" + reason];
+void CountRejection(std::map<std::string, long>& counts, const char* who, const std::string& type,
+                    const std::string& reason, const std::string& detail) {
+  ++counts[type + "/" + reason];
   if (reason == "gated") {
-    VLOG(1) << "Ekf: " << type << " gated: " << detail;
+    VLOG(1) << who << ": " << type << " gated: " << detail;
   } else {
-    LOG_FIRST_N(WARNING, 20) << "Ekf: rejected " << type << " (" << reason << "): " << detail;
+    LOG_FIRST_N(WARNING, 20) << who << ": rejected " << type << " (" << reason << "): " << detail;
   }
+}
+
+void Ekf::Count(const std::string& type, const std::string& reason, const std::string& detail) {
+  CountRejection(stats_.rejected, "Ekf", type, reason, detail);
 }
 
 bool Ekf::Predict(const Propagation& propagation, double t) {

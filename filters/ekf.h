@@ -75,6 +75,12 @@ class GateThresholds {
   mutable std::vector<Gate> gates_;  // few: one per factor type and size
 };
 
+// Counts a refused step or update as "type/reason" in `counts` and logs it
+// (a gated update at VLOG(1), a rejection as a warning), naming `who`: the
+// EKF's bookkeeping, and every estimator's that counts as it does.
+void CountRejection(std::map<std::string, long>& counts, const char* who, const std::string& type,
+                    const std::string& reason, const std::string& detail);
+
 // What happened to one update.
 enum class UpdateStatus { kApplied, kGated, kRejected };
 
