@@ -455,24 +455,6 @@ const lie::BlockValue& FactorGraph::Value(const lie::BlockKey& key) const {
   return Find(key, "Value").value;
 }
 
-void FactorGraph::SetValue(const lie::BlockKey& key, const lie::BlockValue& value) {
-  Variable& variable = const_cast<Variable&>(Find(key, "SetValue"));
-  if (lie::KindOf(value) != lie::KindOf(variable.value) ||
-      lie::TangentDim(value) != lie::TangentDim(variable.value)) {
-    throw std::invalid_argument(
-        "FactorGraph::SetValue: variable " + lie::ToString(key) + " is " +
-        Describe(lie::KindOf(variable.value), lie::TangentDim(variable.value)) + ", the value " +
-        Describe(lie::KindOf(value), lie::TangentDim(value)));
-  }
-  const int ambient = lie::AmbientSize(value);
-  if (!lie::AllFinite(Eigen::Map<const Eigen::VectorXd>(lie::AmbientData(value), ambient))) {
-    throw std::invalid_argument("FactorGraph::SetValue: the value of " + lie::ToString(key) +
-                                " is not finite");
-  }
-  // In place: Ceres holds the storage's address.
-  std::copy_n(lie::AmbientData(value), ambient, lie::MutableAmbientData(variable.value));
-}
-
 std::vector<lie::BlockKey> FactorGraph::Keys() const {
   std::vector<lie::BlockKey> keys;
   keys.reserve(variables_.size());

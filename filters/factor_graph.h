@@ -201,11 +201,6 @@ class FactorGraph {
   SolveSummary Solve(const SolveOptions& options = {});
 
   const lie::BlockValue& Value(const lie::BlockKey& key) const;
-  // Sets a variable's value (e.g. back to a linearization point); throws
-  // std::invalid_argument for a key that is not a variable, a value of
-  // another group or size, or a non-finite value.
-  void SetValue(const lie::BlockKey& key, const lie::BlockValue& value);
-  bool HasVariable(const lie::BlockKey& key) const { return variables_.count(key) > 0; }
   // The variables' keys, in key order.
   std::vector<lie::BlockKey> Keys() const;
 
