@@ -12,7 +12,8 @@ target_link_libraries(dclipse_comm_messages PRIVATE dclipse_comm_idl CycloneDDS:
 target_compile_options(dclipse_comm_messages PRIVATE -march=${DCLIPSE_MARCH})
 set_target_properties(dclipse_comm_messages PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
-add_library(dclipse_comm dds_node.cc dds_transport.cc lockstep.cc $<TARGET_OBJECTS:dclipse_comm_messages>)
+add_library(dclipse_comm dds_node.cc dds_transport.cc lockstep.cc real_time.cc
+                         $<TARGET_OBJECTS:dclipse_comm_messages>)
 add_library(dclipse::comm ALIAS dclipse_comm)
 target_include_directories(dclipse_comm PUBLIC ${PROJECT_SOURCE_DIR}
                                         PRIVATE ${CMAKE_CURRENT_BINARY_DIR})

@@ -150,6 +150,14 @@ int DdsNode::TakeArrived(DdsTopic topic, std::chrono::steady_clock::time_point d
   }
 }
 
+bool DdsNode::WaitForAcknowledgements(std::chrono::milliseconds timeout) {
+  bool all = true;
+  for (DdsTopic topic : kTopics) {
+    all &= dds_wait_for_acks(writer_[Index(topic)], DDS_MSECS(timeout.count())) == DDS_RETCODE_OK;
+  }
+  return all;
+}
+
 std::uint32_t DdsNode::WaitForReaders(DdsTopic topic, std::uint32_t count,
                                       std::chrono::steady_clock::time_point deadline) {
   dds_publication_matched_status_t status{};

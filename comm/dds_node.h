@@ -75,6 +75,11 @@ class DdsNode {
   std::uint32_t WaitForReaders(DdsTopic topic, std::uint32_t count,
                                std::chrono::steady_clock::time_point deadline);
 
+  // Waits until every matched reader has acknowledged what this node wrote
+  // (so that a process that ends after its last write loses none of it), or
+  // the timeout passes; returns whether they all did.
+  bool WaitForAcknowledgements(std::chrono::milliseconds timeout);
+
   long foreign() const { return foreign_; }
 
  private:

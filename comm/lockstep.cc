@@ -53,35 +53,60 @@ Mailbox::Mailbox(DdsNode& node, std::chrono::milliseconds timeout,
     : node_(node), timeout_(timeout), wanted_(std::move(wanted)) {}
 
 DdsSample Mailbox::Await(DdsTopic topic, int sender, std::uint64_t number) {
+  std::optional<DdsSample> sample = AwaitUntil(topic, sender, number, Clock::now() + timeout_);
+  if (!sample) {
+    throw std::runtime_error("node " + std::to_string(node_.robot()) + ": sample " +
+                             std::to_string(number) + " of node " + std::to_string(sender) +
+                             " on " + TopicName(topic) + " did not arrive within " +
+                             std::to_string(timeout_.count()) + " ms");
+  }
+  return std::move(*sample);
+}
+
+std::optional<DdsSample> Mailbox::AwaitUntil(DdsTopic topic, int sender, std::uint64_t number,
+                                             Clock::time_point deadline) {
   const auto key = std::make_tuple(static_cast<int>(topic), sender, number);
-  const auto deadline = Clock::now() + timeout_;
-  for (;;) {
+  DropOlder(topic, sender, number);
+  for (bool last = false;; last = Clock::now() >= deadline) {
     const auto it = pending_.find(key);
     if (it != pending_.end()) {
       DdsSample sample = std::move(it->second);
       pending_.erase(it);
       return sample;
     }
-    std::vector<DdsSample> arrived;
-    if (node_.TakeArrived(topic, deadline, &arrived) == 0 && Clock::now() >= deadline) {
-      throw std::runtime_error("node " + std::to_string(node_.robot()) + ": sample " +
-                               std::to_string(number) + " of node " + std::to_string(sender) +
-                               " on " + TopicName(topic) + " did not arrive within " +
-                               std::to_string(timeout_.count()) + " ms");
+    if (last) return std::nullopt;
+    Take(topic, deadline);
+  }
+}
+
+void Mailbox::Take(DdsTopic topic, Clock::time_point deadline) {
+  std::vector<DdsSample> arrived;
+  node_.TakeArrived(topic, deadline, &arrived);
+  for (DdsSample& sample : arrived) {
+    const auto at = std::make_tuple(static_cast<int>(topic), sample.sender, sample.number);
+    const char* reason = nullptr;
+    if (!wanted_(topic, sample.sender)) {
+      reason = "not for this node (a foreign sender, or another robot's clock sample)";
+    } else if (!pending_.emplace(at, std::move(sample)).second) {
+      reason = "a second sample under its sender and number";
     }
-    for (DdsSample& sample : arrived) {
-      if (!wanted_(topic, sample.sender)) {
-        ++dropped_;
-        continue;
-      }
-      const auto at = std::make_tuple(static_cast<int>(topic), sample.sender, sample.number);
-      if (!pending_.emplace(at, std::move(sample)).second) {
-        ++dropped_;
-        LOG_FIRST_N(WARNING, 20) << "node " << node_.robot() << ": a second sample "
-                                 << std::get<2>(at) << " of node " << std::get<1>(at) << " on "
-                                 << TopicName(topic) << " was dropped";
-      }
-    }
+    if (reason == nullptr) continue;
+    ++dropped_;
+    LOG_FIRST_N(WARNING, 20) << "node " << node_.robot() << ": dropped sample " << std::get<2>(at)
+                             << " of node " << std::get<1>(at) << " on " << TopicName(topic)
+                             << ": " << reason;
+  }
+}
+
+void Mailbox::DropOlder(DdsTopic topic, int sender, std::uint64_t number) {
+  auto it = pending_.lower_bound(std::make_tuple(static_cast<int>(topic), sender, 0));
+  while (it != pending_.end() && std::get<0>(it->first) == static_cast<int>(topic) &&
+         std::get<1>(it->first) == sender && std::get<2>(it->first) < number) {
+    ++late_;
+    LOG_FIRST_N(WARNING, 20) << "node " << node_.robot() << ": sample " << std::get<2>(it->first)
+                             << " of node " << sender << " on " << TopicName(topic)
+                             << " came after its deadline: dropped";
+    it = pending_.erase(it);
   }
 }
 

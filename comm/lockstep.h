@@ -34,6 +34,7 @@
 #include <cstdint>
 #include <functional>
 #include <map>
+#include <optional>
 #include <ostream>
 #include <tuple>
 #include <vector>
@@ -59,15 +60,25 @@ SyncPoint DecodeAck(const std::vector<std::uint8_t>& bytes);
 
 // The samples a node awaits by (topic, sender, number), whatever order they
 // arrive in. Samples `wanted` refuses (e.g. the other robots'
-// acknowledgements a robot overhears) are dropped and counted.
+// acknowledgements a robot overhears, a node outside the team) are dropped,
+// counted and logged with the reason; so is a second sample under one key
+// (a node that claims another's id) and, once a later number of the same
+// sender and topic is awaited, one that came too late (real time,
+// comm/real_time.h).
 class Mailbox {
  public:
   Mailbox(DdsNode& node, std::chrono::milliseconds timeout,
           std::function<bool(DdsTopic, int sender)> wanted);
+  // Waits for the sample for at most the timeout; throws if it does not come.
   DdsSample Await(DdsTopic topic, int sender, std::uint64_t number);
+  // Waits for the sample until `deadline`; nullopt if it has not come (and
+  // takes what has arrived even if the deadline has passed).
+  std::optional<DdsSample> AwaitUntil(DdsTopic topic, int sender, std::uint64_t number,
+                                      std::chrono::steady_clock::time_point deadline);
   // Takes and drops what has arrived on a topic the node never awaits.
   void Drain(DdsTopic topic);
   long dropped() const { return dropped_; }
+  long late() const { return late_; }
   void set_timeout(std::chrono::milliseconds timeout) { timeout_ = timeout; }
 
  private:
@@ -75,7 +86,12 @@ class Mailbox {
   std::chrono::milliseconds timeout_;
   std::function<bool(DdsTopic, int)> wanted_;
   std::map<std::tuple<int, int, std::uint64_t>, DdsSample> pending_;
+  // Drops the samples of (topic, sender) numbered below `number`.
+  void DropOlder(DdsTopic topic, int sender, std::uint64_t number);
+  void Take(DdsTopic topic, std::chrono::steady_clock::time_point deadline);
+
   long dropped_ = 0;
+  long late_ = 0;
 };
 
 // Waits until the node's writer on every topic has matched `others` readers

@@ -1,11 +1,12 @@
 // dclipse_robot: one robot of a team in a process of its own, talking to the
-// others over Cyclone DDS, or the lockstep coordinator that steps them
-// (issue 15, lockstep mode; experiments/robot_process.h and comm/lockstep.h
-// have the protocol, scripts/run_robots.sh starts a team).
+// others over Cyclone DDS, in lockstep with a coordinator or in real time
+// (issue 15; experiments/robot_process.h, comm/lockstep.h and
+// comm/real_time.h have the protocol, scripts/run_robots.sh starts a team).
 //
 //   dclipse_robot --id=2 --stream=streams/robot_2.stream --output=out/robot_2.estimates
 //                 --session=run42 --duration_s=10 --estimators=proposed   (one line)
 //   dclipse_robot --mode=coordinator --num_robots=3 --session=run42
+//   dclipse_robot --clock=real_time --id=2 ... (no coordinator)
 //
 // Every process of a run needs the same --session (the DDS partition) and
 // CYCLONEDDS_URI (comm/loopback.xml on one machine). A robot takes the
@@ -13,6 +14,8 @@
 // estimator, --omega, --passive_fusion, --passive_omega, --gate_probability)
 // and must be given the same values as the simulation it is to reproduce,
 // and the evaluation times' --duration_s, --grid_rate_hz and --eval_rate_hz.
+// --rmi_loss_probability and --consensus_loss_probability make the robot
+// lose deliveries to it at random (experiments/robot_process.h, Loss).
 // Exit status: 0 done, 2 a bad flag or a bad stream, 1 anything else (a
 // robot that stopped answering: the others time out).
 #include <chrono>
@@ -31,6 +34,13 @@
 #include "experiments/robot_stream.h"
 
 DEFINE_string(mode, "robot", "robot or coordinator");
+DEFINE_string(clock, "lockstep",
+              "robot: lockstep (with the coordinator) or real_time (at the wall clock's rate)");
+DEFINE_double(real_time_factor, 1.0, "real_time: trial seconds replayed per wall second");
+DEFINE_double(deadline_s, 0.1,
+              "real_time: how long after a point's wall time another robot's sample is awaited");
+DEFINE_int32(silent_points, 5,
+             "real_time: samples of a robot missed in a row before it is taken to have stopped");
 DEFINE_int32(id, 0, "robot: its id, 1..N");
 DEFINE_string(stream, "", "robot: its stream (dclipse_sim --write_robot_streams)");
 DEFINE_string(output, "", "robot: its estimates file (experiments/robot_process.h)");
@@ -86,12 +96,17 @@ int RunRobot() {
     throw UsageError{Show("estimators", FLAGS_estimators) +
                      ": a robot runs one distributed estimator"};
   }
-  if (estimator->lossy()) {
-    throw UsageError{
-        "--rmi_loss_probability and --consensus_loss_probability must be 0: a robot "
-        "process does not lose messages at random"};
+  if (FLAGS_clock != "lockstep" && FLAGS_clock != "real_time") {
+    throw UsageError{Show("clock", FLAGS_clock) + ": expected lockstep or real_time"};
   }
   RobotProcessOptions options;
+  cli::RequirePositive("real_time_factor", FLAGS_real_time_factor);
+  options.real_time_factor = FLAGS_real_time_factor;
+  options.deadline = Millis("deadline_s", FLAGS_deadline_s);
+  if (FLAGS_silent_points < 1) {
+    throw UsageError{Show("silent_points", FLAGS_silent_points) + ": must be >= 1"};
+  }
+  options.silent_points = FLAGS_silent_points;
   try {
     options.eval_times = EvaluationTimes(FLAGS_duration_s, FLAGS_grid_rate_hz, FLAGS_eval_rate_hz);
   } catch (const std::invalid_argument& e) {
@@ -105,11 +120,19 @@ int RunRobot() {
     throw UsageError{Show("id", FLAGS_id) + ": " + FLAGS_stream + " is robot " +
                      std::to_string(stream.start.robot) + "'s stream"};
   }
-  const RobotEstimates estimates = RunLockstepRobot(stream, *estimator, options);
+  const RobotEstimates estimates = FLAGS_clock == "real_time"
+                                       ? RunRealTimeRobot(stream, *estimator, options)
+                                       : RunLockstepRobot(stream, *estimator, options);
   WriteRobotEstimates(estimates, FLAGS_output);
-  std::cerr << "dclipse_robot: robot " << FLAGS_id << ": " << estimates.ticks << " ticks, "
+  std::cerr << "dclipse_robot: robot " << FLAGS_id << ": " << estimates.points << " points ("
+            << FLAGS_clock << ", at most " << estimates.lag_s << " s late), "
+            << estimates.communication.deliveries_lost << " deliveries lost or missed, "
             << estimates.communication.messages << " messages sent ("
             << estimates.communication.bytes << " bytes), estimates in " << FLAGS_output << "\n";
+  for (const auto& [robot, time] : estimates.stopped) {
+    std::cerr << "dclipse_robot: robot " << FLAGS_id << ": robot " << robot
+              << " stopped answering at t = " << time << " s\n";
+  }
   for (const auto& [reason, count] : estimates.rejected) {
     std::cerr << "dclipse_robot: robot " << FLAGS_id << ": rejected " << reason << ": " << count
               << "\n";

@@ -117,8 +117,8 @@ consensus::ProtocolOptions DistributedEstimator::protocol_options() const {
   return protocol_options;
 }
 
-filters::Belief DistributedEstimator::BeliefToEvaluate(const consensus::Agent& agent,
-                                                       double t) const {
+filters::Belief DistributedEstimator::BeliefToEvaluate(const consensus::Agent& agent, double t,
+                                                       bool messages_may_be_missed) const {
   bool behind = false;
   for (int target : agent.robots()) {
     // A neighbour's block is brought forward only by its RMIs (at the
@@ -129,7 +129,7 @@ filters::Belief DistributedEstimator::BeliefToEvaluate(const consensus::Agent& a
     const double block_time = agent.BlockTime(target);
     const bool late = block_time < t - consensus::kSameInstant;
     behind |= late;
-    if (block_time > t + consensus::kSameInstant || (late && !Lossy())) {
+    if (block_time > t + consensus::kSameInstant || (late && !messages_may_be_missed)) {
       throw std::invalid_argument(
           name_ + ": at evaluation time " + std::to_string(t) + " s robot " +
           std::to_string(agent.id()) + "'s belief of robot " + std::to_string(target) + " is at " +
@@ -157,7 +157,7 @@ EstimatorOutput DistributedEstimator::Run(const Trial& trial,
   const auto on_evaluate = [&](int k) {
     size_t b = 0;
     for (const consensus::Agent& agent : protocol.agents()) {
-      const filters::Belief belief = BeliefToEvaluate(agent, eval_times[k]);
+      const filters::Belief belief = BeliefToEvaluate(agent, eval_times[k], Lossy());
       for (size_t i = 0; i < agent.robots().size(); ++i) {
         Record(belief.mean, belief.covariance, out.beliefs[b++]);
       }

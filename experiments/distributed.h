@@ -86,11 +86,13 @@ class DistributedEstimator final : public Estimator {
       const consensus::CommGraph& graph) const;
   consensus::AgentOptions agent_options() const;
   consensus::ProtocolOptions protocol_options() const;
-  bool lossy() const { return Lossy(); }
-  // The belief of `agent` that is evaluated at t: its full belief, or, with
-  // messages lost, blocks behind t brought forward (Agent::BeliefAt). Throws
-  // std::invalid_argument if a block is past t, or behind t without loss.
-  filters::Belief BeliefToEvaluate(const consensus::Agent& agent, double t) const;
+  const consensus::LossProbabilities& message_loss() const { return options_.message_loss; }
+  // The belief of `agent` that is evaluated at t: its full belief, or, when
+  // messages may be missed (lost at random, or in real time late), blocks
+  // behind t brought forward (Agent::BeliefAt). Throws std::invalid_argument
+  // if a block is past t, or behind t when no message may be missed.
+  filters::Belief BeliefToEvaluate(const consensus::Agent& agent, double t,
+                                   bool messages_may_be_missed) const;
 
  private:
   // The bus or DDS (one node per robot), behind a LossyTransport seeded from

@@ -1,18 +1,23 @@
 #include "experiments/robot_process.h"
 
+#include <algorithm>
 #include <fstream>
 #include <limits>
 #include <memory>
 #include <optional>
+#include <random>
+#include <set>
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <utility>
 #include <variant>
 
 #include <glog/logging.h>
 
 #include "comm/lockstep.h"
+#include "comm/real_time.h"
 #include "consensus/agent.h"
 #include "consensus/comm_graph.h"
 #include "consensus/robot_protocol.h"
@@ -21,6 +26,7 @@
 namespace dclipse::experiments {
 namespace {
 
+using Clock = std::chrono::steady_clock;
 using comm::DdsSample;
 using comm::DdsTopic;
 using comm::SyncPoint;
@@ -34,29 +40,39 @@ bool Addressed(const DdsSample& sample, int robot) {
   return false;
 }
 
-class LockstepRobot {
+// What a robot does at its synchronization points, in either clock mode
+// (the header's rules); a mode says when a point is processed and how long
+// a sample is awaited.
+class RobotReplay {
  public:
-  LockstepRobot(const RobotStream& stream, const DistributedEstimator& estimator,
-                const RobotProcessOptions& options);
-  RobotEstimates Run();
+  // `real_time`: the other robots' clock samples (their ready samples) are
+  // awaited, not only the coordinator's.
+  RobotReplay(const RobotStream& stream, const DistributedEstimator& estimator,
+              const RobotProcessOptions& options, bool real_time);
+  virtual ~RobotReplay() = default;
 
- private:
+ protected:
   int id() const { return rules_.id(); }
+  // Another robot's sample: lockstep waits for it, real time until the
+  // point's deadline (nullopt: missed).
+  virtual std::optional<DdsSample> Receive(DdsTopic topic, int sender, std::uint64_t number) = 0;
+  // Before an event or point at trial time t is processed: real time waits
+  // for its wall time.
+  virtual void WaitFor(double /*t*/) {}
+  // Whether a measurement is fused: real time rejects one of a stopped robot.
+  virtual bool Usable(const factors::Factor& /*factor*/) { return true; }
+  // Whether a block of a neighbour may be behind at an evaluation.
+  virtual bool MessagesMayBeMissed() const { return lossy_; }
+
   // Processes the own events before sequence number `sequence`.
   void AdvanceTo(std::int64_t sequence);
-  // Every evaluation before an event at t (Replay's rule).
-  void EvaluateBefore(double t);
-  void Evaluate();
-  void Process(const TeamEvent& event);
-  void OnTick(const SyncPoint& tick);
-  void RmiRound(double t);
-  void Exchange(long slot, double t);
-  // The consensus sample of `sender` for this exchange, decoded, if it is
-  // addressed to this robot and decodes.
-  std::optional<consensus::SharedStateMessage> AwaitConsensus(int sender);
+  // The point (s, t): the own events before s, then its RMI round and its
+  // exchange.
+  void AtPoint(const SyncPoint& point);
+  // The next round or exchange slot, or none.
   SyncPoint NextPoint() const;
-  void Acknowledge(const SyncPoint& next);
-  void Count(const std::vector<std::uint8_t>& bytes, bool consensus);
+  // The rest of the events and evaluations; the output.
+  RobotEstimates Finish();
 
   const RobotStream& stream_;
   const DistributedEstimator& estimator_;
@@ -66,15 +82,40 @@ class LockstepRobot {
   consensus::RobotProtocol rules_;
   comm::DdsNode node_;
   comm::Mailbox mailbox_;
-  size_t cursor_ = 0;
+  RobotEstimates out_;
+
+ private:
+  void EvaluateBefore(double t);
+  void Evaluate();
+  void Process(const TeamEvent& event);
+  void RmiRound(double t);
+  void Exchange(long slot, double t);
+  // The consensus sample of `sender` for this exchange, decoded, if it is
+  // addressed to this robot, reached it and decodes.
+  std::optional<consensus::SharedStateMessage> AwaitConsensus(int sender);
+  // Whether a delivery to this robot is lost at random (the header's Loss).
+  bool Lose(double probability);
+  void Count(const std::vector<std::uint8_t>& bytes, bool consensus);
+  void Reject(const std::string& key, const std::string& detail);
+
+  size_t cursor_ = 0;        // the next own event
+  size_t next_round_ = 0;    // the next round record
   size_t next_eval_ = 0;
   std::uint64_t rmi_rounds_ = 0;
   std::map<int, std::uint64_t> consensus_sent_;  // per sender, what every robot counted
-  RobotEstimates out_;
+  bool lossy_;
+  std::mt19937_64 rng_;
 };
 
-LockstepRobot::LockstepRobot(const RobotStream& stream, const DistributedEstimator& estimator,
-                             const RobotProcessOptions& options)
+std::mt19937_64 LossGenerator(const Trial::Key& key, int robot) {
+  constexpr std::uint64_t kRobotLossPurpose = 2;  // DistributedEstimator's is 1
+  std::seed_seq seed{static_cast<std::uint64_t>(key.seed), static_cast<std::uint64_t>(key.index),
+                     kRobotLossPurpose, static_cast<std::uint64_t>(robot)};
+  return std::mt19937_64(seed);
+}
+
+RobotReplay::RobotReplay(const RobotStream& stream, const DistributedEstimator& estimator,
+                         const RobotProcessOptions& options, bool real_time)
     : stream_(stream),
       estimator_(estimator),
       options_(options),
@@ -84,79 +125,96 @@ LockstepRobot::LockstepRobot(const RobotStream& stream, const DistributedEstimat
       rules_(stream.start.robot, graph_, estimator.MakeStrategy(graph_),
              estimator.protocol_options()),
       node_(stream.start.robot, options.dds),
-      mailbox_(node_, options.start_timeout, [](DdsTopic topic, int sender) {
-        return topic != DdsTopic::kClock || sender == comm::kCoordinator;
-      }) {
-  if (estimator.lossy()) {
-    throw std::invalid_argument(
-        "a robot process does not lose messages at random (the loss probabilities must be 0)");
-  }
+      mailbox_(node_, options.start_timeout,
+               [n = stream.start.num_robots, real_time](DdsTopic topic, int sender) {
+                 const bool team = sender >= 0 && sender <= n;  // the coordinator and the robots
+                 return team && (topic != DdsTopic::kClock || sender == comm::kCoordinator ||
+                                 real_time);
+               }),
+      lossy_(estimator.message_loss().rmi > 0.0 || estimator.message_loss().consensus > 0.0),
+      rng_(LossGenerator(stream.start.key, stream.start.robot)) {
   out_.observer = id();
+  out_.key = stream.start.key;
   out_.times = options.eval_times;
   out_.beliefs = EmptyBeliefs(id(), agent_.robots(), options.eval_times.size());
 }
 
-void LockstepRobot::Count(const std::vector<std::uint8_t>& bytes, bool consensus) {
+void RobotReplay::Count(const std::vector<std::uint8_t>& bytes, bool consensus) {
   ++out_.communication.messages;
   out_.communication.bytes += static_cast<long>(bytes.size());
   if (consensus) out_.communication.consensus_bytes += static_cast<long>(bytes.size());
 }
 
-void LockstepRobot::Evaluate() {
-  const filters::Belief belief =
-      estimator_.BeliefToEvaluate(agent_, options_.eval_times[next_eval_]);
+void RobotReplay::Reject(const std::string& key, const std::string& detail) {
+  ++out_.rejected[key];
+  LOG_FIRST_N(WARNING, 20) << "robot " << id() << ": " << key << ": " << detail;
+}
+
+bool RobotReplay::Lose(double probability) {
+  if (!(probability > 0.0)) return false;
+  const bool lost = std::generate_canonical<double, 53>(rng_) < probability;
+  out_.communication.deliveries_lost += lost;
+  return lost;
+}
+
+void RobotReplay::Evaluate() {
+  const filters::Belief belief = estimator_.BeliefToEvaluate(
+      agent_, options_.eval_times[next_eval_], MessagesMayBeMissed());
   for (TrackedBelief& tracked : out_.beliefs) Record(belief.mean, belief.covariance, tracked);
   ++next_eval_;
 }
 
-void LockstepRobot::EvaluateBefore(double t) {
+void RobotReplay::EvaluateBefore(double t) {
   while (next_eval_ < options_.eval_times.size() &&
          options_.eval_times[next_eval_] < t - consensus::kSameInstant) {
     Evaluate();
   }
 }
 
-void LockstepRobot::Process(const TeamEvent& event) {
+void RobotReplay::Process(const TeamEvent& event) {
   const double t = event.time;
   std::visit(Overloaded{
                  [&](const RobotInput& input) { agent_.OnInput(input.u, input.dt, t); },
                  [&](const RobotMeasurement& measurement) {
-                   agent_.OnMeasurement(*measurement.factor, t);
+                   if (Usable(*measurement.factor)) agent_.OnMeasurement(*measurement.factor, t);
                  },
                  [&](const ExchangeSlot& slot) {
                    if (!graph_.edges().empty()) {
                      throw std::logic_error("robot " + std::to_string(id()) + ": slot " +
-                                            std::to_string(slot.index) + " passed without a tick");
+                                            std::to_string(slot.index) + " passed without a point");
                    }
                  },
              },
              event.data);
 }
 
-void LockstepRobot::AdvanceTo(std::int64_t sequence) {
+void RobotReplay::AdvanceTo(std::int64_t sequence) {
   while (cursor_ < stream_.events.size() && stream_.events[cursor_].sequence < sequence) {
     const TeamEvent& event = stream_.events[cursor_].event;
+    WaitFor(event.time);
     EvaluateBefore(event.time);
     Process(event);
     ++cursor_;
   }
 }
 
-SyncPoint LockstepRobot::NextPoint() const {
-  for (size_t k = cursor_; k < stream_.events.size(); ++k) {
-    const StreamEvent& next = stream_.events[k];
-    const auto* slot = std::get_if<ExchangeSlot>(&next.event.data);
-    const auto* measurement = std::get_if<RobotMeasurement>(&next.event.data);
-    const bool sync = (slot != nullptr && !graph_.edges().empty()) ||
-                      (measurement != nullptr &&
-                       consensus::RobotProtocol::IsInterRobot(id(), *measurement->factor) &&
-                       rules_.RmiRoundDue(next.event.time));
-    if (sync) return {next.sequence, next.event.time};
+SyncPoint RobotReplay::NextPoint() const {
+  SyncPoint next;
+  if (next_round_ < stream_.rounds.size()) {
+    next = {stream_.rounds[next_round_].sequence, stream_.rounds[next_round_].time};
   }
-  return {};
+  if (graph_.edges().empty()) return next;
+  for (size_t k = cursor_; k < stream_.events.size(); ++k) {
+    const StreamEvent& event = stream_.events[k];
+    if (!next.none() && event.sequence >= next.sequence) break;  // the round first
+    if (std::holds_alternative<ExchangeSlot>(event.event.data)) {
+      return {event.sequence, event.event.time};
+    }
+  }
+  return next;
 }
 
-void LockstepRobot::RmiRound(double t) {
+void RobotReplay::RmiRound(double t) {
   const std::optional<consensus::RmiMessage> rmi = rules_.StartRmiRound(agent_, t);
   ++rmi_rounds_;
   std::vector<std::uint8_t> bytes;
@@ -167,40 +225,41 @@ void LockstepRobot::RmiRound(double t) {
   node_.Write(DdsTopic::kRmi, bytes, rmi ? rules_.RmiReceivers() : std::vector<int>{});
   for (int sender = 1; sender <= graph_.num_robots(); ++sender) {
     if (sender == id()) continue;
-    const DdsSample sample = mailbox_.Await(DdsTopic::kRmi, sender, rmi_rounds_);
-    if (sample.bytes.empty() || !Addressed(sample, id())) continue;
+    const std::optional<DdsSample> sample = Receive(DdsTopic::kRmi, sender, rmi_rounds_);
+    if (!sample || sample->bytes.empty() || !Addressed(*sample, id())) continue;
+    if (Lose(estimator_.message_loss().rmi)) continue;
     try {
-      agent_.OnRmi(consensus::DeserializeRmi(sample.bytes));
+      agent_.OnRmi(consensus::DeserializeRmi(sample->bytes));
     } catch (const std::invalid_argument& e) {
-      ++out_.rejected["rmi/undecodable"];
-      LOG_FIRST_N(WARNING, 20) << "robot " << id() << ": rmi/undecodable: " << e.what();
+      Reject("rmi/undecodable", e.what());
     }
   }
 }
 
-std::optional<consensus::SharedStateMessage> LockstepRobot::AwaitConsensus(int sender) {
-  const DdsSample sample = mailbox_.Await(DdsTopic::kConsensus, sender, ++consensus_sent_[sender]);
-  if (!Addressed(sample, id())) return std::nullopt;
+std::optional<consensus::SharedStateMessage> RobotReplay::AwaitConsensus(int sender) {
+  const std::optional<DdsSample> sample =
+      Receive(DdsTopic::kConsensus, sender, ++consensus_sent_[sender]);
+  if (!sample || !Addressed(*sample, id())) return std::nullopt;
+  if (Lose(estimator_.message_loss().consensus)) return std::nullopt;
   try {
-    return consensus::DeserializeSharedState(sample.bytes);
+    return consensus::DeserializeSharedState(sample->bytes);
   } catch (const std::invalid_argument& e) {
-    ++out_.rejected["consensus/undecodable"];
-    LOG_FIRST_N(WARNING, 20) << "robot " << id() << ": consensus/undecodable: " << e.what();
+    Reject("consensus/undecodable", e.what());
     return std::nullopt;
   }
 }
 
-void LockstepRobot::Exchange(long slot, double t) {
+void RobotReplay::Exchange(long slot, double t) {
   const consensus::Edge& edge = graph_.EdgeOfSlot(slot);
   std::optional<consensus::SharedStateMessage> heard[2];
   const int partners[2] = {edge.first, edge.second};
   for (int k = 0; k < 2; ++k) {
     if (partners[k] != id()) continue;
     const int partner = partners[1 - k];
-    const consensus::SharedStateMessage out = rules_.Outgoing(agent_, partner, t);
-    const std::vector<std::uint8_t> bytes = consensus::Serialize(out);
+    const consensus::SharedStateMessage message = rules_.Outgoing(agent_, partner, t);
+    const std::vector<std::uint8_t> bytes = consensus::Serialize(message);
     Count(bytes, true);
-    node_.Write(DdsTopic::kConsensus, bytes, rules_.ConsensusReceivers(out, partner));
+    node_.Write(DdsTopic::kConsensus, bytes, rules_.ConsensusReceivers(message, partner));
     ++consensus_sent_[id()];
     heard[k] = consensus::DeserializeSharedState(bytes);  // the copy its receivers get
   }
@@ -212,44 +271,152 @@ void LockstepRobot::Exchange(long slot, double t) {
                     t);
 }
 
-void LockstepRobot::OnTick(const SyncPoint& tick) {
-  AdvanceTo(tick.sequence);
-  EvaluateBefore(tick.time);
-  if (rules_.RmiRoundDue(tick.time)) RmiRound(tick.time);
-  if (cursor_ < stream_.events.size() && stream_.events[cursor_].sequence == tick.sequence) {
+void RobotReplay::AtPoint(const SyncPoint& point) {
+  AdvanceTo(point.sequence);
+  WaitFor(point.time);
+  EvaluateBefore(point.time);
+  ++out_.points;
+  if (rules_.RmiRoundDue(point.time)) RmiRound(point.time);
+  if (next_round_ < stream_.rounds.size() &&
+      stream_.rounds[next_round_].sequence == point.sequence) {
+    ++next_round_;
+    return;  // a round precedes its event, which is no slot
+  }
+  if (cursor_ < stream_.events.size() && stream_.events[cursor_].sequence == point.sequence) {
     const auto* slot = std::get_if<ExchangeSlot>(&stream_.events[cursor_].event.data);
     if (slot != nullptr) {
-      Exchange(slot->index, tick.time);
+      Exchange(slot->index, point.time);
       ++cursor_;
     }
   }
 }
 
-void LockstepRobot::Acknowledge(const SyncPoint& next) {
-  node_.Write(DdsTopic::kClock, comm::EncodeAck(next), {comm::kCoordinator});
-}
-
-RobotEstimates LockstepRobot::Run() {
-  comm::WaitForNodes(node_, static_cast<std::uint32_t>(graph_.num_robots()),
-                     options_.start_timeout);
-  Acknowledge(NextPoint());
-  for (std::uint64_t n = 1;; ++n) {
-    const SyncPoint tick =
-        comm::DecodeTick(mailbox_.Await(DdsTopic::kClock, comm::kCoordinator, n).bytes);
-    if (n == 1) mailbox_.set_timeout(options_.timeout);
-    out_.ticks = static_cast<long>(n);
-    if (tick.none()) break;
-    OnTick(tick);
-    Acknowledge(NextPoint());
-  }
+RobotEstimates RobotReplay::Finish() {
   AdvanceTo(kAll);
   while (next_eval_ < options_.eval_times.size()) Evaluate();
   for (const auto& [reason, count] : agent_.rejected()) out_.rejected[reason] += count;
-  Acknowledge({});  // the finish's: this robot's replay is done
   return std::move(out_);
 }
 
-constexpr const char* kEstimatesHeader = "dclipse.robot_estimates.v1";
+// Lockstep (comm/lockstep.h): a point on the coordinator's tick.
+class LockstepRobot final : public RobotReplay {
+ public:
+  LockstepRobot(const RobotStream& stream, const DistributedEstimator& estimator,
+                const RobotProcessOptions& options)
+      : RobotReplay(stream, estimator, options, false) {}
+
+  RobotEstimates Run() {
+    comm::WaitForNodes(node_, static_cast<std::uint32_t>(graph_.num_robots()),
+                       options_.start_timeout);
+    Acknowledge(NextPoint());
+    for (std::uint64_t n = 1;; ++n) {
+      const SyncPoint tick =
+          comm::DecodeTick(mailbox_.Await(DdsTopic::kClock, comm::kCoordinator, n).bytes);
+      if (n == 1) mailbox_.set_timeout(options_.timeout);
+      if (tick.none()) break;
+      AtPoint(tick);
+      Acknowledge(NextPoint());
+    }
+    RobotEstimates estimates = Finish();
+    Acknowledge({});  // the finish's: this robot's replay is done
+    return estimates;
+  }
+
+ private:
+  std::optional<DdsSample> Receive(DdsTopic topic, int sender, std::uint64_t number) override {
+    return mailbox_.Await(topic, sender, number);
+  }
+  void Acknowledge(const SyncPoint& next) {
+    node_.Write(DdsTopic::kClock, comm::EncodeAck(next), {comm::kCoordinator});
+  }
+};
+
+// Real time (comm/real_time.h): a point at its wall time, samples until its
+// deadline.
+class RealTimeRobot final : public RobotReplay {
+ public:
+  RealTimeRobot(const RobotStream& stream, const DistributedEstimator& estimator,
+                const RobotProcessOptions& options)
+      : RobotReplay(stream, estimator, options, true) {
+    if (!(options.real_time_factor > 0.0) || options.deadline.count() <= 0 ||
+        options.silent_points < 1) {
+      throw std::invalid_argument(
+          "RunRealTimeRobot: real_time_factor, deadline and silent_points must be positive");
+    }
+  }
+
+  RobotEstimates Run() {
+    comm::WaitForNodes(node_, static_cast<std::uint32_t>(graph_.num_robots() - 1),
+                       options_.start_timeout);
+    start_ = comm::AgreeOnStart(node_, mailbox_, graph_.num_robots(), options_.start_margin);
+    for (SyncPoint point = NextPoint(); !point.none(); point = NextPoint()) {
+      time_ = point.time;
+      AtPoint(point);
+    }
+    RobotEstimates estimates = Finish();
+    // A stopped robot's reader never acknowledges: wait a little only.
+    node_.WaitForAcknowledgements(10 * options_.deadline);
+    return estimates;
+  }
+
+ private:
+  std::chrono::system_clock::time_point WallTime(double t) const {
+    return start_ + std::chrono::duration_cast<std::chrono::system_clock::duration>(
+                        std::chrono::duration<double>(t / options_.real_time_factor));
+  }
+  void WaitFor(double t) override {
+    const auto wall = WallTime(t);
+    const auto now = std::chrono::system_clock::now();
+    if (now < wall) {
+      std::this_thread::sleep_until(wall);
+    } else {
+      out_.lag_s = std::max(out_.lag_s, std::chrono::duration<double>(now - wall).count());
+    }
+  }
+  std::optional<DdsSample> Receive(DdsTopic topic, int sender, std::uint64_t number) override {
+    if (out_.stopped.count(sender) > 0) {
+      ++out_.communication.deliveries_lost;
+      return std::nullopt;
+    }
+    // The point's deadline on the steady clock (a wall-clock step does not
+    // stretch it).
+    const auto remaining = WallTime(time_) + options_.deadline - std::chrono::system_clock::now();
+    std::optional<DdsSample> sample = mailbox_.AwaitUntil(
+        topic, sender, number,
+        Clock::now() + std::chrono::duration_cast<Clock::duration>(remaining));
+    if (sample) {
+      silent_[sender] = 0;
+      return sample;
+    }
+    ++out_.communication.deliveries_lost;
+    LOG_FIRST_N(WARNING, 20) << "robot " << id() << ": missed sample " << number << " of robot "
+                             << sender << " on " << comm::TopicName(topic) << " at t = " << time_
+                             << " s";
+    if (++silent_[sender] >= options_.silent_points) {
+      out_.stopped[sender] = time_;
+      LOG(WARNING) << "robot " << id() << ": robot " << sender << " has been silent for "
+                   << silent_[sender] << " samples: taken to have stopped at t = " << time_
+                   << " s";
+    }
+    return std::nullopt;
+  }
+  bool Usable(const factors::Factor& factor) override {
+    for (const factors::BlockSpec& spec : factor.blocks()) {
+      if (out_.stopped.count(spec.key.robot) > 0) {
+        ++out_.rejected["measurement/robot_stopped"];
+        return false;
+      }
+    }
+    return true;
+  }
+  bool MessagesMayBeMissed() const override { return true; }
+
+  std::chrono::system_clock::time_point start_;
+  double time_ = 0.0;  // the point being processed
+  std::map<int, int> silent_;
+};
+
+constexpr const char* kEstimatesHeader = "dclipse.robot_estimates.v2";
 
 // One line of an estimates file, read field by field.
 class Line {
@@ -335,12 +502,18 @@ void ReadEstimate(Line& line, RobotEstimates& estimates) {
 void WriteRobotEstimates(const RobotEstimates& estimates, const std::string& path) {
   std::ofstream out(path);
   if (!out) throw datasets::DataFileError(path, 0, "", "cannot be written");
-  out << kEstimatesHeader << "\nobserver " << estimates.observer << "\ntimes "
-      << estimates.times.size();
+  out << kEstimatesHeader << "\nobserver " << estimates.observer << "\ntrial "
+      << estimates.key.seed << ' ' << estimates.key.index << "\ntimes " << estimates.times.size();
   for (double t : estimates.times) out << ' ' << datasets::FormatDouble(t);
   const CommunicationTotals& sent = estimates.communication;
-  out << "\nsent " << sent.messages << ' ' << sent.bytes << ' ' << sent.consensus_bytes << ' '
-      << sent.exchanges << '\n';
+  out << "\ncommunication " << sent.messages << ' ' << sent.bytes << ' ' << sent.consensus_bytes
+      << ' ' << sent.exchanges << ' ' << sent.deliveries_lost << '\n';
+  for (const auto& [reason, count] : estimates.rejected) {
+    out << "rejected " << reason << ' ' << count << '\n';
+  }
+  for (const auto& [robot, time] : estimates.stopped) {
+    out << "stopped " << robot << ' ' << datasets::FormatDouble(time) << '\n';
+  }
   long count = 0;
   for (const TrackedBelief& belief : estimates.beliefs) {
     for (size_t k = 0; k < belief.mean.size(); ++k, ++count) {
@@ -386,6 +559,13 @@ RobotEstimates ReadRobotEstimates(const std::string& path) {
     observer.Done();
   }
   {
+    Line trial = next();
+    trial.Expect("trial");
+    estimates.key.seed = static_cast<std::uint64_t>(trial.Integer("seed"));
+    estimates.key.index = static_cast<int>(trial.Integer("index"));
+    trial.Done();
+  }
+  {
     Line times = next();
     times.Expect("times");
     const long count = times.Integer("count");
@@ -394,17 +574,32 @@ RobotEstimates ReadRobotEstimates(const std::string& path) {
   }
   {
     Line sent = next();
-    sent.Expect("sent");
+    sent.Expect("communication");
     CommunicationTotals& totals = estimates.communication;
     totals.messages = sent.Integer("messages");
     totals.bytes = sent.Integer("bytes");
     totals.consensus_bytes = sent.Integer("consensus_bytes");
     totals.exchanges = sent.Integer("exchanges");
+    totals.deliveries_lost = sent.Integer("lost");
     sent.Done();
   }
   long count = 0;
   for (;;) {
     Line line = next();
+    if (count == 0 && text.rfind("rejected", 0) == 0) {
+      line.Expect("rejected");
+      const std::string reason = line.Word("reason");
+      estimates.rejected[reason] = line.Integer("count");
+      line.Done();
+      continue;
+    }
+    if (count == 0 && text.rfind("stopped", 0) == 0) {
+      line.Expect("stopped");
+      const long robot = line.Integer("robot");
+      estimates.stopped[static_cast<int>(robot)] = line.Double("time");
+      line.Done();
+      continue;
+    }
     if (text.rfind("end", 0) == 0) {
       line.Expect("end");
       if (line.Integer("num_estimates") != count) line.Fail("num_estimates", "differs");
@@ -422,11 +617,58 @@ RobotEstimates ReadRobotEstimates(const std::string& path) {
   return estimates;
 }
 
+RobotProcessesEstimator::RobotProcessesEstimator(std::string name, std::vector<std::string> paths)
+    : name_(std::move(name)), paths_(std::move(paths)) {}
+
+EstimatorOutput RobotProcessesEstimator::Run(const Trial& trial,
+                                             const std::vector<double>& eval_times) const {
+  EstimatorOutput out;
+  std::set<int> observers;
+  for (const std::string& path : paths_) {
+    RobotEstimates robot = ReadRobotEstimates(path);
+    const auto refuse = [&](const std::string& problem) {
+      throw std::invalid_argument(path + ": " + problem);
+    };
+    if (robot.key.seed != trial.key().seed || robot.key.index != trial.key().index) {
+      refuse("the estimates of trial (" + std::to_string(robot.key.seed) + ", " +
+             std::to_string(robot.key.index) + "), not of this one (" +
+             std::to_string(trial.key().seed) + ", " + std::to_string(trial.key().index) + ")");
+    }
+    if (robot.times != eval_times) refuse("evaluation times other than the study's");
+    if (robot.observer < 1 || robot.observer > trial.num_robots()) {
+      refuse("observer " + std::to_string(robot.observer) + " is not a robot of the team");
+    }
+    if (!observers.insert(robot.observer).second) {
+      refuse("a second file of robot " + std::to_string(robot.observer));
+    }
+    for (TrackedBelief& belief : robot.beliefs) out.beliefs.push_back(std::move(belief));
+    CommunicationTotals& sum = out.communication;
+    sum.messages += robot.communication.messages;
+    sum.bytes += robot.communication.bytes;
+    sum.consensus_bytes += robot.communication.consensus_bytes;
+    sum.deliveries_lost += robot.communication.deliveries_lost;
+    sum.exchanges += robot.communication.exchanges;
+    for (const auto& [reason, count] : robot.rejected) out.rejected[reason] += count;
+    for (const auto& [stopped, time] : robot.stopped) {
+      ++out.rejected["stopped/robot_" + std::to_string(stopped)];
+    }
+  }
+  out.communication.exchanges /= 2;  // counted by both partners
+  std::sort(out.beliefs.begin(), out.beliefs.end(),
+            [](const TrackedBelief& a, const TrackedBelief& b) {
+              return std::make_pair(a.observer, a.target) < std::make_pair(b.observer, b.target);
+            });
+  return out;
+}
+
 RobotEstimates RunLockstepRobot(const RobotStream& stream, const DistributedEstimator& estimator,
                                 const RobotProcessOptions& options) {
-  LockstepRobot robot(stream, estimator, options);
-  RobotEstimates estimates = robot.Run();
-  return estimates;
+  return LockstepRobot(stream, estimator, options).Run();
+}
+
+RobotEstimates RunRealTimeRobot(const RobotStream& stream, const DistributedEstimator& estimator,
+                                const RobotProcessOptions& options) {
+  return RealTimeRobot(stream, estimator, options).Run();
 }
 
 }  // namespace dclipse::experiments

@@ -16,6 +16,7 @@
 #include <variant>
 
 #include "consensus/comm_graph.h"
+#include "consensus/robot_protocol.h"
 #include "datasets/csv.h"
 #include "factors/altitude.h"
 #include "factors/global_position.h"
@@ -659,31 +660,59 @@ RobotMeasurement ReadMeasurement(Record& in, int robot) {
   return measurement;
 }
 
-// The event of an input, measurement or slot record (sequence and time
-// checked against the previous event's).
 // The size of a robot's input sample: [omega, v] or [gyro; accel].
 long InputSize(const consensus::RobotModel& model) {
   return dynamic_cast<const consensus::ImuRobot*>(&model) != nullptr ? 6 : 2;
 }
 
-StreamEvent ReadEvent(Record& in, const RobotStart& start, const StreamEvent* previous) {
+// Where the previous record (an event or a round) left the stream: its
+// sequence number and time, and whether it was a round, which the event
+// with its sequence number may follow.
+struct StreamPosition {
+  long sequence = -1;
+  double time = -std::numeric_limits<double>::infinity();
+  bool after_round = false;
+};
+
+void CheckOrder(Record& in, const StreamPosition& previous, long sequence, double time,
+                bool is_round) {
+  const bool follows = sequence > previous.sequence ||
+                       (sequence == previous.sequence && previous.after_round && !is_round);
+  if (previous.sequence >= 0 && !follows) {
+    in.Fail("sequence", std::to_string(sequence) + " does not follow the previous record's " +
+                            std::to_string(previous.sequence));
+  }
+  if (time < previous.time) {
+    in.Fail("time", "out-of-order timestamp " + datasets::FormatDouble(time) +
+                        " s, before the previous record's " +
+                        datasets::FormatDouble(previous.time) + " s");
+  }
+}
+
+RmiRound ReadRound(Record& in, StreamPosition& position) {
+  RmiRound round;
+  round.sequence = in.Integer("sequence", 0);
+  round.time = in.Finite("time");
+  CheckOrder(in, position, round.sequence, round.time, true);
+  in.Done();
+  position = {round.sequence, round.time, true};
+  return round;
+}
+
+// The event of an input, measurement or slot record (sequence and time
+// checked against the previous record's).
+StreamEvent ReadEvent(Record& in, const RobotStart& start, StreamPosition& position) {
   const int robot = start.robot;
   const std::string& tag = in.tag();
   if (tag != "input" && tag != "measurement" && tag != "slot") {
-    in.Fail("", "unknown record \"" + tag + "\" (expected input, measurement, slot or end)");
+    in.Fail("", "unknown record \"" + tag +
+                    "\" (expected input, measurement, slot, round or end)");
   }
   StreamEvent out;
   out.sequence = in.Integer("sequence", 0);
-  if (previous != nullptr && out.sequence <= previous->sequence) {
-    in.Fail("sequence", std::to_string(out.sequence) + " does not follow the previous event's " +
-                            std::to_string(previous->sequence));
-  }
   out.event.time = in.Finite("time");
-  if (previous != nullptr && out.event.time < previous->event.time) {
-    in.Fail("time", "out-of-order timestamp " + datasets::FormatDouble(out.event.time) +
-                        " s, before the previous event's " +
-                        datasets::FormatDouble(previous->event.time) + " s");
-  }
+  CheckOrder(in, position, out.sequence, out.event.time, false);
+  position = {out.sequence, out.event.time, false};
   if (tag == "input") {
     RobotInput input;
     input.robot = robot;
@@ -701,8 +730,9 @@ StreamEvent ReadEvent(Record& in, const RobotStart& start, const StreamEvent* pr
   return out;
 }
 
-std::vector<StreamEvent> ReadEvents(RecordSource& source, const RobotStart& start) {
-  std::vector<StreamEvent> events;
+void ReadEvents(RecordSource& source, RobotStream& stream) {
+  std::vector<StreamEvent>& events = stream.events;
+  StreamPosition position;
   while (true) {
     std::optional<Record> record = source.Next();
     if (!record) {
@@ -716,9 +746,13 @@ std::vector<StreamEvent> ReadEvents(RecordSource& source, const RobotStart& star
       if (std::optional<Record> after = source.Next()) {
         after->Fail("", "a \"" + after->tag() + "\" record after the \"end\" record");
       }
-      return events;
+      return;
     }
-    events.push_back(ReadEvent(*record, start, events.empty() ? nullptr : &events.back()));
+    if (record->tag() == "round") {
+      stream.rounds.push_back(ReadRound(*record, position));
+    } else {
+      events.push_back(ReadEvent(*record, stream.start, position));
+    }
   }
 }
 
@@ -810,24 +844,63 @@ std::vector<RobotStart> StartsOf(const Trial& trial) {
   return starts;
 }
 
-// visit(r, sequence, event) for every robot r that holds an event, the
-// events in the trial's order; throws std::invalid_argument for an event
-// that names a robot outside the team.
-void ForEachHeldEvent(const Trial& trial,
-                      const std::function<void(int, long, const TeamEvent&)>& visit) {
+// The team's RMI rounds (RmiRound), event by event in the trial's order:
+// the rule of consensus::Protocol, which holds a round at every slot and
+// before an inter-robot measurement of any of its observers, unless one was
+// held at that instant.
+class RoundSchedule {
+ public:
+  explicit RoundSchedule(bool has_edges) : has_edges_(has_edges) {}
+
+  // The round that event `sequence` opens, if it needs a record.
+  std::optional<RmiRound> Before(long sequence, const TeamEvent& event) {
+    if (std::abs(event.time - last_round_) < consensus::kSameInstant) return std::nullopt;
+    if (std::holds_alternative<ExchangeSlot>(event.data) && has_edges_) {
+      last_round_ = event.time;  // the slot's own round, no record
+      return std::nullopt;
+    }
+    const auto* measurement = std::get_if<RobotMeasurement>(&event.data);
+    if (measurement == nullptr) return std::nullopt;
+    for (int observer : measurement->observers) {
+      if (consensus::RobotProtocol::IsInterRobot(observer, *measurement->factor)) {
+        last_round_ = event.time;
+        return RmiRound{sequence, event.time};
+      }
+    }
+    return std::nullopt;
+  }
+
+ private:
+  bool has_edges_;
+  double last_round_ = -1.0;  // consensus::RobotProtocol's start
+};
+
+// For every event in the trial's order: on_round(round) if it opens a
+// round, then on_event(r, sequence, event) for every robot r that holds it;
+// throws std::invalid_argument for an event that names a robot outside the
+// team.
+void ForEachHeldEvent(const Trial& trial, const std::function<void(const RmiRound&)>& on_round,
+                      const std::function<void(int, long, const TeamEvent&)>& on_event) {
   const int n = trial.num_robots();
+  RoundSchedule schedule(!trial.edges().empty());
   long sequence = 0;
   trial.ForEachEvent([&](const TeamEvent& event) {
-    for (int r : Holders(event, n)) {
+    const std::vector<int> holders = Holders(event, n);
+    for (int r : holders) {
       if (r < 1 || r > n) {
         throw std::invalid_argument("robot streams: event " + std::to_string(sequence) +
                                     " names robot " + std::to_string(r) + " of a team of " +
                                     std::to_string(n));
       }
-      visit(r, sequence, event);
     }
+    if (const std::optional<RmiRound> round = schedule.Before(sequence, event)) on_round(*round);
+    for (int r : holders) on_event(r, sequence, event);
     ++sequence;
   });
+}
+
+std::string RoundRecord(const RmiRound& round) {
+  return Fields("round").Int(round.sequence).Double(round.time).text();
 }
 
 // One robot's stream file being written: its start, then its events'
@@ -842,6 +915,7 @@ class StreamFile {
     out_ << record << '\n';
     ++count_;
   }
+  void AddRound(const std::string& record) { out_ << record << '\n'; }
   // Writes the end record and closes the file; throws if a write failed.
   void Finish() {
     out_ << Fields("end").Int(count_).text() << '\n';
@@ -859,17 +933,31 @@ class StreamFile {
 
 std::vector<RobotStream> SplitIntoRobotStreams(const Trial& trial) {
   std::vector<RobotStream> streams;
-  for (RobotStart& start : StartsOf(trial)) streams.push_back({std::move(start), {}});
-  ForEachHeldEvent(trial, [&](int robot, long sequence, const TeamEvent& event) {
-    streams[robot - 1].events.push_back({sequence, event});
-  });
+  for (RobotStart& start : StartsOf(trial)) streams.push_back({std::move(start), {}, {}});
+  ForEachHeldEvent(
+      trial,
+      [&](const RmiRound& round) {
+        for (RobotStream& stream : streams) stream.rounds.push_back(round);
+      },
+      [&](int robot, long sequence, const TeamEvent& event) {
+        streams[robot - 1].events.push_back({sequence, event});
+      });
   return streams;
 }
 
 void WriteRobotStream(const RobotStream& stream, const std::string& path) {
   StreamFile file(path, stream.start);
+  size_t next_round = 0;
   for (const StreamEvent& event : stream.events) {
+    for (; next_round < stream.rounds.size() &&
+           stream.rounds[next_round].sequence <= event.sequence;
+         ++next_round) {
+      file.AddRound(RoundRecord(stream.rounds[next_round]));
+    }
     file.Add(EventRecord(event.sequence, event.event));
+  }
+  for (; next_round < stream.rounds.size(); ++next_round) {
+    file.AddRound(RoundRecord(stream.rounds[next_round]));
   }
   file.Finish();
 }
@@ -878,7 +966,7 @@ RobotStream ReadRobotStream(const std::string& path) {
   RecordSource source(path);
   RobotStream stream;
   stream.start = ReadStart(source);
-  stream.events = ReadEvents(source, stream.start);
+  ReadEvents(source, stream);
   return stream;
 }
 
@@ -899,13 +987,19 @@ std::vector<std::string> WriteRobotStreams(const Trial& trial, const std::string
   // One pass over the trial, each record formatted once for all its robots.
   long formatted = -1;
   std::string record;
-  ForEachHeldEvent(trial, [&](int robot, long sequence, const TeamEvent& event) {
-    if (sequence != formatted) {
-      record = EventRecord(sequence, event);
-      formatted = sequence;
-    }
-    files[robot - 1]->Add(record);
-  });
+  ForEachHeldEvent(
+      trial,
+      [&](const RmiRound& round) {
+        const std::string text = RoundRecord(round);
+        for (const std::unique_ptr<StreamFile>& file : files) file->AddRound(text);
+      },
+      [&](int robot, long sequence, const TeamEvent& event) {
+        if (sequence != formatted) {
+          record = EventRecord(sequence, event);
+          formatted = sequence;
+        }
+        files[robot - 1]->Add(record);
+      });
   for (const std::unique_ptr<StreamFile>& file : files) file->Finish();
   return paths;
 }
@@ -949,6 +1043,27 @@ StreamedTrial::StreamedTrial(std::vector<RobotStream> streams) {
     }
   }
   events_ = MergeEvents(streams);
+  CheckRounds(streams);
+}
+
+void StreamedTrial::CheckRounds(const std::vector<RobotStream>& streams) const {
+  std::vector<RmiRound> schedule;
+  ForEachHeldEvent(
+      *this, [&](const RmiRound& round) { schedule.push_back(round); },
+      [](int, long, const TeamEvent&) {});
+  for (const RobotStream& stream : streams) {
+    const bool same = std::equal(
+        schedule.begin(), schedule.end(), stream.rounds.begin(), stream.rounds.end(),
+        [](const RmiRound& a, const RmiRound& b) {
+          return a.sequence == b.sequence && a.time == b.time;
+        });
+    if (!same) {
+      Disagree("robot " + std::to_string(stream.start.robot) +
+               "'s rounds are not the team's RMI round schedule (" +
+               std::to_string(stream.rounds.size()) + " rounds where the events call for " +
+               std::to_string(schedule.size()) + ")");
+    }
+  }
 }
 
 filters::Belief StreamedTrial::InitialBelief(const std::vector<int>& robots) const {

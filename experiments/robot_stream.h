@@ -40,7 +40,11 @@
 //                                        robot; 6, [gyro; accel], for an IMU)
 //   measurement <seq> <t> <num_observers> <observers..> <factor>
 //   slot <seq> <t> <index>
-//   end <num_events>
+//   round <seq> <t>                     (an RMI round of the team at t, held
+//                                        before event <seq>, an inter-robot
+//                                        measurement, which this robot need
+//                                        not see: see RmiRound)
+//   end <num_events>                    (events: inputs, measurements, slots)
 //
 // where <factor> is <type> <group> and the type's fields (a key is
 // <robot> <part> <step>; d = 2 for SE2, 3 for SE3 and SE23):
@@ -67,7 +71,9 @@
 // an unknown factor type or group, a robot id outside 1..N (the stream's
 // robot, an edge's, an observer's, a key's, a block's), a measurement the
 // stream's robot does not observe, sequence numbers that do not increase,
-// a time before the previous event's (out of order), a dt or a variance that
+// a time before the previous record's (out of order), a round whose sequence
+// number is not above the previous record's or an event's below the previous
+// round's, a dt or a variance that
 // is not positive, an input of another size than its robot's model takes, a
 // model, factor or covariance its constructor or lie::RequireCovariance
 // rejects, a belief whose blocks are not its robot's full state, no end
@@ -101,9 +107,22 @@ struct StreamEvent {
   TeamEvent event;  // an input's robot is the stream's robot
 };
 
+// The team's RMI round schedule (consensus/robot_protocol.h): a round is
+// held at every exchange slot and before every inter-robot measurement of
+// any robot at an instant with no round yet. The slots are in every robot's
+// stream; the rounds before measurements are listed here, the same in every
+// robot's stream, so that robots that run on their own clocks
+// (experiments/robot_process.h, real time) hold the rounds the team's
+// Protocol holds, as robots on a scheduled ranging network know its epochs.
+struct RmiRound {
+  long sequence = 0;  // of the measurement it precedes
+  double time = 0.0;
+};
+
 struct RobotStream {
   RobotStart start;
   std::vector<StreamEvent> events;
+  std::vector<RmiRound> rounds;  // ascending; a round precedes its event
 };
 
 // Every robot's stream of the trial (robot r's at r - 1), from one pass over
@@ -132,9 +151,10 @@ std::vector<std::string> WriteRobotStreams(const Trial& trial, const std::string
 // Throws std::invalid_argument, naming the robots and the event, unless
 // there is one stream per robot 1..N and the streams agree: the team's size,
 // the key, the edges, every model, each initial belief with the one assembled
-// from the robots' own streams, and an event several streams hold (its time,
+// from the robots' own streams, an event several streams hold (its time,
 // kind and fields), which every robot that sees it must hold (an input its
-// robot, a measurement its observers, a slot every robot).
+// robot, a measurement its observers, a slot every robot), and the rounds,
+// which must be the merged events' schedule in every stream.
 class StreamedTrial final : public Trial {
  public:
   explicit StreamedTrial(std::vector<RobotStream> streams);
@@ -147,6 +167,9 @@ class StreamedTrial final : public Trial {
   void ForEachEvent(const std::function<void(const TeamEvent&)>& visit) const override;
 
  private:
+  // Throws unless every stream's rounds are the merged events' schedule.
+  void CheckRounds(const std::vector<RobotStream>& streams) const;
+
   consensus::TeamModels models_;
   std::vector<std::pair<int, int>> edges_;
   std::vector<filters::Belief> own_blocks_;  // robot r's blocks, its marginal, at r - 1

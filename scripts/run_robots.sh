@@ -1,10 +1,12 @@
 #!/bin/bash
-# A team of robot processes in lockstep over DDS on this machine (issue 15):
-# writes trial 0's per-robot streams with dclipse_sim, starts the lockstep
-# coordinator and one dclipse_robot per robot on comm/loopback.xml, shows a
-# progress line, waits, and gathers the robots' estimates into the output
-# directory. If one process fails (or on Ctrl-C) it stops every process it
-# started and exits 1.
+# A team of robot processes over DDS on this machine (issue 15): writes
+# trial 0's per-robot streams with dclipse_sim, starts one dclipse_robot per
+# robot on comm/loopback.xml (and, in lockstep, the coordinator), shows a
+# progress line, waits, and gathers the robots' estimates into one
+# summary.json (dclipse_sim --robot_estimates: the usual result files,
+# scored against the trial's truth). If one process fails (or on Ctrl-C) it
+# stops every process it started and exits 1; a robot killed on purpose
+# (--kill) is not a failure, and the others carry on without it.
 #
 #   scripts/run_robots.sh [options] [-- flags for dclipse_sim and every robot]
 #     --build_dir=DIR    the build's folder (default build/release)
@@ -16,6 +18,10 @@
 #                        scenario's, as dclipse_sim has them: 100 and 50 Hz in S1
 #                        and S2, 200 and 4 Hz in miluv_0b)
 #     --robot_flags="F.."  more flags for the robots only (e.g. --timeout_s=5)
+#     --clock=lockstep|real_time   the robots' clock (default lockstep)
+#     --real_time_factor=F         real time: trial seconds per wall second (1)
+#     --kill=K@S         kill robot K (SIGKILL) S wall seconds after the start
+#     --session=NAME     the DDS partition (default: unique to this run)
 # The proposed method's CI weight is dclipse_sim's default for the scenario
 # (trace; 0.5 in miluv_0b) unless --omega is among the flags after --.
 #
@@ -23,8 +29,10 @@
 #   scripts/run_robots.sh --scenario=miluv_0b --grid_rate_hz=200 --eval_rate_hz=4 -- --omega=0.5
 #
 # Output: <output_dir>/robot_<k>.estimates (experiments/robot_process.h),
-# <output_dir>/estimates.list (their paths, one a line, robot order), the
-# streams, and each process's log in <output_dir>/logs/.
+# <output_dir>/estimates.list (their paths, one a line, robot order; a killed
+# robot's is missing), <output_dir>/summary.json and timeseries/ (the
+# robots' estimates scored), the streams, and each process's log in
+# <output_dir>/logs/.
 set -u
 repo="$(cd "$(dirname "$0")/.." && pwd)"
 build_dir="$repo/build/release"
@@ -36,6 +44,11 @@ estimator=proposed
 grid_rate_hz=""
 eval_rate_hz=""
 robot_flags=""
+clock=lockstep
+real_time_factor=1
+kill_robot=""
+kill_after=""
+session="dclipse-robots-$$-$(date +%s%N)"
 extra=()
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -48,6 +61,10 @@ while [ $# -gt 0 ]; do
     --grid_rate_hz=*) grid_rate_hz="${1#*=}" ;;
     --eval_rate_hz=*) eval_rate_hz="${1#*=}" ;;
     --robot_flags=*) robot_flags="${1#*=}" ;;
+    --clock=*) clock="${1#*=}" ;;
+    --real_time_factor=*) real_time_factor="${1#*=}" ;;
+    --kill=*@*) kill_robot="${1#*=}"; kill_after="${kill_robot#*@}"; kill_robot="${kill_robot%@*}" ;;
+    --session=*) session="${1#*=}" ;;
     --) shift; extra=("$@"); break ;;
     *) echo "run_robots.sh: unknown option '$1' (see the script's header)" >&2; exit 2 ;;
   esac
@@ -58,6 +75,9 @@ if [ "$scenario" = miluv_0b ]; then
   omega=0.5
   grid_rate_hz="${grid_rate_hz:-200}"
   eval_rate_hz="${eval_rate_hz:-4}"
+fi
+if [ "$clock" != lockstep ] && [ "$clock" != real_time ]; then
+  echo "run_robots.sh: --clock=$clock: expected lockstep or real_time" >&2; exit 2
 fi
 grid_rate_hz="${grid_rate_hz:-100}"
 eval_rate_hz="${eval_rate_hz:-50}"
@@ -79,7 +99,6 @@ if ! "$sim" --scenario="$scenario" --num_robots="$num_robots" --duration_s="$dur
   echo "run_robots.sh: dclipse_sim failed:" >&2; tail -5 "$output_dir/logs/sim.log" >&2; exit 1
 fi
 
-session="dclipse-robots-$$-$(date +%s%N)"
 pids=()
 names=()
 stop_all() {
@@ -92,20 +111,27 @@ interrupted() {
   exit 1
 }
 trap interrupted INT TERM
-"$robot" --mode=coordinator --num_robots="$num_robots" --session="$session" \
-  > "$output_dir/logs/coordinator.log" 2>&1 &
-pids+=($!); names+=(coordinator)
+rm -f "$output_dir/logs/coordinator.log"
+if [ "$clock" = lockstep ]; then
+  "$robot" --mode=coordinator --num_robots="$num_robots" --session="$session" \
+    > "$output_dir/logs/coordinator.log" 2>&1 &
+  pids+=($!); names+=(coordinator)
+fi
+robot_pid=()
 for ((k = 1; k <= num_robots; ++k)); do
   "$robot" --id="$k" --stream="$output_dir/streams/robot_$k.stream" \
     --output="$output_dir/robot_$k.estimates" --session="$session" --estimators="$estimator" \
     --duration_s="$duration_s" --grid_rate_hz="$grid_rate_hz" --eval_rate_hz="$eval_rate_hz" \
-    --omega="$omega" "${extra[@]}" $robot_flags > "$output_dir/logs/robot_$k.log" 2>&1 &
-  pids+=($!); names+=("robot $k")
+    --omega="$omega" --clock="$clock" --real_time_factor="$real_time_factor" "${extra[@]}" \
+    $robot_flags > "$output_dir/logs/robot_$k.log" 2>&1 &
+  pids+=($!); names+=("robot $k"); robot_pid[$k]=$!
 done
 echo "${pids[@]}" > "$output_dir/logs/pids"
-echo "run_robots.sh: started the coordinator and $num_robots robots (session $session)"
+echo "run_robots.sh: started $num_robots robots ($clock)${kill_robot:+, robot $kill_robot to be killed after $kill_after s} (session $session)"
+killed_pid=""
 
 start=$(date +%s)
+start_ns=$(date +%s%N)
 declare -A ended
 shown=""
 while :; do
@@ -117,6 +143,7 @@ while :; do
     wait "$pid"
     status=$?
     ended[$pid]=1
+    if [ "$pid" = "$killed_pid" ]; then continue; fi
     if [ "$status" -ne 0 ]; then
       echo "run_robots.sh: ${names[$i]} failed (exit status $status), stopping every process:" >&2
       tail -5 "$output_dir/logs/${names[$i]// /_}.log" >&2
@@ -125,6 +152,13 @@ while :; do
     fi
   done
   if [ "$alive" -eq 0 ]; then break; fi
+  if [ -n "$kill_robot" ] && [ -z "$killed_pid" ] &&
+     awk -v now="$(date +%s%N)" -v t0="$start_ns" -v s="$kill_after" \
+       'BEGIN { exit !((now - t0) / 1e9 >= s) }'; then
+    killed_pid="${robot_pid[$kill_robot]}"
+    kill -KILL "$killed_pid" 2> /dev/null
+    echo "run_robots.sh: killed robot $kill_robot (pid $killed_pid) as asked"
+  fi
   progress=$(grep "tick" "$output_dir/logs/coordinator.log" 2> /dev/null | tail -n 1)
   if [ -n "$progress" ] && [ "$progress" != "$shown" ]; then
     echo "run_robots.sh: $(( $(date +%s) - start )) s: $alive processes running; $progress"
@@ -134,7 +168,18 @@ while :; do
 done
 
 for ((k = 1; k <= num_robots; ++k)); do
-  echo "$output_dir/robot_$k.estimates" >> "$output_dir/estimates.list"
+  if [ -f "$output_dir/robot_$k.estimates" ]; then
+    echo "$output_dir/robot_$k.estimates" >> "$output_dir/estimates.list"
+  fi
 done
 echo "run_robots.sh: every process done in $(( $(date +%s) - start )) s; estimates listed in" \
      "$output_dir/estimates.list"
+if ! "$sim" --scenario="$scenario" --num_robots="$num_robots" --duration_s="$duration_s" \
+    --trials=1 --estimators="$estimator" --plot=false --progress=false \
+    --output_dir="$output_dir" --eval_rate_hz="$eval_rate_hz" \
+    --robot_estimates="$output_dir/estimates.list" "${extra[@]}" \
+    > "$output_dir/logs/gather.log" 2>&1; then
+  echo "run_robots.sh: gathering the estimates failed:" >&2
+  tail -5 "$output_dir/logs/gather.log" >&2; exit 1
+fi
+echo "run_robots.sh: the robots' estimates scored in $output_dir/summary.json"

@@ -184,7 +184,14 @@ TEST(RobotProcess, BadFlagsAreUsageErrors) {
       {robot + " --stream=" + stream + " --id=2", "--id=2: "},
       {robot + " --stream=" + stream + " --id=1 --estimators=centralized",
        "a robot runs one distributed estimator"},
-      {robot + " --stream=" + stream + " --id=1 --rmi_loss_probability=0.1", "must be 0"},
+      {robot + " --stream=" + stream + " --id=1 --rmi_loss_probability=2",
+       "--rmi_loss_probability=2"},
+      {robot + " --stream=" + stream + " --id=1 --clock=sundial",
+       "--clock=sundial: expected lockstep or real_time"},
+      {robot + " --stream=" + stream + " --id=1 --real_time_factor=0", "--real_time_factor=0"},
+      {robot + " --stream=" + stream + " --id=1 --deadline_s=0", "--deadline_s=0"},
+      {robot + " --stream=" + stream + " --id=1 --silent_points=0",
+       "--silent_points=0: must be >= 1"},
       {robot + " --stream=" + stream + " --id=1 --eval_rate_hz=33", "--eval_rate_hz=33"},
       {robot + " --stream=" + stream + " --id=1 --timeout_s=-1", "--timeout_s=-1"},
   };
@@ -228,8 +235,11 @@ void ExpectRejected(const std::vector<std::string>& good, size_t line, const std
 TEST(RobotProcess, EstimatesReadBackToTheBitAndBadFilesAreRejected) {
   RobotEstimates estimates;
   estimates.observer = 2;
+  estimates.key = {123456789, 4};
   estimates.times = {0.0, 0.1};
-  estimates.communication = {7, 1200, 520, 0, 2, 0.0};  // messages, bytes, .., exchanges
+  estimates.communication = {7, 1200, 520, 3, 2, 0.0};  // messages, bytes, .., lost, exchanges
+  estimates.rejected["rmi/undecodable"] = 5;
+  estimates.stopped[3] = 0.1;
   for (int target : {1, 2}) {
     TrackedBelief belief{2, target, {}, {}};
     for (int k = 0; k < 2; ++k) {
@@ -246,26 +256,35 @@ TEST(RobotProcess, EstimatesReadBackToTheBitAndBadFilesAreRejected) {
   ASSERT_EQ(back.beliefs.size(), 2u);
   EXPECT_EQ(back.observer, 2);
   EXPECT_EQ(back.times, estimates.times);
+  EXPECT_EQ(back.key.seed, 123456789u);
+  EXPECT_EQ(back.key.index, 4);
   EXPECT_EQ(back.communication.bytes, 1200);
   EXPECT_EQ(back.communication.exchanges, 2);
+  EXPECT_EQ(back.communication.deliveries_lost, 3);
+  EXPECT_EQ(back.rejected, estimates.rejected);
+  EXPECT_EQ(back.stopped, estimates.stopped);
   for (size_t b = 0; b < 2; ++b) {
     EXPECT_EQ(LargestDifference(back.beliefs[b], estimates.beliefs[b]), 0.0);
   }
   std::vector<std::string> good;
   std::ifstream in(path);
   for (std::string line; std::getline(in, line);) good.push_back(line);
-  ASSERT_EQ(good.size(), 9u);  // header, observer, times, sent, 4 estimates, end
-  ExpectRejected(good, 1, "dclipse.robot_estimates.v0", "tag");
+  // header, observer, trial, times, communication, rejected, stopped, 4 estimates, end
+  ASSERT_EQ(good.size(), 12u);
+  ExpectRejected(good, 1, "dclipse.robot_estimates.v1", "tag");
   ExpectRejected(good, 2, "observer two", "observer");
-  ExpectRejected(good, 3, "times 2 0", "time");
-  ExpectRejected(good, 4, "sent 1 2 3", "exchanges");
-  ExpectRejected(good, 5, good[4] + " 1", "");
-  ExpectRejected(good, 5, "estimate 1 0 SE4 9 1 0 0 0 1 0 0 0 1 3 1 0 0 0 1 0 0 0 1", "group");
-  ExpectRejected(good, 6, "estimate 1 2 SE2 9 1 0 0 0 1 0 0 0 1 3 1 0 0 0 1 0 0 0 1", "k");
-  ExpectRejected(good, 6, "estimate 1 1 SE2 9 1 0 0 0 1 0 nan 0 1 3 1 0 0 0 1 0 0 0 1", "value");
-  ExpectRejected(good, 6, "", "target");  // target 1 has 1 of 2 estimates at line 6
-  ExpectRejected(good, 9, "end 5", "num_estimates");
-  ExpectRejected(good, 9, "", "");  // no end record
+  ExpectRejected(good, 3, "trial 1", "index");
+  ExpectRejected(good, 4, "times 2 0", "time");
+  ExpectRejected(good, 5, "communication 1 2 3 4", "lost");
+  ExpectRejected(good, 6, "rejected rmi/undecodable", "count");
+  ExpectRejected(good, 7, "stopped 3 inf", "time");
+  ExpectRejected(good, 8, good[7] + " 1", "");
+  ExpectRejected(good, 8, "estimate 1 0 SE4 9 1 0 0 0 1 0 0 0 1 3 1 0 0 0 1 0 0 0 1", "group");
+  ExpectRejected(good, 9, "estimate 1 2 SE2 9 1 0 0 0 1 0 0 0 1 3 1 0 0 0 1 0 0 0 1", "k");
+  ExpectRejected(good, 9, "estimate 1 1 SE2 9 1 0 0 0 1 0 nan 0 1 3 1 0 0 0 1 0 0 0 1", "value");
+  ExpectRejected(good, 9, "", "target");  // target 1 has 1 of 2 estimates at line 9
+  ExpectRejected(good, 12, "end 5", "num_estimates");
+  ExpectRejected(good, 12, "", "");  // no end record
   fs::remove_all(dir);
 }
 

@@ -227,6 +227,7 @@ TEST(RobotStream, EveryFactorTypeRoundTripsBitForBit) {
   };
   RobotStream stream = SplitIntoRobotStreams(*S1(2, 0.1))[0];
   stream.events.clear();
+  stream.rounds.clear();
   for (size_t k = 0; k < factors.size(); ++k) {
     StreamEvent event;
     event.sequence = static_cast<long>(k);
@@ -255,6 +256,7 @@ TEST(RobotStream, AFactorTheFormatDoesNotHaveIsAnErrorOnWriting) {
   prior.event.data =
       RobotMeasurement{std::make_shared<factors::Prior>(mean, Eigen::Matrix3d::Identity()), {1}};
   stream.events.clear();
+  stream.rounds.clear();
   stream.events.push_back(prior);
   try {
     const ScratchDir dir("prior");
@@ -356,6 +358,21 @@ TEST(RobotStream, ARobotsStreamHoldsWhatItSees) {
     }
     EXPECT_EQ(inputs, 100) << "1 s of 100 Hz odometry";
     EXPECT_EQ(slots, 10) << "1 s of 10 Hz slots";
+    // The team's RMI rounds, the same in every stream: each before an
+    // inter-robot measurement of some robot at an instant with no slot.
+    EXPECT_FALSE(stream.rounds.empty());
+    ASSERT_EQ(stream.rounds.size(), streams[0].rounds.size());
+    for (size_t k = 0; k < stream.rounds.size(); ++k) {
+      EXPECT_EQ(stream.rounds[k].sequence, streams[0].rounds[k].sequence);
+      EXPECT_EQ(stream.rounds[k].time, streams[0].rounds[k].time);
+    }
+  }
+  const std::vector<TeamEvent> events = AllEvents(*trial);
+  for (const RmiRound& round : streams[0].rounds) {
+    const auto* m = std::get_if<RobotMeasurement>(&events.at(round.sequence).data);
+    ASSERT_NE(m, nullptr) << "round before event " << round.sequence;
+    EXPECT_EQ(m->factor->type(), "inter_robot_range");
+    EXPECT_EQ(events[round.sequence].time, round.time);
   }
 }
 
@@ -445,6 +462,11 @@ TEST(RobotStream, StreamsThatDisagreeAreRejected) {
                                ->event.data)
         .index = 99;
     EXPECT_THROW(StreamedTrial{moved}, std::invalid_argument);
+  }
+  {
+    std::vector<RobotStream> skipped = streams;
+    skipped[1].rounds.erase(skipped[1].rounds.begin());  // one robot's schedule short
+    EXPECT_THROW(StreamedTrial{skipped}, std::invalid_argument);
   }
   EXPECT_NO_THROW(StreamedTrial{streams});
 }
@@ -568,6 +590,19 @@ std::vector<BadCase> BadCases() {
        "time", "out-of-order timestamp 0.001 s"},
       {"SequenceNotIncreasing", [](auto& l) { return SetField(l, Find(l, "slot"), 1, "0"); },
        "sequence", "does not follow"},
+      {"RoundSequenceNotIncreasing",
+       [](auto& l) { return SetField(l, Find(l, "round"), 1, "0"); }, "sequence",
+       "does not follow"},
+      {"RoundOutOfOrderTimestamp",
+       [](auto& l) { return SetField(l, Find(l, "round"), 2, "0.001"); }, "time",
+       "out-of-order timestamp 0.001 s"},
+      {"TruncatedRound",
+       [](auto& l) {
+         const size_t i = Find(l, "round");
+         l[i] = Split(l[i])[0] + " " + Split(l[i])[1];
+         return static_cast<long>(i) + 1;
+       },
+       "time", "truncated record"},
       {"UnknownObserver",
        [=](auto& l) { return SetField(l, Find(l, "measurement", range), 5, "7"); }, "observers[1]",
        "unknown robot id 7 (the team is robots 1..3)"},
