@@ -1,5 +1,6 @@
 #include "comm/dds_node.h"
 
+#include <cstring>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -57,6 +58,12 @@ DdsNode::DdsNode(int robot, const DdsOptions& options) : robot_(robot) {
       Check(dds_create_publisher(participant_, partition.qos, nullptr), name + "publisher");
   const dds_entity_t subscriber =
       Check(dds_create_subscriber(participant_, partition.qos, nullptr), name + "subscriber");
+  // The readers carry the node's id as their user data, so that a writer
+  // knows which nodes it has matched (MatchedNodes).
+  Qos reading;
+  dds_copy_qos(reading.qos, data.qos);
+  const std::int32_t id = robot;
+  dds_qset_userdata(reading.qos, &id, sizeof id);
   for (DdsTopic topic : kTopics) {
     const int k = Index(topic);
     const dds_entity_t entity = Check(dds_create_topic(participant_, &dclipse_comm_WireMessage_desc,
@@ -64,7 +71,7 @@ DdsNode::DdsNode(int robot, const DdsOptions& options) : robot_(robot) {
                                       name + "topic " + kTopicNames[k]);
     writer_[k] = Check(dds_create_writer(publisher, entity, data.qos, nullptr),
                        name + "writer on " + kTopicNames[k]);
-    reader_[k] = Check(dds_create_reader(subscriber, entity, data.qos, nullptr),
+    reader_[k] = Check(dds_create_reader(subscriber, entity, reading.qos, nullptr),
                        name + "reader on " + kTopicNames[k]);
     waitset_[k] = Check(dds_create_waitset(participant_), name + "waitset");
     const dds_entity_t readable =
@@ -156,6 +163,35 @@ bool DdsNode::WaitForAcknowledgements(std::chrono::milliseconds timeout) {
     all &= dds_wait_for_acks(writer_[Index(topic)], DDS_MSECS(timeout.count())) == DDS_RETCODE_OK;
   }
   return all;
+}
+
+std::vector<int> DdsNode::MatchedNodes(DdsTopic topic) {
+  const dds_entity_t writer = writer_[Index(topic)];
+  std::vector<dds_instance_handle_t> handles(64);
+  for (;;) {
+    const dds_return_t count = Check(
+        dds_get_matched_subscriptions(writer, handles.data(), handles.size()), "matched readers");
+    if (static_cast<size_t>(count) <= handles.size()) {
+      handles.resize(static_cast<size_t>(count));
+      break;
+    }
+    handles.resize(static_cast<size_t>(count));
+  }
+  std::vector<int> nodes;
+  for (dds_instance_handle_t handle : handles) {
+    dds_builtintopic_endpoint_t* reader = dds_get_matched_subscription_data(writer, handle);
+    if (reader == nullptr) continue;  // gone since
+    void* data = nullptr;
+    size_t size = 0;
+    if (dds_qget_userdata(reader->qos, &data, &size) && size == sizeof(std::int32_t)) {
+      std::int32_t id = 0;
+      std::memcpy(&id, data, sizeof id);
+      nodes.push_back(id);
+    }
+    dds_free(data);
+    dds_builtintopic_free_endpoint(reader);  // the struct too
+  }
+  return nodes;
 }
 
 std::uint32_t DdsNode::WaitForReaders(DdsTopic topic, std::uint32_t count,

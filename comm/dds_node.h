@@ -75,6 +75,9 @@ class DdsNode {
   std::uint32_t WaitForReaders(DdsTopic topic, std::uint32_t count,
                                std::chrono::steady_clock::time_point deadline);
 
+  // The ids of the nodes whose readers this node's writer on the topic has
+  // matched (each reader carries its node's id as its user data).
+  std::vector<int> MatchedNodes(DdsTopic topic);
   // Waits until every matched reader has acknowledged what this node wrote
   // (so that a process that ends after its last write loses none of it), or
   // the timeout passes; returns whether they all did.

@@ -1,6 +1,8 @@
 #include "comm/lockstep.h"
 
+#include <algorithm>
 #include <stdexcept>
+#include <thread>
 #include <string>
 #include <utility>
 
@@ -48,9 +50,9 @@ SyncPoint DecodeAck(const std::vector<std::uint8_t>& bytes) {
   return Decode(kAckKind, bytes, "DecodeAck");
 }
 
-Mailbox::Mailbox(DdsNode& node, std::chrono::milliseconds timeout,
+Mailbox::Mailbox(DdsNode& node, std::chrono::milliseconds timeout, int num_robots,
                  std::function<bool(DdsTopic, int)> wanted)
-    : node_(node), timeout_(timeout), wanted_(std::move(wanted)) {}
+    : node_(node), timeout_(timeout), num_robots_(num_robots), wanted_(std::move(wanted)) {}
 
 DdsSample Mailbox::Await(DdsTopic topic, int sender, std::uint64_t number) {
   std::optional<DdsSample> sample = AwaitUntil(topic, sender, number, Clock::now() + timeout_);
@@ -66,7 +68,6 @@ DdsSample Mailbox::Await(DdsTopic topic, int sender, std::uint64_t number) {
 std::optional<DdsSample> Mailbox::AwaitUntil(DdsTopic topic, int sender, std::uint64_t number,
                                              Clock::time_point deadline) {
   const auto key = std::make_tuple(static_cast<int>(topic), sender, number);
-  DropOlder(topic, sender, number);
   for (bool last = false;; last = Clock::now() >= deadline) {
     const auto it = pending_.find(key);
     if (it != pending_.end()) {
@@ -85,20 +86,24 @@ void Mailbox::Take(DdsTopic topic, Clock::time_point deadline) {
   for (DdsSample& sample : arrived) {
     const auto at = std::make_tuple(static_cast<int>(topic), sample.sender, sample.number);
     const char* reason = nullptr;
-    if (!wanted_(topic, sample.sender)) {
-      reason = "not for this node (a foreign sender, or another robot's clock sample)";
+    if (sample.sender < 0 || sample.sender > num_robots_) {
+      reason = "a foreign sender, not of this team";
+      ++foreign_;
+    } else if (!wanted_(topic, sample.sender)) {
+      ++dropped_;  // another robot's acknowledgement: nothing to report
+      continue;
     } else if (!pending_.emplace(at, std::move(sample)).second) {
       reason = "a second sample under its sender and number";
+      ++dropped_;
     }
     if (reason == nullptr) continue;
-    ++dropped_;
     LOG_FIRST_N(WARNING, 20) << "node " << node_.robot() << ": dropped sample " << std::get<2>(at)
                              << " of node " << std::get<1>(at) << " on " << TopicName(topic)
                              << ": " << reason;
   }
 }
 
-void Mailbox::DropOlder(DdsTopic topic, int sender, std::uint64_t number) {
+void Mailbox::DropLate(DdsTopic topic, int sender, std::uint64_t number) {
   auto it = pending_.lower_bound(std::make_tuple(static_cast<int>(topic), sender, 0));
   while (it != pending_.end() && std::get<0>(it->first) == static_cast<int>(topic) &&
          std::get<1>(it->first) == sender && std::get<2>(it->first) < number) {
@@ -116,24 +121,42 @@ void Mailbox::Drain(DdsTopic topic) {
   dropped_ += static_cast<long>(arrived.size());
 }
 
-void WaitForNodes(DdsNode& node, std::uint32_t others, std::chrono::milliseconds timeout) {
+void WaitForNodes(DdsNode& node, const std::vector<int>& others,
+                  std::chrono::milliseconds timeout) {
   const auto deadline = Clock::now() + timeout;
   for (DdsTopic topic : {DdsTopic::kRmi, DdsTopic::kConsensus, DdsTopic::kClock}) {
-    const std::uint32_t found = node.WaitForReaders(topic, others, deadline);
-    if (found < others) {
-      throw std::runtime_error("node " + std::to_string(node.robot()) + "'s writer on " +
-                               TopicName(topic) + " found " + std::to_string(found) + " of " +
-                               std::to_string(others) + " readers within " +
-                               std::to_string(timeout.count()) + " ms");
+    for (;;) {
+      const std::vector<int> matched = node.MatchedNodes(topic);
+      std::string missing;
+      for (int other : others) {
+        if (std::find(matched.begin(), matched.end(), other) == matched.end()) {
+          missing += " " + std::to_string(other);
+        }
+      }
+      if (missing.empty()) break;
+      if (Clock::now() > deadline) {
+        throw std::runtime_error("node " + std::to_string(node.robot()) + "'s writer on " +
+                                 TopicName(topic) + " did not find the readers of nodes" +
+                                 missing + " within " + std::to_string(timeout.count()) + " ms");
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
     }
   }
+}
+
+std::vector<int> OtherNodes(int self, int num_robots, bool with_coordinator) {
+  std::vector<int> others;
+  for (int id = with_coordinator ? kCoordinator : 1; id <= num_robots; ++id) {
+    if (id != self) others.push_back(id);
+  }
+  return others;
 }
 
 long RunCoordinator(const CoordinatorOptions& options) {
   if (options.num_robots < 1) throw std::invalid_argument("RunCoordinator: no robots");
   DdsNode node(kCoordinator, options.dds);
-  WaitForNodes(node, static_cast<std::uint32_t>(options.num_robots), options.start_timeout);
-  Mailbox mailbox(node, options.start_timeout, [](DdsTopic topic, int sender) {
+  WaitForNodes(node, OtherNodes(kCoordinator, options.num_robots, true), options.start_timeout);
+  Mailbox mailbox(node, options.start_timeout, options.num_robots, [](DdsTopic topic, int sender) {
     return topic == DdsTopic::kClock && sender > 0;
   });
   long ticks = 0;

@@ -59,15 +59,15 @@ std::vector<std::uint8_t> EncodeAck(const SyncPoint& next);
 SyncPoint DecodeAck(const std::vector<std::uint8_t>& bytes);
 
 // The samples a node awaits by (topic, sender, number), whatever order they
-// arrive in. Samples `wanted` refuses (e.g. the other robots'
-// acknowledgements a robot overhears, a node outside the team) are dropped,
-// counted and logged with the reason; so is a second sample under one key
-// (a node that claims another's id) and, once a later number of the same
-// sender and topic is awaited, one that came too late (real time,
-// comm/real_time.h).
+// arrive in. A sample from a node outside the team (not 0..num_robots: a
+// foreign publisher) is dropped, counted in foreign() and logged; so is, in
+// dropped(), one that `wanted` refuses (e.g. the other robots'
+// acknowledgements a robot overhears) and a second sample under one key (a
+// node that claims another's id); and, in late(), one that DropLate finds
+// (real time, comm/real_time.h).
 class Mailbox {
  public:
-  Mailbox(DdsNode& node, std::chrono::milliseconds timeout,
+  Mailbox(DdsNode& node, std::chrono::milliseconds timeout, int num_robots,
           std::function<bool(DdsTopic, int sender)> wanted);
   // Waits for the sample for at most the timeout; throws if it does not come.
   DdsSample Await(DdsTopic topic, int sender, std::uint64_t number);
@@ -75,29 +75,39 @@ class Mailbox {
   // takes what has arrived even if the deadline has passed).
   std::optional<DdsSample> AwaitUntil(DdsTopic topic, int sender, std::uint64_t number,
                                       std::chrono::steady_clock::time_point deadline);
+  // Drops the samples of (topic, sender) numbered below `number` that have
+  // come: they came after their deadline.
+  void DropLate(DdsTopic topic, int sender, std::uint64_t number);
   // Takes and drops what has arrived on a topic the node never awaits.
   void Drain(DdsTopic topic);
+  long foreign() const { return foreign_; }
   long dropped() const { return dropped_; }
   long late() const { return late_; }
   void set_timeout(std::chrono::milliseconds timeout) { timeout_ = timeout; }
 
  private:
-  DdsNode& node_;
-  std::chrono::milliseconds timeout_;
-  std::function<bool(DdsTopic, int)> wanted_;
-  std::map<std::tuple<int, int, std::uint64_t>, DdsSample> pending_;
-  // Drops the samples of (topic, sender) numbered below `number`.
-  void DropOlder(DdsTopic topic, int sender, std::uint64_t number);
   void Take(DdsTopic topic, std::chrono::steady_clock::time_point deadline);
 
+  DdsNode& node_;
+  std::chrono::milliseconds timeout_;
+  int num_robots_;
+  std::function<bool(DdsTopic, int)> wanted_;
+  std::map<std::tuple<int, int, std::uint64_t>, DdsSample> pending_;
+  long foreign_ = 0;
   long dropped_ = 0;
   long late_ = 0;
 };
 
-// Waits until the node's writer on every topic has matched `others` readers
-// (the other nodes of the run), so that nothing it writes reaches nobody;
-// throws std::runtime_error naming the topic and the count found otherwise.
-void WaitForNodes(DdsNode& node, std::uint32_t others, std::chrono::milliseconds timeout);
+// Waits until the node's writer on every topic has matched the readers of
+// the nodes `others` (the other nodes of the run, whatever other node shares
+// the session), so that nothing it writes reaches nobody; throws
+// std::runtime_error naming the topic and the nodes missing otherwise.
+void WaitForNodes(DdsNode& node, const std::vector<int>& others,
+                  std::chrono::milliseconds timeout);
+
+// The nodes of a run of `num_robots` other than `self`: the robots 1..N and,
+// in lockstep, the coordinator.
+std::vector<int> OtherNodes(int self, int num_robots, bool with_coordinator);
 
 struct CoordinatorOptions {
   int num_robots = 0;

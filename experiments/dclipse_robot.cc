@@ -151,6 +151,9 @@ int Main() {
 
 int main(int argc, char** argv) {
   gflags::SetCommandLineOptionWithMode("estimators", "proposed", gflags::SET_FLAGS_DEFAULT);
+  // What a robot drops, misses or rejects, and a robot it takes to have
+  // stopped, are warnings its log must show.
+  gflags::SetCommandLineOptionWithMode("logtostderr", "true", gflags::SET_FLAGS_DEFAULT);
   return dclipse::experiments::cli::Main(
       argc, argv, "dclipse_robot", "one robot over DDS, or the lockstep coordinator; see README.md",
       dclipse::experiments::Main, [](const std::exception& e) {

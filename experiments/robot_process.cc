@@ -125,11 +125,11 @@ RobotReplay::RobotReplay(const RobotStream& stream, const DistributedEstimator& 
       rules_(stream.start.robot, graph_, estimator.MakeStrategy(graph_),
              estimator.protocol_options()),
       node_(stream.start.robot, options.dds),
-      mailbox_(node_, options.start_timeout,
-               [n = stream.start.num_robots, real_time](DdsTopic topic, int sender) {
-                 const bool team = sender >= 0 && sender <= n;  // the coordinator and the robots
-                 return team && (topic != DdsTopic::kClock || sender == comm::kCoordinator ||
-                                 real_time);
+      mailbox_(node_, options.start_timeout, stream.start.num_robots,
+               [real_time](DdsTopic topic, int sender) {
+                 // The coordinator writes ticks only; real-time robots, ready samples too.
+                 return topic == DdsTopic::kClock ? sender == comm::kCoordinator || real_time
+                                                  : sender != comm::kCoordinator;
                }),
       lossy_(estimator.message_loss().rmi > 0.0 || estimator.message_loss().consensus > 0.0),
       rng_(LossGenerator(stream.start.key, stream.start.robot)) {
@@ -295,6 +295,11 @@ RobotEstimates RobotReplay::Finish() {
   AdvanceTo(kAll);
   while (next_eval_ < options_.eval_times.size()) Evaluate();
   for (const auto& [reason, count] : agent_.rejected()) out_.rejected[reason] += count;
+  const std::pair<const char*, long> samples[] = {{"sample/foreign", mailbox_.foreign()},
+                                                  {"sample/late", mailbox_.late()}};
+  for (const auto& [reason, count] : samples) {
+    if (count > 0) out_.rejected[reason] = count;
+  }
   return std::move(out_);
 }
 
@@ -306,7 +311,7 @@ class LockstepRobot final : public RobotReplay {
       : RobotReplay(stream, estimator, options, false) {}
 
   RobotEstimates Run() {
-    comm::WaitForNodes(node_, static_cast<std::uint32_t>(graph_.num_robots()),
+    comm::WaitForNodes(node_, comm::OtherNodes(id(), graph_.num_robots(), true),
                        options_.start_timeout);
     Acknowledge(NextPoint());
     for (std::uint64_t n = 1;; ++n) {
@@ -346,7 +351,7 @@ class RealTimeRobot final : public RobotReplay {
   }
 
   RobotEstimates Run() {
-    comm::WaitForNodes(node_, static_cast<std::uint32_t>(graph_.num_robots() - 1),
+    comm::WaitForNodes(node_, comm::OtherNodes(id(), graph_.num_robots(), false),
                        options_.start_timeout);
     start_ = comm::AgreeOnStart(node_, mailbox_, graph_.num_robots(), options_.start_margin);
     for (SyncPoint point = NextPoint(); !point.none(); point = NextPoint()) {
@@ -381,6 +386,7 @@ class RealTimeRobot final : public RobotReplay {
     // The point's deadline on the steady clock (a wall-clock step does not
     // stretch it).
     const auto remaining = WallTime(time_) + options_.deadline - std::chrono::system_clock::now();
+    mailbox_.DropLate(topic, sender, number);
     std::optional<DdsSample> sample = mailbox_.AwaitUntil(
         topic, sender, number,
         Clock::now() + std::chrono::duration_cast<Clock::duration>(remaining));

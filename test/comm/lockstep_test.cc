@@ -35,11 +35,14 @@ TEST(LockstepTest, AMailboxHandsOutSamplesInAnyOrderAndTimesOut) {
   options.session = "lockstep-test-" + std::to_string(getpid());
   DdsNode one(1, options);
   DdsNode two(2, options);
-  WaitForNodes(one, 1, std::chrono::milliseconds(5000));
-  WaitForNodes(two, 1, std::chrono::milliseconds(5000));
+  WaitForNodes(one, {2}, std::chrono::milliseconds(5000));
+  WaitForNodes(two, {1}, std::chrono::milliseconds(5000));
+  EXPECT_EQ(one.MatchedNodes(DdsTopic::kClock), std::vector<int>{2});
   for (std::uint8_t k = 1; k <= 3; ++k) one.Write(DdsTopic::kRmi, {k}, {2});
   one.Write(DdsTopic::kClock, {9}, {0});
-  Mailbox mailbox(two, std::chrono::milliseconds(300),
+  DdsNode foreign(7, options);  // not of a team of 2
+  foreign.Write(DdsTopic::kRmi, {0xff}, {2});
+  Mailbox mailbox(two, std::chrono::milliseconds(300), 2,
                   [](DdsTopic topic, int) { return topic != DdsTopic::kClock; });
   EXPECT_EQ(mailbox.Await(DdsTopic::kRmi, 1, 3).bytes, (std::vector<std::uint8_t>{3}));
   EXPECT_EQ(mailbox.Await(DdsTopic::kRmi, 1, 1).bytes, (std::vector<std::uint8_t>{1}));
@@ -50,6 +53,14 @@ TEST(LockstepTest, AMailboxHandsOutSamplesInAnyOrderAndTimesOut) {
   EXPECT_THROW(mailbox.Await(DdsTopic::kRmi, 1, 4), std::runtime_error);
   EXPECT_THROW(mailbox.Await(DdsTopic::kClock, 1, 1), std::runtime_error);
   EXPECT_EQ(mailbox.dropped(), 1);
+  EXPECT_EQ(mailbox.foreign(), 1);
+  // Real time: what came after its deadline is dropped once a later number
+  // is awaited.
+  for (std::uint8_t k = 4; k <= 6; ++k) one.Write(DdsTopic::kRmi, {k}, {2});
+  EXPECT_EQ(mailbox.Await(DdsTopic::kRmi, 1, 6).bytes, (std::vector<std::uint8_t>{6}));
+  mailbox.DropLate(DdsTopic::kRmi, 1, 6);
+  EXPECT_EQ(mailbox.late(), 2);
+  EXPECT_FALSE(mailbox.AwaitUntil(DdsTopic::kRmi, 1, 4, std::chrono::steady_clock::now()));
 }
 
 }  // namespace

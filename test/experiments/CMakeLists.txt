@@ -91,10 +91,12 @@ add_test(NAME fit_paper_profile_test
          COMMAND ${DCLIPSE_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/fit_paper_profile_test.py)
 set_tests_properties(fit_paper_profile_test PROPERTIES LABELS unit)
 
-# dclipse_robot in lockstep: robot processes over DDS on the loopback
-# interface, started by scripts/run_robots.sh, against the in-process run.
+# dclipse_robot in lockstep and in real time: robot processes over DDS on the
+# loopback interface, started by scripts/run_robots.sh, against the
+# in-process run; with faults.
 dclipse_add_test(robot_process_test SOURCES robot_process_test.cc
-                 LIBS dclipse::experiments dclipse_experiments_cli
+                 LIBS dclipse::experiments dclipse_experiments_cli dclipse::comm
+                      nlohmann_json::nlohmann_json
                  ENVIRONMENT "CYCLONEDDS_URI=${DCLIPSE_DDS_LOOPBACK_URI}")
 target_compile_definitions(robot_process_test PRIVATE
   DCLIPSE_LAUNCHER="${PROJECT_SOURCE_DIR}/scripts/run_robots.sh"

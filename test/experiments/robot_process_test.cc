@@ -1,8 +1,11 @@
-// dclipse_robot in lockstep (issue 15): a team of robot processes over DDS
-// on the loopback interface, started by scripts/run_robots.sh, gives every
-// robot the in-process simulation's estimates (the distributed estimator on
-// the same streams, which robot_stream_test shows to be the simulated
-// trial's to the bit); and the estimates file's reader rejects bad input.
+// dclipse_robot (issue 15): a team of robot processes over DDS on the
+// loopback interface, started by scripts/run_robots.sh, gives every robot
+// the in-process simulation's estimates (the distributed estimator on the
+// same streams, which robot_stream_test shows to be the simulated trial's to
+// the bit), in lockstep and in real time, and the launcher's summary.json
+// scores them as dclipse_sim scores the in-process run; a robot killed in
+// real time, messages lost at random and a foreign publisher are survived;
+// and the estimates file's reader rejects bad input.
 #include "experiments/robot_process.h"
 
 #include <algorithm>
@@ -14,6 +17,7 @@
 #include <iterator>
 #include <memory>
 #include <string>
+#include <thread>
 #include <utility>
 #include <vector>
 
@@ -23,6 +27,9 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <nlohmann/json.hpp>
+
+#include "comm/dds_node.h"
 #include "datasets/csv.h"
 #include "experiments/cli.h"
 #include "experiments/distributed.h"
@@ -94,14 +101,44 @@ double LargestDifference(const TrackedBelief& a, const TrackedBelief& b) {
   return largest;
 }
 
-void ExpectLockstepEqualsInProcess(const Team& team, const std::string& name) {
-  const fs::path dir = TempDir(name);
-  ASSERT_EQ(Launch(team, dir), 0) << "see " << (dir / "launcher.log");
+std::vector<RobotEstimates> ReadRobots(const fs::path& dir, int num_robots) {
   std::vector<RobotEstimates> robots;
-  for (int r = 1; r <= team.num_robots; ++r) {
+  for (int r = 1; r <= num_robots; ++r) {
     robots.push_back(
         ReadRobotEstimates((dir / ("robot_" + std::to_string(r) + ".estimates")).string()));
   }
+  return robots;
+}
+
+nlohmann::json ReadJson(const fs::path& path) {
+  std::ifstream in(path);
+  return nlohmann::json::parse(in);
+}
+
+// The launcher's summary.json (the robots' estimates) scores them as
+// dclipse_sim scored the in-process run of the same trial (sim/summary.json).
+void ExpectTheSameSummary(const fs::path& dir) {
+  const nlohmann::json robots = ReadJson(dir / "summary.json")["estimators"][0];
+  const nlohmann::json in_process = ReadJson(dir / "sim" / "summary.json")["estimators"][0];
+  EXPECT_EQ(robots["name"], in_process["name"]);
+  for (const char* key : {"messages", "bytes", "consensus_bytes", "exchanges"}) {
+    EXPECT_EQ(robots[key], in_process[key]) << key;
+  }
+  nlohmann::json rejected = robots["rejected"];
+  rejected.erase("sample/foreign");  // a foreign node's samples, which only DDS has
+  EXPECT_EQ(rejected, in_process["rejected"]);
+  ASSERT_EQ(robots["estimates"].size(), in_process["estimates"].size());
+  for (size_t k = 0; k < robots["estimates"].size(); ++k) {
+    for (const char* key : {"observer", "target", "nees", "position_armse_m"}) {
+      EXPECT_EQ(robots["estimates"][k][key], in_process["estimates"][k][key]) << key << " " << k;
+    }
+  }
+}
+
+// Checks every robot's estimates in `dir`, the messages and the summary
+// against the in-process run.
+void ExpectRobotsEqualInProcess(const Team& team, const fs::path& dir) {
+  const std::vector<RobotEstimates> robots = ReadRobots(dir, team.num_robots);
   const EstimatorOutput expected = InProcess(team, dir, robots.front().times);
   ASSERT_GT(expected.communication.exchanges, 0);
   size_t matched = 0;
@@ -127,6 +164,8 @@ void ExpectLockstepEqualsInProcess(const Team& team, const std::string& name) {
     sent.bytes += robot.communication.bytes;
     sent.consensus_bytes += robot.communication.consensus_bytes;
     sent.exchanges += robot.communication.exchanges;
+    EXPECT_EQ(robot.communication.deliveries_lost, 0) << "robot " << robot.observer;
+    EXPECT_TRUE(robot.stopped.empty()) << "robot " << robot.observer;
   }
   EXPECT_EQ(held, expected.beliefs.size());
   // The same messages, of the same sizes.
@@ -134,8 +173,22 @@ void ExpectLockstepEqualsInProcess(const Team& team, const std::string& name) {
   EXPECT_EQ(sent.bytes, expected.communication.bytes);
   EXPECT_EQ(sent.consensus_bytes, expected.communication.consensus_bytes);
   EXPECT_EQ(sent.exchanges, 2 * expected.communication.exchanges);  // counted by both partners
+  ExpectTheSameSummary(dir);
   std::cout << "largest difference to the in-process run: " << largest << "\n";
+}
+
+// Runs the team with the launcher's `flags` and checks it against the
+// in-process run.
+void ExpectEqualsInProcess(const Team& team, const std::string& name,
+                           const std::string& flags = "") {
+  const fs::path dir = TempDir(name);
+  ASSERT_EQ(Launch(team, dir, flags), 0) << "see " << (dir / "launcher.log");
+  ExpectRobotsEqualInProcess(team, dir);
   fs::remove_all(dir);
+}
+
+void ExpectLockstepEqualsInProcess(const Team& team, const std::string& name) {
+  ExpectEqualsInProcess(team, name);
 }
 
 TEST(RobotProcess, LockstepS1ThreeRobotsProposedEqualsInProcess) {
@@ -152,6 +205,141 @@ TEST(RobotProcess, LockstepS1FiveRobotsProposedEqualsInProcess) {
 
 TEST(RobotProcess, Lockstep3dEqualsInProcess) {
   ExpectLockstepEqualsInProcess({"miluv_0b", 3, 10.0, "proposed", "0.5"}, "miluv_0b_proposed");
+}
+
+// Real time, 4x the wall clock's rate, with a deadline no sample misses on a
+// loaded machine: the same operations in the same order as in lockstep.
+TEST(RobotProcess, RealTimeS1ThreeRobotsEqualsInProcess) {
+  ExpectEqualsInProcess({"S1", 3, 10.0, "proposed"}, "s1_n3_real_time",
+                        " --clock=real_time --real_time_factor=4 --robot_flags=--deadline_s=2");
+}
+
+// The NEES of each (observer, target) of `summary` by pair.
+std::map<std::pair<int, int>, double> NeesByPair(const nlohmann::json& summary) {
+  std::map<std::pair<int, int>, double> nees;
+  for (const nlohmann::json& estimate : summary["estimators"][0]["estimates"]) {
+    nees[{estimate["observer"].get<int>(), estimate["target"].get<int>()}] =
+        estimate["nees"].get<double>();
+  }
+  return nees;
+}
+
+// Robot 3 killed 2.5 s into a real-time run at twice the wall clock's rate:
+// the others notice its silence, say so, stop fusing measurements of it,
+// and carry on as consistent as without the fault.
+TEST(RobotProcess, RealTimeRobotsCarryOnWhenOneIsKilled) {
+  const fs::path dir = TempDir("killed");
+  const Team team{"S1", 3, 10.0, "proposed"};
+  ASSERT_EQ(Launch(team, dir, " --clock=real_time --real_time_factor=2 --kill=3@2.5"), 0)
+      << "see " << (dir / "launcher.log");
+  EXPECT_FALSE(fs::exists(dir / "robot_3.estimates"));
+  for (int r = 1; r <= 2; ++r) {
+    const RobotEstimates robot =
+        ReadRobotEstimates((dir / ("robot_" + std::to_string(r) + ".estimates")).string());
+    ASSERT_EQ(robot.stopped.count(3), 1u) << "robot " << r;
+    EXPECT_GT(robot.stopped.at(3), 1.0);
+    EXPECT_LT(robot.stopped.at(3), 9.0);
+    EXPECT_GT(robot.rejected.at("measurement/robot_stopped"), 0);
+    EXPECT_GT(robot.communication.deliveries_lost, 0);
+    for (const TrackedBelief& belief : robot.beliefs) {
+      for (size_t k = 0; k < belief.mean.size(); ++k) {
+        ASSERT_TRUE(belief.covariance[k].allFinite()) << r << " " << belief.target << " " << k;
+      }
+    }
+  }
+  const auto with_fault = NeesByPair(ReadJson(dir / "summary.json"));
+  const auto without = NeesByPair(ReadJson(dir / "sim" / "summary.json"));
+  ASSERT_EQ(with_fault.size(), 5u);  // robots 1 and 2: their full states
+  for (const auto& [pair, nees] : with_fault) {
+    const double reference = without.at(pair);
+    if (pair.second == 3) {
+      // Its belief carried by zero RMIs only: conservative, never overconfident.
+      EXPECT_LT(nees, 1.2 * reference) << pair.first << " of 3";
+    } else {
+      EXPECT_NEAR(nees, reference, 0.2 * reference) << pair.first << " of " << pair.second;
+    }
+  }
+  fs::remove_all(dir);
+}
+
+// 10% and 30% of the deliveries lost at random by the receiving robots, in
+// lockstep (reproducible): counted, the estimates finite, and consensus
+// losses as consistent as no loss (RMI losses are not: README, "Message
+// loss").
+TEST(RobotProcess, RobotsLoseMessagesAtRandom) {
+  const Team team{"S1", 3, 10.0, "proposed"};
+  for (const std::string kind : {"consensus", "rmi"}) {
+    std::map<int, long> lost_at;  // by percent
+    for (int percent : {10, 30}) {
+      const std::string name = kind + "_" + std::to_string(percent);
+      const fs::path dir = TempDir("loss_" + name);
+      const std::string flag = " -- --" + kind + "_loss_probability=0." + std::to_string(percent / 10);
+      ASSERT_EQ(Launch(team, dir, flag), 0) << "see " << (dir / "launcher.log");
+      long lost = 0;
+      for (const RobotEstimates& robot : ReadRobots(dir, team.num_robots)) {
+        lost += robot.communication.deliveries_lost;
+        for (const TrackedBelief& belief : robot.beliefs) {
+          for (size_t k = 0; k < belief.mean.size(); ++k) {
+            ASSERT_TRUE(belief.covariance[k].allFinite()) << name;
+          }
+        }
+      }
+      const nlohmann::json summary = ReadJson(dir / "summary.json");
+      EXPECT_EQ(summary["estimators"][0]["deliveries_lost"].get<long>(), lost) << name;
+      if (kind == "consensus") {
+        const auto lossy = NeesByPair(summary);
+        const auto without = NeesByPair(ReadJson(dir / "sim" / "summary.json"));
+        for (const auto& [pair, nees] : lossy) {
+          EXPECT_NEAR(nees, without.at(pair), 0.25 * without.at(pair)) << name;
+        }
+      }
+      lost_at[percent] = lost;
+      std::cout << name << "% lost: " << lost << " deliveries\n";
+      fs::remove_all(dir);
+    }
+    // The same deliveries at either probability: three times as many lost.
+    ASSERT_GT(lost_at[10], 0) << kind;
+    const double ratio = static_cast<double>(lost_at[30]) / static_cast<double>(lost_at[10]);
+    EXPECT_GT(ratio, 2.2) << kind;
+    EXPECT_LT(ratio, 3.9) << kind;
+  }
+}
+
+// A foreign node (id 9, of no team of 3) publishes garbage on every topic
+// of the run's session while it runs: every robot drops it with a logged
+// reason and counts it, and the estimates stay the in-process run's.
+TEST(RobotProcess, SamplesOfAForeignNodeAreDroppedAndChangeNothing) {
+  const fs::path dir = TempDir("foreign");
+  const Team team{"S1", 3, 10.0, "proposed"};
+  const std::string session = "robot-process-test-foreign-" + std::to_string(getpid());
+  int status = -1;
+  std::thread launcher([&] { status = Launch(team, dir, " --session=" + session); });
+  {
+    comm::DdsOptions options;
+    options.session = session;
+    comm::DdsNode foreign(9, options);
+    const std::vector<std::uint8_t> garbage = {0xde, 0xad, 0xbe, 0xef};
+    for (int k = 0; k < 400 && !fs::exists(dir / "estimates.list"); ++k) {
+      for (comm::DdsTopic topic :
+           {comm::DdsTopic::kRmi, comm::DdsTopic::kConsensus, comm::DdsTopic::kClock}) {
+        foreign.Write(topic, garbage, {1, 2, 3});
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+  }
+  launcher.join();
+  ASSERT_EQ(status, 0) << "see " << (dir / "launcher.log");
+  long foreign = 0;
+  for (const RobotEstimates& robot : ReadRobots(dir, team.num_robots)) {
+    const auto it = robot.rejected.find("sample/foreign");
+    if (it != robot.rejected.end()) foreign += it->second;
+  }
+  EXPECT_GT(foreign, 0);
+  std::ifstream log(dir / "logs" / "robot_1.log");
+  const std::string text((std::istreambuf_iterator<char>(log)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("a foreign sender, not of this team"), std::string::npos) << text;
+  ExpectRobotsEqualInProcess(team, dir);
+  fs::remove_all(dir);
 }
 
 TEST(RobotProcess, ALauncherStopsEveryProcessWhenOneFails) {
