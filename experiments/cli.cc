@@ -42,6 +42,13 @@ DEFINE_double(rmi_loss_probability, 0.0,
               "independently, drawn from (seed, trial) (consensus/lossy_transport.h); 0: none");
 DEFINE_double(consensus_loss_probability, 0.0,
               "the same for the consensus (shared-state) messages of the exchanges");
+DEFINE_double(message_delay_s, 0.0,
+              "mean of each delivery's extra delay, exponential, s (consensus/lossy_transport.h); "
+              "0: none");
+DEFINE_double(message_deadline_s, 0.1,
+              "how long a robot waits for a message of an RMI round or an exchange, s: a "
+              "delivery delayed beyond it is late and lost; a real-time robot process's deadline "
+              "for every sample");
 DEFINE_string(transport, "bus",
               "how the distributed estimators' messages travel: bus (in process) or dds (Cyclone "
               "DDS, every robot a node of this process, CYCLONEDDS_URI's configuration; the same "
@@ -199,6 +206,11 @@ std::vector<std::unique_ptr<Estimator>> MakeEstimators(const std::string& defaul
   RequireProbability("rmi_loss_probability", FLAGS_rmi_loss_probability);
   RequireProbability("consensus_loss_probability", FLAGS_consensus_loss_probability);
   settings.message_loss = {FLAGS_rmi_loss_probability, FLAGS_consensus_loss_probability};
+  if (!(FLAGS_message_delay_s >= 0.0) || !std::isfinite(FLAGS_message_delay_s)) {
+    throw UsageError{Show("message_delay_s", FLAGS_message_delay_s) + ": must be >= 0"};
+  }
+  RequirePositive("message_deadline_s", FLAGS_message_deadline_s);
+  settings.message_delay = {FLAGS_message_delay_s, FLAGS_message_deadline_s};
   try {
     settings.transport = ParseTransportKind(FLAGS_transport);
   } catch (const std::invalid_argument& e) {

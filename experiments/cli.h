@@ -29,6 +29,7 @@ DECLARE_string(estimators);
 DECLARE_string(omega);
 DECLARE_double(gate_probability);
 DECLARE_double(batch_gate_probability);
+DECLARE_double(message_deadline_s);
 DECLARE_int32(threads);
 DECLARE_double(batch_memory_gib);
 DECLARE_string(output_dir);

@@ -37,8 +37,6 @@ DEFINE_string(mode, "robot", "robot or coordinator");
 DEFINE_string(clock, "lockstep",
               "robot: lockstep (with the coordinator) or real_time (at the wall clock's rate)");
 DEFINE_double(real_time_factor, 1.0, "real_time: trial seconds replayed per wall second");
-DEFINE_double(deadline_s, 0.1,
-              "real_time: how long after a point's wall time another robot's sample is awaited");
 DEFINE_int32(silent_points, 5,
              "real_time: samples of a robot missed in a row before it is taken to have stopped");
 DEFINE_int32(id, 0, "robot: its id, 1..N");
@@ -102,7 +100,6 @@ int RunRobot() {
   RobotProcessOptions options;
   cli::RequirePositive("real_time_factor", FLAGS_real_time_factor);
   options.real_time_factor = FLAGS_real_time_factor;
-  options.deadline = Millis("deadline_s", FLAGS_deadline_s);
   if (FLAGS_silent_points < 1) {
     throw UsageError{Show("silent_points", FLAGS_silent_points) + ": must be >= 1"};
   }

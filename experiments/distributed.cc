@@ -50,9 +50,11 @@ DistributedEstimator::DistributedEstimator(std::string name, DistributedOptions 
 std::unique_ptr<DistributedEstimator> DistributedEstimator::Make(
     const std::string& name, const consensus::CiOptions& ci, const filters::EkfOptions& ekf,
     const consensus::PassiveOptions& passive, consensus::LossProbabilities message_loss,
-    TransportKind transport, const consensus::WindowOptions& window) {
+    TransportKind transport, const consensus::WindowOptions& window,
+    const consensus::DelayModel& message_delay) {
   DistributedOptions options;
   options.message_loss = message_loss;
+  options.message_delay = message_delay;
   options.transport = transport;
   options.ci = ci;
   options.passive = passive;
@@ -93,7 +95,7 @@ std::unique_ptr<consensus::Transport> DistributedEstimator::MakeTransport(
   std::seed_seq seed{static_cast<std::uint64_t>(key.seed), static_cast<std::uint64_t>(key.index),
                      kMessageLossPurpose};
   return std::make_unique<consensus::LossyTransport>(std::move(link), options_.message_loss,
-                                                     std::mt19937_64(seed));
+                                                     std::mt19937_64(seed), options_.message_delay);
 }
 
 std::unique_ptr<consensus::ConsensusStrategy> DistributedEstimator::MakeStrategy(

@@ -48,6 +48,8 @@ struct DistributedOptions {
   // Each delivery (a message to one receiver) lost with these probabilities
   // (consensus/lossy_transport.h), drawn from the trial's key; 0: no loss.
   consensus::LossProbabilities message_loss;
+  // Each delivery delayed (consensus/lossy_transport.h); late: lost.
+  consensus::DelayModel message_delay;
   TransportKind transport = TransportKind::kBus;
   // Set: every agent keeps its belief in a fixed-lag smoother
   // (consensus/window_estimator.h) instead of the EKF.
@@ -72,7 +74,8 @@ class DistributedEstimator final : public Estimator {
   static std::unique_ptr<DistributedEstimator> Make(
       const std::string& name, const consensus::CiOptions& ci, const filters::EkfOptions& ekf,
       const consensus::PassiveOptions& passive = {}, consensus::LossProbabilities message_loss = {},
-      TransportKind transport = TransportKind::kBus, const consensus::WindowOptions& window = {});
+      TransportKind transport = TransportKind::kBus, const consensus::WindowOptions& window = {},
+      const consensus::DelayModel& message_delay = {});
 
   std::string name() const override { return name_; }
   std::string kind() const override { return "distributed"; }
@@ -87,6 +90,7 @@ class DistributedEstimator final : public Estimator {
   consensus::AgentOptions agent_options() const;
   consensus::ProtocolOptions protocol_options() const;
   const consensus::LossProbabilities& message_loss() const { return options_.message_loss; }
+  const consensus::DelayModel& message_delay() const { return options_.message_delay; }
   // The belief of `agent` that is evaluated at t: its full belief, or, when
   // messages may be missed (lost at random, or in real time late), blocks
   // behind t brought forward (Agent::BeliefAt). Throws std::invalid_argument
@@ -99,7 +103,8 @@ class DistributedEstimator final : public Estimator {
   // the trial's key when messages are lost.
   std::unique_ptr<consensus::Transport> MakeTransport(const Trial& trial) const;
   bool Lossy() const {
-    return options_.message_loss.rmi > 0.0 || options_.message_loss.consensus > 0.0;
+    return options_.message_loss.rmi > 0.0 || options_.message_loss.consensus > 0.0 ||
+           options_.message_delay.mean_s > 0.0;
   }
 
   std::string name_;

@@ -29,7 +29,8 @@ std::unique_ptr<Estimator> MakeEstimator(const std::string& name,
     throw std::invalid_argument("unknown estimator '" + name + "' (known: " + list + ")");
   }
   return DistributedEstimator::Make(name, settings.ci, settings.ekf, settings.passive,
-                                    settings.message_loss, settings.transport, settings.window);
+                                    settings.message_loss, settings.transport, settings.window,
+                                    settings.message_delay);
 }
 
 std::vector<std::unique_ptr<Estimator>> MakeEstimators(const std::vector<std::string>& names,

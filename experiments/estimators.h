@@ -29,6 +29,7 @@ struct EstimatorSettings {
   filters::EkfOptions ekf;            // every filter's (gates)
   double batch_gate_probability = 0.9999;
   consensus::LossProbabilities message_loss;  // the distributed estimators' (DistributedOptions)
+  consensus::DelayModel message_delay;
   TransportKind transport = TransportKind::kBus;
   consensus::WindowOptions window;  // proposed_window's smoother
 };

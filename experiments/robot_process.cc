@@ -61,6 +61,9 @@ class RobotReplay {
   virtual void WaitFor(double /*t*/) {}
   // Whether a measurement is fused: real time rejects one of a stopped robot.
   virtual bool Usable(const factors::Factor& /*factor*/) { return true; }
+  // A delivery delayed by `delay` s after the point's instant: real time
+  // waits for it.
+  virtual void Arrive(double /*delay*/) {}
   // Whether a block of a neighbour may be behind at an evaluation.
   virtual bool MessagesMayBeMissed() const { return lossy_; }
 
@@ -93,7 +96,8 @@ class RobotReplay {
   // The consensus sample of `sender` for this exchange, decoded, if it is
   // addressed to this robot, reached it and decodes.
   std::optional<consensus::SharedStateMessage> AwaitConsensus(int sender);
-  // Whether a delivery to this robot is lost at random (the header's Loss).
+  // Whether a delivery to this robot is lost at random or late (the
+  // header's "Loss and delay").
   bool Lose(double probability);
   void Count(const std::vector<std::uint8_t>& bytes, bool consensus);
   void Reject(const std::string& key, const std::string& detail);
@@ -131,7 +135,8 @@ RobotReplay::RobotReplay(const RobotStream& stream, const DistributedEstimator& 
                  return topic == DdsTopic::kClock ? sender == comm::kCoordinator || real_time
                                                   : sender != comm::kCoordinator;
                }),
-      lossy_(estimator.message_loss().rmi > 0.0 || estimator.message_loss().consensus > 0.0),
+      lossy_(estimator.message_loss().rmi > 0.0 || estimator.message_loss().consensus > 0.0 ||
+             estimator.message_delay().mean_s > 0.0),
       rng_(LossGenerator(stream.start.key, stream.start.robot)) {
   out_.observer = id();
   out_.key = stream.start.key;
@@ -151,10 +156,15 @@ void RobotReplay::Reject(const std::string& key, const std::string& detail) {
 }
 
 bool RobotReplay::Lose(double probability) {
-  if (!(probability > 0.0)) return false;
-  const bool lost = std::generate_canonical<double, 53>(rng_) < probability;
-  out_.communication.deliveries_lost += lost;
-  return lost;
+  const consensus::DelayModel& delay = estimator_.message_delay();
+  const bool lost = probability > 0.0 && consensus::Uniform53(rng_) < probability;
+  const double delayed = lost ? 0.0 : consensus::DrawDelay(delay, rng_);
+  if (lost || delayed > delay.deadline_s) {
+    ++out_.communication.deliveries_lost;
+    return true;
+  }
+  if (delayed > 0.0) Arrive(delayed);
+  return false;
 }
 
 void RobotReplay::Evaluate() {
@@ -343,10 +353,9 @@ class RealTimeRobot final : public RobotReplay {
   RealTimeRobot(const RobotStream& stream, const DistributedEstimator& estimator,
                 const RobotProcessOptions& options)
       : RobotReplay(stream, estimator, options, true) {
-    if (!(options.real_time_factor > 0.0) || options.deadline.count() <= 0 ||
-        options.silent_points < 1) {
+    if (!(options.real_time_factor > 0.0) || options.silent_points < 1) {
       throw std::invalid_argument(
-          "RunRealTimeRobot: real_time_factor, deadline and silent_points must be positive");
+          "RunRealTimeRobot: real_time_factor and silent_points must be positive");
     }
   }
 
@@ -360,7 +369,8 @@ class RealTimeRobot final : public RobotReplay {
     }
     RobotEstimates estimates = Finish();
     // A stopped robot's reader never acknowledges: wait a little only.
-    node_.WaitForAcknowledgements(10 * options_.deadline);
+    node_.WaitForAcknowledgements(
+        std::chrono::duration_cast<std::chrono::milliseconds>(10 * Deadline()));
     return estimates;
   }
 
@@ -368,6 +378,13 @@ class RealTimeRobot final : public RobotReplay {
   std::chrono::system_clock::time_point WallTime(double t) const {
     return start_ + std::chrono::duration_cast<std::chrono::system_clock::duration>(
                         std::chrono::duration<double>(t / options_.real_time_factor));
+  }
+  std::chrono::system_clock::duration Deadline() const {
+    return std::chrono::duration_cast<std::chrono::system_clock::duration>(
+        std::chrono::duration<double>(estimator_.message_delay().deadline_s));
+  }
+  void Arrive(double delay) override {
+    std::this_thread::sleep_until(WallTime(time_ + delay * options_.real_time_factor));
   }
   void WaitFor(double t) override {
     const auto wall = WallTime(t);
@@ -385,7 +402,7 @@ class RealTimeRobot final : public RobotReplay {
     }
     // The point's deadline on the steady clock (a wall-clock step does not
     // stretch it).
-    const auto remaining = WallTime(time_) + options_.deadline - std::chrono::system_clock::now();
+    const auto remaining = WallTime(time_) + Deadline() - std::chrono::system_clock::now();
     mailbox_.DropLate(topic, sender, number);
     std::optional<DdsSample> sample = mailbox_.AwaitUntil(
         topic, sender, number,

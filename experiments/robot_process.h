@@ -25,8 +25,9 @@
 //              start (comm/real_time.h) and each replays its stream at the
 //              wall clock's rate times `real_time_factor`, each point at its
 //              own wall time; another robot's sample is awaited until the
-//              point's wall time plus `deadline`, and one that has not come
-//              by then is missed (and dropped if it comes later). A robot
+//              point's wall time plus the deadline (--message_deadline_s),
+//              and one that has not come by then is missed (and dropped if
+//              it comes later). A robot
 //              that misses `silent_points` samples in a row of another is
 //              taken to have stopped: it is reported (logged, and in the
 //              estimates file with the trial time), its samples are no
@@ -34,11 +35,15 @@
 //              ("measurement/robot_stopped") rather than fused against a
 //              belief that only zero RMIs have carried.
 //
-// Loss (both modes): with the estimator's loss probabilities
-// (--rmi_loss_probability, --consensus_loss_probability) a robot drops each
-// delivery addressed to it with that probability, drawn from its own
-// generator, seeded by the trial's key and its id: so a run is reproducible,
-// but its draws are not the in-process LossyTransport's. Differences by
+// Loss and delay (both modes): with the estimator's loss probabilities
+// (--rmi_loss_probability, --consensus_loss_probability) and delay model
+// (--message_delay_s, --message_deadline_s; consensus/lossy_transport.h) a
+// robot drops each delivery addressed to it with that probability, or as
+// late when its drawn delay exceeds the deadline, and in real time waits
+// for one delayed within it until the point's wall time plus the delay. The
+// draws come from the robot's own generator, seeded by the trial's key and
+// its id: a run is reproducible, but its draws are not the in-process
+// LossyTransport's. Differences by
 // design: a message that does not decode is dropped by the robots that could
 // not decode it only (the team's Protocol drops the exchange for everyone).
 //
@@ -83,10 +88,10 @@ struct RobotProcessOptions {
   comm::DdsOptions dds;  // its session: the run's, shared with the coordinator
   std::chrono::milliseconds start_timeout{60000};
   std::chrono::milliseconds timeout{30000};  // lockstep
-  // Real time:
-  double real_time_factor = 1.0;              // trial seconds per wall second, > 0
-  std::chrono::milliseconds deadline{100};    // after a point's wall time
-  int silent_points = 5;                      // missed in a row: stopped
+  // Real time (the deadline after a point's wall time is the estimator's
+  // message_delay().deadline_s):
+  double real_time_factor = 1.0;  // trial seconds per wall second, > 0
+  int silent_points = 5;          // missed in a row: stopped
   std::chrono::milliseconds start_margin{500};
 };
 
@@ -111,8 +116,8 @@ struct RobotEstimates {
 RobotEstimates RunLockstepRobot(const RobotStream& stream, const DistributedEstimator& estimator,
                                 const RobotProcessOptions& options);
 // Runs the robot of `stream` in real time to the end of its stream. Throws
-// std::invalid_argument for a real_time_factor, deadline or silent_points
-// that is not positive, std::runtime_error if DDS fails or the team does not
+// std::invalid_argument for a real_time_factor or silent_points that is not
+// positive, std::runtime_error if DDS fails or the team does not
 // start (comm/real_time.h).
 RobotEstimates RunRealTimeRobot(const RobotStream& stream, const DistributedEstimator& estimator,
                                 const RobotProcessOptions& options);

@@ -1,5 +1,6 @@
 // LossyTransport: what it loses (each delivery independently, at each kind's
-// probability, reproducibly from its generator), what it keeps (the inner
+// probability or late past the deadline, reproducibly from its generator),
+// what it keeps (the inner
 // transport's copy and the receivers' order) and what it refuses.
 #include "consensus/lossy_transport.h"
 
@@ -107,7 +108,48 @@ TEST(LossyTransportTest, TheSameSeedLosesTheSameDeliveries) {
   EXPECT_NE(pattern(7), pattern(8));
 }
 
+// A delivery delayed beyond the deadline is late and lost: with an
+// exponential delay of mean m and deadline d that is exp(-d / m) of those
+// not lost at random, within 5 standard deviations over 40,000 deliveries;
+// and a zero mean draws nothing, so that the loss draws are those without a
+// delay model.
+TEST(LossyTransportTest, DeliveriesDelayedPastTheDeadlineAreLost) {
+  const DelayModel delay{0.05, 0.1};
+  for (const double p : {0.0, 0.2}) {
+    LossyTransport lossy(std::make_unique<MessageBus>(), {0.0, p}, std::mt19937_64(11), delay);
+    long arrived = 0, sends = 5000;
+    for (long k = 0; k < sends; ++k) {
+      arrived += static_cast<long>(lossy.Send(AConsensusMessage(), kReceivers).receivers.size());
+    }
+    const double deliveries = static_cast<double>(sends * kReceivers.size());
+    const double kept = (1.0 - p) * (1.0 - std::exp(-delay.deadline_s / delay.mean_s));
+    EXPECT_NEAR(arrived / deliveries, kept, 5.0 * std::sqrt(kept * (1.0 - kept) / deliveries));
+    EXPECT_EQ(lossy.stats().lost, static_cast<long>(deliveries) - arrived);
+  }
+  const auto pattern = [](DelayModel model) {
+    LossyTransport lossy(std::make_unique<MessageBus>(), {0.3, 0.3}, std::mt19937_64(7), model);
+    std::vector<std::vector<int>> arrived;
+    for (int k = 0; k < 50; ++k) arrived.push_back(lossy.Send(AnRmi(), kReceivers).receivers);
+    return arrived;
+  };
+  EXPECT_EQ(pattern(DelayModel{0.0, 0.1}), pattern(DelayModel{0.0, 5.0}));
+  EXPECT_NE(pattern(DelayModel{0.0, 0.1}), pattern(DelayModel{0.1, 0.1}));
+}
+
 TEST(LossyTransportTest, BadProbabilitiesAndAMissingTransportAreRefused) {
+  for (const double bad : {-0.1, std::numeric_limits<double>::infinity(),
+                           std::numeric_limits<double>::quiet_NaN()}) {
+    EXPECT_THROW(
+        LossyTransport(std::make_unique<MessageBus>(), {}, std::mt19937_64(1), {bad, 0.1}),
+        std::invalid_argument)
+        << "mean delay " << bad;
+    EXPECT_THROW(
+        LossyTransport(std::make_unique<MessageBus>(), {}, std::mt19937_64(1), {0.01, bad}),
+        std::invalid_argument)
+        << "deadline " << bad;
+  }
+  EXPECT_THROW(LossyTransport(std::make_unique<MessageBus>(), {}, std::mt19937_64(1), {0.01, 0.0}),
+               std::invalid_argument);
   for (const double bad : {-0.1, 1.1, std::numeric_limits<double>::quiet_NaN()}) {
     EXPECT_THROW(Lossy({bad, 0.0}), std::invalid_argument) << bad;
     EXPECT_THROW(Lossy({0.0, bad}), std::invalid_argument) << bad;

@@ -37,12 +37,22 @@ expect_error "--batch_memory_gib=-1: must be >= 0" --batch_memory_gib=-1
 expect_error "--rmi_loss_probability=1.5: must be in [0, 1]" --rmi_loss_probability=1.5
 expect_error "--consensus_loss_probability=nan: must be in [0, 1]" --consensus_loss_probability=nan
 expect_error "--transport=udp: unknown transport 'udp' (known: bus, dds)" --transport=udp
+expect_error "--message_delay_s=-0.01: must be >= 0" --message_delay_s=-0.01
+expect_error "--message_deadline_s=0: must be finite and > 0" --message_deadline_s=0
 # Lost messages are counted in summary.json.
 expect_run "$dir/loss_log" "run with lost messages" --duration_s=1 --trials=1 \
   --estimators=proposed --consensus_loss_probability=0.5 --output_dir="$dir/loss" --plot=false \
   --progress=false
 grep -q '"deliveries_lost": [1-9]' "$dir/loss/summary.json" || {
   echo "FAIL: summary.json counts no lost delivery"
+  failures=$((failures + 1))
+}
+# So are late ones: every delivery delayed past a deadline far below the mean.
+expect_run "$dir/late_log" "run with late messages" --duration_s=1 --trials=1 \
+  --estimators=proposed --message_delay_s=1 --message_deadline_s=0.001 --output_dir="$dir/late" \
+  --plot=false --progress=false
+grep -q '"deliveries_lost": [1-9]' "$dir/late/summary.json" || {
+  echo "FAIL: summary.json counts no late delivery"
   failures=$((failures + 1))
 }
 # A batch that does not fit stops before it starts; without the batch the

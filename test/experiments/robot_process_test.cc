@@ -211,7 +211,7 @@ TEST(RobotProcess, Lockstep3dEqualsInProcess) {
 // loaded machine: the same operations in the same order as in lockstep.
 TEST(RobotProcess, RealTimeS1ThreeRobotsEqualsInProcess) {
   ExpectEqualsInProcess({"S1", 3, 10.0, "proposed"}, "s1_n3_real_time",
-                        " --clock=real_time --real_time_factor=4 --robot_flags=--deadline_s=2");
+                        " --clock=real_time --real_time_factor=4 --robot_flags=--message_deadline_s=2");
 }
 
 // The NEES of each (observer, target) of `summary` by pair.
@@ -305,6 +305,25 @@ TEST(RobotProcess, RobotsLoseMessagesAtRandom) {
   }
 }
 
+// Deliveries delayed by 50 ms on average with a 100 ms deadline: exp(-2),
+// 13.5%, are late, as many as 13.5% lost at random would lose.
+TEST(RobotProcess, RobotsLoseLateMessages) {
+  const Team team{"S1", 3, 10.0, "proposed"};
+  long lost[2] = {0, 0};
+  const std::string flags[2] = {" -- --message_delay_s=0.05 --message_deadline_s=0.1",
+                                " -- --rmi_loss_probability=0.135 --consensus_loss_probability=0.135"};
+  for (int k = 0; k < 2; ++k) {
+    const fs::path dir = TempDir("late_" + std::to_string(k));
+    ASSERT_EQ(Launch(team, dir, flags[k]), 0) << "see " << (dir / "launcher.log");
+    for (const RobotEstimates& robot : ReadRobots(dir, team.num_robots)) {
+      lost[k] += robot.communication.deliveries_lost;
+    }
+    fs::remove_all(dir);
+  }
+  ASSERT_GT(lost[1], 0);
+  EXPECT_NEAR(static_cast<double>(lost[0]) / static_cast<double>(lost[1]), 1.0, 0.2);
+}
+
 // A foreign node (id 9, of no team of 3) publishes garbage on every topic
 // of the run's session while it runs: every robot drops it with a logged
 // reason and counts it, and the estimates stay the in-process run's.
@@ -377,7 +396,8 @@ TEST(RobotProcess, BadFlagsAreUsageErrors) {
       {robot + " --stream=" + stream + " --id=1 --clock=sundial",
        "--clock=sundial: expected lockstep or real_time"},
       {robot + " --stream=" + stream + " --id=1 --real_time_factor=0", "--real_time_factor=0"},
-      {robot + " --stream=" + stream + " --id=1 --deadline_s=0", "--deadline_s=0"},
+      {robot + " --stream=" + stream + " --id=1 --message_deadline_s=0", "--message_deadline_s=0"},
+      {robot + " --stream=" + stream + " --id=1 --message_delay_s=-1", "--message_delay_s=-1"},
       {robot + " --stream=" + stream + " --id=1 --silent_points=0",
        "--silent_points=0: must be >= 1"},
       {robot + " --stream=" + stream + " --id=1 --eval_rate_hz=33", "--eval_rate_hz=33"},
