@@ -22,6 +22,9 @@
 #     --real_time_factor=F         real time: trial seconds per wall second (1)
 #     --kill=K@S         kill robot K (SIGKILL) S wall seconds after the start
 #     --session=NAME     the DDS partition (default: unique to this run)
+#     --robot_wrapper="CMD.."  a command each robot runs under, {k} its id (e.g.
+#                        "ip netns exec robot_{k} env CYCLONEDDS_URI=file:///cfg/{k}.xml",
+#                        test/experiments/robot_netns_test.sh)
 # The proposed method's CI weight is dclipse_sim's default for the scenario
 # (trace; 0.5 in miluv_0b) unless --omega is among the flags after --.
 #
@@ -48,6 +51,7 @@ clock=lockstep
 real_time_factor=1
 kill_robot=""
 kill_after=""
+robot_wrapper=""
 session="dclipse-robots-$$-$(date +%s%N)"
 extra=()
 while [ $# -gt 0 ]; do
@@ -65,6 +69,7 @@ while [ $# -gt 0 ]; do
     --real_time_factor=*) real_time_factor="${1#*=}" ;;
     --kill=*@*) kill_robot="${1#*=}"; kill_after="${kill_robot#*@}"; kill_robot="${kill_robot%@*}" ;;
     --session=*) session="${1#*=}" ;;
+    --robot_wrapper=*) robot_wrapper="${1#*=}" ;;
     --) shift; extra=("$@"); break ;;
     *) echo "run_robots.sh: unknown option '$1' (see the script's header)" >&2; exit 2 ;;
   esac
@@ -119,7 +124,8 @@ if [ "$clock" = lockstep ]; then
 fi
 robot_pid=()
 for ((k = 1; k <= num_robots; ++k)); do
-  "$robot" --id="$k" --stream="$output_dir/streams/robot_$k.stream" \
+  read -r -a wrapper <<< "${robot_wrapper//\{k\}/$k}"
+  "${wrapper[@]}" "$robot" --id="$k" --stream="$output_dir/streams/robot_$k.stream" \
     --output="$output_dir/robot_$k.estimates" --session="$session" --estimators="$estimator" \
     --duration_s="$duration_s" --grid_rate_hz="$grid_rate_hz" --eval_rate_hz="$eval_rate_hz" \
     --omega="$omega" --clock="$clock" --real_time_factor="$real_time_factor" "${extra[@]}" \

@@ -102,3 +102,11 @@ target_compile_definitions(robot_process_test PRIVATE
   DCLIPSE_LAUNCHER="${PROJECT_SOURCE_DIR}/scripts/run_robots.sh"
   DCLIPSE_BUILD_DIR="${PROJECT_BINARY_DIR}")
 add_dependencies(robot_process_test dclipse_robot dclipse_sim)
+
+# Two robots in network namespaces of their own over a veth pair (issue 15,
+# optional): skipped, saying why, where the machine allows no namespaces.
+add_test(NAME robot_netns_test
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/robot_netns_test.sh ${PROJECT_BINARY_DIR}
+                 ${PROJECT_SOURCE_DIR})
+set_tests_properties(robot_netns_test PROPERTIES LABELS unit SKIP_RETURN_CODE 77 TIMEOUT 300
+                     ENVIRONMENT "PYTHON=${DCLIPSE_PYTHON}")
