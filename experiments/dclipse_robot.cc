@@ -18,6 +18,7 @@
 // lose deliveries to it at random (experiments/robot_process.h, Loss).
 // Exit status: 0 done, 2 a bad flag or a bad stream, 1 anything else (a
 // robot that stopped answering: the others time out).
+#include <algorithm>
 #include <chrono>
 #include <iostream>
 #include <memory>
@@ -104,6 +105,7 @@ int RunRobot() {
     throw UsageError{Show("silent_points", FLAGS_silent_points) + ": must be >= 1"};
   }
   options.silent_points = FLAGS_silent_points;
+  options.progress = &std::cerr;
   try {
     options.eval_times = EvaluationTimes(FLAGS_duration_s, FLAGS_grid_rate_hz, FLAGS_eval_rate_hz);
   } catch (const std::invalid_argument& e) {
@@ -124,6 +126,9 @@ int RunRobot() {
   std::cerr << "dclipse_robot: robot " << FLAGS_id << ": " << estimates.points << " points ("
             << FLAGS_clock << ", at most " << estimates.lag_s << " s late), "
             << estimates.communication.deliveries_lost << " deliveries lost or missed, "
+            << 1e6 * estimates.communication.exchange_seconds /
+                   static_cast<double>(std::max(1L, estimates.slots))
+            << " us per exchange slot, "
             << estimates.communication.messages << " messages sent ("
             << estimates.communication.bytes << " bytes), estimates in " << FLAGS_output << "\n";
   for (const auto& [robot, time] : estimates.stopped) {

@@ -295,7 +295,11 @@ void RobotReplay::AtPoint(const SyncPoint& point) {
   if (cursor_ < stream_.events.size() && stream_.events[cursor_].sequence == point.sequence) {
     const auto* slot = std::get_if<ExchangeSlot>(&stream_.events[cursor_].event.data);
     if (slot != nullptr) {
+      const auto start = Clock::now();
       Exchange(slot->index, point.time);
+      out_.communication.exchange_seconds +=
+          std::chrono::duration<double>(Clock::now() - start).count();
+      ++out_.slots;
       ++cursor_;
     }
   }
@@ -363,9 +367,15 @@ class RealTimeRobot final : public RobotReplay {
     comm::WaitForNodes(node_, comm::OtherNodes(id(), graph_.num_robots(), false),
                        options_.start_timeout);
     start_ = comm::AgreeOnStart(node_, mailbox_, graph_.num_robots(), options_.start_margin);
+    auto last_report = Clock::now();
     for (SyncPoint point = NextPoint(); !point.none(); point = NextPoint()) {
       time_ = point.time;
       AtPoint(point);
+      if (options_.progress != nullptr && Clock::now() - last_report > std::chrono::seconds(1)) {
+        last_report = Clock::now();
+        *options_.progress << "robot " << id() << ": t = " << time_ << " s, at most "
+                           << out_.lag_s << " s late" << std::endl;
+      }
     }
     RobotEstimates estimates = Finish();
     // A stopped robot's reader never acknowledges: wait a little only.
@@ -530,7 +540,8 @@ void WriteRobotEstimates(const RobotEstimates& estimates, const std::string& pat
   for (double t : estimates.times) out << ' ' << datasets::FormatDouble(t);
   const CommunicationTotals& sent = estimates.communication;
   out << "\ncommunication " << sent.messages << ' ' << sent.bytes << ' ' << sent.consensus_bytes
-      << ' ' << sent.exchanges << ' ' << sent.deliveries_lost << '\n';
+      << ' ' << sent.exchanges << ' ' << sent.deliveries_lost << ' '
+      << datasets::FormatDouble(sent.exchange_seconds) << '\n';
   for (const auto& [reason, count] : estimates.rejected) {
     out << "rejected " << reason << ' ' << count << '\n';
   }
@@ -604,6 +615,7 @@ RobotEstimates ReadRobotEstimates(const std::string& path) {
     totals.consensus_bytes = sent.Integer("consensus_bytes");
     totals.exchanges = sent.Integer("exchanges");
     totals.deliveries_lost = sent.Integer("lost");
+    totals.exchange_seconds = sent.Double("exchange_seconds");
     sent.Done();
   }
   long count = 0;
@@ -671,6 +683,7 @@ EstimatorOutput RobotProcessesEstimator::Run(const Trial& trial,
     sum.consensus_bytes += robot.communication.consensus_bytes;
     sum.deliveries_lost += robot.communication.deliveries_lost;
     sum.exchanges += robot.communication.exchanges;
+    sum.exchange_seconds += robot.communication.exchange_seconds;
     for (const auto& [reason, count] : robot.rejected) out.rejected[reason] += count;
     for (const auto& [stopped, time] : robot.stopped) {
       ++out.rejected["stopped/robot_" + std::to_string(stopped)];

@@ -53,12 +53,15 @@
 //   observer <id>
 //   trial <seed> <index>         (the stream's trial key)
 //   times <count> <t..>
-//   communication <messages> <bytes> <consensus_bytes> <exchanges> <lost>
+//   communication <messages> <bytes> <consensus_bytes> <exchanges> <lost> <exchange_seconds>
 //                                (what this robot sent: its RMIs and consensus
 //                                 messages, their sizes, the exchanges it was
-//                                 a partner of; and the deliveries to it that
-//                                 were lost or missed; the team's totals are
-//                                 the sums, exchanges counted by both partners)
+//                                 a partner of; the deliveries to it that were
+//                                 lost or missed; the wall time it spent in
+//                                 exchanges, as partner or listener, waiting
+//                                 for messages included; the team's totals
+//                                 are the sums, exchanges counted by both
+//                                 partners)
 //   rejected <reason> <count>    (zero or more: inputs rejected, "type/reason")
 //   stopped <robot> <time>       (zero or more: robots taken to have stopped)
 //   estimate <target> <k> <group> <ambient_size> <values..> <dim> <covariance row-major>
@@ -73,6 +76,7 @@
 
 #include <chrono>
 #include <map>
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -93,6 +97,7 @@ struct RobotProcessOptions {
   double real_time_factor = 1.0;  // trial seconds per wall second, > 0
   int silent_points = 5;          // missed in a row: stopped
   std::chrono::milliseconds start_margin{500};
+  std::ostream* progress = nullptr;  // real time: a line about once a second
 };
 
 struct RobotEstimates {
@@ -100,11 +105,13 @@ struct RobotEstimates {
   Trial::Key key;
   std::vector<double> times;
   std::vector<TrackedBelief> beliefs;  // by target, ascending
-  // What this robot sent, and the deliveries to it lost or missed (no wall time).
+  // What this robot sent, the deliveries to it lost or missed, and its
+  // wall time in exchanges.
   CommunicationTotals communication;
   std::map<std::string, long> rejected;
   std::map<int, double> stopped;  // robot: the trial time it was taken to have stopped
   long points = 0;                // synchronization points processed
+  long slots = 0;                 // of which exchange slots (not in the file)
   double lag_s = 0.0;             // real time: the most a point started after its wall time
 };
 

@@ -165,7 +165,9 @@ while :; do
     kill -KILL "$killed_pid" 2> /dev/null
     echo "run_robots.sh: killed robot $kill_robot (pid $killed_pid) as asked"
   fi
-  progress=$(grep "tick" "$output_dir/logs/coordinator.log" 2> /dev/null | tail -n 1)
+  # The coordinator's ticks in lockstep, robot 1's trial time in real time.
+  progress=$(grep -h "tick\|robot 1: t = " "$output_dir/logs/coordinator.log" \
+    "$output_dir/logs/robot_1.log" 2> /dev/null | tail -n 1)
   if [ -n "$progress" ] && [ "$progress" != "$shown" ]; then
     echo "run_robots.sh: $(( $(date +%s) - start )) s: $alive processes running; $progress"
     shown="$progress"

@@ -34,6 +34,7 @@
 #include "experiments/cli.h"
 #include "experiments/distributed.h"
 #include "experiments/robot_stream.h"
+#include "filters/chi_square.h"
 
 namespace dclipse::experiments {
 namespace {
@@ -207,13 +208,6 @@ TEST(RobotProcess, Lockstep3dEqualsInProcess) {
   ExpectLockstepEqualsInProcess({"miluv_0b", 3, 10.0, "proposed", "0.5"}, "miluv_0b_proposed");
 }
 
-// Real time, 4x the wall clock's rate, with a deadline no sample misses on a
-// loaded machine: the same operations in the same order as in lockstep.
-TEST(RobotProcess, RealTimeS1ThreeRobotsEqualsInProcess) {
-  ExpectEqualsInProcess({"S1", 3, 10.0, "proposed"}, "s1_n3_real_time",
-                        " --clock=real_time --real_time_factor=4 --robot_flags=--message_deadline_s=2");
-}
-
 // The NEES of each (observer, target) of `summary` by pair.
 std::map<std::pair<int, int>, double> NeesByPair(const nlohmann::json& summary) {
   std::map<std::pair<int, int>, double> nees;
@@ -222,6 +216,31 @@ std::map<std::pair<int, int>, double> NeesByPair(const nlohmann::json& summary) 
         estimate["nees"].get<double>();
   }
   return nees;
+}
+
+// Every pair's NEES within the 99% bounds of the one trial run (3 degrees
+// of freedom: S1's poses).
+void ExpectConsistent(const std::map<std::pair<int, int>, double>& nees) {
+  const filters::NeesBounds bounds = filters::AverageNeesBounds(1, 3);
+  for (const auto& [pair, value] : nees) {
+    EXPECT_GT(value, bounds.lower) << pair.first << " of " << pair.second;
+    EXPECT_LT(value, bounds.upper) << pair.first << " of " << pair.second;
+  }
+}
+
+// Real time, 4x the wall clock's rate, with a deadline no sample misses on a
+// loaded machine: the same operations in the same order as in lockstep, so
+// as consistent as the in-process run.
+TEST(RobotProcess, RealTimeS1ThreeRobotsEqualsInProcess) {
+  const Team team{"S1", 3, 10.0, "proposed"};
+  const fs::path dir = TempDir("s1_n3_real_time");
+  ASSERT_EQ(Launch(team, dir,
+                   " --clock=real_time --real_time_factor=4 --robot_flags=--message_deadline_s=2"),
+            0)
+      << "see " << (dir / "launcher.log");
+  ExpectRobotsEqualInProcess(team, dir);
+  ExpectConsistent(NeesByPair(ReadJson(dir / "summary.json")));
+  fs::remove_all(dir);
 }
 
 // Robot 3 killed 2.5 s into a real-time run at twice the wall clock's rate:
@@ -250,6 +269,7 @@ TEST(RobotProcess, RealTimeRobotsCarryOnWhenOneIsKilled) {
   const auto with_fault = NeesByPair(ReadJson(dir / "summary.json"));
   const auto without = NeesByPair(ReadJson(dir / "sim" / "summary.json"));
   ASSERT_EQ(with_fault.size(), 5u);  // robots 1 and 2: their full states
+  ExpectConsistent(with_fault);
   for (const auto& [pair, nees] : with_fault) {
     const double reference = without.at(pair);
     if (pair.second == 3) {
@@ -445,7 +465,7 @@ TEST(RobotProcess, EstimatesReadBackToTheBitAndBadFilesAreRejected) {
   estimates.observer = 2;
   estimates.key = {123456789, 4};
   estimates.times = {0.0, 0.1};
-  estimates.communication = {7, 1200, 520, 3, 2, 0.0};  // messages, bytes, .., lost, exchanges
+  estimates.communication = {7, 1200, 520, 3, 2, 0.125};  // messages, bytes, .., lost, exchanges, s
   estimates.rejected["rmi/undecodable"] = 5;
   estimates.stopped[3] = 0.1;
   for (int target : {1, 2}) {
@@ -469,6 +489,7 @@ TEST(RobotProcess, EstimatesReadBackToTheBitAndBadFilesAreRejected) {
   EXPECT_EQ(back.communication.bytes, 1200);
   EXPECT_EQ(back.communication.exchanges, 2);
   EXPECT_EQ(back.communication.deliveries_lost, 3);
+  EXPECT_EQ(back.communication.exchange_seconds, 0.125);
   EXPECT_EQ(back.rejected, estimates.rejected);
   EXPECT_EQ(back.stopped, estimates.stopped);
   for (size_t b = 0; b < 2; ++b) {
@@ -484,6 +505,7 @@ TEST(RobotProcess, EstimatesReadBackToTheBitAndBadFilesAreRejected) {
   ExpectRejected(good, 3, "trial 1", "index");
   ExpectRejected(good, 4, "times 2 0", "time");
   ExpectRejected(good, 5, "communication 1 2 3 4", "lost");
+  ExpectRejected(good, 5, "communication 1 2 3 4 5", "exchange_seconds");
   ExpectRejected(good, 6, "rejected rmi/undecodable", "count");
   ExpectRejected(good, 7, "stopped 3 inf", "time");
   ExpectRejected(good, 8, good[7] + " 1", "");
