@@ -12,10 +12,13 @@
 #include <glog/logging.h>
 
 #include "consensus/ci.h"
+#include "datasets/csv.h"
 #include "experiments/centralized.h"
 #include "experiments/estimators.h"
 #include "experiments/monte_carlo.h"
 #include "experiments/mpi_trials.h"
+#include "experiments/robot_process.h"
+#include "experiments/robot_stream.h"
 
 DEFINE_string(estimators, "centralized,batch,proposed,proposed_no_passive,sota,sota_no_passive",
               "comma list of: centralized, batch, proposed, proposed_no_passive, sota, "
@@ -49,6 +52,14 @@ DEFINE_double(message_deadline_s, 0.1,
               "how long a robot waits for a message of an RMI round or an exchange, s: a "
               "delivery delayed beyond it is late and lost; a real-time robot process's deadline "
               "for every sample");
+DEFINE_string(write_robot_streams, "",
+              "if set, a directory into which trial 0's per-robot event streams are written "
+              "(robot_<k>.stream, experiments/robot_stream.h) with the study's evaluation times "
+              "(evaluation_times) before the study runs");
+DEFINE_string(robot_estimates, "",
+              "a file listing robot processes' estimates files of trial 0 (one path a line, "
+              "scripts/run_robots.sh's estimates.list): they are scored as the estimator "
+              "--estimators names instead of running it (--trials=1)");
 DEFINE_string(transport, "bus",
               "how the distributed estimators' messages travel: bus (in process) or dds (Cyclone "
               "DDS, every robot a node of this process, CYCLONEDDS_URI's configuration; the same "
@@ -236,6 +247,46 @@ std::vector<std::unique_ptr<Estimator>> MakeEstimators(const std::string& defaul
   } catch (const std::invalid_argument& e) {
     throw UsageError{Show("estimators", FLAGS_estimators) + ": " + e.what()};
   }
+}
+
+void WriteRobotStreamsIfAsked(const std::string& program,
+                              const std::function<std::unique_ptr<Trial>()>& trial_zero,
+                              const std::vector<double>& eval_times) {
+  if (FLAGS_write_robot_streams.empty() || mpi::Rank() != 0) return;
+  try {
+    const std::unique_ptr<Trial> trial = trial_zero();
+    WriteRobotStreams(*trial, FLAGS_write_robot_streams);
+    WriteEvaluationTimes(eval_times, EvaluationTimesPath(FLAGS_write_robot_streams));
+    Messages() << program << ": trial 0's robot streams in " << FLAGS_write_robot_streams
+               << " (robot_1.stream .. robot_" << trial->num_robots()
+               << ".stream, evaluation_times)\n";
+  } catch (const datasets::DataFileError& e) {
+    throw UsageError{Show("write_robot_streams", FLAGS_write_robot_streams) + ": " + e.what()};
+  }
+}
+
+std::vector<std::unique_ptr<Estimator>> EstimatorsToRun(const std::string& default_omega,
+                                                        int trials) {
+  std::vector<std::unique_ptr<Estimator>> named = MakeEstimators(default_omega);
+  if (FLAGS_robot_estimates.empty()) return named;
+  if (trials != 1) {
+    throw UsageError{Show("robot_estimates", FLAGS_robot_estimates) +
+                     ": robot processes' estimates are of trial 0 only (--trials=1)"};
+  }
+  if (named.size() != 1 || named.front()->kind() != "distributed") {
+    throw UsageError{Show("estimators", FLAGS_estimators) +
+                     ": the robots' estimator, one distributed estimator"};
+  }
+  std::ifstream list(FLAGS_robot_estimates);
+  if (!list) throw UsageError{Show("robot_estimates", FLAGS_robot_estimates) + ": not readable"};
+  std::vector<std::string> paths;
+  for (std::string line; std::getline(list, line);) {
+    if (!line.empty()) paths.push_back(line);
+  }
+  if (paths.empty()) throw UsageError{Show("robot_estimates", FLAGS_robot_estimates) + ": empty"};
+  std::vector<std::unique_ptr<Estimator>> estimators;
+  estimators.push_back(std::make_unique<RobotProcessesEstimator>(named.front()->name(), paths));
+  return estimators;
 }
 
 StudyResult Run(StudyOptions options, const std::vector<std::unique_ptr<Estimator>>& estimators) {

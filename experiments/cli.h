@@ -24,6 +24,7 @@
 #include "experiments/estimator.h"
 #include "experiments/results.h"
 #include "experiments/study.h"
+#include "experiments/trial.h"
 
 DECLARE_string(estimators);
 DECLARE_string(omega);
@@ -65,6 +66,20 @@ std::vector<std::unique_ptr<Estimator>> MakeEstimators(const std::string& defaul
 // then shares this host's cores among its ranks); throws UsageError before it
 // starts if the batch is asked for and its trials at a time need more memory
 // than --batch_memory_gib or the system has available.
+// --write_robot_streams: trial 0's robot streams and the evaluation times
+// into that directory (rank 0 only under MPI); throws UsageError naming the
+// flag if they cannot be written.
+void WriteRobotStreamsIfAsked(const std::string& program,
+                              const std::function<std::unique_ptr<Trial>()>& trial_zero,
+                              const std::vector<double>& eval_times);
+
+// The estimators a study runs: MakeEstimators', or, with --robot_estimates,
+// the robot processes' estimates of trial 0 as the one distributed
+// estimator --estimators names (experiments::RobotProcessesEstimator);
+// throws UsageError unless then `trials` is 1 and the list names files.
+std::vector<std::unique_ptr<Estimator>> EstimatorsToRun(const std::string& default_omega,
+                                                        int trials);
+
 StudyResult Run(StudyOptions options, const std::vector<std::unique_ptr<Estimator>>& estimators);
 
 // Writes the result files into `output_dir` (RunInfo.flags: every flag of

@@ -98,7 +98,7 @@ int Main() {
   }
   if (FLAGS_threads < 0)
     throw cli::UsageError{cli::Show("threads", FLAGS_threads) + ": must be >= 0"};
-  const std::vector<std::unique_ptr<Estimator>> estimators = cli::MakeEstimators("0.5");
+  const std::vector<std::unique_ptr<Estimator>> estimators = cli::EstimatorsToRun("0.5", 1);
   const std::string output_dir =
       FLAGS_output_dir.empty() ? "results/miluv_" + FLAGS_experiment : FLAGS_output_dir;
   const std::string root =
@@ -115,6 +115,8 @@ int Main() {
     return copy;
   };
   options.eval_times = trial->EvaluationTimes(FLAGS_eval_rate_hz);
+  cli::WriteRobotStreamsIfAsked(
+      "dclipse_miluv", [&] { return options.make_trial(0); }, options.eval_times);
   options.trials = 1;
   options.threads = FLAGS_threads;
   options.ranks = mpi::Ranks();  // its one trial runs on rank 0

@@ -4,7 +4,8 @@
 // comm/real_time.h have the protocol, scripts/run_robots.sh starts a team).
 //
 //   dclipse_robot --id=2 --stream=streams/robot_2.stream --output=out/robot_2.estimates
-//                 --session=run42 --duration_s=10 --estimators=proposed   (one line)
+//                 --eval_times=streams/evaluation_times --session=run42
+//                 --estimators=proposed                                    (one line)
 //   dclipse_robot --mode=coordinator --num_robots=3 --session=run42
 //   dclipse_robot --clock=real_time --id=2 ... (no coordinator)
 //
@@ -13,7 +14,8 @@
 // estimator flags of dclipse_sim (--estimators: exactly one distributed
 // estimator, --omega, --passive_fusion, --passive_omega, --gate_probability)
 // and must be given the same values as the simulation it is to reproduce,
-// and the evaluation times' --duration_s, --grid_rate_hz and --eval_rate_hz.
+// and the study's evaluation times (--eval_times, the file that
+// --write_robot_streams writes beside the streams).
 // --rmi_loss_probability and --consensus_loss_probability make the robot
 // lose deliveries to it at random (experiments/robot_process.h, Loss).
 // Exit status: 0 done, 2 a bad flag or a bad stream, 1 anything else (a
@@ -45,9 +47,9 @@ DEFINE_string(stream, "", "robot: its stream (dclipse_sim --write_robot_streams)
 DEFINE_string(output, "", "robot: its estimates file (experiments/robot_process.h)");
 DEFINE_int32(num_robots, 0, "coordinator: the team's size N");
 DEFINE_string(session, "", "the run's DDS partition, the same for every process of a run");
-DEFINE_double(duration_s, 0.0, "robot: the trial's length, s (the evaluation times' end)");
-DEFINE_double(grid_rate_hz, 100.0, "robot: the rate of the data's time grid (the inputs'), Hz");
-DEFINE_double(eval_rate_hz, 50.0, "robot: the evaluation rate, Hz (dividing --grid_rate_hz)");
+DEFINE_string(eval_times, "",
+              "robot: the study's evaluation times (the evaluation_times file that "
+              "--write_robot_streams writes beside the streams)");
 DEFINE_double(timeout_s, 30.0, "how long a process waits for another's sample before it stops");
 DEFINE_double(start_timeout_s, 60.0, "how long a process waits for the others to start");
 
@@ -88,7 +90,6 @@ int Coordinate() {
 int RunRobot() {
   if (FLAGS_stream.empty()) throw UsageError{"--stream is required"};
   if (FLAGS_output.empty()) throw UsageError{"--output is required"};
-  cli::RequirePositive("duration_s", FLAGS_duration_s);
   const std::vector<std::unique_ptr<Estimator>> estimators = cli::MakeEstimators("trace");
   const auto* estimator = dynamic_cast<const DistributedEstimator*>(estimators.front().get());
   if (estimators.size() != 1 || estimator == nullptr) {
@@ -106,11 +107,8 @@ int RunRobot() {
   }
   options.silent_points = FLAGS_silent_points;
   options.progress = &std::cerr;
-  try {
-    options.eval_times = EvaluationTimes(FLAGS_duration_s, FLAGS_grid_rate_hz, FLAGS_eval_rate_hz);
-  } catch (const std::invalid_argument& e) {
-    throw UsageError{Show("eval_rate_hz", FLAGS_eval_rate_hz) + ": " + e.what()};
-  }
+  if (FLAGS_eval_times.empty()) throw UsageError{"--eval_times is required"};
+  options.eval_times = ReadEvaluationTimes(FLAGS_eval_times);
   options.dds = DdsOptionsOfFlags();
   options.start_timeout = Millis("start_timeout_s", FLAGS_start_timeout_s);
   options.timeout = Millis("timeout_s", FLAGS_timeout_s);

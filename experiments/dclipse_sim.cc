@@ -11,7 +11,6 @@
 //   mpirun -n 4 dclipse_sim --trials=200     (the trials over 4 processes)
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <functional>
 #include <iostream>
 #include <memory>
@@ -25,8 +24,6 @@
 #include "datasets/sim3d.h"
 #include "experiments/cli.h"
 #include "experiments/mpi_trials.h"
-#include "experiments/robot_process.h"
-#include "experiments/robot_stream.h"
 #include "experiments/sim2d_flags.h"
 #include "experiments/simulated_trial.h"
 #include "experiments/study.h"
@@ -52,13 +49,6 @@ DEFINE_double(comm_rate_hz, 0.0,
               "miluv_0b: 3, the paper's experiment also ran 2)");
 DEFINE_bool(ranges_initiator_only, kDefaults.ranges_initiator_only,
             "each inter-robot range reaches only its initiator");
-DEFINE_string(robot_estimates, "",
-              "a file listing robot processes' estimates files of trial 0 (one path a line, "
-              "scripts/run_robots.sh's estimates.list): they are scored as the estimator "
-              "--estimators names instead of running it (--trials=1)");
-DEFINE_string(write_robot_streams, "",
-              "if set, a directory into which trial 0's per-robot event streams are written "
-              "(robot_<k>.stream, experiments/robot_stream.h) before the study runs");
 namespace dclipse::experiments {
 namespace {
 
@@ -177,48 +167,13 @@ Scenario MakeScenario() {
   throw cli::UsageError{Show("scenario", FLAGS_scenario) + ": expected S1, S2 or miluv_0b"};
 }
 
-// Trial 0's robot streams into --write_robot_streams (by rank 0 only under
-// MPI, which writes every output).
-void WriteTrialZerosStreams(const Scenario& scenario) {
-  if (FLAGS_write_robot_streams.empty() || mpi::Rank() != 0) return;
-  try {
-    WriteRobotStreams(*scenario.make_trial(0), FLAGS_write_robot_streams);
-  } catch (const datasets::DataFileError& e) {
-    throw cli::UsageError{Show("write_robot_streams", FLAGS_write_robot_streams) + ": " + e.what()};
-  }
-  cli::Messages() << "dclipse_sim: trial 0's robot streams in " << FLAGS_write_robot_streams
-                  << " (robot_1.stream .. robot_" << scenario.num_robots << ".stream)\n";
-}
-
-// --robot_estimates: the robot processes' estimates as the one estimator.
-std::vector<std::unique_ptr<Estimator>> RobotProcesses(const std::string& default_omega) {
-  if (FLAGS_trials != 1) {
-    throw cli::UsageError{Show("trials", FLAGS_trials) +
-                          ": robot processes' estimates are of trial 0 only (--trials=1)"};
-  }
-  const std::vector<std::unique_ptr<Estimator>> named = cli::MakeEstimators(default_omega);
-  if (named.size() != 1 || named.front()->kind() != "distributed") {
-    throw cli::UsageError{Show("estimators", FLAGS_estimators) +
-                          ": the robots' estimator, one distributed estimator"};
-  }
-  std::ifstream list(FLAGS_robot_estimates);
-  if (!list) throw cli::UsageError{Show("robot_estimates", FLAGS_robot_estimates) + ": not readable"};
-  std::vector<std::string> paths;
-  for (std::string line; std::getline(list, line);) {
-    if (!line.empty()) paths.push_back(line);
-  }
-  if (paths.empty()) throw cli::UsageError{Show("robot_estimates", FLAGS_robot_estimates) + ": empty"};
-  std::vector<std::unique_ptr<Estimator>> estimators;
-  estimators.push_back(std::make_unique<RobotProcessesEstimator>(named.front()->name(), paths));
-  return estimators;
-}
-
 int Main() {
   if (FLAGS_trials < 1) throw cli::UsageError{Show("trials", FLAGS_trials) + ": must be >= 1"};
   const Scenario scenario = MakeScenario();
-  WriteTrialZerosStreams(scenario);
+  cli::WriteRobotStreamsIfAsked(
+      "dclipse_sim", [&] { return scenario.make_trial(0); }, scenario.eval_times);
   const std::vector<std::unique_ptr<Estimator>> estimators =
-      FLAGS_robot_estimates.empty() ? cli::MakeEstimators(scenario.omega) : RobotProcesses(scenario.omega);
+      cli::EstimatorsToRun(scenario.omega, FLAGS_trials);
   const std::string output_dir = FLAGS_output_dir.empty() ? "results/" + FLAGS_scenario + "_N" +
                                                                 std::to_string(scenario.num_robots)
                                                           : FLAGS_output_dir;

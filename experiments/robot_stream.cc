@@ -974,6 +974,49 @@ std::string RobotStreamPath(const std::string& dir, int robot) {
   return (std::filesystem::path(dir) / ("robot_" + std::to_string(robot) + ".stream")).string();
 }
 
+std::string EvaluationTimesPath(const std::string& dir) {
+  return (std::filesystem::path(dir) / "evaluation_times").string();
+}
+
+constexpr const char* kTimesMagic = "dclipse.evaluation_times.v1";
+
+void WriteEvaluationTimes(const std::vector<double>& times, const std::string& path) {
+  std::ofstream out(path);
+  Fields record("times");
+  record.Int(static_cast<long>(times.size()));
+  for (double t : times) record.Double(t);
+  out << kTimesMagic << '\n' << record.text() << '\n';
+  out.close();
+  if (!out) throw datasets::DataFileError(path, 0, "", "cannot be written");
+}
+
+std::vector<double> ReadEvaluationTimes(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw datasets::DataFileError(path, 0, "", "missing file (or not readable)");
+  std::string text;
+  if (!std::getline(in, text) || text != kTimesMagic) {
+    throw datasets::DataFileError(path, 1, "",
+                                  std::string("not evaluation times: the first line must be ") +
+                                      kTimesMagic);
+  }
+  if (!std::getline(in, text)) {
+    throw datasets::DataFileError(path, 2, "", "truncated: no \"times\" record");
+  }
+  Record record(path, 2, text, 0);
+  if (record.tag() != "times") record.Fail("", "expected a \"times\" record");
+  const long count = record.Integer("count", 1, std::numeric_limits<int>::max());
+  std::vector<double> times;
+  for (long k = 0; k < count; ++k) {
+    times.push_back(record.Entry("times", k));
+    if (k > 0 && !(times[k] > times[k - 1])) {
+      record.Fail("times[" + std::to_string(k) + "]", "the times must ascend");
+    }
+  }
+  record.Done();
+  if (std::getline(in, text)) throw datasets::DataFileError(path, 3, "", "a line after the times");
+  return times;
+}
+
 std::vector<std::string> WriteRobotStreams(const Trial& trial, const std::string& dir) {
   std::error_code error;
   std::filesystem::create_directories(dir, error);

@@ -135,6 +135,18 @@ RobotStream ReadRobotStream(const std::string& path);
 
 // `dir`/robot_<r>.stream.
 std::string RobotStreamPath(const std::string& dir, int robot);
+
+// The study's evaluation times, which a robot process evaluates its belief
+// at (they are the simulator's grid, or MILUV's inter-robot measurement
+// times), in `dir`/evaluation_times:
+//   dclipse.evaluation_times.v1
+//   times <count> <t..>          (ascending, from 0, shortest round-trip doubles)
+// ReadEvaluationTimes throws datasets::DataFileError naming the file, the
+// line and the field for anything else (a missing file or record, a count
+// that differs, a non-finite or malformed time, times that do not ascend).
+std::string EvaluationTimesPath(const std::string& dir);
+void WriteEvaluationTimes(const std::vector<double>& times, const std::string& path);
+std::vector<double> ReadEvaluationTimes(const std::string& path);
 // Every robot's stream of the trial into `dir` (created if missing), written
 // in one pass over the trial's events as they come (its memory does not grow
 // with the trial); returns the paths, robot r's at r - 1. Throws as

@@ -1,23 +1,26 @@
 #!/bin/bash
 # A team of robot processes over DDS on this machine (issue 15): writes
-# trial 0's per-robot streams with dclipse_sim, starts one dclipse_robot per
+# trial 0's per-robot streams and the evaluation times with dclipse_sim (or
+# dclipse_miluv), starts one dclipse_robot per
 # robot on comm/loopback.xml (and, in lockstep, the coordinator), shows a
 # progress line, waits, and gathers the robots' estimates into one
-# summary.json (dclipse_sim --robot_estimates: the usual result files,
-# scored against the trial's truth). If one process fails (or on Ctrl-C) it
+# summary.json (the same binary with --robot_estimates: the usual result
+# files, scored against the trial's truth). If one process fails (or on Ctrl-C) it
 # stops every process it started and exits 1; a robot killed on purpose
 # (--kill) is not a failure, and the others carry on without it.
 #
-#   scripts/run_robots.sh [options] [-- flags for dclipse_sim and every robot]
+#   scripts/run_robots.sh [options] [-- flags for dclipse_sim (or dclipse_miluv) and every robot]
 #     --build_dir=DIR    the build's folder (default build/release)
 #     --output_dir=DIR   where streams/, logs/ and robot_<k>.estimates go
 #                        (default results/robots)
-#     --scenario=S1|S2|miluv_0b  --num_robots=N  --duration_s=D
+#     --scenario=S1|S2|miluv_0b|miluv   dclipse_sim's scenarios, or miluv:
+#                        dclipse_miluv's MILUV experiment (its flags in --data_flags)
+#     --num_robots=N     (dclipse_sim's; MILUV has 3)  --duration_s=D (default 10)
 #     --estimator=NAME   proposed (default), proposed_no_passive, sota, sota_no_passive
-#     --grid_rate_hz=R --eval_rate_hz=R   the evaluation times (by default the
-#                        scenario's, as dclipse_sim has them: 100 and 50 Hz in S1
-#                        and S2, 200 and 4 Hz in miluv_0b)
+#     --eval_rate_hz=R   the evaluation rate (by default the scenario's)
 #     --robot_flags="F.."  more flags for the robots only (e.g. --timeout_s=5)
+#     --data_flags="F.."   more flags for dclipse_sim or dclipse_miluv only
+#                        (e.g. "--miluv_root=/data/miluv --experiment=default_3_random_0b")
 #     --clock=lockstep|real_time   the robots' clock (default lockstep)
 #     --real_time_factor=F         real time: trial seconds per wall second (1)
 #     --kill=K@S         kill robot K (SIGKILL) S wall seconds after the start
@@ -25,11 +28,12 @@
 #     --robot_wrapper="CMD.."  a command each robot runs under, {k} its id (e.g.
 #                        "ip netns exec robot_{k} env CYCLONEDDS_URI=file:///cfg/{k}.xml",
 #                        test/experiments/robot_netns_test.sh)
-# The proposed method's CI weight is dclipse_sim's default for the scenario
-# (trace; 0.5 in miluv_0b) unless --omega is among the flags after --.
+# The proposed method's CI weight is the binary's default for the scenario
+# (trace; 0.5 in miluv_0b and MILUV) unless --omega is among the flags after --.
 #
 #   scripts/run_robots.sh --num_robots=3 --duration_s=10
-#   scripts/run_robots.sh --scenario=miluv_0b --grid_rate_hz=200 --eval_rate_hz=4 -- --omega=0.5
+#   scripts/run_robots.sh --scenario=miluv_0b
+#   scripts/run_robots.sh --scenario=miluv --data_flags="--miluv_root=../shared/datasets/miluv"
 #
 # Output: <output_dir>/robot_<k>.estimates (experiments/robot_process.h),
 # <output_dir>/estimates.list (their paths, one a line, robot order; a killed
@@ -44,9 +48,9 @@ scenario=S1
 num_robots=3
 duration_s=10
 estimator=proposed
-grid_rate_hz=""
 eval_rate_hz=""
 robot_flags=""
+data_flags=""
 clock=lockstep
 real_time_factor=1
 kill_robot=""
@@ -62,9 +66,9 @@ while [ $# -gt 0 ]; do
     --num_robots=*) num_robots="${1#*=}" ;;
     --duration_s=*) duration_s="${1#*=}" ;;
     --estimator=*) estimator="${1#*=}" ;;
-    --grid_rate_hz=*) grid_rate_hz="${1#*=}" ;;
     --eval_rate_hz=*) eval_rate_hz="${1#*=}" ;;
     --robot_flags=*) robot_flags="${1#*=}" ;;
+    --data_flags=*) data_flags="${1#*=}" ;;
     --clock=*) clock="${1#*=}" ;;
     --real_time_factor=*) real_time_factor="${1#*=}" ;;
     --kill=*@*) kill_robot="${1#*=}"; kill_after="${kill_robot#*@}"; kill_robot="${kill_robot%@*}" ;;
@@ -75,34 +79,42 @@ while [ $# -gt 0 ]; do
   esac
   shift
 done
-omega=trace
-if [ "$scenario" = miluv_0b ]; then
-  omega=0.5
-  grid_rate_hz="${grid_rate_hz:-200}"
-  eval_rate_hz="${eval_rate_hz:-4}"
-fi
 if [ "$clock" != lockstep ] && [ "$clock" != real_time ]; then
   echo "run_robots.sh: --clock=$clock: expected lockstep or real_time" >&2; exit 2
 fi
-grid_rate_hz="${grid_rate_hz:-100}"
-eval_rate_hz="${eval_rate_hz:-50}"
-sim="$build_dir/experiments/dclipse_sim"
+omega=trace
+case "$scenario" in
+  S1 | S2) ;;
+  miluv_0b) omega=0.5 ;;
+  miluv) omega=0.5 ;;
+  *) echo "run_robots.sh: --scenario=$scenario: expected S1, S2, miluv_0b or miluv" >&2; exit 2 ;;
+esac
+if [ "$scenario" = miluv ]; then
+  data="$build_dir/experiments/dclipse_miluv"
+  data_args=()
+else
+  data="$build_dir/experiments/dclipse_sim"
+  data_args=(--scenario="$scenario" --num_robots="$num_robots" --trials=1)
+fi
+data_args+=(--duration_s="$duration_s" --estimators="$estimator" --plot=false --progress=false)
+if [ -n "$eval_rate_hz" ]; then data_args+=(--eval_rate_hz="$eval_rate_hz"); fi
+read -r -a data_extra <<< "$data_flags"
 robot="$build_dir/experiments/dclipse_robot"
-for binary in "$sim" "$robot"; do
+for binary in "$data" "$robot"; do
   if [ ! -x "$binary" ]; then echo "run_robots.sh: $binary is not built" >&2; exit 2; fi
 done
 export CYCLONEDDS_URI="${CYCLONEDDS_URI:-file://$repo/comm/loopback.xml}"
 mkdir -p "$output_dir/logs" || exit 1
-rm -f "$output_dir"/robot_*.estimates "$output_dir/estimates.list"
+rm -rf "$output_dir"/robot_*.estimates "$output_dir/estimates.list" "$output_dir/streams"
 
-echo "run_robots.sh: writing the streams ($scenario, N = $num_robots, $duration_s s)"
-if ! "$sim" --scenario="$scenario" --num_robots="$num_robots" --duration_s="$duration_s" \
-    --trials=1 --estimators="$estimator" --plot=false --progress=false \
-    --output_dir="$output_dir/sim" --eval_rate_hz="$eval_rate_hz" \
-    --write_robot_streams="$output_dir/streams" "${extra[@]}" \
+echo "run_robots.sh: writing the streams ($scenario, $duration_s s)"
+if ! "$data" "${data_args[@]}" --output_dir="$output_dir/sim" \
+    --write_robot_streams="$output_dir/streams" "${data_extra[@]}" "${extra[@]}" \
     > "$output_dir/logs/sim.log" 2>&1; then
-  echo "run_robots.sh: dclipse_sim failed:" >&2; tail -5 "$output_dir/logs/sim.log" >&2; exit 1
+  echo "run_robots.sh: $(basename "$data") failed:" >&2; tail -5 "$output_dir/logs/sim.log" >&2
+  exit 1
 fi
+num_robots=$(find "$output_dir/streams" -name 'robot_*.stream' | wc -l)
 
 pids=()
 names=()
@@ -127,8 +139,7 @@ for ((k = 1; k <= num_robots; ++k)); do
   read -r -a wrapper <<< "${robot_wrapper//\{k\}/$k}"
   "${wrapper[@]}" "$robot" --id="$k" --stream="$output_dir/streams/robot_$k.stream" \
     --output="$output_dir/robot_$k.estimates" --session="$session" --estimators="$estimator" \
-    --duration_s="$duration_s" --grid_rate_hz="$grid_rate_hz" --eval_rate_hz="$eval_rate_hz" \
-    --omega="$omega" --clock="$clock" --real_time_factor="$real_time_factor" "${extra[@]}" \
+    --eval_times="$output_dir/streams/evaluation_times" --omega="$omega" --clock="$clock" --real_time_factor="$real_time_factor" "${extra[@]}" \
     $robot_flags > "$output_dir/logs/robot_$k.log" 2>&1 &
   pids+=($!); names+=("robot $k"); robot_pid[$k]=$!
 done
@@ -182,10 +193,8 @@ for ((k = 1; k <= num_robots; ++k)); do
 done
 echo "run_robots.sh: every process done in $(( $(date +%s) - start )) s; estimates listed in" \
      "$output_dir/estimates.list"
-if ! "$sim" --scenario="$scenario" --num_robots="$num_robots" --duration_s="$duration_s" \
-    --trials=1 --estimators="$estimator" --plot=false --progress=false \
-    --output_dir="$output_dir" --eval_rate_hz="$eval_rate_hz" \
-    --robot_estimates="$output_dir/estimates.list" "${extra[@]}" \
+if ! "$data" "${data_args[@]}" --output_dir="$output_dir" \
+    --robot_estimates="$output_dir/estimates.list" "${data_extra[@]}" "${extra[@]}" \
     > "$output_dir/logs/gather.log" 2>&1; then
   echo "run_robots.sh: gathering the estimates failed:" >&2
   tail -5 "$output_dir/logs/gather.log" >&2; exit 1

@@ -208,6 +208,13 @@ TEST(RobotProcess, Lockstep3dEqualsInProcess) {
   ExpectLockstepEqualsInProcess({"miluv_0b", 3, 10.0, "proposed", "0.5"}, "miluv_0b_proposed");
 }
 
+// dclipse_miluv's experiment (its synthetic one in MILUV's layout): the
+// evaluation times are MILUV's inter-robot range times, which the robots
+// read from the file beside the streams.
+TEST(RobotProcess, LockstepMiluvEqualsInProcess) {
+  ExpectLockstepEqualsInProcess({"miluv", 3, 10.0, "proposed", "0.5"}, "miluv_proposed");
+}
+
 // The NEES of each (observer, target) of `summary` by pair.
 std::map<std::pair<int, int>, double> NeesByPair(const nlohmann::json& summary) {
   std::map<std::pair<int, int>, double> nees;
@@ -401,27 +408,30 @@ TEST(RobotProcess, BadFlagsAreUsageErrors) {
   const Team team;
   ASSERT_EQ(Launch(team, dir), 0);
   const std::string stream = RobotStreamPath((dir / "streams").string(), 1);
-  const std::string robot = " --session=s --output=" + (dir / "out").string() + " --duration_s=1";
+  const std::string times = (dir / "streams" / "evaluation_times").string();
+  const std::string robot = " --session=s --output=" + (dir / "out").string();
+  const std::string with_times = robot + " --eval_times=" + times;
   const std::vector<std::pair<std::string, std::string>> cases = {
       {"--mode=x", "--mode=x: expected robot or coordinator"},
       {"--mode=coordinator --session=s", "--num_robots=0: must be >= 1"},
       {"--mode=coordinator --num_robots=2", "--session is required"},
-      {robot, "--stream is required"},
-      {robot + " --stream=" + (dir / "none").string(), "missing file"},
-      {robot + " --stream=" + stream + " --id=2", "--id=2: "},
-      {robot + " --stream=" + stream + " --id=1 --estimators=centralized",
+      {with_times, "--stream is required"},
+      {with_times + " --stream=" + (dir / "none").string(), "missing file"},
+      {with_times + " --stream=" + stream + " --id=2", "--id=2: "},
+      {with_times + " --stream=" + stream + " --id=1 --estimators=centralized",
        "a robot runs one distributed estimator"},
-      {robot + " --stream=" + stream + " --id=1 --rmi_loss_probability=2",
+      {with_times + " --stream=" + stream + " --id=1 --rmi_loss_probability=2",
        "--rmi_loss_probability=2"},
-      {robot + " --stream=" + stream + " --id=1 --clock=sundial",
+      {with_times + " --stream=" + stream + " --id=1 --clock=sundial",
        "--clock=sundial: expected lockstep or real_time"},
-      {robot + " --stream=" + stream + " --id=1 --real_time_factor=0", "--real_time_factor=0"},
-      {robot + " --stream=" + stream + " --id=1 --message_deadline_s=0", "--message_deadline_s=0"},
-      {robot + " --stream=" + stream + " --id=1 --message_delay_s=-1", "--message_delay_s=-1"},
-      {robot + " --stream=" + stream + " --id=1 --silent_points=0",
+      {with_times + " --stream=" + stream + " --id=1 --real_time_factor=0", "--real_time_factor=0"},
+      {with_times + " --stream=" + stream + " --id=1 --message_deadline_s=0", "--message_deadline_s=0"},
+      {with_times + " --stream=" + stream + " --id=1 --message_delay_s=-1", "--message_delay_s=-1"},
+      {with_times + " --stream=" + stream + " --id=1 --silent_points=0",
        "--silent_points=0: must be >= 1"},
-      {robot + " --stream=" + stream + " --id=1 --eval_rate_hz=33", "--eval_rate_hz=33"},
-      {robot + " --stream=" + stream + " --id=1 --timeout_s=-1", "--timeout_s=-1"},
+      {robot + " --stream=" + stream + " --id=1", "--eval_times is required"},
+      {robot + " --stream=" + stream + " --id=1 --eval_times=" + stream, "not evaluation times"},
+      {with_times + " --stream=" + stream + " --id=1 --timeout_s=-1", "--timeout_s=-1"},
   };
   for (const auto& [flags, message] : cases) {
     const std::string log = (dir / "robot.log").string();

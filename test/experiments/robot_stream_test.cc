@@ -688,6 +688,36 @@ INSTANTIATE_TEST_SUITE_P(Cases, BadStreamTest, ::testing::ValuesIn(BadCases()),
                            return param.param.name;
                          });
 
+// The evaluation times beside the streams read back to the bit, and each
+// bad file is an error at its line and field.
+TEST(RobotStream, EvaluationTimesReadBackAndBadOnesAreErrors) {
+  const ScratchDir dir("times");
+  const std::string path = EvaluationTimesPath(dir.path());
+  const std::vector<double> times = {0.0, 0.25, 1.0 / 3.0, 0.7500000000000001};
+  WriteEvaluationTimes(times, path);
+  EXPECT_EQ(ReadEvaluationTimes(path), times);
+  const std::vector<std::pair<std::string, std::pair<long, std::string>>> bad = {
+      {"dclipse.evaluation_times.v0\ntimes 1 0\n", {1, ""}},
+      {"dclipse.evaluation_times.v1\n", {2, ""}},
+      {"dclipse.evaluation_times.v1\nstamps 1 0\n", {2, ""}},
+      {"dclipse.evaluation_times.v1\ntimes 3 0 1\n", {2, "times[2]"}},
+      {"dclipse.evaluation_times.v1\ntimes 2 0 1 2\n", {2, ""}},
+      {"dclipse.evaluation_times.v1\ntimes 2 0 nan\n", {2, "times[1]"}},
+      {"dclipse.evaluation_times.v1\ntimes 3 0 1 1\n", {2, "times[2]"}},
+      {"dclipse.evaluation_times.v1\ntimes 1 0\nmore\n", {3, ""}},
+  };
+  for (const auto& [text, where] : bad) {
+    std::ofstream(path) << text;
+    try {
+      ReadEvaluationTimes(path);
+      ADD_FAILURE() << "accepted: " << text;
+    } catch (const datasets::DataFileError& e) {
+      EXPECT_EQ(e.line(), where.first) << text << e.what();
+      EXPECT_EQ(e.column(), where.second) << text << e.what();
+    }
+  }
+}
+
 TEST(RobotStream, AMissingFileIsAnError) {
   const ScratchDir dir("missing");
   const std::string path = dir.path() + "/robot_9.stream";
