@@ -2,8 +2,8 @@
 
 #include <algorithm>
 #include <stdexcept>
-#include <thread>
 #include <string>
+#include <thread>
 #include <utility>
 
 #include <glog/logging.h>
@@ -98,8 +98,8 @@ void Mailbox::Take(DdsTopic topic, Clock::time_point deadline) {
     }
     if (reason == nullptr) continue;
     LOG_FIRST_N(WARNING, 20) << "node " << node_.robot() << ": dropped sample " << std::get<2>(at)
-                             << " of node " << std::get<1>(at) << " on " << TopicName(topic)
-                             << ": " << reason;
+                             << " of node " << std::get<1>(at) << " on " << TopicName(topic) << ": "
+                             << reason;
   }
 }
 
@@ -136,8 +136,8 @@ void WaitForNodes(DdsNode& node, const std::vector<int>& others,
       if (missing.empty()) break;
       if (Clock::now() > deadline) {
         throw std::runtime_error("node " + std::to_string(node.robot()) + "'s writer on " +
-                                 TopicName(topic) + " did not find the readers of nodes" +
-                                 missing + " within " + std::to_string(timeout.count()) + " ms");
+                                 TopicName(topic) + " did not find the readers of nodes" + missing +
+                                 " within " + std::to_string(timeout.count()) + " ms");
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(1));
     }

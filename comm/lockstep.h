@@ -102,8 +102,7 @@ class Mailbox {
 // the nodes `others` (the other nodes of the run, whatever other node shares
 // the session), so that nothing it writes reaches nobody; throws
 // std::runtime_error naming the topic and the nodes missing otherwise.
-void WaitForNodes(DdsNode& node, const std::vector<int>& others,
-                  std::chrono::milliseconds timeout);
+void WaitForNodes(DdsNode& node, const std::vector<int>& others, std::chrono::milliseconds timeout);
 
 // The nodes of a run of `num_robots` other than `self`: the robots 1..N and,
 // in lockstep, the coordinator.

@@ -28,8 +28,8 @@ WallTime DecodeReady(const std::vector<std::uint8_t>& bytes) {
   }
   const std::int64_t nanoseconds = in.I64("ready");
   in.ExpectEnd();
-  return WallTime(std::chrono::duration_cast<WallTime::duration>(
-      std::chrono::nanoseconds(nanoseconds)));
+  return WallTime(
+      std::chrono::duration_cast<WallTime::duration>(std::chrono::nanoseconds(nanoseconds)));
 }
 
 WallTime AgreeOnStart(DdsNode& node, Mailbox& mailbox, int num_robots,

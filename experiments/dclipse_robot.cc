@@ -126,8 +126,7 @@ int RunRobot() {
             << estimates.communication.deliveries_lost << " deliveries lost or missed, "
             << 1e6 * estimates.communication.exchange_seconds /
                    static_cast<double>(std::max(1L, estimates.slots))
-            << " us per exchange slot, "
-            << estimates.communication.messages << " messages sent ("
+            << " us per exchange slot, " << estimates.communication.messages << " messages sent ("
             << estimates.communication.bytes << " bytes), estimates in " << FLAGS_output << "\n";
   for (const auto& [robot, time] : estimates.stopped) {
     std::cerr << "dclipse_robot: robot " << FLAGS_id << ": robot " << robot

@@ -102,8 +102,8 @@ class RobotReplay {
   void Count(const std::vector<std::uint8_t>& bytes, bool consensus);
   void Reject(const std::string& key, const std::string& detail);
 
-  size_t cursor_ = 0;        // the next own event
-  size_t next_round_ = 0;    // the next round record
+  size_t cursor_ = 0;      // the next own event
+  size_t next_round_ = 0;  // the next round record
   size_t next_eval_ = 0;
   std::uint64_t rmi_rounds_ = 0;
   std::map<int, std::uint64_t> consensus_sent_;  // per sender, what every robot counted
@@ -168,8 +168,8 @@ bool RobotReplay::Lose(double probability) {
 }
 
 void RobotReplay::Evaluate() {
-  const filters::Belief belief = estimator_.BeliefToEvaluate(
-      agent_, options_.eval_times[next_eval_], MessagesMayBeMissed());
+  const filters::Belief belief =
+      estimator_.BeliefToEvaluate(agent_, options_.eval_times[next_eval_], MessagesMayBeMissed());
   for (TrackedBelief& tracked : out_.beliefs) Record(belief.mean, belief.covariance, tracked);
   ++next_eval_;
 }
@@ -373,8 +373,8 @@ class RealTimeRobot final : public RobotReplay {
       AtPoint(point);
       if (options_.progress != nullptr && Clock::now() - last_report > std::chrono::seconds(1)) {
         last_report = Clock::now();
-        *options_.progress << "robot " << id() << ": t = " << time_ << " s, at most "
-                           << out_.lag_s << " s late" << std::endl;
+        *options_.progress << "robot " << id() << ": t = " << time_ << " s, at most " << out_.lag_s
+                           << " s late" << std::endl;
       }
     }
     RobotEstimates estimates = Finish();
@@ -414,9 +414,9 @@ class RealTimeRobot final : public RobotReplay {
     // stretch it).
     const auto remaining = WallTime(time_) + Deadline() - std::chrono::system_clock::now();
     mailbox_.DropLate(topic, sender, number);
-    std::optional<DdsSample> sample = mailbox_.AwaitUntil(
-        topic, sender, number,
-        Clock::now() + std::chrono::duration_cast<Clock::duration>(remaining));
+    std::optional<DdsSample> sample =
+        mailbox_.AwaitUntil(topic, sender, number,
+                            Clock::now() + std::chrono::duration_cast<Clock::duration>(remaining));
     if (sample) {
       silent_[sender] = 0;
       return sample;
@@ -428,8 +428,7 @@ class RealTimeRobot final : public RobotReplay {
     if (++silent_[sender] >= options_.silent_points) {
       out_.stopped[sender] = time_;
       LOG(WARNING) << "robot " << id() << ": robot " << sender << " has been silent for "
-                   << silent_[sender] << " samples: taken to have stopped at t = " << time_
-                   << " s";
+                   << silent_[sender] << " samples: taken to have stopped at t = " << time_ << " s";
     }
     return std::nullopt;
   }
@@ -535,8 +534,8 @@ void ReadEstimate(Line& line, RobotEstimates& estimates) {
 void WriteRobotEstimates(const RobotEstimates& estimates, const std::string& path) {
   std::ofstream out(path);
   if (!out) throw datasets::DataFileError(path, 0, "", "cannot be written");
-  out << kEstimatesHeader << "\nobserver " << estimates.observer << "\ntrial "
-      << estimates.key.seed << ' ' << estimates.key.index << "\ntimes " << estimates.times.size();
+  out << kEstimatesHeader << "\nobserver " << estimates.observer << "\ntrial " << estimates.key.seed
+      << ' ' << estimates.key.index << "\ntimes " << estimates.times.size();
   for (double t : estimates.times) out << ' ' << datasets::FormatDouble(t);
   const CommunicationTotals& sent = estimates.communication;
   out << "\ncommunication " << sent.messages << ' ' << sent.bytes << ' ' << sent.consensus_bytes

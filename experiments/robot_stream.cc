@@ -705,8 +705,7 @@ StreamEvent ReadEvent(Record& in, const RobotStart& start, StreamPosition& posit
   const int robot = start.robot;
   const std::string& tag = in.tag();
   if (tag != "input" && tag != "measurement" && tag != "slot") {
-    in.Fail("", "unknown record \"" + tag +
-                    "\" (expected input, measurement, slot, round or end)");
+    in.Fail("", "unknown record \"" + tag + "\" (expected input, measurement, slot, round or end)");
   }
   StreamEvent out;
   out.sequence = in.Integer("sequence", 0);
@@ -949,8 +948,8 @@ void WriteRobotStream(const RobotStream& stream, const std::string& path) {
   StreamFile file(path, stream.start);
   size_t next_round = 0;
   for (const StreamEvent& event : stream.events) {
-    for (; next_round < stream.rounds.size() &&
-           stream.rounds[next_round].sequence <= event.sequence;
+    for (;
+         next_round < stream.rounds.size() && stream.rounds[next_round].sequence <= event.sequence;
          ++next_round) {
       file.AddRound(RoundRecord(stream.rounds[next_round]));
     }
@@ -995,9 +994,8 @@ std::vector<double> ReadEvaluationTimes(const std::string& path) {
   if (!in) throw datasets::DataFileError(path, 0, "", "missing file (or not readable)");
   std::string text;
   if (!std::getline(in, text) || text != kTimesMagic) {
-    throw datasets::DataFileError(path, 1, "",
-                                  std::string("not evaluation times: the first line must be ") +
-                                      kTimesMagic);
+    throw datasets::DataFileError(
+        path, 1, "", std::string("not evaluation times: the first line must be ") + kTimesMagic);
   }
   if (!std::getline(in, text)) {
     throw datasets::DataFileError(path, 2, "", "truncated: no \"times\" record");
@@ -1095,11 +1093,10 @@ void StreamedTrial::CheckRounds(const std::vector<RobotStream>& streams) const {
       *this, [&](const RmiRound& round) { schedule.push_back(round); },
       [](int, long, const TeamEvent&) {});
   for (const RobotStream& stream : streams) {
-    const bool same = std::equal(
-        schedule.begin(), schedule.end(), stream.rounds.begin(), stream.rounds.end(),
-        [](const RmiRound& a, const RmiRound& b) {
-          return a.sequence == b.sequence && a.time == b.time;
-        });
+    const bool same = std::equal(schedule.begin(), schedule.end(), stream.rounds.begin(),
+                                 stream.rounds.end(), [](const RmiRound& a, const RmiRound& b) {
+                                   return a.sequence == b.sequence && a.time == b.time;
+                                 });
     if (!same) {
       Disagree("robot " + std::to_string(stream.start.robot) +
                "'s rounds are not the team's RMI round schedule (" +

@@ -137,11 +137,10 @@ TEST(LossyTransportTest, DeliveriesDelayedPastTheDeadlineAreLost) {
 }
 
 TEST(LossyTransportTest, BadProbabilitiesAndAMissingTransportAreRefused) {
-  for (const double bad : {-0.1, std::numeric_limits<double>::infinity(),
-                           std::numeric_limits<double>::quiet_NaN()}) {
-    EXPECT_THROW(
-        LossyTransport(std::make_unique<MessageBus>(), {}, std::mt19937_64(1), {bad, 0.1}),
-        std::invalid_argument)
+  for (const double bad :
+       {-0.1, std::numeric_limits<double>::infinity(), std::numeric_limits<double>::quiet_NaN()}) {
+    EXPECT_THROW(LossyTransport(std::make_unique<MessageBus>(), {}, std::mt19937_64(1), {bad, 0.1}),
+                 std::invalid_argument)
         << "mean delay " << bad;
     EXPECT_THROW(
         LossyTransport(std::make_unique<MessageBus>(), {}, std::mt19937_64(1), {0.01, bad}),

@@ -300,7 +300,8 @@ TEST(RobotProcess, RobotsLoseMessagesAtRandom) {
     for (int percent : {10, 30}) {
       const std::string name = kind + "_" + std::to_string(percent);
       const fs::path dir = TempDir("loss_" + name);
-      const std::string flag = " -- --" + kind + "_loss_probability=0." + std::to_string(percent / 10);
+      const std::string flag =
+          " -- --" + kind + "_loss_probability=0." + std::to_string(percent / 10);
       ASSERT_EQ(Launch(team, dir, flag), 0) << "see " << (dir / "launcher.log");
       long lost = 0;
       for (const RobotEstimates& robot : ReadRobots(dir, team.num_robots)) {
@@ -337,8 +338,9 @@ TEST(RobotProcess, RobotsLoseMessagesAtRandom) {
 TEST(RobotProcess, RobotsLoseLateMessages) {
   const Team team{"S1", 3, 10.0, "proposed"};
   long lost[2] = {0, 0};
-  const std::string flags[2] = {" -- --message_delay_s=0.05 --message_deadline_s=0.1",
-                                " -- --rmi_loss_probability=0.135 --consensus_loss_probability=0.135"};
+  const std::string flags[2] = {
+      " -- --message_delay_s=0.05 --message_deadline_s=0.1",
+      " -- --rmi_loss_probability=0.135 --consensus_loss_probability=0.135"};
   for (int k = 0; k < 2; ++k) {
     const fs::path dir = TempDir("late_" + std::to_string(k));
     ASSERT_EQ(Launch(team, dir, flags[k]), 0) << "see " << (dir / "launcher.log");
@@ -425,7 +427,8 @@ TEST(RobotProcess, BadFlagsAreUsageErrors) {
       {with_times + " --stream=" + stream + " --id=1 --clock=sundial",
        "--clock=sundial: expected lockstep or real_time"},
       {with_times + " --stream=" + stream + " --id=1 --real_time_factor=0", "--real_time_factor=0"},
-      {with_times + " --stream=" + stream + " --id=1 --message_deadline_s=0", "--message_deadline_s=0"},
+      {with_times + " --stream=" + stream + " --id=1 --message_deadline_s=0",
+       "--message_deadline_s=0"},
       {with_times + " --stream=" + stream + " --id=1 --message_delay_s=-1", "--message_delay_s=-1"},
       {with_times + " --stream=" + stream + " --id=1 --silent_points=0",
        "--silent_points=0: must be >= 1"},
