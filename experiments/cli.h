@@ -31,6 +31,8 @@ DECLARE_string(omega);
 DECLARE_double(gate_probability);
 DECLARE_double(batch_gate_probability);
 DECLARE_double(message_deadline_s);
+DECLARE_double(rmi_loss_probability);
+DECLARE_double(consensus_loss_probability);
 DECLARE_int32(threads);
 DECLARE_double(batch_memory_gib);
 DECLARE_string(output_dir);

@@ -40,6 +40,9 @@ DEFINE_string(mode, "robot", "robot or coordinator");
 DEFINE_string(clock, "lockstep",
               "robot: lockstep (with the coordinator) or real_time (at the wall clock's rate)");
 DEFINE_double(real_time_factor, 1.0, "real_time: trial seconds replayed per wall second");
+DEFINE_double(corrupt_probability, 0.0,
+              "faults: the probability that a message this robot writes is cut short, which "
+              "no receiver decodes");
 DEFINE_int32(silent_points, 5,
              "real_time: samples of a robot missed in a row before it is taken to have stopped");
 DEFINE_int32(id, 0, "robot: its id, 1..N");
@@ -106,6 +109,11 @@ int RunRobot() {
     throw UsageError{Show("silent_points", FLAGS_silent_points) + ": must be >= 1"};
   }
   options.silent_points = FLAGS_silent_points;
+  if (!(FLAGS_corrupt_probability >= 0.0 && FLAGS_corrupt_probability <= 1.0)) {
+    throw UsageError{Show("corrupt_probability", FLAGS_corrupt_probability) +
+                     ": must be in [0, 1]"};
+  }
+  options.corrupt_probability = FLAGS_corrupt_probability;
   options.progress = &std::cerr;
   if (FLAGS_eval_times.empty()) throw UsageError{"--eval_times is required"};
   options.eval_times = ReadEvaluationTimes(FLAGS_eval_times);

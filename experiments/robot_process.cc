@@ -100,6 +100,10 @@ class RobotReplay {
   // header's "Loss and delay").
   bool Lose(double probability);
   void Count(const std::vector<std::uint8_t>& bytes, bool consensus);
+  // The bytes to write: with probability options_.corrupt_probability a
+  // message (not an empty RMI sample) cut short by its last byte, which no
+  // receiver decodes (the header's "Faults").
+  std::vector<std::uint8_t> MaybeCorrupt(std::vector<std::uint8_t> bytes);
   void Reject(const std::string& key, const std::string& detail);
 
   size_t cursor_ = 0;      // the next own event
@@ -109,14 +113,17 @@ class RobotReplay {
   std::map<int, std::uint64_t> consensus_sent_;  // per sender, what every robot counted
   bool lossy_;
   std::mt19937_64 rng_;
+  std::mt19937_64 corrupt_rng_;
 };
 
-std::mt19937_64 LossGenerator(const Trial::Key& key, int robot) {
-  constexpr std::uint64_t kRobotLossPurpose = 2;  // DistributedEstimator's is 1
+// A robot's generator for one purpose, from the trial's key and its id.
+std::mt19937_64 RobotGenerator(const Trial::Key& key, int robot, std::uint64_t purpose) {
   std::seed_seq seed{static_cast<std::uint64_t>(key.seed), static_cast<std::uint64_t>(key.index),
-                     kRobotLossPurpose, static_cast<std::uint64_t>(robot)};
+                     purpose, static_cast<std::uint64_t>(robot)};
   return std::mt19937_64(seed);
 }
+constexpr std::uint64_t kRobotLossPurpose = 2;  // DistributedEstimator's is 1
+constexpr std::uint64_t kRobotCorruptionPurpose = 3;
 
 RobotReplay::RobotReplay(const RobotStream& stream, const DistributedEstimator& estimator,
                          const RobotProcessOptions& options, bool real_time)
@@ -136,8 +143,12 @@ RobotReplay::RobotReplay(const RobotStream& stream, const DistributedEstimator& 
                                                   : sender != comm::kCoordinator;
                }),
       lossy_(estimator.message_loss().rmi > 0.0 || estimator.message_loss().consensus > 0.0 ||
-             estimator.message_delay().mean_s > 0.0),
-      rng_(LossGenerator(stream.start.key, stream.start.robot)) {
+             estimator.message_delay().mean_s > 0.0 || options.corrupt_probability > 0.0),
+      rng_(RobotGenerator(stream.start.key, stream.start.robot, kRobotLossPurpose)),
+      corrupt_rng_(RobotGenerator(stream.start.key, stream.start.robot, kRobotCorruptionPurpose)) {
+  if (!(options.corrupt_probability >= 0.0 && options.corrupt_probability <= 1.0)) {
+    throw std::invalid_argument("the corruption probability must be in [0, 1]");
+  }
   out_.observer = id();
   out_.key = stream.start.key;
   out_.times = options.eval_times;
@@ -148,6 +159,12 @@ void RobotReplay::Count(const std::vector<std::uint8_t>& bytes, bool consensus) 
   ++out_.communication.messages;
   out_.communication.bytes += static_cast<long>(bytes.size());
   if (consensus) out_.communication.consensus_bytes += static_cast<long>(bytes.size());
+}
+
+std::vector<std::uint8_t> RobotReplay::MaybeCorrupt(std::vector<std::uint8_t> bytes) {
+  if (bytes.empty() || !(options_.corrupt_probability > 0.0)) return bytes;
+  if (consensus::Uniform53(corrupt_rng_) < options_.corrupt_probability) bytes.pop_back();
+  return bytes;
 }
 
 void RobotReplay::Reject(const std::string& key, const std::string& detail) {
@@ -232,7 +249,8 @@ void RobotReplay::RmiRound(double t) {
     bytes = consensus::Serialize(*rmi);
     Count(bytes, false);
   }
-  node_.Write(DdsTopic::kRmi, bytes, rmi ? rules_.RmiReceivers() : std::vector<int>{});
+  node_.Write(DdsTopic::kRmi, MaybeCorrupt(bytes),
+              rmi ? rules_.RmiReceivers() : std::vector<int>{});
   for (int sender = 1; sender <= graph_.num_robots(); ++sender) {
     if (sender == id()) continue;
     const std::optional<DdsSample> sample = Receive(DdsTopic::kRmi, sender, rmi_rounds_);
@@ -269,7 +287,8 @@ void RobotReplay::Exchange(long slot, double t) {
     const consensus::SharedStateMessage message = rules_.Outgoing(agent_, partner, t);
     const std::vector<std::uint8_t> bytes = consensus::Serialize(message);
     Count(bytes, true);
-    node_.Write(DdsTopic::kConsensus, bytes, rules_.ConsensusReceivers(message, partner));
+    node_.Write(DdsTopic::kConsensus, MaybeCorrupt(bytes),
+                rules_.ConsensusReceivers(message, partner));
     ++consensus_sent_[id()];
     heard[k] = consensus::DeserializeSharedState(bytes);  // the copy its receivers get
   }

@@ -43,9 +43,13 @@
 // for one delayed within it until the point's wall time plus the delay. The
 // draws come from the robot's own generator, seeded by the trial's key and
 // its id: a run is reproducible, but its draws are not the in-process
-// LossyTransport's. Differences by
-// design: a message that does not decode is dropped by the robots that could
-// not decode it only (the team's Protocol drops the exchange for everyone).
+// LossyTransport's. With `corrupt_probability` (--corrupt_probability) a
+// robot cuts each message it writes short by its last byte with that
+// probability (its own generator again): every receiver rejects it
+// ("rmi/undecodable", "consensus/undecodable", logged), and its belief is
+// what it would be had the message not come. Differences by design: a
+// message that does not decode is dropped by the robots that could not
+// decode it only (the team's Protocol drops the exchange for everyone).
 //
 // The estimates file: text, one record a line, doubles as the shortest
 // decimal that reads back to the same bits:
@@ -98,6 +102,8 @@ struct RobotProcessOptions {
   int silent_points = 5;          // missed in a row: stopped
   std::chrono::milliseconds start_margin{500};
   std::ostream* progress = nullptr;  // real time: a line about once a second
+  // Faults: each message this robot writes cut short with this probability.
+  double corrupt_probability = 0.0;
 };
 
 struct RobotEstimates {

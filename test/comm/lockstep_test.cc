@@ -63,5 +63,28 @@ TEST(LockstepTest, AMailboxHandsOutSamplesInAnyOrderAndTimesOut) {
   EXPECT_FALSE(mailbox.AwaitUntil(DdsTopic::kRmi, 1, 4, std::chrono::steady_clock::now()));
 }
 
+// A node that claims another's id: of two samples under one (sender,
+// number) the mailbox hands out the first to arrive and drops the second,
+// counted (which of the two comes first is the network's).
+TEST(LockstepTest, AMailboxDropsASecondSampleUnderOneKey) {
+  DdsOptions options;
+  options.session = "lockstep-test-impostor-" + std::to_string(getpid());
+  DdsNode receiver(2, options);
+  DdsNode robot(1, options);
+  DdsNode impostor(1, options);
+  WaitForNodes(robot, {2}, std::chrono::milliseconds(5000));
+  WaitForNodes(impostor, {2}, std::chrono::milliseconds(5000));
+  WaitForNodes(receiver, {1}, std::chrono::milliseconds(5000));
+  impostor.Write(DdsTopic::kRmi, {0xee}, {2});
+  robot.Write(DdsTopic::kRmi, {1}, {2});
+  Mailbox mailbox(receiver, std::chrono::milliseconds(300), 2, [](DdsTopic, int) { return true; });
+  const DdsSample first = mailbox.Await(DdsTopic::kRmi, 1, 1);
+  EXPECT_TRUE(first.bytes == std::vector<std::uint8_t>{0xee} ||
+              first.bytes == std::vector<std::uint8_t>{1});
+  EXPECT_THROW(mailbox.Await(DdsTopic::kRmi, 1, 2), std::runtime_error);  // takes the second
+  EXPECT_EQ(mailbox.dropped(), 1);
+  EXPECT_EQ(mailbox.foreign(), 0);
+}
+
 }  // namespace
 }  // namespace dclipse::comm

@@ -353,6 +353,42 @@ TEST(RobotProcess, RobotsLoseLateMessages) {
   EXPECT_NEAR(static_cast<double>(lost[0]) / static_cast<double>(lost[1]), 1.0, 0.2);
 }
 
+// Every message every robot writes cut short: every receiver rejects each
+// one that reaches it with a logged reason, and every belief is the one of
+// the in-process run in which every delivery is lost, to the bit.
+TEST(RobotProcess, MalformedMessagesAreRejectedAndChangeNothing) {
+  Team team{"S1", 3, 10.0, "proposed"};
+  const fs::path dir = TempDir("malformed");
+  ASSERT_EQ(Launch(team, dir, " --robot_flags=--corrupt_probability=1"), 0)
+      << "see " << (dir / "launcher.log");
+  const std::vector<RobotEstimates> robots = ReadRobots(dir, team.num_robots);
+  std::vector<double> times = robots.front().times;
+  EstimatorOutput expected;
+  {
+    gflags::FlagSaver saver;
+    FLAGS_rmi_loss_probability = 1.0;
+    FLAGS_consensus_loss_probability = 1.0;
+    expected = InProcess(team, dir, times);
+  }
+  size_t compared = 0;
+  for (const RobotEstimates& robot : robots) {
+    EXPECT_GT(robot.rejected.at("rmi/undecodable"), 0) << robot.observer;
+    EXPECT_GT(robot.rejected.at("consensus/undecodable"), 0) << robot.observer;
+    for (const TrackedBelief& got : robot.beliefs) {
+      for (const TrackedBelief& want : expected.beliefs) {
+        if (want.observer != got.observer || want.target != got.target) continue;
+        EXPECT_EQ(LargestDifference(got, want), 0.0) << got.observer << " of " << got.target;
+        ++compared;
+      }
+    }
+  }
+  EXPECT_EQ(compared, expected.beliefs.size());
+  std::ifstream log(dir / "logs" / "robot_1.log");
+  const std::string text((std::istreambuf_iterator<char>(log)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("consensus/undecodable: "), std::string::npos) << text;
+  fs::remove_all(dir);
+}
+
 // A foreign node (id 9, of no team of 3) publishes garbage on every topic
 // of the run's session while it runs: every robot drops it with a logged
 // reason and counts it, and the estimates stay the in-process run's.
@@ -430,6 +466,8 @@ TEST(RobotProcess, BadFlagsAreUsageErrors) {
       {with_times + " --stream=" + stream + " --id=1 --message_deadline_s=0",
        "--message_deadline_s=0"},
       {with_times + " --stream=" + stream + " --id=1 --message_delay_s=-1", "--message_delay_s=-1"},
+      {with_times + " --stream=" + stream + " --id=1 --corrupt_probability=-1",
+       "--corrupt_probability=-1: must be in [0, 1]"},
       {with_times + " --stream=" + stream + " --id=1 --silent_points=0",
        "--silent_points=0: must be >= 1"},
       {robot + " --stream=" + stream + " --id=1", "--eval_times is required"},
