@@ -256,13 +256,19 @@ TEST(RobotProcess, RealTimeS1ThreeRobotsEqualsInProcess) {
 TEST(RobotProcess, RealTimeRobotsCarryOnWhenOneIsKilled) {
   const fs::path dir = TempDir("killed");
   const Team team{"S1", 3, 10.0, "proposed"};
-  ASSERT_EQ(Launch(team, dir, " --clock=real_time --real_time_factor=2 --kill=3@2.5"), 0)
+  // A deadline that a loaded machine's scheduling does not miss: only the
+  // killed robot falls silent.
+  ASSERT_EQ(Launch(team, dir,
+                   " --clock=real_time --real_time_factor=2 --kill=3@2.5"
+                   " --robot_flags=--message_deadline_s=0.5"),
+            0)
       << "see " << (dir / "launcher.log");
   EXPECT_FALSE(fs::exists(dir / "robot_3.estimates"));
   for (int r = 1; r <= 2; ++r) {
     const RobotEstimates robot =
         ReadRobotEstimates((dir / ("robot_" + std::to_string(r) + ".estimates")).string());
     ASSERT_EQ(robot.stopped.count(3), 1u) << "robot " << r;
+    EXPECT_EQ(robot.stopped.size(), 1u) << "robot " << r << ": only robot 3 stopped";
     EXPECT_GT(robot.stopped.at(3), 1.0);
     EXPECT_LT(robot.stopped.at(3), 9.0);
     EXPECT_GT(robot.rejected.at("measurement/robot_stopped"), 0);
