@@ -138,26 +138,16 @@ std::vector<lie::BlockKey> WindowEstimator::Latest(const std::vector<lie::BlockK
 
 void WindowEstimator::Refresh() const {
   if (!dirty_) return;
-  // The last iteration alone, from a snapshot of where it linearizes.
+  // One solve, which records where its last step was linearized.
   filters::SolveOptions options = SolveOptionsOf(options_);
-  bool usable = true;
-  std::string report;
-  if (options_.max_iterations > 1) {
-    options.max_iterations = options_.max_iterations - 1;
-    const filters::SolveSummary first = graph_->Solve(options);
-    usable = first.usable;
-    report = first.report;
-  }
-  linearization_point_.clear();
-  for (const lie::BlockKey& key : graph_->Keys()) linearization_point_[key] = graph_->Value(key);
-  options.max_iterations = 1;
-  const filters::SolveSummary last = graph_->Solve(options);
+  options.record_linearization_point = true;
+  filters::SolveSummary solved = graph_->Solve(options);
+  linearization_point_ = std::move(solved.linearization_point);
   ++solves_;
   dirty_ = false;
   gate_covariance_.resize(0, 0);
-  if (!usable || !last.usable) {
-    LOG_FIRST_N(WARNING, 20) << "WindowEstimator " << id_ << ": unusable solve: " << report << " / "
-                             << last.report;
+  if (!solved.usable) {
+    LOG_FIRST_N(WARNING, 20) << "WindowEstimator " << id_ << ": unusable solve: " << solved.report;
   }
   for (const Track& track : tracks_) {
     for (const lie::BlockKey& key : track.keys) {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <map>
+#include <functional>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -424,11 +425,50 @@ std::shared_ptr<const factors::Factor> FactorGraph::Marginalize(
   return prior;
 }
 
+// Where the last Gauss-Newton step of a solve was linearized
+// (SolveOptions::record_linearization_point): the iterate before each
+// accepted step. Ceres calls it at iteration 0 (the start) and after each
+// iteration, with the parameter blocks at the current iterate (the solver's
+// update_state_every_iteration), a rejected step leaving them unchanged.
+class LinearizationPointRecorder final : public ceres::IterationCallback {
+ public:
+  explicit LinearizationPointRecorder(std::function<FactorGraph::Values()> values)
+      : values_(std::move(values)) {}
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary& summary) override {
+    if (summary.iteration == 0 || summary.step_is_successful) {
+      before_ = std::move(current_);
+      current_ = values_();
+      last_accepted_ = summary.iteration > 0;
+    } else {
+      last_accepted_ = false;
+    }
+    return ceres::SOLVER_CONTINUE;
+  }
+  FactorGraph::Values Take() { return std::move(last_accepted_ ? before_ : current_); }
+
+ private:
+  std::function<FactorGraph::Values()> values_;
+  FactorGraph::Values before_, current_;
+  bool last_accepted_ = false;
+};
+
 SolveSummary FactorGraph::Solve(const SolveOptions& options) {
   CloseStack();
+  ceres::Solver::Options solver = SolverOptions(options);
+  std::optional<LinearizationPointRecorder> recorder;
+  if (options.record_linearization_point) {
+    recorder.emplace([this] {
+      Values values;
+      for (const auto& [key, variable] : variables_) values.emplace_hint(values.end(), key, variable.value);
+      return values;
+    });
+    solver.update_state_every_iteration = true;
+    solver.callbacks.push_back(&*recorder);
+  }
   ceres::Solver::Summary summary;
-  ceres::Solve(SolverOptions(options), problem_.get(), &summary);
+  ceres::Solve(solver, problem_.get(), &summary);
   SolveSummary out;
+  if (recorder) out.linearization_point = recorder->Take();
   out.usable = summary.IsSolutionUsable();
   out.converged = summary.termination_type == ceres::CONVERGENCE;
   out.iterations = static_cast<int>(summary.iterations.size());

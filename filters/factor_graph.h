@@ -122,6 +122,12 @@ struct SolveOptions {
   double gradient_tolerance = 1e-12;
   double parameter_tolerance = 1e-12;
   LinearAlgebra linear_algebra = LinearAlgebra::kSparse;
+  // Record in SolveSummary::linearization_point where the solution's last
+  // Gauss-Newton step was linearized: the values before the last accepted
+  // step, or the solution itself if the last step was rejected (or none was
+  // taken), so that final = point (+) step. Costs a copy of the values per
+  // iteration.
+  bool record_linearization_point = false;
 };
 
 struct SolveSummary {
@@ -133,6 +139,9 @@ struct SolveSummary {
   double final_cost = 0.0;
   double solve_time_s = 0.0;
   std::string report;  // Ceres' brief report
+  // With SolveOptions::record_linearization_point, every variable's value
+  // there; empty otherwise.
+  std::map<lie::BlockKey, lie::BlockValue> linearization_point;
 };
 
 class FactorGraph {

@@ -257,6 +257,73 @@ TEST(FactorGraphTest, DroppingAFactorIsNotHavingAddedIt) {
   EXPECT_THROW(graph.Drop(2), std::out_of_range);
 }
 
+// The recorded linearization point is where the last Gauss-Newton step
+// started: with one iteration the start; with several, the iterate before
+// the last accepted step, from which one more iteration reaches the
+// solution, to 1e-12; with none recorded, nothing.
+TEST(FactorGraphTest, ASolveRecordsWhereItsLastStepWasLinearized) {
+  std::mt19937 rng(5);
+  std::vector<lie::SE2::Element> truth;
+  const auto factors = RangeProblem(truth, rng);
+  const std::vector<BlockKey> keys = {{1, 0}, {2, 0}, {3, 0}};
+  const auto start = [&](int r) {
+    return GroupValue<lie::SE2>{truth[r] * lie::SE2::Exp(Eigen::Vector3d(0.2, -0.3, 0.4 * r))};
+  };
+  const auto make = [&] {
+    auto graph = std::make_unique<FactorGraph>();
+    for (int r = 0; r < 3; ++r) graph->AddVariable(keys[r], start(r));
+    for (const auto& factor : factors) graph->AddFactor(factor);
+    return graph;
+  };
+  const auto distance = [](const FactorGraph::Values& a, const FactorGraph::Values& b) {
+    double largest = 0.0;
+    for (const auto& [key, value] : a) {
+      const auto& x = std::get<GroupValue<lie::SE2>>(value).element;
+      const auto& y = std::get<GroupValue<lie::SE2>>(b.at(key)).element;
+      largest = std::max(largest, (x - y).cwiseAbs().maxCoeff());
+    }
+    return largest;
+  };
+  const auto values = [&](const FactorGraph& graph) {
+    FactorGraph::Values out;
+    for (const BlockKey& key : keys) out.emplace(key, graph.Value(key));
+    return out;
+  };
+  SolveOptions options;
+  options.record_linearization_point = true;
+  options.max_iterations = 1;
+  {
+    auto graph = make();
+    const FactorGraph::Values initial = values(*graph);
+    const SolveSummary summary = graph->Solve(options);
+    ASSERT_EQ(summary.linearization_point.size(), keys.size());
+    EXPECT_EQ(distance(summary.linearization_point, initial), 0.0);
+    EXPECT_GT(distance(values(*graph), initial), 1e-3);  // it moved
+  }
+  // Stopped by the cap (2, 3) or converged (6: after 5 steps, all accepted
+  // here, the last a 5e-7 one), it is the iterate one accepted step before
+  // the solution, which a fresh solve capped one step earlier reaches; and
+  // one more iteration of a fresh solve from there gives the solution.
+  for (int iterations : {2, 3, 6}) {
+    options.max_iterations = iterations;
+    auto one = make();
+    const SolveSummary summary = one->Solve(options);
+    ASSERT_EQ(summary.rejected_steps, 0);
+    const int steps = summary.iterations - 1;  // Ceres counts the start as iteration 0
+    EXPECT_EQ(summary.converged, iterations == 6);
+    auto two = make();
+    SolveOptions first;
+    first.max_iterations = steps - 1;
+    if (steps > 1) two->Solve(first);
+    EXPECT_LE(distance(summary.linearization_point, values(*two)), 1e-12) << iterations;
+    first.max_iterations = 1;
+    two->Solve(first);
+    EXPECT_LE(distance(values(*one), values(*two)), 1e-12) << iterations;
+  }
+  auto graph = make();
+  EXPECT_TRUE(graph->Solve().linearization_point.empty());
+}
+
 // Factors over the same variables stacked into shared residual blocks give
 // the solution and covariances of one block per factor, to rounding, with
 // and without a dropped member.
