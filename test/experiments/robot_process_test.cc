@@ -250,7 +250,7 @@ TEST(RobotProcess, RealTimeS1ThreeRobotsEqualsInProcess) {
   fs::remove_all(dir);
 }
 
-// Robot 3 killed 2.5 s into a real-time run at twice the wall clock's rate:
+// Robot 3 killed 3.5 s (of about 5.5) into a real-time run at twice the wall clock's rate:
 // the others notice its silence, say so, stop fusing measurements of it,
 // and carry on as consistent as without the fault.
 TEST(RobotProcess, RealTimeRobotsCarryOnWhenOneIsKilled) {
@@ -259,7 +259,7 @@ TEST(RobotProcess, RealTimeRobotsCarryOnWhenOneIsKilled) {
   // A deadline that a loaded machine's scheduling does not miss: only the
   // killed robot falls silent.
   ASSERT_EQ(Launch(team, dir,
-                   " --clock=real_time --real_time_factor=2 --kill=3@2.5"
+                   " --clock=real_time --real_time_factor=2 --kill=3@3.5"
                    " --robot_flags=--message_deadline_s=0.5"),
             0)
       << "see " << (dir / "launcher.log");
