@@ -89,6 +89,8 @@ class DistributedEstimator final : public Estimator {
       const consensus::CommGraph& graph) const;
   consensus::AgentOptions agent_options() const;
   consensus::ProtocolOptions protocol_options() const;
+  // Whether its messages may be lost or late (DistributedOptions).
+  bool lossy() const { return Lossy(); }
   const consensus::LossProbabilities& message_loss() const { return options_.message_loss; }
   const consensus::DelayModel& message_delay() const { return options_.message_delay; }
   // The belief of `agent` that is evaluated at t: its full belief, or, when

@@ -32,6 +32,17 @@ struct CommunicationTotals {
   long deliveries_lost = 0;       // a message to one receiver (consensus/lossy_transport.h)
   long exchanges = 0;             // scheduled consensus exchanges
   double exchange_seconds = 0.0;  // wall time spent in them (consensus::Protocol)
+
+  // Adds another's totals (a study's trials, a team's robot processes).
+  CommunicationTotals& operator+=(const CommunicationTotals& other) {
+    messages += other.messages;
+    bytes += other.bytes;
+    consensus_bytes += other.consensus_bytes;
+    deliveries_lost += other.deliveries_lost;
+    exchanges += other.exchanges;
+    exchange_seconds += other.exchange_seconds;
+    return *this;
+  }
 };
 
 struct EstimatorOutput {

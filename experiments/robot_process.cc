@@ -76,6 +76,8 @@ class RobotReplay {
   SyncPoint NextPoint() const;
   // The rest of the events and evaluations; the output.
   RobotEstimates Finish();
+  // Counts a rejected input under `key` and logs why (the first 20).
+  void Reject(const std::string& key, const std::string& detail);
 
   const RobotStream& stream_;
   const DistributedEstimator& estimator_;
@@ -104,7 +106,6 @@ class RobotReplay {
   // message (not an empty RMI sample) cut short by its last byte, which no
   // receiver decodes (the header's "Faults").
   std::vector<std::uint8_t> MaybeCorrupt(std::vector<std::uint8_t> bytes);
-  void Reject(const std::string& key, const std::string& detail);
 
   size_t cursor_ = 0;      // the next own event
   size_t next_round_ = 0;  // the next round record
@@ -142,8 +143,7 @@ RobotReplay::RobotReplay(const RobotStream& stream, const DistributedEstimator& 
                  return topic == DdsTopic::kClock ? sender == comm::kCoordinator || real_time
                                                   : sender != comm::kCoordinator;
                }),
-      lossy_(estimator.message_loss().rmi > 0.0 || estimator.message_loss().consensus > 0.0 ||
-             estimator.message_delay().mean_s > 0.0 || options.corrupt_probability > 0.0),
+      lossy_(estimator.lossy() || options.corrupt_probability > 0.0),
       rng_(RobotGenerator(stream.start.key, stream.start.robot, kRobotLossPurpose)),
       corrupt_rng_(RobotGenerator(stream.start.key, stream.start.robot, kRobotCorruptionPurpose)) {
   if (!(options.corrupt_probability >= 0.0 && options.corrupt_probability <= 1.0)) {
@@ -454,7 +454,9 @@ class RealTimeRobot final : public RobotReplay {
   bool Usable(const factors::Factor& factor) override {
     for (const factors::BlockSpec& spec : factor.blocks()) {
       if (out_.stopped.count(spec.key.robot) > 0) {
-        ++out_.rejected["measurement/robot_stopped"];
+        Reject("measurement/robot_stopped", "robot " + std::to_string(spec.key.robot) +
+                                                " has stopped: " + factor.type() +
+                                                " at t = " + std::to_string(time_) + " s");
         return false;
       }
     }
@@ -695,13 +697,7 @@ EstimatorOutput RobotProcessesEstimator::Run(const Trial& trial,
       refuse("a second file of robot " + std::to_string(robot.observer));
     }
     for (TrackedBelief& belief : robot.beliefs) out.beliefs.push_back(std::move(belief));
-    CommunicationTotals& sum = out.communication;
-    sum.messages += robot.communication.messages;
-    sum.bytes += robot.communication.bytes;
-    sum.consensus_bytes += robot.communication.consensus_bytes;
-    sum.deliveries_lost += robot.communication.deliveries_lost;
-    sum.exchanges += robot.communication.exchanges;
-    sum.exchange_seconds += robot.communication.exchange_seconds;
+    out.communication += robot.communication;
     for (const auto& [reason, count] : robot.rejected) out.rejected[reason] += count;
     for (const auto& [stopped, time] : robot.stopped) {
       ++out.rejected["stopped/robot_" + std::to_string(stopped)];

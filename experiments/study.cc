@@ -188,12 +188,7 @@ StudyResult RunStudy(const StudyOptions& options,
                                std::to_string(m));
       }
       summary.wall_time_s += part.wall_time_s;
-      summary.communication.messages += part.communication.messages;
-      summary.communication.bytes += part.communication.bytes;
-      summary.communication.consensus_bytes += part.communication.consensus_bytes;
-      summary.communication.deliveries_lost += part.communication.deliveries_lost;
-      summary.communication.exchanges += part.communication.exchanges;
-      summary.communication.exchange_seconds += part.communication.exchange_seconds;
+      summary.communication += part.communication;
       for (const auto& [reason, count] : part.rejected) summary.rejected[reason] += count;
       for (size_t i = 0; i < part.estimates.size(); ++i) {
         EstimateTrial& estimate = part.estimates[i];

@@ -2,8 +2,8 @@
 
 #include <algorithm>
 #include <cstdint>
-#include <map>
 #include <functional>
+#include <map>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -459,7 +459,8 @@ SolveSummary FactorGraph::Solve(const SolveOptions& options) {
   if (options.record_linearization_point) {
     recorder.emplace([this] {
       Values values;
-      for (const auto& [key, variable] : variables_) values.emplace_hint(values.end(), key, variable.value);
+      for (const auto& [key, variable] : variables_)
+        values.emplace_hint(values.end(), key, variable.value);
       return values;
     });
     solver.update_state_every_iteration = true;

@@ -161,10 +161,7 @@ void ExpectRobotsEqualInProcess(const Team& team, const fs::path& dir) {
   CommunicationTotals sent;
   for (const RobotEstimates& robot : robots) {
     held += robot.beliefs.size();
-    sent.messages += robot.communication.messages;
-    sent.bytes += robot.communication.bytes;
-    sent.consensus_bytes += robot.communication.consensus_bytes;
-    sent.exchanges += robot.communication.exchanges;
+    sent += robot.communication;
     EXPECT_EQ(robot.communication.deliveries_lost, 0) << "robot " << robot.observer;
     EXPECT_TRUE(robot.stopped.empty()) << "robot " << robot.observer;
   }
@@ -188,31 +185,27 @@ void ExpectEqualsInProcess(const Team& team, const std::string& name,
   fs::remove_all(dir);
 }
 
-void ExpectLockstepEqualsInProcess(const Team& team, const std::string& name) {
-  ExpectEqualsInProcess(team, name);
-}
-
 TEST(RobotProcess, LockstepS1ThreeRobotsProposedEqualsInProcess) {
-  ExpectLockstepEqualsInProcess({"S1", 3, 10.0, "proposed"}, "s1_n3_proposed");
+  ExpectEqualsInProcess({"S1", 3, 10.0, "proposed"}, "s1_n3_proposed");
 }
 
 TEST(RobotProcess, LockstepS1ThreeRobotsSotaEqualsInProcess) {
-  ExpectLockstepEqualsInProcess({"S1", 3, 10.0, "sota"}, "s1_n3_sota");
+  ExpectEqualsInProcess({"S1", 3, 10.0, "sota"}, "s1_n3_sota");
 }
 
 TEST(RobotProcess, LockstepS1FiveRobotsProposedEqualsInProcess) {
-  ExpectLockstepEqualsInProcess({"S1", 5, 10.0, "proposed"}, "s1_n5_proposed");
+  ExpectEqualsInProcess({"S1", 5, 10.0, "proposed"}, "s1_n5_proposed");
 }
 
 TEST(RobotProcess, Lockstep3dEqualsInProcess) {
-  ExpectLockstepEqualsInProcess({"miluv_0b", 3, 10.0, "proposed", "0.5"}, "miluv_0b_proposed");
+  ExpectEqualsInProcess({"miluv_0b", 3, 10.0, "proposed", "0.5"}, "miluv_0b_proposed");
 }
 
 // dclipse_miluv's experiment (its synthetic one in MILUV's layout): the
 // evaluation times are MILUV's inter-robot range times, which the robots
 // read from the file beside the streams.
 TEST(RobotProcess, LockstepMiluvEqualsInProcess) {
-  ExpectLockstepEqualsInProcess({"miluv", 3, 10.0, "proposed", "0.5"}, "miluv_proposed");
+  ExpectEqualsInProcess({"miluv", 3, 10.0, "proposed", "0.5"}, "miluv_proposed");
 }
 
 // The NEES of each (observer, target) of `summary` by pair.
