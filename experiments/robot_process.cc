@@ -22,6 +22,7 @@
 #include "consensus/comm_graph.h"
 #include "consensus/robot_protocol.h"
 #include "datasets/csv.h"
+#include "experiments/text_records.h"
 
 namespace dclipse::experiments {
 namespace {
@@ -471,52 +472,7 @@ class RealTimeRobot final : public RobotReplay {
 
 constexpr const char* kEstimatesHeader = "dclipse.robot_estimates.v2";
 
-// One line of an estimates file, read field by field.
-class Line {
- public:
-  Line(const std::string& path, long number, const std::string& text)
-      : path_(path), number_(number), in_(text) {}
-
-  std::string Word(const std::string& field) {
-    std::string word;
-    if (!(in_ >> word)) Fail(field, "missing (a truncated record)");
-    return word;
-  }
-  void Expect(const std::string& tag) {
-    const std::string found = Word("tag");
-    if (found != tag) Fail("tag", "\"" + found + "\" where \"" + tag + "\" was expected");
-  }
-  long Integer(const std::string& field) {
-    return datasets::ParseInteger(Word(field), {path_, number_, field});
-  }
-  double Double(const std::string& field) {
-    return datasets::ParseFinite(Word(field), {path_, number_, field});
-  }
-  void Done() {
-    std::string extra;
-    if (in_ >> extra) Fail("", "extra field \"" + extra + "\"");
-  }
-  [[noreturn]] void Fail(const std::string& field, const std::string& problem) const {
-    throw datasets::DataFileError(path_, number_, field, problem);
-  }
-
- private:
-  const std::string& path_;
-  long number_;
-  std::istringstream in_;
-};
-
-lie::GroupKind GroupOf(Line& line) {
-  const std::string name = line.Word("group");
-  for (int k = 0; k <= static_cast<int>(lie::GroupKind::kEuclidean); ++k) {
-    if (name == lie::GroupName(static_cast<lie::GroupKind>(k)))
-      return static_cast<lie::GroupKind>(k);
-  }
-  line.Fail("group", "unknown group \"" + name + "\"");
-}
-
-void ReadEstimate(Line& line, RobotEstimates& estimates) {
-  line.Expect("estimate");
+void ReadEstimate(TextRecord& line, RobotEstimates& estimates) {
   const long target = line.Integer("target");
   const long k = line.Integer("k");
   const size_t num_times = estimates.times.size();
@@ -536,15 +492,15 @@ void ReadEstimate(Line& line, RobotEstimates& estimates) {
     line.Fail("k",
               std::to_string(k) + " where " + std::to_string(belief.mean.size()) + " was expected");
   }
-  const lie::GroupKind kind = GroupOf(line);
+  const lie::GroupKind kind = ReadGroup(line, "group");
   const long size = line.Integer("ambient_size");
   lie::BlockValue value = lie::BlankValue(kind, size);
   if (size < 1 || size != lie::AmbientSize(value)) line.Fail("ambient_size", "wrong size");
-  for (long i = 0; i < size; ++i) lie::MutableAmbientData(value)[i] = line.Double("value");
+  for (long i = 0; i < size; ++i) lie::MutableAmbientData(value)[i] = line.Finite("value");
   const long dim = line.Integer("dim");
   if (dim != lie::TangentDim(value)) line.Fail("dim", "not the group's tangent dimension");
   Eigen::MatrixXd covariance(dim, dim);
-  for (long i = 0; i < dim * dim; ++i) covariance(i / dim, i % dim) = line.Double("covariance");
+  for (long i = 0; i < dim * dim; ++i) covariance(i / dim, i % dim) = line.Finite("covariance");
   line.Done();
   belief.mean.push_back(std::move(value));
   belief.covariance.push_back(std::move(covariance));
@@ -590,85 +546,67 @@ void WriteRobotEstimates(const RobotEstimates& estimates, const std::string& pat
 }
 
 RobotEstimates ReadRobotEstimates(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw datasets::DataFileError(path, 0, "", "cannot be read");
+  TextRecordSource source(path);
+  source.ExpectMagic(kEstimatesHeader, "a robot's estimates");
   RobotEstimates estimates;
-  std::string text;
-  long number = 0;
-  const auto next = [&]() {
-    if (!std::getline(in, text)) {
-      throw datasets::DataFileError(path, number + 1, "", "truncated: no end record");
-    }
-    return Line(path, ++number, text);
-  };
   {
-    Line header = next();
-    header.Expect(kEstimatesHeader);
-    header.Done();
-  }
-  {
-    Line observer = next();
-    observer.Expect("observer");
+    TextRecord observer = source.Expect("observer");
     estimates.observer = static_cast<int>(observer.Integer("observer"));
     observer.Done();
   }
   {
-    Line trial = next();
-    trial.Expect("trial");
-    estimates.key.seed = static_cast<std::uint64_t>(trial.Integer("seed"));
+    TextRecord trial = source.Expect("trial");
+    estimates.key.seed = trial.Unsigned("seed");
     estimates.key.index = static_cast<int>(trial.Integer("index"));
     trial.Done();
   }
   {
-    Line times = next();
-    times.Expect("times");
-    const long count = times.Integer("count");
-    for (long k = 0; k < count; ++k) estimates.times.push_back(times.Double("time"));
+    TextRecord times = source.Expect("times");
+    const long count = times.Integer("count", 0);
+    for (long k = 0; k < count; ++k) estimates.times.push_back(times.Finite("time"));
     times.Done();
   }
   {
-    Line sent = next();
-    sent.Expect("communication");
+    TextRecord sent = source.Expect("communication");
     CommunicationTotals& totals = estimates.communication;
     totals.messages = sent.Integer("messages");
     totals.bytes = sent.Integer("bytes");
     totals.consensus_bytes = sent.Integer("consensus_bytes");
     totals.exchanges = sent.Integer("exchanges");
     totals.deliveries_lost = sent.Integer("lost");
-    totals.exchange_seconds = sent.Double("exchange_seconds");
+    totals.exchange_seconds = sent.Finite("exchange_seconds");
     sent.Done();
   }
-  long count = 0;
-  for (;;) {
-    Line line = next();
-    if (count == 0 && text.rfind("rejected", 0) == 0) {
-      line.Expect("rejected");
-      const std::string reason = line.Word("reason");
-      estimates.rejected[reason] = line.Integer("count");
-      line.Done();
-      continue;
+  while (std::optional<TextRecord> rejected = source.NextIf("rejected")) {
+    const std::string reason(rejected->Next("reason"));
+    estimates.rejected[reason] = rejected->Integer("count");
+    rejected->Done();
+  }
+  while (std::optional<TextRecord> stopped = source.NextIf("stopped")) {
+    const long robot = stopped->Integer("robot");
+    estimates.stopped[static_cast<int>(robot)] = stopped->Finite("time");
+    stopped->Done();
+  }
+  for (long count = 0;; ++count) {
+    std::optional<TextRecord> line = source.Next();
+    if (!line) {
+      throw datasets::DataFileError(path, source.line() + 1, "", "truncated: no end record");
     }
-    if (count == 0 && text.rfind("stopped", 0) == 0) {
-      line.Expect("stopped");
-      const long robot = line.Integer("robot");
-      estimates.stopped[static_cast<int>(robot)] = line.Double("time");
-      line.Done();
-      continue;
-    }
-    if (text.rfind("end", 0) == 0) {
-      line.Expect("end");
-      if (line.Integer("num_estimates") != count) line.Fail("num_estimates", "differs");
+    if (line->tag() == "end") {
+      if (line->Integer("num_estimates") != count) line->Fail("num_estimates", "differs");
       if (!estimates.beliefs.empty() &&
           estimates.beliefs.back().mean.size() != estimates.times.size()) {
-        line.Fail("", "the last target's estimates are incomplete");
+        line->Fail("", "the last target's estimates are incomplete");
       }
-      line.Done();
+      line->Done();
       break;
     }
-    ReadEstimate(line, estimates);
-    ++count;
+    if (line->tag() != "estimate") {
+      line->Fail("", "expected an \"estimate\" or \"end\" record, found \"" + line->tag() + "\"");
+    }
+    ReadEstimate(*line, estimates);
   }
-  if (std::getline(in, text)) throw datasets::DataFileError(path, number + 1, "", "after the end");
+  if (std::optional<TextRecord> after = source.Next()) after->Fail("", "after the end");
   return estimates;
 }
 

@@ -18,6 +18,7 @@
 #include "consensus/comm_graph.h"
 #include "consensus/robot_protocol.h"
 #include "datasets/csv.h"
+#include "experiments/text_records.h"
 #include "factors/altitude.h"
 #include "factors/global_position.h"
 #include "factors/inter_robot_range.h"
@@ -62,195 +63,6 @@ class Fields {
 
 // ---------------------------------------------------------------- reading
 
-// One line's fields, read in order; every problem a DataFileError at the
-// file, the line and the field.
-class Record {
- public:
-  Record(const std::string& file, long line, std::string_view text, int num_robots)
-      : file_(&file), line_(line), num_robots_(num_robots) {
-    size_t begin = text.find_first_not_of(" \t");
-    while (begin != std::string_view::npos) {
-      const size_t end = std::min(text.find_first_of(" \t", begin), text.size());
-      tokens_.emplace_back(text.substr(begin, end - begin));
-      begin = text.find_first_not_of(" \t", end);
-    }
-    if (tokens_.empty()) Fail("", "empty line");
-  }
-
-  const std::string& tag() const { return tokens_[0]; }
-
-  [[noreturn]] void Fail(const std::string& field, const std::string& problem) const {
-    throw datasets::DataFileError(*file_, line_, field, problem);
-  }
-
-  std::string_view Next(const std::string& field) {
-    if (next_ >= tokens_.size()) Truncated(field);
-    return tokens_[next_++];
-  }
-  double Finite(const std::string& field) {
-    const std::string_view text = Next(field);
-    if (const std::optional<double> value = FastFinite(text)) return *value;
-    return datasets::ParseFinite(text, {*file_, line_, field});  // its error
-  }
-  // Entry i of a vector field, named "field[i]".
-  double Entry(const std::string& field, long i) {
-    if (next_ >= tokens_.size()) Truncated(Indexed(field, i));
-    const std::string_view text = tokens_[next_++];
-    if (const std::optional<double> value = FastFinite(text)) return *value;
-    return datasets::ParseFinite(text, {*file_, line_, Indexed(field, i)});  // its error
-  }
-  double Positive(const std::string& field) {
-    const double value = Finite(field);
-    if (!(value > 0.0)) Fail(field, "must be > 0, is " + datasets::FormatDouble(value));
-    return value;
-  }
-  double NonNegative(const std::string& field) {
-    const double value = Finite(field);
-    if (!(value >= 0.0)) Fail(field, "must be >= 0, is " + datasets::FormatDouble(value));
-    return value;
-  }
-  long Integer(const std::string& field, long min = std::numeric_limits<long>::min(),
-               long max = std::numeric_limits<long>::max()) {
-    const long value = ParsedInteger(field);
-    if (value < min || value > max) {
-      Fail(field, std::to_string(value) + " is outside [" + std::to_string(min) + ", " +
-                      std::to_string(max) + "]");
-    }
-    return value;
-  }
-  std::uint64_t Unsigned(const std::string& field) {
-    const std::string_view text = Next(field);
-    const std::optional<std::uint64_t> value = Fast<std::uint64_t>(text);
-    if (!value) Fail(field, "malformed unsigned integer \"" + std::string(text) + "\"");
-    return *value;
-  }
-  // A robot id of the team, 1..N.
-  int Robot(const std::string& field) {
-    const long robot = ParsedInteger(field);
-    if (robot < 1 || robot > num_robots_) {
-      Fail(field, "unknown robot id " + std::to_string(robot) + " (the team is robots 1.." +
-                      std::to_string(num_robots_) + ")");
-    }
-    return static_cast<int>(robot);
-  }
-  lie::BlockKey Key(const std::string& field) {
-    lie::BlockKey key;
-    key.robot = Robot(field + ".robot");
-    key.part = static_cast<int>(Integer(field + ".part", 0, std::numeric_limits<int>::max()));
-    key.step = static_cast<int>(Integer(field + ".step", 0, std::numeric_limits<int>::max()));
-    return key;
-  }
-  template <int N>
-  Eigen::Matrix<double, N, 1> Vector(const std::string& field) {
-    Eigen::Matrix<double, N, 1> values;
-    for (int i = 0; i < N; ++i) values(i) = Entry(field, i);
-    return values;
-  }
-  Eigen::VectorXd Vector(const std::string& field, long size) {
-    const long remaining = static_cast<long>(tokens_.size() - next_);
-    if (size > remaining) Truncated(Indexed(field, remaining));
-    Eigen::VectorXd values(size);
-    for (long i = 0; i < size; ++i) values(i) = Entry(field, i);
-    return values;
-  }
-  // Throws unless every field was read.
-  void Done() const {
-    if (next_ < tokens_.size()) {
-      Fail("", "\"" + tag() + "\" record with extra fields from field " + std::to_string(next_) +
-                   ", \"" + tokens_[next_] + "\"");
-    }
-  }
-
- private:
-  static std::string Indexed(const std::string& field, long i) {
-    return field + "[" + std::to_string(i) + "]";
-  }
-  // The number a whole token spells, parsed without building an error's
-  // location (the common case); nullopt for anything else, which
-  // datasets::ParseFinite or ParseInteger then reads or rejects with its error.
-  template <class T>
-  static std::optional<T> Fast(std::string_view text) {
-    T value{};
-    const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), value);
-    if (error != std::errc() || end != text.data() + text.size()) return std::nullopt;
-    return value;
-  }
-  static std::optional<double> FastFinite(std::string_view text) {
-    const std::optional<double> value = Fast<double>(text);
-    return value && std::isfinite(*value) ? value : std::nullopt;
-  }
-  long ParsedInteger(const std::string& field) {
-    const std::string_view text = Next(field);
-    if (const std::optional<long> value = Fast<long>(text)) return *value;
-    return datasets::ParseInteger(text, {*file_, line_, field});  // its error
-  }
-  [[noreturn]] void Truncated(const std::string& field) const {
-    Fail(field, "truncated record: \"" + tag() + "\" ends after " +
-                    std::to_string(tokens_.size() - 1) + " fields, before this one");
-  }
-
-  const std::string* file_;
-  long line_;
-  int num_robots_;
-  std::vector<std::string> tokens_;
-  size_t next_ = 1;  // after the tag
-};
-
-// The file's records in order, with one record of look-ahead.
-class RecordSource {
- public:
-  explicit RecordSource(std::string path) : path_(std::move(path)), in_(path_) {
-    if (!in_) throw datasets::DataFileError(path_, 0, "", "missing file (or not readable)");
-  }
-
-  const std::string& path() const { return path_; }
-  long line() const { return line_; }
-  void set_num_robots(int num_robots) { num_robots_ = num_robots; }
-
-  // The first line, which must be the format's name and version.
-  void ExpectMagic() {
-    std::string text;
-    if (!std::getline(in_, text) || text != kMagic) {
-      throw datasets::DataFileError(
-          path_, 1, "", std::string("not a robot stream: the first line must be ") + kMagic);
-    }
-    line_ = 1;
-  }
-  // The next record; nullopt at the end of the file.
-  std::optional<Record> Next() {
-    if (peeked_) return std::exchange(peeked_, std::nullopt);
-    std::string text;
-    if (!std::getline(in_, text)) return std::nullopt;
-    return Record(path_, ++line_, text, num_robots_);
-  }
-  // The next record, which must be a `tag` record.
-  Record Expect(const std::string& tag) {
-    std::optional<Record> record = Next();
-    if (!record) {
-      throw datasets::DataFileError(
-          path_, line_, "", "truncated: the file ends where a \"" + tag + "\" record was expected");
-    }
-    if (record->tag() != tag) {
-      record->Fail("", "expected a \"" + tag + "\" record, found \"" + record->tag() + "\"");
-    }
-    return std::move(*record);
-  }
-  // The next record if it is a `tag` record (else it stays next).
-  std::optional<Record> NextIf(const std::string& tag) {
-    std::optional<Record> record = Next();
-    if (record && record->tag() == tag) return record;
-    peeked_ = std::move(record);
-    return std::nullopt;
-  }
-
- private:
-  std::string path_;
-  std::ifstream in_;
-  long line_ = 0;
-  int num_robots_ = 0;
-  std::optional<Record> peeked_;
-};
-
 // ---------------------------------------------------------------- factors
 
 double Variance(const factors::Factor& factor) { return factor.noise().covariance()(0, 0); }
@@ -269,7 +81,7 @@ struct RangeToAnchorCodec {
     out.Key(f.blocks()[0].key).Double(f.measurement()(0)).Double(Variance(f));
     out.Doubles(f.anchor()).Doubles(f.lever_arm());
   }
-  static Factor Read(Record& in) {
+  static Factor Read(TextRecord& in) {
     const lie::BlockKey key = in.Key("key");
     const double range = in.Finite("range");
     const double variance = in.Positive("variance");
@@ -287,7 +99,7 @@ struct InterRobotRangeCodec {
     out.Key(f.blocks()[0].key).Key(f.blocks()[1].key).Double(f.measurement()(0));
     out.Double(Variance(f)).Doubles(f.lever_arm_a()).Doubles(f.lever_arm_b());
   }
-  static Factor Read(Record& in) {
+  static Factor Read(TextRecord& in) {
     const lie::BlockKey key_i = in.Key("key_i");
     const lie::BlockKey key_j = in.Key("key_j");
     const double range = in.Finite("range");
@@ -308,7 +120,7 @@ struct GlobalPositionCodec {
     out.Key(f.blocks()[0].key).Doubles(f.measurement());
     out.Doubles(Covariance(f.noise().covariance())).Doubles(f.lever_arm());
   }
-  static Factor Read(Record& in) {
+  static Factor Read(TextRecord& in) {
     const lie::BlockKey key = in.Key("key");
     const SpaceVector<G> measurement = in.Vector<kDim>("measurement");
     const Eigen::Matrix<double, kDim * kDim, 1> entries = in.Vector<kDim * kDim>("covariance");
@@ -325,7 +137,7 @@ struct AltitudeCodec {
   static void Write(const Factor& f, Fields& out) {
     out.Key(f.blocks()[0].key).Double(f.measurement()(0)).Double(Variance(f)).Double(f.bias());
   }
-  static Factor Read(Record& in) {
+  static Factor Read(TextRecord& in) {
     const lie::BlockKey key = in.Key("key");
     const double measurement = in.Finite("measurement");
     const double variance = in.Positive("variance");
@@ -342,7 +154,7 @@ struct AltitudeWithBiasCodec {
     out.Key(f.blocks()[0].key).Key(f.blocks()[1].key).Double(f.measurement()(0));
     out.Double(Variance(f));
   }
-  static Factor Read(Record& in) {
+  static Factor Read(TextRecord& in) {
     const lie::BlockKey pose_key = in.Key("pose_key");
     const lie::BlockKey bias_key = in.Key("bias_key");
     const double measurement = in.Finite("measurement");
@@ -358,7 +170,7 @@ struct FactorCodec {
   // Appends the type, the group and the fields; false (nothing appended) if
   // the factor is not of this class.
   bool (*write)(const factors::Factor& factor, Fields& out);
-  std::shared_ptr<const factors::Factor> (*read)(Record& in);
+  std::shared_ptr<const factors::Factor> (*read)(TextRecord& in);
 };
 
 template <template <class> class Codec, class G>
@@ -371,7 +183,7 @@ FactorCodec CodecOf() {
             Codec<G>::Write(*typed, out);
             return true;
           },
-          [](Record& in) -> std::shared_ptr<const factors::Factor> {
+          [](TextRecord& in) -> std::shared_ptr<const factors::Factor> {
             return std::make_shared<typename Codec<G>::Factor>(Codec<G>::Read(in));
           }};
 }
@@ -401,19 +213,7 @@ void AppendFactor(const factors::Factor& factor, Fields& out) {
                               ") has no record in the format");
 }
 
-// The group a field names; fails naming the field otherwise.
-lie::GroupKind ReadGroup(Record& in, const std::string& field) {
-  const std::string_view name = in.Next(field);
-  std::string known;
-  for (int k = 0; k <= static_cast<int>(lie::GroupKind::kEuclidean); ++k) {
-    const auto kind = static_cast<lie::GroupKind>(k);
-    if (name == lie::GroupName(kind)) return kind;
-    known += std::string(k == 0 ? "" : ", ") + lie::GroupName(kind);
-  }
-  in.Fail(field, "unknown group \"" + std::string(name) + "\" (known: " + known + ")");
-}
-
-std::shared_ptr<const factors::Factor> ReadFactor(Record& in) {
+std::shared_ptr<const factors::Factor> ReadFactor(TextRecord& in) {
   const std::string type(in.Next("type"));
   const FactorCodec* of_type = nullptr;
   std::string known;
@@ -460,7 +260,7 @@ Fields ModelRecord(int robot, const consensus::RobotModel& model) {
                               "'s model is of a kind the format does not have");
 }
 
-std::shared_ptr<const consensus::RobotModel> ReadModel(Record& in, int robot) {
+std::shared_ptr<const consensus::RobotModel> ReadModel(TextRecord& in, int robot) {
   if (in.Integer("robot") != robot) {
     in.Fail("robot", "expected robot " + std::to_string(robot) +
                          "'s model (one per robot, in the order 1..N)");
@@ -507,7 +307,7 @@ void WriteBelief(const filters::Belief& belief, std::ostream& out) {
   }
 }
 
-void ReadBlock(Record& in, lie::CompositeState& mean) {
+void ReadBlock(TextRecord& in, lie::CompositeState& mean) {
   const lie::BlockKey key = in.Key("key");
   const lie::GroupKind kind = ReadGroup(in, "group");
   const bool euclidean = kind == lie::GroupKind::kEuclidean;
@@ -523,14 +323,14 @@ void ReadBlock(Record& in, lie::CompositeState& mean) {
 }
 
 // The initial belief, which must be of robot `robot`'s full state.
-filters::Belief ReadBelief(RecordSource& source, const RobotStart& start) {
-  Record head = source.Expect("belief");
+filters::Belief ReadBelief(TextRecordSource& source, const RobotStart& start) {
+  TextRecord head = source.Expect("belief");
   const long num_blocks = head.Integer("num_blocks", 1);
   const long dim = head.Integer("dim", 1);
   head.Done();
   filters::Belief belief;
   for (long b = 0; b < num_blocks; ++b) {
-    Record block = source.Expect("block");
+    TextRecord block = source.Expect("block");
     ReadBlock(block, belief.mean);
   }
   if (belief.mean.Dim() != dim) {
@@ -539,7 +339,7 @@ filters::Belief ReadBelief(RecordSource& source, const RobotStart& start) {
   }
   belief.covariance.resize(dim, dim);
   for (long i = 0; i < dim; ++i) {
-    Record row = source.Expect("covariance");
+    TextRecord row = source.Expect("covariance");
     row.Integer("row", i, i);
     belief.covariance.row(i) = row.Vector("value", dim).transpose();
     row.Done();
@@ -576,14 +376,14 @@ void WriteStart(const RobotStart& start, std::ostream& out) {
   WriteBelief(start.initial, out);
 }
 
-RobotStart ReadStart(RecordSource& source) {
+RobotStart ReadStart(TextRecordSource& source) {
   constexpr long kMaxTeam = 1 << 16;
   RobotStart start;
-  source.ExpectMagic();
-  Record robot = source.Expect("robot");
+  source.ExpectMagic(kMagic, "a robot stream");
+  TextRecord robot = source.Expect("robot");
   const long id = robot.Integer("robot", 1, kMaxTeam);
   robot.Done();
-  Record team = source.Expect("team");
+  TextRecord team = source.Expect("team");
   start.num_robots = static_cast<int>(team.Integer("num_robots", 1, kMaxTeam));
   team.Done();
   if (id > start.num_robots) {
@@ -592,15 +392,15 @@ RobotStart ReadStart(RecordSource& source) {
   }
   start.robot = static_cast<int>(id);
   source.set_num_robots(start.num_robots);
-  Record trial = source.Expect("trial");
+  TextRecord trial = source.Expect("trial");
   start.key.seed = trial.Unsigned("seed");
   start.key.index = static_cast<int>(trial.Integer("index", 0, std::numeric_limits<int>::max()));
   trial.Done();
   for (int r = 1; r <= start.num_robots; ++r) {
-    Record model = source.Expect("model");
+    TextRecord model = source.Expect("model");
     start.models.push_back(ReadModel(model, r));
   }
-  while (std::optional<Record> edge = source.NextIf("edge")) {
+  while (std::optional<TextRecord> edge = source.NextIf("edge")) {
     const int i = edge->Robot("i");
     const int j = edge->Robot("j");
     edge->Done();
@@ -641,7 +441,7 @@ std::string EventRecord(long sequence, const TeamEvent& event) {
                     event.data);
 }
 
-RobotMeasurement ReadMeasurement(Record& in, int robot) {
+RobotMeasurement ReadMeasurement(TextRecord& in, int robot) {
   RobotMeasurement measurement;
   const long count = in.Integer("num_observers", 1, std::numeric_limits<int>::max());
   for (long k = 0; k < count; ++k) {
@@ -674,7 +474,7 @@ struct StreamPosition {
   bool after_round = false;
 };
 
-void CheckOrder(Record& in, const StreamPosition& previous, long sequence, double time,
+void CheckOrder(TextRecord& in, const StreamPosition& previous, long sequence, double time,
                 bool is_round) {
   const bool follows = sequence > previous.sequence ||
                        (sequence == previous.sequence && previous.after_round && !is_round);
@@ -689,7 +489,7 @@ void CheckOrder(Record& in, const StreamPosition& previous, long sequence, doubl
   }
 }
 
-RmiRound ReadRound(Record& in, StreamPosition& position) {
+RmiRound ReadRound(TextRecord& in, StreamPosition& position) {
   RmiRound round;
   round.sequence = in.Integer("sequence", 0);
   round.time = in.Finite("time");
@@ -701,7 +501,7 @@ RmiRound ReadRound(Record& in, StreamPosition& position) {
 
 // The event of an input, measurement or slot record (sequence and time
 // checked against the previous record's).
-StreamEvent ReadEvent(Record& in, const RobotStart& start, StreamPosition& position) {
+StreamEvent ReadEvent(TextRecord& in, const RobotStart& start, StreamPosition& position) {
   const int robot = start.robot;
   const std::string& tag = in.tag();
   if (tag != "input" && tag != "measurement" && tag != "slot") {
@@ -729,11 +529,11 @@ StreamEvent ReadEvent(Record& in, const RobotStart& start, StreamPosition& posit
   return out;
 }
 
-void ReadEvents(RecordSource& source, RobotStream& stream) {
+void ReadEvents(TextRecordSource& source, RobotStream& stream) {
   std::vector<StreamEvent>& events = stream.events;
   StreamPosition position;
   while (true) {
-    std::optional<Record> record = source.Next();
+    std::optional<TextRecord> record = source.Next();
     if (!record) {
       throw datasets::DataFileError(source.path(), source.line(), "",
                                     "truncated: the file ends before its \"end\" record");
@@ -742,7 +542,7 @@ void ReadEvents(RecordSource& source, RobotStream& stream) {
       record->Integer("num_events", static_cast<long>(events.size()),
                       static_cast<long>(events.size()));
       record->Done();
-      if (std::optional<Record> after = source.Next()) {
+      if (std::optional<TextRecord> after = source.Next()) {
         after->Fail("", "a \"" + after->tag() + "\" record after the \"end\" record");
       }
       return;
@@ -962,7 +762,7 @@ void WriteRobotStream(const RobotStream& stream, const std::string& path) {
 }
 
 RobotStream ReadRobotStream(const std::string& path) {
-  RecordSource source(path);
+  TextRecordSource source(path);
   RobotStream stream;
   stream.start = ReadStart(source);
   ReadEvents(source, stream);
@@ -990,18 +790,9 @@ void WriteEvaluationTimes(const std::vector<double>& times, const std::string& p
 }
 
 std::vector<double> ReadEvaluationTimes(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw datasets::DataFileError(path, 0, "", "missing file (or not readable)");
-  std::string text;
-  if (!std::getline(in, text) || text != kTimesMagic) {
-    throw datasets::DataFileError(
-        path, 1, "", std::string("not evaluation times: the first line must be ") + kTimesMagic);
-  }
-  if (!std::getline(in, text)) {
-    throw datasets::DataFileError(path, 2, "", "truncated: no \"times\" record");
-  }
-  Record record(path, 2, text, 0);
-  if (record.tag() != "times") record.Fail("", "expected a \"times\" record");
+  TextRecordSource source(path);
+  source.ExpectMagic(kTimesMagic, "evaluation times");
+  TextRecord record = source.Expect("times");
   const long count = record.Integer("count", 1, std::numeric_limits<int>::max());
   std::vector<double> times;
   for (long k = 0; k < count; ++k) {
@@ -1011,7 +802,7 @@ std::vector<double> ReadEvaluationTimes(const std::string& path) {
     }
   }
   record.Done();
-  if (std::getline(in, text)) throw datasets::DataFileError(path, 3, "", "a line after the times");
+  if (std::optional<TextRecord> after = source.Next()) after->Fail("", "a line after the times");
   return times;
 }
 

@@ -550,7 +550,7 @@ TEST(RobotProcess, EstimatesReadBackToTheBitAndBadFilesAreRejected) {
   for (std::string line; std::getline(in, line);) good.push_back(line);
   // header, observer, trial, times, communication, rejected, stopped, 4 estimates, end
   ASSERT_EQ(good.size(), 12u);
-  ExpectRejected(good, 1, "dclipse.robot_estimates.v1", "tag");
+  ExpectRejected(good, 1, "dclipse.robot_estimates.v1", "");
   ExpectRejected(good, 2, "observer two", "observer");
   ExpectRejected(good, 3, "trial 1", "index");
   ExpectRejected(good, 4, "times 2 0", "time");

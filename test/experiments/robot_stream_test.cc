@@ -697,7 +697,7 @@ TEST(RobotStream, EvaluationTimesReadBackAndBadOnesAreErrors) {
   EXPECT_EQ(ReadEvaluationTimes(path), times);
   const std::vector<std::pair<std::string, std::pair<long, std::string>>> bad = {
       {"dclipse.evaluation_times.v0\ntimes 1 0\n", {1, ""}},
-      {"dclipse.evaluation_times.v1\n", {2, ""}},
+      {"dclipse.evaluation_times.v1\n", {1, ""}},  // the file ends after line 1
       {"dclipse.evaluation_times.v1\nstamps 1 0\n", {2, ""}},
       {"dclipse.evaluation_times.v1\ntimes 3 0 1\n", {2, "times[2]"}},
       {"dclipse.evaluation_times.v1\ntimes 2 0 1 2\n", {2, ""}},
