@@ -275,6 +275,15 @@ Sim2dTrial Simulate(const Sim2dConfig& config, std::uint64_t seed, int trial) {
   const Eigen::Matrix2d gps_covariance =
       config.gps_std * config.gps_std * Eigen::Matrix2d::Identity();
 
+  // Every step's odometry, every epoch's ranges (as many as the first
+  // epoch's), the GPS fixes and the slots: reserved at once, since a large
+  // team's trial holds millions of events (12.5 million ranges with 65
+  // robots), and growing the vector step by step copied them over again.
+  const size_t ranges_per_epoch = RangedPairs(config.range_pattern, n, 0).size();
+  out.events.reserve(static_cast<size_t>(num_steps) * n +
+                     static_cast<size_t>(num_steps / range_every) * ranges_per_epoch +
+                     static_cast<size_t>(num_steps / gps_every) * config.gps_robots.size() +
+                     static_cast<size_t>(num_steps / comm_every));
   for (int k = 0; k < num_steps; ++k) {
     const double t_next = (k + 1) / config.odometry_rate_hz;
     for (int r = 0; r < n; ++r) {

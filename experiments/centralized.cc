@@ -19,15 +19,27 @@ std::vector<int> AllRobots(int num_robots) {
 }
 
 // The centralized EKF over every robot's state: what CentralizedEkf
-// reports, and the batch's initial values.
+// reports, and the batch's initial values. With the joint update, the
+// measurements of one instant are held until the next event of another
+// kind or time, or until the filter is read, and applied as one
+// Ekf::UpdateJointly.
 class CentralizedFilter {
  public:
-  CentralizedFilter(const Trial& trial, const filters::EkfOptions& options)
-      : models_(trial.robot_models()), ekf_(MakeEkf(trial, options)) {
+  CentralizedFilter(const Trial& trial, const filters::EkfOptions& options,
+                    CentralizedUpdate update = CentralizedUpdate::kSequential)
+      : models_(trial.robot_models()), ekf_(MakeEkf(trial, options)), update_(update) {
     consensus::RequireOneKind(models_, "CentralizedFilter");
   }
 
   void OnEvent(const TeamEvent& event) {
+    const auto* held = std::get_if<RobotMeasurement>(&event.data);
+    if (held != nullptr && update_ == CentralizedUpdate::kJoint) {
+      if (!pending_.empty() && event.time - pending_time_ > consensus::kSameInstant) Flush();
+      pending_time_ = event.time;
+      pending_.push_back(held->factor);  // the event's factor may not outlive it
+      return;
+    }
+    Flush();
     std::visit(Overloaded{
                    [&](const RobotInput& input) {
                      ekf_.Predict(models_.at(input.robot - 1)
@@ -41,16 +53,32 @@ class CentralizedFilter {
                },
                event.data);
   }
-  const filters::Ekf& ekf() const { return ekf_; }
+  // The filter with every event so far applied.
+  const filters::Ekf& ekf() {
+    Flush();
+    return ekf_;
+  }
 
  private:
   static filters::Ekf MakeEkf(const Trial& trial, const filters::EkfOptions& options) {
     const filters::Belief initial = trial.InitialBelief(AllRobots(trial.num_robots()));
     return filters::Ekf(initial.mean, initial.covariance, 0.0, options);
   }
+  void Flush() {
+    if (pending_.empty()) return;
+    factors_.clear();
+    for (const auto& factor : pending_) factors_.push_back(factor.get());
+    ekf_.UpdateJointly(factors_, pending_time_);
+    pending_.clear();
+  }
 
   consensus::TeamModels models_;
   filters::Ekf ekf_;
+  CentralizedUpdate update_;
+  // The joint update's factors, measured at pending_time_.
+  std::vector<std::shared_ptr<const factors::Factor>> pending_;
+  std::vector<const factors::Factor*> factors_;
+  double pending_time_ = 0.0;
 };
 
 // The key frames of each robot's trajectory in the batch: t = 0, every
@@ -127,9 +155,20 @@ void AddMotion(const consensus::RobotModel& model, const lie::CompositeState& x,
 
 }  // namespace
 
+std::string ToString(CentralizedUpdate update) {
+  return update == CentralizedUpdate::kJoint ? "joint" : "sequential";
+}
+
+CentralizedUpdate ParseCentralizedUpdate(const std::string& name) {
+  if (name == "sequential") return CentralizedUpdate::kSequential;
+  if (name == "joint") return CentralizedUpdate::kJoint;
+  throw std::invalid_argument("unknown centralized update '" + name +
+                              "' (known: sequential, joint)");
+}
+
 EstimatorOutput CentralizedEkf::Run(const Trial& trial,
                                     const std::vector<double>& eval_times) const {
-  CentralizedFilter filter(trial, options_);
+  CentralizedFilter filter(trial, options_, update_);
   EstimatorOutput out;
   out.beliefs = EmptyBeliefs(0, AllRobots(trial.num_robots()), eval_times.size());
   const auto on_event = [&](const TeamEvent& event) { filter.OnEvent(event); };

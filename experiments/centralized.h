@@ -26,15 +26,28 @@
 
 namespace dclipse::experiments {
 
+// How the centralized EKF applies the measurements of one instant: one
+// Ekf::Update after another (the paper's filter, and the default), or as
+// one Ekf::UpdateJointly (O(n^3) per instant instead of O(m n^2): for teams
+// far larger than the paper's, where an all-pairs ranging epoch holds many
+// more ranges than the state has dimensions).
+enum class CentralizedUpdate { kSequential, kJoint };
+std::string ToString(CentralizedUpdate update);
+// Throws std::invalid_argument naming the known ones.
+CentralizedUpdate ParseCentralizedUpdate(const std::string& name);
+
 class CentralizedEkf final : public Estimator {
  public:
-  explicit CentralizedEkf(filters::EkfOptions options = {}) : options_(std::move(options)) {}
+  explicit CentralizedEkf(filters::EkfOptions options = {},
+                          CentralizedUpdate update = CentralizedUpdate::kSequential)
+      : options_(std::move(options)), update_(update) {}
   std::string name() const override { return "centralized"; }
   std::string kind() const override { return "centralized"; }
   EstimatorOutput Run(const Trial& trial, const std::vector<double>& eval_times) const override;
 
  private:
   filters::EkfOptions options_;
+  CentralizedUpdate update_;
 };
 
 class CentralizedBatch final : public Estimator {

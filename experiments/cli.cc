@@ -10,6 +10,9 @@
 #include <set>
 
 #include <glog/logging.h>
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
 
 #include "consensus/ci.h"
 #include "datasets/csv.h"
@@ -40,6 +43,10 @@ DEFINE_double(gate_probability, 0.99,
 DEFINE_double(batch_gate_probability, 0.9999,
               "chi-square gate probability of the batch's measurements, tested at its first "
               "solution (>= 1 disables it; see experiments/centralized.h)");
+DEFINE_string(centralized_update, "sequential",
+              "how the centralized EKF applies the measurements of one instant: sequential "
+              "(one update after another, the paper's) or joint (one information-form update, "
+              "O(n^3) per instant: for teams far larger than the paper's)");
 DEFINE_double(rmi_loss_probability, 0.0,
               "probability that an RMI does not reach one of its receivers, each delivery "
               "independently, drawn from (seed, trial) (consensus/lossy_transport.h); 0: none");
@@ -214,6 +221,11 @@ std::vector<std::unique_ptr<Estimator>> MakeEstimators(const std::string& defaul
   settings.passive = PassiveOptionsOfFlags();
   settings.ekf.default_gate_probability = FLAGS_gate_probability;
   settings.batch_gate_probability = FLAGS_batch_gate_probability;
+  try {
+    settings.centralized_update = ParseCentralizedUpdate(FLAGS_centralized_update);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError{Show("centralized_update", FLAGS_centralized_update) + ": " + e.what()};
+  }
   RequireProbability("rmi_loss_probability", FLAGS_rmi_loss_probability);
   RequireProbability("consensus_loss_probability", FLAGS_consensus_loss_probability);
   settings.message_loss = {FLAGS_rmi_loss_probability, FLAGS_consensus_loss_probability};
@@ -326,9 +338,29 @@ std::ostream& Messages() {
   return mpi::Rank() == 0 ? std::cerr : nowhere;
 }
 
+namespace {
+
+// glibc serves a block of 128 KiB or more with mmap and unmaps it at free,
+// and trims the heap's top above 128 KiB, so that a large temporary made and
+// freed in a loop (the n x n products of the centralized EKF's joint update
+// with 65 robots, and Eigen's packing buffers for them) is zero-filled page
+// by page every time. glibc raises both limits by itself once it frees such
+// a block, which a trial's growing event vector happened to do; they are set
+// here so that the cost does not depend on it. Measured (S1, N = 65, one
+// trial, joint update): 17.8 s for the centralized EKF before, 12.3 s after.
+void KeepLargeTemporariesInTheHeap() {
+#ifdef __GLIBC__
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);
+  mallopt(M_TRIM_THRESHOLD, 64 << 20);
+#endif
+}
+
+}  // namespace
+
 int Main(int argc, char** argv, const std::string& program, const std::string& usage,
          const std::function<int()>& main,
          const std::function<bool(const std::exception&)>& is_usage_error) {
+  KeepLargeTemporariesInTheHeap();
   gflags::SetUsageMessage(usage);
   gflags::ParseCommandLineFlags(&argc, &argv, true);
   google::InitGoogleLogging(argv[0]);

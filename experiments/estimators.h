@@ -17,6 +17,7 @@
 #include "consensus/ci.h"
 #include "consensus/lossy_transport.h"
 #include "consensus/strategy.h"
+#include "experiments/centralized.h"
 #include "experiments/distributed.h"
 #include "experiments/estimator.h"
 #include "filters/ekf.h"
@@ -28,6 +29,7 @@ struct EstimatorSettings {
   consensus::PassiveOptions passive;  // how its listeners fuse
   filters::EkfOptions ekf;            // every filter's (gates)
   double batch_gate_probability = 0.9999;
+  CentralizedUpdate centralized_update = CentralizedUpdate::kSequential;
   consensus::LossProbabilities message_loss;  // the distributed estimators' (DistributedOptions)
   consensus::DelayModel message_delay;
   TransportKind transport = TransportKind::kBus;

@@ -43,6 +43,13 @@ void SymmetrizeInPlace(Eigen::MatrixXd& s) {
   }
 }
 
+using RowMajorMap =
+    Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>;
+
+// Block i of a factor's Jacobian as Factor::Evaluate writes it: row-major,
+// m x dof_i.
+RowMajorMap JacobianBlock(const double* data, int m, int dof) { return RowMajorMap(data, m, dof); }
+
 const lie::CompositeState::Block* FindBlock(const lie::CompositeState& x,
                                             const lie::BlockKey& key) {
   for (const lie::CompositeState::Block& block : x.blocks()) {
@@ -150,14 +157,19 @@ double GateThresholds::Threshold(const std::string& type, int dof) const {
   return threshold;
 }
 
-UpdateResult Ekf::Update(const factors::Factor& factor, double t) {
-  UpdateResult result;
+UpdateResult& Ekf::Reject(UpdateResult& result, const std::string& type, const std::string& reason,
+                          const std::string& detail) {
+  Count(type, reason, detail);
+  result.status = reason == "gated" ? UpdateStatus::kGated : UpdateStatus::kRejected;
+  result.reason = reason + ": " + detail;
+  return result;
+}
+
+bool Ekf::Linearize(const factors::Factor& factor, double t, UpdateResult& result) {
   const std::string& type = factor.type();
   const auto reject = [&](const std::string& reason, const std::string& detail) {
-    Count(type, reason, detail);
-    result.status = reason == "gated" ? UpdateStatus::kGated : UpdateStatus::kRejected;
-    result.reason = reason + ": " + detail;
-    return result;
+    Reject(result, type, reason, detail);
+    return false;
   };
   if (!std::isfinite(t)) return reject("non_finite_time", "measurement time is not finite");
   if (t < t_ - options_.time_tolerance_s) {
@@ -230,48 +242,62 @@ UpdateResult Ekf::Update(const factors::Factor& factor, double t) {
   s.s = factor.noise().covariance();
   for (size_t i = 0; i < specs.size(); ++i) {
     const int dof = specs[i].dof;
-    const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>
-        h(s.jacobian_ptrs[i], m, dof);
-    s.s.noalias() += h * s.pht.middleRows(s.offsets[i], dof);
+    s.s.noalias() += JacobianBlock(s.jacobian_ptrs[i], m, dof) * s.pht.middleRows(s.offsets[i], dof);
   }
+  return true;
+}
 
-  // K = P H^T S^-1, delta = -K r0, P <- P - K S K^T = P - C C^T with
-  // C = P H^T L^-T (S = L L^T), as m rank-one updates: each entry is then
-  // computed once from c_i c_j = c_j c_i, and P stays exactly symmetric.
-  s.delta.resize(n);
+bool Ekf::Gate(const std::string& type, int m, UpdateResult& result) {
+  Scratch& s = scratch_;
   const double threshold = gate_.Threshold(type, m);
   if (m == 1) {
     const double s00 = s.s(0, 0);
     // As the LLT of a 1x1 matrix: a NaN passes here and is gated.
     if (s00 <= 0.0) {
-      return reject("innovation_not_pd", "innovation covariance is not positive definite");
+      Reject(result, type, "innovation_not_pd", "innovation covariance is not positive definite");
+      return false;
     }
     const double r0 = s.residual(0);
     result.nis = r0 * (r0 / s00);
-    if (!(result.nis <= threshold)) {
-      return reject("gated",
-                    "NIS " + std::to_string(result.nis) + " > " + std::to_string(threshold));
-    }
-    s.delta.noalias() = (-r0 / s00) * s.pht.col(0);
-    s.pht.col(0) /= std::sqrt(s00);
-    SubtractOuterProduct(s.pht.data(), n, p_.data(), n);
   } else {
     SymmetrizeInPlace(s.s);
     const Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(s.s);
     if (llt.info() != Eigen::Success) {
-      return reject("innovation_not_pd", "innovation covariance is not positive definite");
+      Reject(result, type, "innovation_not_pd", "innovation covariance is not positive definite");
+      return false;
     }
-    // w = L^-1 r0, so that the NIS is |w|^2 and delta = -C w.
-    Eigen::VectorXd& w = s.w;
-    w = s.residual;
-    llt.matrixL().solveInPlace(w);
-    result.nis = w.squaredNorm();
-    if (!(result.nis <= threshold)) {
-      return reject("gated",
-                    "NIS " + std::to_string(result.nis) + " > " + std::to_string(threshold));
-    }
-    llt.matrixU().solveInPlace<Eigen::OnTheRight>(s.pht);
-    s.delta.noalias() = -s.pht * w;
+    // w = L^-1 r0, so that the NIS is |w|^2 (and Update's delta = -C w).
+    s.w = s.residual;
+    s.s.triangularView<Eigen::Lower>().solveInPlace(s.w);
+    result.nis = s.w.squaredNorm();
+  }
+  if (!(result.nis <= threshold)) {
+    Reject(result, type, "gated",
+           "NIS " + std::to_string(result.nis) + " > " + std::to_string(threshold));
+    return false;
+  }
+  return true;
+}
+
+UpdateResult Ekf::Update(const factors::Factor& factor, double t) {
+  UpdateResult result;
+  const int m = factor.num_residuals();
+  if (!Linearize(factor, t, result) || !Gate(factor.type(), m, result)) return result;
+  Scratch& s = scratch_;
+  const int n = x_.Dim();
+  // K = P H^T S^-1, delta = -K r0, P <- P - K S K^T = P - C C^T with
+  // C = P H^T L^-T (S = L L^T, L in S's lower triangle after Gate), as m
+  // rank-one updates: each entry is then computed once from c_i c_j =
+  // c_j c_i, and P stays exactly symmetric.
+  s.delta.resize(n);
+  if (m == 1) {
+    const double s00 = s.s(0, 0);
+    s.delta.noalias() = (-s.residual(0) / s00) * s.pht.col(0);
+    s.pht.col(0) /= std::sqrt(s00);
+    SubtractOuterProduct(s.pht.data(), n, p_.data(), n);
+  } else {
+    s.s.triangularView<Eigen::Lower>().transpose().solveInPlace<Eigen::OnTheRight>(s.pht);
+    s.delta.noalias() = -s.pht * s.w;
     for (int l = 0; l < m; ++l) SubtractOuterProduct(s.pht.col(l).data(), n, p_.data(), n);
   }
   x_.PlusInPlace(s.delta);
@@ -279,6 +305,86 @@ UpdateResult Ekf::Update(const factors::Factor& factor, double t) {
   ++stats_.updates_applied;
   result.status = UpdateStatus::kApplied;
   return result;
+}
+
+void Ekf::AddInformation(const factors::Factor& factor, Eigen::MatrixXd& information,
+                         Eigen::VectorXd& gradient) {
+  Scratch& s = scratch_;
+  const auto& specs = factor.blocks();
+  const int m = factor.num_residuals();
+  const Eigen::MatrixXd& whiten = factor.noise().sqrt_information();
+  // The whitened residual b = W r0 and Jacobian blocks A_i = W H_i
+  // (R^-1 = W^T W): the factor adds A_i^T A_j to the information's block
+  // (i, j) and A_i^T b to the gradient's block i.
+  s.w.noalias() = whiten * s.residual;
+  s.whitened.resize(specs.size());
+  for (size_t i = 0; i < specs.size(); ++i) {
+    s.whitened[i].noalias() = whiten * JacobianBlock(s.jacobian_ptrs[i], m, specs[i].dof);
+  }
+  for (size_t i = 0; i < specs.size(); ++i) {
+    const int oi = s.offsets[i];
+    gradient.segment(oi, specs[i].dof).noalias() += s.whitened[i].transpose() * s.w;
+    for (size_t j = 0; j < specs.size(); ++j) {
+      information.block(oi, s.offsets[j], specs[i].dof, specs[j].dof).noalias() +=
+          s.whitened[i].transpose() * s.whitened[j];
+    }
+  }
+}
+
+std::vector<UpdateResult> Ekf::UpdateJointly(const std::vector<const factors::Factor*>& factors,
+                                             double t) {
+  std::vector<UpdateResult> results(factors.size());
+  Scratch& s = scratch_;
+  const int n = x_.Dim();
+  s.information.setZero(n, n);
+  s.gradient.setZero(n);
+  int applied = 0;
+  for (size_t k = 0; k < factors.size(); ++k) {
+    const factors::Factor& factor = *factors[k];
+    if (!Linearize(factor, t, results[k]) ||
+        !Gate(factor.type(), factor.num_residuals(), results[k])) {
+      continue;
+    }
+    AddInformation(factor, s.information, s.gradient);
+    results[k].status = UpdateStatus::kApplied;
+    ++applied;
+  }
+  if (applied == 0) return results;
+
+  // eq: the information form without inverting P. With P = L L^T and
+  // M = I + L^T Lambda L = Lm Lm^T (eigenvalues >= 1, so well conditioned
+  // however P is),
+  //     P+ = (P^-1 + Lambda)^-1 = L M^-1 L^T = C^T C,  C = Lm^-1 L^T,
+  //     delta = -P+ g.
+  // C^T C is formed in the lower triangle and mirrored: P stays exactly
+  // symmetric, and positive definite by construction.
+  const Eigen::LLT<Eigen::MatrixXd> p_factor(p_);
+  if (p_factor.info() != Eigen::Success) {
+    // P is kept positive definite; should rounding ever break that, nothing
+    // is applied.
+    for (size_t k = 0; k < factors.size(); ++k) {
+      if (results[k].status != UpdateStatus::kApplied) continue;
+      results[k] = UpdateResult{};
+      Reject(results[k], factors[k]->type(), "covariance_not_pd",
+             "the filter's covariance has no Cholesky factor");
+    }
+    return results;
+  }
+  const auto l = p_factor.matrixL();
+  s.c.noalias() = s.information.selfadjointView<Eigen::Lower>() * l.toDenseMatrix();
+  s.m.noalias() = l.transpose() * s.c;  // L^T Lambda L
+  s.m.diagonal().array() += 1.0;
+  const Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> m_factor(s.m);
+  s.c = l.transpose();
+  m_factor.matrixL().solveInPlace(s.c);  // C = Lm^-1 L^T
+  p_.setZero();
+  p_.selfadjointView<Eigen::Lower>().rankUpdate(s.c.transpose());
+  p_.triangularView<Eigen::StrictlyUpper>() = p_.transpose();
+  s.delta.noalias() = -(p_ * s.gradient);
+  x_.PlusInPlace(s.delta);
+  t_ = std::max(t_, t);
+  stats_.updates_applied += applied;
+  return results;
 }
 
 void Ekf::AddBlock(const lie::BlockKey& key, const lie::BlockValue& value,

@@ -129,6 +129,25 @@ class Ekf {
   // std::invalid_argument if the factor names a block the state lacks.
   UpdateResult Update(const factors::Factor& factor, double t);
 
+  // Updates with several factors measured at one time t as one joint
+  // update: every factor is linearized at the current estimate and gated
+  // on its own NIS against the current covariance (what Update would do
+  // were it first), and the ones that pass update the state at once in the
+  // information form,
+  //     P+ = (P^-1 + sum_i H_i^T R_i^-1 H_i)^-1,
+  //     delta = -P+ sum_i H_i^T R_i^-1 r0_i,
+  // computed without inverting P (see ekf.cc). Where the measurements are
+  // linear in the tangent space, this equals Update applied to each in turn
+  // to rounding; otherwise it differs at second order, since Update
+  // relinearizes after each. It costs O(n^3) whatever the number of
+  // factors, against O(m n^2) for m scalar Updates in turn: the choice for
+  // many measurements of one instant on a large state (a team's all-pairs
+  // ranging epoch). Returns each factor's result in order; rejections and
+  // gating are counted as Update counts them, and a factor that names a
+  // block the state lacks throws std::invalid_argument, as in Update.
+  std::vector<UpdateResult> UpdateJointly(const std::vector<const factors::Factor*>& factors,
+                                          double t);
+
   // Adds a block with its marginal covariance and its cross-covariance with
   // the existing state (n x d, zero if empty). Throws std::invalid_argument
   // unless the block's and the joint covariance are covariances
@@ -171,7 +190,28 @@ class Ekf {
     // Operands of the small matrix products: column offsets.
     std::vector<Eigen::Index> x_offsets;
     std::vector<Eigen::Index> w_offsets;
+    // UpdateJointly: the information and gradient of the factors that
+    // passed, the whitened Jacobian blocks, and n x n products.
+    Eigen::MatrixXd information;
+    Eigen::VectorXd gradient;
+    std::vector<Eigen::MatrixXd> whitened;
+    Eigen::MatrixXd c;
+    Eigen::MatrixXd m;
   };
+
+  // Update's steps, shared by UpdateJointly. Linearize checks the factor
+  // and its time and writes r0, H (by block), P H^T and S = H P H^T + R
+  // into the scratch; Gate computes the NIS from them (factorizing S in
+  // place when m > 1: L in its lower triangle, L^-1 r0 in w) and gates.
+  // Each returns false with the result rejected, and counted, otherwise.
+  bool Linearize(const factors::Factor& factor, double t, UpdateResult& result);
+  bool Gate(const std::string& type, int m, UpdateResult& result);
+  // Adds a linearized factor's H^T R^-1 H and H^T R^-1 r0 (scratch, from
+  // Linearize) to the blocks it touches.
+  void AddInformation(const factors::Factor& factor, Eigen::MatrixXd& information,
+                      Eigen::VectorXd& gradient);
+  UpdateResult& Reject(UpdateResult& result, const std::string& type, const std::string& reason,
+                       const std::string& detail);
 
   void Count(const std::string& type, const std::string& reason, const std::string& detail);
 
