@@ -3,7 +3,8 @@
 //    predict one robot with the unicycle model, and one update with each
 //    factor the 2D simulation uses: an inter-robot range (two blocks of the
 //    state), a GPS position, and (9 dimensions) the SoTA's pseudomeasurement,
-//    a Prior over every block;
+//    a Prior over every block; and one all-pairs ranging epoch (S1's, for
+//    9 to 65 robots) range after range and as one joint update;
 //  - the 15-dimensional IMU state (SE23 + biases): one IMU predict (the
 //    model's A and Q, then the covariance propagation), one update with each
 //    factor the 3D simulation uses (a range to an anchor, an altitude, and
@@ -17,7 +18,8 @@
 //  - for comparison, the IMU covariance step with Eigen's fixed-size products.
 // items_per_second is the number of predicts/updates/steps per second, and
 // heap_allocs (benchmarks/heap_allocs.h) the heap allocations per iteration.
-// The filter's Predict and Update make none; those counted are the models'
+// The filter's Predict and Update make none (UpdateJointly's per-factor
+// results and its n x n factorizations do); those counted are the models'
 // (a Propagation returned by value: BM_Se2Predict, BM_ImuPredict,
 // BM_ImuModelPropagate, BM_ImuStep) and the GPS factor BM_ImuGpsWorkload
 // builds for each of its updates.
@@ -114,10 +116,59 @@ void BM_Se2PriorUpdate(benchmark::State& state) {
   RunUpdates(state, ekf, factors::Prior(ekf.state(), ekf.covariance()));
 }
 
+// One all-pairs ranging epoch of S1 (four tag pairs per robot pair) on N
+// robots' state, applied range after range (Update, the paper's filter) or
+// as one UpdateJointly; the belief is restored after each epoch.
+// items_per_second counts ranges.
+void BM_Se2RangeEpoch(benchmark::State& state) {
+  const int robots = static_cast<int>(state.range(0));
+  const bool joint = state.range(1) != 0;
+  Ekf ekf = MakeSe2Filter(robots);
+  const lie::CompositeState x0 = ekf.state();
+  const Eigen::MatrixXd p0 = ekf.covariance();
+  const std::vector<Eigen::Vector2d> tags = {{0.2, 0.1}, {-0.2, 0.1}};
+  std::vector<factors::InterRobotRange<SE2>> ranges;
+  for (int i = 1; i <= robots; ++i) {
+    for (int j = i + 1; j <= robots; ++j) {
+      const SE2::Element& xi = x0.Get<SE2>({i, 0});
+      const SE2::Element& xj = x0.Get<SE2>({j, 0});
+      for (const Eigen::Vector2d& a : tags) {
+        for (const Eigen::Vector2d& b : tags) {
+          const double range = ((xi.topRightCorner<2, 1>() + xi.topLeftCorner<2, 2>() * a) -
+                                (xj.topRightCorner<2, 1>() + xj.topLeftCorner<2, 2>() * b))
+                                   .norm();
+          ranges.emplace_back(lie::BlockKey{i, 0}, lie::BlockKey{j, 0}, range, 0.01, a, b);
+        }
+      }
+    }
+  }
+  std::vector<const factors::Factor*> epoch;
+  for (const auto& range : ranges) epoch.push_back(&range);
+  RunCountingAllocs(
+      state,
+      [&] {
+        if (joint) {
+          ekf.UpdateJointly(epoch, ekf.time());
+        } else {
+          for (const factors::Factor* range : epoch) ekf.Update(*range, ekf.time());
+        }
+      },
+      /*period=*/1, [&] { ekf.SetBelief(x0, p0); });
+  state.SetItemsProcessed(state.iterations() * static_cast<long>(epoch.size()));
+  state.counters["state_dim"] = ekf.state().Dim();
+  if (!ekf.stats().rejected.empty()) {
+    state.SkipWithError((ekf.stats().rejected.begin()->first + " updates").c_str());
+  }
+}
+
 BENCHMARK(BM_Se2Predict)->Arg(3)->Arg(9)->Arg(17);
 BENCHMARK(BM_Se2RangeUpdate)->Arg(3)->Arg(9)->Arg(17);
 BENCHMARK(BM_Se2GpsUpdate)->Arg(3)->Arg(9)->Arg(17);
 BENCHMARK(BM_Se2PriorUpdate)->Arg(3);
+BENCHMARK(BM_Se2RangeEpoch)
+    ->ArgsProduct({{9, 17, 33, 65}, {0, 1}})
+    ->ArgNames({"robots", "joint"})
+    ->Unit(benchmark::kMicrosecond);
 
 // Robots 1, 2, ..: IMU robots (SE23 + biases) 2 m apart on the x axis.
 Ekf MakeImuFilter(bool gate, int robots = 1) {

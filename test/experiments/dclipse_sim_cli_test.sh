@@ -16,6 +16,7 @@ expect_error "--num_robots=1" --num_robots=1
 expect_error "--trials=0: must be >= 1" --trials=0
 expect_error "--estimators=centralized,foo: unknown estimator 'foo'" --estimators=centralized,foo
 expect_error "'batch' is listed twice" --estimators=batch,batch
+expect_error "--centralized_update=batch: unknown centralized update 'batch' (known: sequential, joint)" --centralized_update=batch
 expect_error "--range_std=0: must be finite and > 0" --range_std=0
 expect_error "--gps_std=-1" --gps_std=-1
 expect_error "--duration_s=nan" --duration_s=nan

@@ -13,6 +13,8 @@
 
 #include <Eigen/Cholesky>
 
+#include "factors/inter_robot_range.h"
+#include "lie/se2.h"
 #include "test/filters/linear_factor.h"
 
 namespace dclipse::filters {
@@ -271,6 +273,162 @@ TEST(EkfTest, BadInputIsRejectedCountedAndNotApplied) {
   EXPECT_EQ(ekf.state().Minus(before).norm(), 0.0);
   EXPECT_EQ(ekf.covariance(), p_before);
   EXPECT_EQ(ekf.time(), 1.0);
+}
+
+// Three linear factors of 1, 2 and 3 residuals over the blocks of
+// MakeFilter, the measurements near H x0 (the returned H stacks them, in
+// the filter's tangent order).
+struct LinearEpoch {
+  std::vector<LinearFactor> factors;
+  Eigen::MatrixXd h;
+  Eigen::VectorXd y;
+  Eigen::MatrixXd r;
+  std::vector<const factors::Factor*> Pointers() const {
+    std::vector<const factors::Factor*> pointers;
+    for (const LinearFactor& factor : factors) pointers.push_back(&factor);
+    return pointers;
+  }
+};
+
+LinearEpoch MakeLinearEpoch(const Eigen::VectorXd& x0, std::mt19937& rng) {
+  LinearEpoch epoch;
+  epoch.h = Eigen::MatrixXd::Zero(6, 9);
+  epoch.r = Eigen::MatrixXd::Zero(6, 6);
+  epoch.y.resize(6);
+  const std::vector<std::vector<BlockKey>> keys = {{{2, 0}}, {{3, 0}, {1, 0}}, {{1, 0}, {2, 0}}};
+  const auto offset = [](const BlockKey& key) { return std::vector<int>{0, 0, 2, 5}[key.robot]; };
+  const auto size = [](const BlockKey& key) { return key.robot + 1; };
+  for (int f = 0, row = 0; f < 3; row += f + 1, ++f) {
+    const int m = f + 1;
+    std::vector<Eigen::MatrixXd> blocks;
+    for (const BlockKey& key : keys[f]) {
+      blocks.push_back(RandomMatrix(m, size(key), rng));
+      epoch.h.block(row, offset(key), m, size(key)) = blocks.back();
+    }
+    const Eigen::MatrixXd r = RandomSpd(m, rng);
+    epoch.r.block(row, row, m, m) = r;
+    const Eigen::VectorXd y = epoch.h.middleRows(row, m) * x0 + 0.3 * RandomMatrix(m, 1, rng);
+    epoch.y.segment(row, m) = y;
+    epoch.factors.emplace_back(keys[f], blocks, y, r);
+  }
+  return epoch;
+}
+
+// On linear measurements the joint update is the textbook Kalman update
+// with the stacked measurement, and equals the updates in turn.
+TEST(EkfTest, JointUpdateEqualsTextbookStackedKalmanUpdate) {
+  std::mt19937 rng(11);
+  EkfOptions no_gate;
+  no_gate.default_gate_probability = 1.0;
+  const Ekf start = MakeFilter(rng);
+  Ekf joint(start.state(), start.covariance(), 0.0, no_gate);
+  Ekf in_turn = joint;
+  const Eigen::VectorXd x0 = Stacked(joint.state());
+  const Eigen::MatrixXd p0 = joint.covariance();
+  const LinearEpoch epoch = MakeLinearEpoch(x0, rng);
+
+  const std::vector<UpdateResult> results = joint.UpdateJointly(epoch.Pointers(), 0.0);
+  ASSERT_EQ(results.size(), 3u);
+  for (const UpdateResult& result : results) {
+    EXPECT_EQ(result.status, UpdateStatus::kApplied) << result.reason;
+  }
+  EXPECT_EQ(joint.stats().updates_applied, 3);
+
+  const Eigen::MatrixXd& h = epoch.h;
+  const Eigen::MatrixXd s = h * p0 * h.transpose() + epoch.r;
+  const Eigen::MatrixXd k = p0 * h.transpose() * s.inverse();
+  EXPECT_LT((Stacked(joint.state()) - (x0 + k * (epoch.y - h * x0))).norm(), 1e-12);
+  EXPECT_LT((joint.covariance() - (p0 - k * h * p0)).norm(), 1e-12);
+  EXPECT_EQ(joint.covariance(), joint.covariance().transpose());
+
+  for (const LinearFactor& factor : epoch.factors) in_turn.Update(factor, 0.0);
+  EXPECT_LT((Stacked(joint.state()) - Stacked(in_turn.state())).norm(), 1e-12);
+  EXPECT_LT((joint.covariance() - in_turn.covariance()).norm(), 1e-12);
+}
+
+// Each factor's NIS is that of an update with it alone on the prior.
+TEST(EkfTest, JointUpdateGatesEachFactorAgainstThePrior) {
+  std::mt19937 rng(12);
+  const Ekf start = MakeFilter(rng);
+  LinearEpoch epoch = MakeLinearEpoch(Stacked(start.state()), rng);
+  Ekf joint = start;
+  const std::vector<UpdateResult> results = joint.UpdateJointly(epoch.Pointers(), 0.0);
+  for (size_t f = 0; f < epoch.factors.size(); ++f) {
+    Ekf alone = start;
+    EXPECT_NEAR(results[f].nis, alone.Update(epoch.factors[f], 0.0).nis, 1e-12);
+  }
+}
+
+// One outlier and one bad measurement among good ones: both refused and
+// counted as Update counts them, and the rest applied exactly as without
+// them.
+TEST(EkfTest, JointUpdateRefusesOutliersAndBadInputAndAppliesTheRest) {
+  std::mt19937 rng(13);
+  const Ekf start = MakeFilter(rng);
+  const LinearEpoch epoch = MakeLinearEpoch(Stacked(start.state()), rng);
+  const Eigen::MatrixXd h = RandomMatrix(1, 3, rng);
+  const LinearFactor outlier({{2, 0}}, {h},
+                             h * start.state().Get<EuclideanX>({2, 0}) + Eigen::VectorXd::Ones(1) * 1e3,
+                             Eigen::MatrixXd::Identity(1, 1));
+  const LinearFactor nan({{2, 0}}, {h}, Eigen::VectorXd::Constant(1, std::nan("")),
+                         Eigen::MatrixXd::Identity(1, 1));
+  std::vector<const factors::Factor*> with_bad = epoch.Pointers();
+  with_bad.insert(with_bad.begin() + 1, &outlier);
+  with_bad.push_back(&nan);
+
+  Ekf joint = start;
+  const std::vector<UpdateResult> results = joint.UpdateJointly(with_bad, 0.0);
+  EXPECT_EQ(results[1].status, UpdateStatus::kGated);
+  EXPECT_EQ(results[4].status, UpdateStatus::kRejected);
+  EXPECT_THAT(results[4].reason, ::testing::HasSubstr("non_finite_measurement"));
+  EXPECT_EQ(joint.stats().rejected.at("linear/gated"), 1);
+  EXPECT_EQ(joint.stats().rejected.at("linear/non_finite_measurement"), 1);
+  EXPECT_EQ(joint.stats().updates_applied, 3);
+
+  Ekf clean = start;
+  clean.UpdateJointly(epoch.Pointers(), 0.0);
+  EXPECT_EQ(joint.state().Minus(clean.state()).norm(), 0.0);
+  EXPECT_EQ(joint.covariance(), clean.covariance());
+
+  // Nothing passes: nothing changes. Too old: everything is refused.
+  Ekf refused = start;
+  ASSERT_TRUE(refused.Predict({{}, {}, Eigen::MatrixXd(0, 0), Eigen::MatrixXd(0, 0)}, 1.0));
+  const Eigen::MatrixXd p1 = refused.covariance();
+  for (const UpdateResult& result : refused.UpdateJointly({&outlier, &nan}, 1.0)) {
+    EXPECT_NE(result.status, UpdateStatus::kApplied);
+  }
+  for (const UpdateResult& result : refused.UpdateJointly(epoch.Pointers(), 0.5)) {
+    EXPECT_THAT(result.reason, ::testing::HasSubstr("older_than_filter"));
+  }
+  EXPECT_EQ(refused.stats().rejected.at("linear/older_than_filter"), 3);
+  EXPECT_EQ(refused.state().Minus(start.state()).norm(), 0.0);
+  EXPECT_EQ(refused.covariance(), p1);
+  EXPECT_TRUE(refused.UpdateJointly({}, 1.0).empty());
+
+  const LinearFactor unknown({{7, 0}}, {h}, Eigen::VectorXd::Zero(1),
+                             Eigen::MatrixXd::Identity(1, 1));
+  EXPECT_THROW(refused.UpdateJointly({&unknown}, 1.0), std::invalid_argument);
+}
+
+// On a nonlinear measurement alone (an SE(2) range), the joint update is
+// Update: the information form of the same step.
+TEST(EkfTest, JointUpdateOfOneNonlinearFactorEqualsUpdate) {
+  std::mt19937 rng(14);
+  lie::CompositeState x;
+  for (int r = 1; r <= 3; ++r) x.Add<lie::SE2>({r, 0}, lie::SE2::Random(rng));
+  const Ekf start(x, RandomSpd(9, rng) * 0.1, 0.0);
+  const lie::SE2::Element& x1 = x.Get<lie::SE2>({1, 0});
+  const lie::SE2::Element& x3 = x.Get<lie::SE2>({3, 0});
+  const double range = (x1.topRightCorner<2, 1>() - x3.topRightCorner<2, 1>()).norm() + 0.05;
+  const factors::InterRobotRange<lie::SE2> factor({1, 0}, {3, 0}, range, 0.01,
+                                                  Eigen::Vector2d(0.2, 0.1),
+                                                  Eigen::Vector2d(-0.2, 0.1));
+  Ekf joint = start, single = start;
+  ASSERT_EQ(joint.UpdateJointly({&factor}, 0.0)[0].status, UpdateStatus::kApplied);
+  ASSERT_EQ(single.Update(factor, 0.0).status, UpdateStatus::kApplied);
+  EXPECT_LT(joint.state().Minus(single.state()).norm(), 1e-12);
+  EXPECT_LT((joint.covariance() - single.covariance()).norm(), 1e-12);
+  EXPECT_EQ(joint.covariance(), joint.covariance().transpose());
 }
 
 TEST(EkfTest, AddRemoveAndMarginals) {
