@@ -12,6 +12,7 @@
 #include <glog/logging.h>
 #ifdef __GLIBC__
 #include <malloc.h>
+#include <unistd.h>
 #endif
 
 #include "consensus/ci.h"
@@ -355,11 +356,36 @@ void KeepLargeTemporariesInTheHeap() {
 #endif
 }
 
+// Transparent huge pages for malloc's memory, through glibc's tunable
+// glibc.malloc.hugetlb=1 (glibc 2.35 and later; older ones ignore it). glibc
+// reads its tunables when the program starts, hence the program's
+// re-execution with the variable set, once, before anything else runs. The
+// batch touches its 1.3 GB problem and its solver's buffers in 4 KiB pages
+// otherwise: measured on this machine, whose THP setting is "madvise" (S1,
+// N = 17, two trials, every estimator), the batch took 10.0 s per trial
+// with 974,000 page faults and 7.2 s with 23,000; the other estimators are
+// unchanged. Where the system's setting is "always" this changes nothing.
+// A GLIBC_TUNABLES that names the tunable already (=0 to turn it off) is
+// left as it is, and so is the program if it cannot be re-executed.
+void UseHugePagesForTheHeap(char** argv) {
+#ifdef __GLIBC__
+  const char* tunables = std::getenv("GLIBC_TUNABLES");
+  const std::string current = tunables == nullptr ? "" : tunables;
+  if (current.find("glibc.malloc.hugetlb") != std::string::npos) return;
+  const std::string wanted = (current.empty() ? "" : current + ":") + "glibc.malloc.hugetlb=1";
+  if (setenv("GLIBC_TUNABLES", wanted.c_str(), 1) != 0) return;
+  execv("/proc/self/exe", argv);  // returns only if it failed
+#else
+  (void)argv;
+#endif
+}
+
 }  // namespace
 
 int Main(int argc, char** argv, const std::string& program, const std::string& usage,
          const std::function<int()>& main,
          const std::function<bool(const std::exception&)>& is_usage_error) {
+  UseHugePagesForTheHeap(argv);
   KeepLargeTemporariesInTheHeap();
   gflags::SetUsageMessage(usage);
   gflags::ParseCommandLineFlags(&argc, &argv, true);
