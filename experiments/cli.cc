@@ -366,12 +366,17 @@ void KeepLargeTemporariesInTheHeap() {
 // with 974,000 page faults and 7.2 s with 23,000; the other estimators are
 // unchanged. Where the system's setting is "always" this changes nothing.
 // A GLIBC_TUNABLES that names the tunable already (=0 to turn it off) is
-// left as it is, and so is the program if it cannot be re-executed.
+// left as it is, and so is the program if it cannot be re-executed or runs
+// under valgrind.
 void UseHugePagesForTheHeap(char** argv) {
 #ifdef __GLIBC__
   const char* tunables = std::getenv("GLIBC_TUNABLES");
   const std::string current = tunables == nullptr ? "" : tunables;
   if (current.find("glibc.malloc.hugetlb") != std::string::npos) return;
+  // Under valgrind the re-executed program would run outside it (valgrind
+  // does not follow exec by default).
+  const char* preload = std::getenv("LD_PRELOAD");
+  if (preload != nullptr && std::string(preload).find("vgpreload") != std::string::npos) return;
   const std::string wanted = (current.empty() ? "" : current + ":") + "glibc.malloc.hugetlb=1";
   if (setenv("GLIBC_TUNABLES", wanted.c_str(), 1) != 0) return;
   execv("/proc/self/exe", argv);  // returns only if it failed

@@ -50,6 +50,13 @@ using RowMajorMap =
 // m x dof_i.
 RowMajorMap JacobianBlock(const double* data, int m, int dof) { return RowMajorMap(data, m, dof); }
 
+// The strictly upper triangle of a square matrix set from its lower one.
+void MirrorLowerInPlace(Eigen::MatrixXd& a) {
+  for (Index j = 0; j < a.cols(); ++j) {
+    for (Index i = j + 1; i < a.rows(); ++i) a(j, i) = a(i, j);
+  }
+}
+
 const lie::CompositeState::Block* FindBlock(const lie::CompositeState& x,
                                             const lie::BlockKey& key) {
   for (const lie::CompositeState::Block& block : x.blocks()) {
@@ -242,7 +249,8 @@ bool Ekf::Linearize(const factors::Factor& factor, double t, UpdateResult& resul
   s.s = factor.noise().covariance();
   for (size_t i = 0; i < specs.size(); ++i) {
     const int dof = specs[i].dof;
-    s.s.noalias() += JacobianBlock(s.jacobian_ptrs[i], m, dof) * s.pht.middleRows(s.offsets[i], dof);
+    s.s.noalias() +=
+        JacobianBlock(s.jacobian_ptrs[i], m, dof) * s.pht.middleRows(s.offsets[i], dof);
   }
   return true;
 }
@@ -351,7 +359,7 @@ std::vector<UpdateResult> Ekf::UpdateJointly(const std::vector<const factors::Fa
   }
   if (applied == 0) return results;
 
-  // eq: the information form without inverting P. With P = L L^T and
+  // The information form without inverting P. With P = L L^T and
   // M = I + L^T Lambda L = Lm Lm^T (eigenvalues >= 1, so well conditioned
   // however P is),
   //     P+ = (P^-1 + Lambda)^-1 = L M^-1 L^T = C^T C,  C = Lm^-1 L^T,
@@ -359,31 +367,33 @@ std::vector<UpdateResult> Ekf::UpdateJointly(const std::vector<const factors::Fa
   // C^T C is formed in the lower triangle and mirrored: P stays exactly
   // symmetric, and positive definite by construction.
   const Eigen::LLT<Eigen::MatrixXd> p_factor(p_);
-  if (p_factor.info() != Eigen::Success) {
-    // P is kept positive definite; should rounding ever break that, nothing
-    // is applied.
-    for (size_t k = 0; k < factors.size(); ++k) {
-      if (results[k].status != UpdateStatus::kApplied) continue;
-      results[k] = UpdateResult{};
-      Reject(results[k], factors[k]->type(), "covariance_not_pd",
-             "the filter's covariance has no Cholesky factor");
+  if (p_factor.info() == Eigen::Success) {
+    const auto l = p_factor.matrixL();
+    s.c.noalias() = s.information.selfadjointView<Eigen::Lower>() * l.toDenseMatrix();
+    s.m.noalias() = l.transpose() * s.c;  // L^T Lambda L
+    s.m.diagonal().array() += 1.0;
+    const Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> m_factor(s.m);
+    if (m_factor.info() == Eigen::Success) {
+      s.c = l.transpose();
+      m_factor.matrixL().solveInPlace(s.c);  // C = Lm^-1 L^T
+      p_.setZero();
+      p_.selfadjointView<Eigen::Lower>().rankUpdate(s.c.transpose());
+      MirrorLowerInPlace(p_);
+      s.delta.noalias() = -(p_ * s.gradient);
+      x_.PlusInPlace(s.delta);
+      t_ = std::max(t_, t);
+      stats_.updates_applied += applied;
+      return results;
     }
-    return results;
   }
-  const auto l = p_factor.matrixL();
-  s.c.noalias() = s.information.selfadjointView<Eigen::Lower>() * l.toDenseMatrix();
-  s.m.noalias() = l.transpose() * s.c;  // L^T Lambda L
-  s.m.diagonal().array() += 1.0;
-  const Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> m_factor(s.m);
-  s.c = l.transpose();
-  m_factor.matrixL().solveInPlace(s.c);  // C = Lm^-1 L^T
-  p_.setZero();
-  p_.selfadjointView<Eigen::Lower>().rankUpdate(s.c.transpose());
-  p_.triangularView<Eigen::StrictlyUpper>() = p_.transpose();
-  s.delta.noalias() = -(p_ * s.gradient);
-  x_.PlusInPlace(s.delta);
-  t_ = std::max(t_, t);
-  stats_.updates_applied += applied;
+  // P is kept positive definite, so neither factorization fails but by
+  // rounding; should one, nothing is applied.
+  for (size_t k = 0; k < factors.size(); ++k) {
+    if (results[k].status != UpdateStatus::kApplied) continue;
+    results[k] = UpdateResult{};
+    Reject(results[k], factors[k]->type(), "covariance_not_pd",
+           "the joint update's covariance has no Cholesky factor");
+  }
   return results;
 }
 

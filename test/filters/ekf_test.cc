@@ -367,9 +367,9 @@ TEST(EkfTest, JointUpdateRefusesOutliersAndBadInputAndAppliesTheRest) {
   const Ekf start = MakeFilter(rng);
   const LinearEpoch epoch = MakeLinearEpoch(Stacked(start.state()), rng);
   const Eigen::MatrixXd h = RandomMatrix(1, 3, rng);
-  const LinearFactor outlier({{2, 0}}, {h},
-                             h * start.state().Get<EuclideanX>({2, 0}) + Eigen::VectorXd::Ones(1) * 1e3,
-                             Eigen::MatrixXd::Identity(1, 1));
+  const LinearFactor outlier(
+      {{2, 0}}, {h}, h * start.state().Get<EuclideanX>({2, 0}) + Eigen::VectorXd::Ones(1) * 1e3,
+      Eigen::MatrixXd::Identity(1, 1));
   const LinearFactor nan({{2, 0}}, {h}, Eigen::VectorXd::Constant(1, std::nan("")),
                          Eigen::MatrixXd::Identity(1, 1));
   std::vector<const factors::Factor*> with_bad = epoch.Pointers();
@@ -420,9 +420,8 @@ TEST(EkfTest, JointUpdateOfOneNonlinearFactorEqualsUpdate) {
   const lie::SE2::Element& x1 = x.Get<lie::SE2>({1, 0});
   const lie::SE2::Element& x3 = x.Get<lie::SE2>({3, 0});
   const double range = (x1.topRightCorner<2, 1>() - x3.topRightCorner<2, 1>()).norm() + 0.05;
-  const factors::InterRobotRange<lie::SE2> factor({1, 0}, {3, 0}, range, 0.01,
-                                                  Eigen::Vector2d(0.2, 0.1),
-                                                  Eigen::Vector2d(-0.2, 0.1));
+  const factors::InterRobotRange<lie::SE2> factor(
+      {1, 0}, {3, 0}, range, 0.01, Eigen::Vector2d(0.2, 0.1), Eigen::Vector2d(-0.2, 0.1));
   Ekf joint = start, single = start;
   ASSERT_EQ(joint.UpdateJointly({&factor}, 0.0)[0].status, UpdateStatus::kApplied);
   ASSERT_EQ(single.Update(factor, 0.0).status, UpdateStatus::kApplied);
