@@ -12,6 +12,7 @@
 #include <glog/logging.h>
 #ifdef __GLIBC__
 #include <malloc.h>
+#include <sys/auxv.h>
 #include <unistd.h>
 #endif
 
@@ -365,21 +366,44 @@ void KeepLargeTemporariesInTheHeap() {
 // N = 17, two trials, every estimator), the batch took 10.0 s per trial
 // with 974,000 page faults and 7.2 s with 23,000; the other estimators are
 // unchanged. Where the system's setting is "always" this changes nothing.
-// A GLIBC_TUNABLES that names the tunable already (=0 to turn it off) is
-// left as it is, and so is the program if it cannot be re-executed or runs
-// under valgrind.
+// The program is left as it is where GLIBC_TUNABLES names the tunable
+// already (=0 turns it off), where it has been re-executed once (glibc
+// drops tunables for a secure-execution program), where it runs under
+// valgrind (which does not follow exec by default) or was started through
+// the dynamic loader, and where it cannot be re-executed (the environment
+// is then restored).
 void UseHugePagesForTheHeap(char** argv) {
 #ifdef __GLIBC__
+  constexpr char kMarker[] = "DCLIPSE_REEXECUTED_FOR_HUGE_PAGES";
+  const auto has = [](const char* variable, const char* part) {
+    const char* value = std::getenv(variable);
+    return value != nullptr && std::string(value).find(part) != std::string::npos;
+  };
+  if (std::getenv(kMarker) != nullptr || has("GLIBC_TUNABLES", "glibc.malloc.hugetlb") ||
+      has("LD_PRELOAD", "vgpreload") || getauxval(AT_SECURE) != 0) {
+    return;
+  }
+  // The executable's own path, so that the process keeps its name; it is
+  // the loader's where the program was started through ld.so.
+  char path[4096];
+  const ssize_t length = readlink("/proc/self/exe", path, sizeof(path) - 1);
+  if (length <= 0) return;
+  path[length] = '\0';
+  const std::string exe = path, invoked = argv[0];
+  const auto base = [](const std::string& p) { return p.substr(p.find_last_of('/') + 1); };
+  if (base(exe) != base(invoked)) return;
+
   const char* tunables = std::getenv("GLIBC_TUNABLES");
-  const std::string current = tunables == nullptr ? "" : tunables;
-  if (current.find("glibc.malloc.hugetlb") != std::string::npos) return;
-  // Under valgrind the re-executed program would run outside it (valgrind
-  // does not follow exec by default).
-  const char* preload = std::getenv("LD_PRELOAD");
-  if (preload != nullptr && std::string(preload).find("vgpreload") != std::string::npos) return;
-  const std::string wanted = (current.empty() ? "" : current + ":") + "glibc.malloc.hugetlb=1";
-  if (setenv("GLIBC_TUNABLES", wanted.c_str(), 1) != 0) return;
-  execv("/proc/self/exe", argv);  // returns only if it failed
+  const std::string old = tunables == nullptr ? "" : tunables;
+  const std::string wanted = (old.empty() ? "" : old + ":") + "glibc.malloc.hugetlb=1";
+  if (setenv("GLIBC_TUNABLES", wanted.c_str(), 1) != 0 || setenv(kMarker, "1", 1) != 0) return;
+  execv(exe.c_str(), argv);  // returns only if it failed
+  if (tunables == nullptr) {
+    unsetenv("GLIBC_TUNABLES");
+  } else {
+    setenv("GLIBC_TUNABLES", old.c_str(), 1);
+  }
+  unsetenv(kMarker);
 #else
   (void)argv;
 #endif

@@ -17,8 +17,9 @@ const std::vector<std::string>& EstimatorNames() {
 
 std::unique_ptr<Estimator> MakeEstimator(const std::string& name,
                                          const EstimatorSettings& settings) {
-  if (name == "centralized")
+  if (name == "centralized") {
     return std::make_unique<CentralizedEkf>(settings.ekf, settings.centralized_update);
+  }
   if (name == "batch") {
     return std::make_unique<CentralizedBatch>(
         CentralizedBatch::Gated(settings.batch_gate_probability));

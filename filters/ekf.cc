@@ -197,11 +197,11 @@ bool Ekf::Linearize(const factors::Factor& factor, double t, UpdateResult& resul
   for (const factors::BlockSpec& spec : specs) {
     const lie::CompositeState::Block* block = FindBlock(x_, spec.key);
     if (block == nullptr) {
-      throw std::invalid_argument("Ekf::Update: " + type + " factor names block " +
+      throw std::invalid_argument("Ekf: " + type + " factor names block " +
                                   lie::ToString(spec.key) + ", which the state does not hold");
     }
     if (lie::KindOf(block->value) != spec.kind || block->dim != spec.dof) {
-      throw std::invalid_argument("Ekf::Update: " + type + " factor expects block " +
+      throw std::invalid_argument("Ekf: " + type + " factor expects block " +
                                   lie::ToString(spec.key) + " of another group or size");
     }
     s.parameters.push_back(lie::AmbientData(block->value));
@@ -329,10 +329,13 @@ void Ekf::AddInformation(const factors::Factor& factor, Eigen::MatrixXd& informa
   for (size_t i = 0; i < specs.size(); ++i) {
     s.whitened[i].noalias() = whiten * JacobianBlock(s.jacobian_ptrs[i], m, specs[i].dof);
   }
+  // Only the lower triangle is read (UpdateJointly): the blocks (i, j) on or
+  // below the diagonal, the factor's blocks being distinct.
   for (size_t i = 0; i < specs.size(); ++i) {
     const int oi = s.offsets[i];
     gradient.segment(oi, specs[i].dof).noalias() += s.whitened[i].transpose() * s.w;
     for (size_t j = 0; j < specs.size(); ++j) {
+      if (s.offsets[j] > oi) continue;
       information.block(oi, s.offsets[j], specs[i].dof, specs[j].dof).noalias() +=
           s.whitened[i].transpose() * s.whitened[j];
     }
@@ -360,8 +363,8 @@ std::vector<UpdateResult> Ekf::UpdateJointly(const std::vector<const factors::Fa
   if (applied == 0) return results;
 
   // The information form without inverting P. With P = L L^T and
-  // M = I + L^T Lambda L = Lm Lm^T (eigenvalues >= 1, so well conditioned
-  // however P is),
+  // M = I + L^T Lambda L = Lm Lm^T (eigenvalues >= 1: never singular,
+  // however small P is),
   //     P+ = (P^-1 + Lambda)^-1 = L M^-1 L^T = C^T C,  C = Lm^-1 L^T,
   //     delta = -P+ g.
   // C^T C is formed in the lower triangle and mirrored: P stays exactly
@@ -387,12 +390,12 @@ std::vector<UpdateResult> Ekf::UpdateJointly(const std::vector<const factors::Fa
     }
   }
   // P is kept positive definite, so neither factorization fails but by
-  // rounding; should one, nothing is applied.
+  // rounding; should one, the factors that passed the gate are applied one
+  // after another instead, as Update applies them (which needs neither).
+  LOG_FIRST_N(WARNING, 20) << "Ekf::UpdateJointly: the covariance has no Cholesky factor at t = "
+                           << t << "; updating with the " << applied << " factors in turn";
   for (size_t k = 0; k < factors.size(); ++k) {
-    if (results[k].status != UpdateStatus::kApplied) continue;
-    results[k] = UpdateResult{};
-    Reject(results[k], factors[k]->type(), "covariance_not_pd",
-           "the joint update's covariance has no Cholesky factor");
+    if (results[k].status == UpdateStatus::kApplied) results[k] = Update(*factors[k], t);
   }
   return results;
 }

@@ -137,14 +137,17 @@ class Ekf {
   //     P+ = (P^-1 + sum_i H_i^T R_i^-1 H_i)^-1,
   //     delta = -P+ sum_i H_i^T R_i^-1 r0_i,
   // computed without inverting P (see ekf.cc). Where the measurements are
-  // linear in the tangent space, this equals Update applied to each in turn
-  // to rounding; otherwise it differs at second order, since Update
-  // relinearizes after each. It costs O(n^3) whatever the number of
+  // linear in the tangent space and no gate decision differs (Update in turn
+  // gates each on the belief the previous ones left), this equals Update
+  // applied to each in turn to rounding; otherwise it differs at second
+  // order, since Update relinearizes after each. It costs O(n^3) whatever the number of
   // factors, against O(m n^2) for m scalar Updates in turn: the choice for
   // many measurements of one instant on a large state (a team's all-pairs
   // ranging epoch). Returns each factor's result in order; rejections and
   // gating are counted as Update counts them, and a factor that names a
-  // block the state lacks throws std::invalid_argument, as in Update.
+  // block the state lacks throws std::invalid_argument, as in Update (the
+  // factors before it are counted, and nothing is applied). Unlike Update it
+  // allocates: its results, and n x n matrices for its factorizations.
   std::vector<UpdateResult> UpdateJointly(const std::vector<const factors::Factor*>& factors,
                                           double t);
 

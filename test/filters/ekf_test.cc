@@ -372,16 +372,23 @@ TEST(EkfTest, JointUpdateRefusesOutliersAndBadInputAndAppliesTheRest) {
       Eigen::MatrixXd::Identity(1, 1));
   const LinearFactor nan({{2, 0}}, {h}, Eigen::VectorXd::Constant(1, std::nan("")),
                          Eigen::MatrixXd::Identity(1, 1));
+  // An outlier of two residuals (the gate's path through S's factorization).
+  const Eigen::MatrixXd h2 = RandomMatrix(2, 2, rng);
+  const LinearFactor outlier2(
+      {{1, 0}}, {h2}, h2 * start.state().Get<EuclideanX>({1, 0}) + Eigen::Vector2d(1e3, -1e3),
+      Eigen::MatrixXd::Identity(2, 2));
   std::vector<const factors::Factor*> with_bad = epoch.Pointers();
   with_bad.insert(with_bad.begin() + 1, &outlier);
   with_bad.push_back(&nan);
+  with_bad.push_back(&outlier2);
 
   Ekf joint = start;
   const std::vector<UpdateResult> results = joint.UpdateJointly(with_bad, 0.0);
   EXPECT_EQ(results[1].status, UpdateStatus::kGated);
   EXPECT_EQ(results[4].status, UpdateStatus::kRejected);
   EXPECT_THAT(results[4].reason, ::testing::HasSubstr("non_finite_measurement"));
-  EXPECT_EQ(joint.stats().rejected.at("linear/gated"), 1);
+  EXPECT_EQ(results[5].status, UpdateStatus::kGated);
+  EXPECT_EQ(joint.stats().rejected.at("linear/gated"), 2);
   EXPECT_EQ(joint.stats().rejected.at("linear/non_finite_measurement"), 1);
   EXPECT_EQ(joint.stats().updates_applied, 3);
 
@@ -404,10 +411,13 @@ TEST(EkfTest, JointUpdateRefusesOutliersAndBadInputAndAppliesTheRest) {
   EXPECT_EQ(refused.state().Minus(start.state()).norm(), 0.0);
   EXPECT_EQ(refused.covariance(), p1);
   EXPECT_TRUE(refused.UpdateJointly({}, 1.0).empty());
+  // An applied joint update brings the filter to its time.
+  EXPECT_EQ(refused.UpdateJointly(epoch.Pointers(), 2.5)[0].status, UpdateStatus::kApplied);
+  EXPECT_EQ(refused.time(), 2.5);
 
   const LinearFactor unknown({{7, 0}}, {h}, Eigen::VectorXd::Zero(1),
                              Eigen::MatrixXd::Identity(1, 1));
-  EXPECT_THROW(refused.UpdateJointly({&unknown}, 1.0), std::invalid_argument);
+  EXPECT_THROW(refused.UpdateJointly({&unknown}, 2.5), std::invalid_argument);
 }
 
 // On a nonlinear measurement alone (an SE(2) range), the joint update is
@@ -428,6 +438,40 @@ TEST(EkfTest, JointUpdateOfOneNonlinearFactorEqualsUpdate) {
   EXPECT_LT(joint.state().Minus(single.state()).norm(), 1e-12);
   EXPECT_LT((joint.covariance() - single.covariance()).norm(), 1e-12);
   EXPECT_EQ(joint.covariance(), joint.covariance().transpose());
+
+  // A ranging epoch (every tag pair of every robot pair, ranges 2 cm off):
+  // the joint and the sequential updates differ at second order, a small
+  // part of the correction either makes.
+  const std::vector<Eigen::Vector2d> tags = {{0.2, 0.1}, {-0.2, 0.1}};
+  std::vector<factors::InterRobotRange<lie::SE2>> ranges;
+  for (int i = 1; i <= 3; ++i) {
+    for (int j = i + 1; j <= 3; ++j) {
+      const lie::SE2::Element& xi = x.Get<lie::SE2>({i, 0});
+      const lie::SE2::Element& xj = x.Get<lie::SE2>({j, 0});
+      for (const Eigen::Vector2d& a : tags) {
+        for (const Eigen::Vector2d& b : tags) {
+          const double d = ((xi.topRightCorner<2, 1>() + xi.topLeftCorner<2, 2>() * a) -
+                            (xj.topRightCorner<2, 1>() + xj.topLeftCorner<2, 2>() * b))
+                               .norm();
+          ranges.emplace_back(lie::BlockKey{i, 0}, lie::BlockKey{j, 0}, d + 0.02, 0.01, a, b);
+        }
+      }
+    }
+  }
+  EkfOptions no_gate;
+  no_gate.default_gate_probability = 1.0;
+  Ekf epoch_joint(x, start.covariance(), 0.0, no_gate), epoch_in_turn = epoch_joint;
+  std::vector<const factors::Factor*> epoch;
+  for (const auto& epoch_range : ranges) {
+    epoch.push_back(&epoch_range);
+    epoch_in_turn.Update(epoch_range, 0.0);
+  }
+  epoch_joint.UpdateJointly(epoch, 0.0);
+  const double correction = epoch_in_turn.state().Minus(x).norm();
+  EXPECT_GT(correction, 1e-3);
+  EXPECT_LT(epoch_joint.state().Minus(epoch_in_turn.state()).norm(), 0.05 * correction);
+  EXPECT_LT((epoch_joint.covariance() - epoch_in_turn.covariance()).norm(),
+            0.05 * (epoch_in_turn.covariance() - start.covariance()).norm());
 }
 
 TEST(EkfTest, AddRemoveAndMarginals) {
