@@ -56,6 +56,20 @@ target_compile_definitions(experiment3d_montecarlo_test PRIVATE DCLIPSE_3D_TRIAL
 gtest_discover_tests(experiment3d_montecarlo_test TEST_PREFIX "montecarlo."
                      PROPERTIES LABELS montecarlo TIMEOUT 7200 DISCOVERY_TIMEOUT 60)
 
+# The centralized EKF's joint update against the sequential one: S1 with
+# N = 9 in the default run, N = 33 (50 trials of 30 s) with the label
+# montecarlo.
+dclipse_add_test(centralized_joint_test SOURCES centralized_joint_test.cc
+                 LIBS dclipse::experiments)
+add_executable(centralized_joint_montecarlo_test centralized_joint_test.cc)
+target_link_libraries(centralized_joint_montecarlo_test PRIVATE dclipse::experiments GTest::gtest
+                                                                GTest::gtest_main dclipse_options)
+target_compile_definitions(centralized_joint_montecarlo_test PRIVATE DCLIPSE_JOINT_ROBOTS=33
+                                                                     DCLIPSE_JOINT_TRIALS=50
+                                                                     DCLIPSE_JOINT_DURATION_S=30.0)
+gtest_discover_tests(centralized_joint_montecarlo_test TEST_PREFIX "montecarlo."
+                     PROPERTIES LABELS montecarlo TIMEOUT 3600 DISCOVERY_TIMEOUT 60)
+
 # The sliding-window agent: its equivalences and, on reduced trial counts,
 # its consistency; 100 trials of 30 s (S1, N = 3 and 9; the 3D scenario)
 # with the label montecarlo.

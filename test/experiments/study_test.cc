@@ -282,47 +282,6 @@ TEST(StudyTest, CentralizedEkfIsConsistentAndBatchIsNoWorse) {
   EXPECT_LT(ekf[0].position_armse_m, 0.02);
 }
 
-// The joint update of each instant's measurements (an all-pairs ranging
-// epoch of S1 with N = 9: 144 ranges on a 27-dimensional state) against
-// the sequential one on the same trials: consistent, and within 3% of it in
-// accuracy and NEES (it differs at second order: the sequential update
-// relinearizes after every range).
-TEST(StudyTest, CentralizedJointUpdateIsConsistentAndAgreesWithSequential) {
-  constexpr int kTrials = 40;
-  constexpr int kRobots = 9;
-  datasets::Sim2dConfig config = datasets::Scenario("S1", kRobots);
-  config.duration_s = 10.0;
-  StudyOptions options;
-  options.make_trial = SimulatedTrials(config, 7);
-  options.eval_times = EvaluationTimes(config.duration_s, config.odometry_rate_hz, 50.0);
-  options.trials = kTrials;
-  options.threads = 0;
-  // One study each: a study's estimators have names of their own.
-  const auto run = [&](CentralizedUpdate update) {
-    std::vector<std::unique_ptr<Estimator>> estimators;
-    estimators.push_back(std::make_unique<CentralizedEkf>(filters::EkfOptions{}, update));
-    return RunStudy(options, estimators).estimators.at(0);
-  };
-  const EstimatorSummary in_turn = run(CentralizedUpdate::kSequential);
-  const EstimatorSummary at_once = run(CentralizedUpdate::kJoint);
-  const filters::NeesBounds bounds = filters::AverageNeesBounds(kTrials, 3);
-  const auto& sequential = in_turn.estimates;
-  const auto& joint = at_once.estimates;
-  ASSERT_EQ(joint.size(), static_cast<size_t>(kRobots));
-  for (size_t r = 0; r < joint.size(); ++r) {
-    EXPECT_GT(joint[r].nees, bounds.lower) << "robot " << r + 1;
-    EXPECT_LT(joint[r].nees, bounds.upper) << "robot " << r + 1;
-    EXPECT_NEAR(joint[r].nees, sequential[r].nees, 0.03 * sequential[r].nees) << "robot " << r + 1;
-    EXPECT_NEAR(joint[r].position_armse_m, sequential[r].position_armse_m,
-                0.03 * sequential[r].position_armse_m)
-        << "robot " << r + 1;
-  }
-  // The same ranges are gated, give or take the ones near the threshold.
-  const long gated_sequential = in_turn.rejected.at("inter_robot_range/gated");
-  const long gated_joint = at_once.rejected.at("inter_robot_range/gated");
-  EXPECT_NEAR(gated_joint, gated_sequential, 0.01 * gated_sequential);
-}
-
 TEST(CentralizedUpdateTest, ParsesItsNamesAndRefusesOthers) {
   for (CentralizedUpdate update : {CentralizedUpdate::kSequential, CentralizedUpdate::kJoint}) {
     EXPECT_EQ(ParseCentralizedUpdate(ToString(update)), update);
