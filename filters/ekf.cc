@@ -228,6 +228,13 @@ bool Ekf::Linearize(const factors::Factor& factor, double t, UpdateResult& resul
                   NonFiniteDetail("Jacobian", VectorMap(s.jacobian.data(), m * total_dof)));
   }
 
+  return true;
+}
+
+void Ekf::CrossCovarianceAndInnovation(const factors::Factor& factor) {
+  Scratch& s = scratch_;
+  const auto& specs = factor.blocks();
+  const int m = factor.num_residuals();
   // P H^T from the touched columns only: block i adds P(:, block i) H_i^T,
   // H_i row-major m x dof_i.
   const int n = x_.Dim();
@@ -252,7 +259,22 @@ bool Ekf::Linearize(const factors::Factor& factor, double t, UpdateResult& resul
     s.s.noalias() +=
         JacobianBlock(s.jacobian_ptrs[i], m, dof) * s.pht.middleRows(s.offsets[i], dof);
   }
-  return true;
+}
+
+void Ekf::Innovation(const factors::Factor& factor) {
+  Scratch& s = scratch_;
+  const auto& specs = factor.blocks();
+  const int m = factor.num_residuals();
+  // S = R + sum_ij H_i P_ij H_j^T over the touched blocks only: O(m d^2),
+  // not the O(m n d) of P H^T, which only Update's gain needs.
+  s.s = factor.noise().covariance();
+  for (size_t i = 0; i < specs.size(); ++i) {
+    for (size_t j = 0; j < specs.size(); ++j) {
+      s.hp.noalias() = JacobianBlock(s.jacobian_ptrs[i], m, specs[i].dof) *
+                       p_.block(s.offsets[i], s.offsets[j], specs[i].dof, specs[j].dof);
+      s.s.noalias() += s.hp * JacobianBlock(s.jacobian_ptrs[j], m, specs[j].dof).transpose();
+    }
+  }
 }
 
 bool Ekf::Gate(const std::string& type, int m, UpdateResult& result) {
@@ -290,7 +312,9 @@ bool Ekf::Gate(const std::string& type, int m, UpdateResult& result) {
 UpdateResult Ekf::Update(const factors::Factor& factor, double t) {
   UpdateResult result;
   const int m = factor.num_residuals();
-  if (!Linearize(factor, t, result) || !Gate(factor.type(), m, result)) return result;
+  if (!Linearize(factor, t, result)) return result;
+  CrossCovarianceAndInnovation(factor);
+  if (!Gate(factor.type(), m, result)) return result;
   Scratch& s = scratch_;
   const int n = x_.Dim();
   // K = P H^T S^-1, delta = -K r0, P <- P - K S K^T = P - C C^T with
@@ -352,10 +376,9 @@ std::vector<UpdateResult> Ekf::UpdateJointly(const std::vector<const factors::Fa
   int applied = 0;
   for (size_t k = 0; k < factors.size(); ++k) {
     const factors::Factor& factor = *factors[k];
-    if (!Linearize(factor, t, results[k]) ||
-        !Gate(factor.type(), factor.num_residuals(), results[k])) {
-      continue;
-    }
+    if (!Linearize(factor, t, results[k])) continue;
+    Innovation(factor);
+    if (!Gate(factor.type(), factor.num_residuals(), results[k])) continue;
     AddInformation(factor, s.information, s.gradient);
     results[k].status = UpdateStatus::kApplied;
     ++applied;

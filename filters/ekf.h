@@ -198,16 +198,22 @@ class Ekf {
     Eigen::MatrixXd information;
     Eigen::VectorXd gradient;
     std::vector<Eigen::MatrixXd> whitened;
+    Eigen::MatrixXd hp;  // H_i P_ij, for S
     Eigen::MatrixXd c;
     Eigen::MatrixXd m;
   };
 
   // Update's steps, shared by UpdateJointly. Linearize checks the factor
-  // and its time and writes r0, H (by block), P H^T and S = H P H^T + R
-  // into the scratch; Gate computes the NIS from them (factorizing S in
+  // and its time and writes r0 and H (by block) into the scratch; then
+  // CrossCovarianceAndInnovation writes P H^T and S = H P H^T + R (Update, whose
+  // gain needs P H^T), or Innovation S alone from P's touched blocks
+  // (UpdateJointly); Gate computes the NIS from r0 and S (factorizing S in
   // place when m > 1: L in its lower triangle, L^-1 r0 in w) and gates.
-  // Each returns false with the result rejected, and counted, otherwise.
+  // Linearize and Gate return false with the result rejected, and counted,
+  // otherwise.
   bool Linearize(const factors::Factor& factor, double t, UpdateResult& result);
+  void CrossCovarianceAndInnovation(const factors::Factor& factor);
+  void Innovation(const factors::Factor& factor);
   bool Gate(const std::string& type, int m, UpdateResult& result);
   // Adds a linearized factor's H^T R^-1 H and H^T R^-1 r0 (scratch, from
   // Linearize) to the blocks it touches.
