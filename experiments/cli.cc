@@ -350,10 +350,16 @@ namespace {
 // a block, which a trial's growing event vector happened to do; they are set
 // here so that the cost does not depend on it. Measured (S1, N = 65, one
 // trial, joint update): 17.8 s for the centralized EKF before, 12.3 s after.
+// The top pad (what an arena takes beyond a request when it grows, and keeps
+// when it trims) lets a worker thread's arena keep the memory of one trial's
+// batch for the next: S1, N = 17, two threads, 4 batch trials, 16.4 -> 13.4
+// s and 285,000 -> 10,000 page faults; 20 trials of every estimator 105 ->
+// 100 s; the same bits.
 void KeepLargeTemporariesInTheHeap() {
 #ifdef __GLIBC__
   mallopt(M_MMAP_THRESHOLD, 32 << 20);
   mallopt(M_TRIM_THRESHOLD, 64 << 20);
+  mallopt(M_TOP_PAD, 256 << 20);
 #endif
 }
 
