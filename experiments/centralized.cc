@@ -200,7 +200,7 @@ EstimatorOutput CentralizedBatch::Run(const Trial& trial,
     trajectory.preintegrator->Reset(initial.mean, r, 0.0);
     trajectories.push_back(std::move(trajectory));
   }
-  CentralizedFilter filter(trial, filters::EkfOptions{});
+  CentralizedFilter filter(trial, filters::EkfOptions{}, CentralizedUpdate::kJoint);
   for (const TeamEvent& event : events) {
     filter.OnEvent(event);
     std::visit(Overloaded{

@@ -11,9 +11,11 @@
 //   planar RelativeMotion; the IMU's bias-corrected ImuRelativeMotion and
 //   the bias random walk), the same measurement factors as the EKF, placed
 //   at their key frames, and the EKF's outlier gate; anchored by the shared
-//   initial belief as a prior on each robot's first state, initialized by
-//   dead reckoning from it, reporting the marginal covariances of the poses
-//   at the evaluation times and the gated measurements per type.
+//   initial belief as a prior on each robot's first state, initialized at
+//   the centralized EKF's estimates (its joint update, which is cheaper at
+//   the sizes of S1 and only moves the start), reporting the marginal
+//   covariances of the poses at the evaluation times and the gated
+//   measurements per type.
 #ifndef DCLIPSE_EXPERIMENTS_CENTRALIZED_H_
 #define DCLIPSE_EXPERIMENTS_CENTRALIZED_H_
 

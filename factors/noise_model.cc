@@ -29,8 +29,23 @@ NoiseModel NoiseModel::FromVariance(double variance, std::string_view what) {
 }
 
 void NoiseModel::Whiten(double* residual) const {
+  if (dim() == 1) {  // the product's one multiplication, without its temporary
+    residual[0] *= sqrt_information_(0, 0);
+    return;
+  }
   Eigen::Map<Eigen::VectorXd> r(residual, dim());
   r = sqrt_information_ * r;
+}
+
+void NoiseModel::WhitenJacobian(double* jacobian, int cols) const {
+  if (dim() == 1) {  // a scalar measurement's: no product to form
+    const double s = sqrt_information_(0, 0);
+    for (int c = 0; c < cols; ++c) jacobian[c] *= s;
+    return;
+  }
+  Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> j(jacobian,
+                                                                                       dim(), cols);
+  j = sqrt_information_ * j;
 }
 
 }  // namespace dclipse::factors

@@ -36,6 +36,8 @@ class NoiseModel {
 
   // S r, in place.
   void Whiten(double* residual) const;
+  // S J, in place, for a row-major dim() x cols Jacobian.
+  void WhitenJacobian(double* jacobian, int cols) const;
 
  private:
   NoiseModel(Eigen::MatrixXd covariance, Eigen::MatrixXd sqrt_information)

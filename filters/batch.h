@@ -7,9 +7,11 @@
 // trajectories live in one problem, linked by inter-robot factors.
 //
 // Solve() minimizes sum |S_f r_f|^2 with the factor graph's sparse linear
-// algebra by default and, if asked, computes the marginal covariance of
-// the variables asked for in their tangent spaces, the batch counterpart of
-// the EKF's covariance.
+// algebra, by default with its Gauss-Newton minimizer on the normal
+// equations (BatchOptions; Ceres' Levenberg-Marquardt reaches the same
+// minimum, factor_graph.h, in about 1.6 times the time on an S1 trial), and,
+// if asked, computes the marginal covariance of the variables asked for in
+// their tangent spaces, the batch counterpart of the EKF's covariance.
 //
 // Outliers, the counterpart of the EKF's NIS gate: with a gate, a first
 // solve is followed by a test of every measurement factor (AddMeasurement)
@@ -35,6 +37,7 @@
 namespace dclipse::filters {
 
 struct BatchOptions : SolveOptions {
+  BatchOptions() { minimizer = Minimizer::kGaussNewton; }  // see the file comment
   bool compute_covariances = true;
   // The variables whose marginal covariances Solve computes; all if empty.
   // (One selected inversion gives them all, at about the cost of one

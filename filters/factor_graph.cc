@@ -1,6 +1,8 @@
 #include "filters/factor_graph.h"
 
 #include <algorithm>
+#include <chrono>
+#include <cmath>
 #include <cstdint>
 #include <functional>
 #include <map>
@@ -17,6 +19,7 @@
 
 #include "factors/ceres_cost.h"
 #include "factors/prior.h"
+#include "filters/normal_equations.h"
 #include "filters/selected_inversion.h"
 #include "lie/ceres_manifold.h"
 #include "lie/matrix_checks.h"
@@ -46,6 +49,9 @@ ceres::Solver::Options SolverOptions(const SolveOptions& options) {
 // covariance, sparse: every pivot scaled by its diagonal entry
 // (filters/selected_inversion.h); dense: kMinReciprocalCondition.
 constexpr double kMinPivotRatio = 1e-12;
+
+// Gauss-Newton halves a step that raises the cost at most this many times.
+constexpr int kMaxHalvings = 30;
 
 // Each set's joint covariance, its variables' blocks stacked in order, from
 // block_of(a, b, rows, cols): the covariance block of variables a and b.
@@ -87,27 +93,6 @@ void AddBlock(const Eigen::MatrixXd& block, int row, int col,
   for (int c = 0; c < block.cols(); ++c) {
     for (int r = 0; r < block.rows(); ++r) triplets.emplace_back(row + r, col + c, block(r, c));
   }
-}
-
-// H = J^T J with an explicit zero in every block (a, b) that a set pairs,
-// so that its selected inverse has the sets' cross-covariances.
-template <class Variable>
-Eigen::SparseMatrix<double> SparseInformation(
-    const Eigen::SparseMatrix<double>& j, const std::map<const Variable*, int>& offsets,
-    const std::vector<std::vector<const Variable*>>& sets) {
-  std::vector<Eigen::Triplet<double>> pairs;
-  for (const std::vector<const Variable*>& variables : sets) {
-    for (const Variable* a : variables) {
-      for (const Variable* b : variables) {
-        if (a == b) continue;
-        AddBlock(Eigen::MatrixXd::Zero(lie::TangentDim(a->value), lie::TangentDim(b->value)),
-                 offsets.at(a), offsets.at(b), pairs);
-      }
-    }
-  }
-  Eigen::SparseMatrix<double> zeros(j.cols(), j.cols());
-  zeros.setFromTriplets(pairs.begin(), pairs.end());
-  return Eigen::SparseMatrix<double>(j.transpose() * j) + zeros;
 }
 
 // "SE2 of tangent size 3".
@@ -206,6 +191,7 @@ void FactorGraph::AddVariable(const lie::BlockKey& key, const lie::BlockValue& i
     throw std::invalid_argument("FactorGraph::AddVariable: initial value of " + lie::ToString(key) +
                                 " is not finite");
   }
+  StructureChanged();
   Variable& variable = variables_[key];
   insertion_order_.push_back(&variable);
   variable.key = key;
@@ -245,6 +231,7 @@ void FactorGraph::AddFactor(std::shared_ptr<const factors::Factor> factor) {
   if (factor == nullptr) throw std::invalid_argument("FactorGraph::AddFactor: no factor");
   std::vector<Variable*> bound;
   for (size_t i = 0; i < factor->blocks().size(); ++i) bound.push_back(&BoundVariable(*factor, i));
+  StructureChanged();
   std::vector<double*> blocks;
   for (Variable* variable : bound) {
     ++variable->num_factors;
@@ -270,7 +257,14 @@ void FactorGraph::Drop(size_t index) {
   if (bound.dropped) return;
   bound.dropped = true;
   bound.stack->Drop(bound.member);
-  for (Variable* variable : bound.variables) --variable->num_factors;
+  for (Variable* variable : bound.variables) {
+    if (--variable->num_factors == 0) StructureChanged();  // it leaves J's columns
+  }
+}
+
+void FactorGraph::StructureChanged() {
+  equations_.reset();
+  paired_equations_.reset();
 }
 
 std::vector<size_t> FactorGraph::FactorsOf(const std::vector<const Variable*>& variables) const {
@@ -312,6 +306,7 @@ std::optional<factors::WhitenedLinearization> FactorGraph::LinearizeAt(const Bou
 
 void FactorGraph::Remove(const std::vector<const Variable*>& variables,
                          const std::vector<size_t>& factors) {
+  StructureChanged();
   // Ceres removes a parameter block with the residual blocks over it: a
   // stack's members are over the same variables, so they all go.
   for (const Variable* variable : variables) {
@@ -452,8 +447,208 @@ class LinearizationPointRecorder final : public ceres::IterationCallback {
   bool last_accepted_ = false;
 };
 
+// The graph's Gauss-Newton normal equations (filters/normal_equations.h):
+// a column block per variable that factors involve, in the order added (J's
+// columns in ComputeJacobian), a term per factor that is not dropped, and
+// H's pattern over them and over every pair of variables of the `sets` it
+// was built for (covariance sets, whose cross-covariances the selected
+// inversion needs there). Valid while the graph's variables and factors do
+// not change (Drop may: a dropped factor is skipped, and its blocks of the
+// pattern add nothing).
+class FactorGraph::GaussNewton {
+ public:
+  GaussNewton(const FactorGraph& graph, const std::vector<std::vector<const Variable*>>& sets) {
+    std::vector<int> dims;
+    for (const Variable* variable : graph.insertion_order_) {
+      if (variable->num_factors == 0) continue;  // not a column
+      column_of_.emplace(variable, static_cast<int>(dims.size()));
+      columns_.push_back(const_cast<Variable*>(variable));
+      dims.push_back(lie::TangentDim(variable->value));
+    }
+    std::vector<int> term_begin{0}, term_variables;
+    for (const BoundFactor& bound : graph.factors_) {
+      if (bound.dropped) continue;
+      terms_.push_back(&bound);
+      int size = bound.factor->num_residuals();
+      for (const Variable* variable : bound.variables) {
+        term_variables.push_back(column_of_.at(variable));
+        parameters_.push_back(lie::AmbientData(variable->value));
+        size += bound.factor->num_residuals() * lie::TangentDim(variable->value);
+      }
+      term_begin.push_back(static_cast<int>(term_variables.size()));
+      buffer_.resize(std::max(buffer_.size(), static_cast<size_t>(size)));
+    }
+    for (const std::vector<const Variable*>& set : sets) {  // terms without rows
+      if (set.size() < 2) continue;
+      for (const Variable* variable : set) term_variables.push_back(column_of_.at(variable));
+      term_begin.push_back(static_cast<int>(term_variables.size()));
+    }
+    equations_.emplace(std::move(dims), std::move(term_begin), std::move(term_variables));
+  }
+
+  NormalEquations& equations() { return *equations_; }
+  int Offset(const Variable* variable) const { return equations_->offset(column_of_.at(variable)); }
+
+  // Cost, H and g at the current values; false if a factor cannot be
+  // evaluated there. With a linearization point, a factor whose variables
+  // all have a value there is linearized there (Marginalize's convention),
+  // which gives H; cost and g are then not those of the current values.
+  bool Linearize(const Values* point = nullptr) {
+    equations_->SetZero();
+    std::vector<const double*> at_point;
+    std::vector<double*> jacobians;
+    size_t first = 0;  // the term's first variable, in parameters_
+    for (size_t f = 0; f < terms_.size(); ++f) {
+      const BoundFactor& bound = *terms_[f];
+      const std::vector<Variable*>& variables = bound.variables;
+      const double* const* parameters = parameters_.data() + first;
+      first += variables.size();
+      if (bound.dropped) continue;
+      if (point != nullptr && std::all_of(variables.begin(), variables.end(),
+                                          [&](auto* v) { return point->count(v->key) > 0; })) {
+        at_point.clear();
+        for (const Variable* v : variables) at_point.push_back(lie::AmbientData(point->at(v->key)));
+        parameters = at_point.data();
+      }
+      const factors::Factor& factor = *bound.factor;
+      const int m = factor.num_residuals();
+      jacobians.clear();
+      double* next = buffer_.data() + m;
+      for (const Variable* variable : variables) {
+        jacobians.push_back(next);
+        next += m * lie::TangentDim(variable->value);
+      }
+      if (!factor.Evaluate(parameters, buffer_.data(), jacobians.data())) return false;
+      factor.noise().Whiten(buffer_.data());
+      for (size_t i = 0; i < jacobians.size(); ++i) {
+        factor.noise().WhitenJacobian(jacobians[i], lie::TangentDim(variables[i]->value));
+      }
+      equations_->Add(static_cast<int>(f), m, buffer_.data(), jacobians.data());
+    }
+    return true;
+  }
+
+  double cost() const { return equations_->cost(); }
+  double GradientMaxNorm() const { return equations_->gradient().lpNorm<Eigen::Infinity>(); }
+  std::optional<Eigen::VectorXd> Step() { return equations_->Step(kMinPivotRatio); }
+
+  // The variables' ambient values, stacked.
+  std::vector<double> Values() const {
+    std::vector<double> out;
+    for (const Variable* variable : columns_) {
+      const double* data = lie::AmbientData(variable->value);
+      out.insert(out.end(), data, data + lie::AmbientSize(variable->value));
+    }
+    return out;
+  }
+  void SetValues(const std::vector<double>& values) {
+    const double* next = values.data();
+    for (Variable* variable : columns_) {
+      const int size = lie::AmbientSize(variable->value);
+      std::copy_n(next, size, lie::MutableAmbientData(variable->value));
+      next += size;
+    }
+  }
+  // X <- X (+) step, each variable on its manifold.
+  void Retract(const Eigen::VectorXd& step) {
+    std::vector<double> moved;
+    for (size_t v = 0; v < columns_.size(); ++v) {
+      double* x = lie::MutableAmbientData(columns_[v]->value);
+      moved.resize(lie::AmbientSize(columns_[v]->value));
+      columns_[v]->manifold->Plus(x, step.data() + equations_->offset(static_cast<int>(v)),
+                                  moved.data());
+      std::copy(moved.begin(), moved.end(), x);
+    }
+  }
+
+ private:
+  std::map<const Variable*, int> column_of_;
+  std::vector<Variable*> columns_;
+  std::vector<const BoundFactor*> terms_;  // one per term with rows
+  std::optional<NormalEquations> equations_;
+  // The terms' parameters (their variables' values), one after another.
+  std::vector<const double*> parameters_;
+  std::vector<double> buffer_;  // the largest term's residual and Jacobians
+};
+
+FactorGraph::GaussNewton& FactorGraph::NormalEquationsFor(
+    const std::vector<std::vector<const Variable*>>& sets) {
+  const bool pairs =
+      std::any_of(sets.begin(), sets.end(), [](const auto& set) { return set.size() > 1; });
+  if (pairs) {
+    paired_equations_ = std::make_unique<GaussNewton>(*this, sets);
+    return *paired_equations_;
+  }
+  if (equations_ == nullptr) equations_ = std::make_unique<GaussNewton>(*this, sets);
+  return *equations_;
+}
+
+SolveSummary FactorGraph::SolveGaussNewton(const SolveOptions& options) {
+  if (options.linear_algebra != LinearAlgebra::kSparse || options.record_linearization_point) {
+    throw std::invalid_argument(
+        "FactorGraph::Solve: Gauss-Newton takes sparse linear algebra and records no "
+        "linearization point");
+  }
+  const auto start = std::chrono::steady_clock::now();
+  GaussNewton& solver = NormalEquationsFor({});
+  SolveSummary out;
+  const auto finish = [&](const std::string& why) {
+    out.solve_time_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    out.report = "Gauss-Newton, " + std::to_string(out.iterations) + " steps (" +
+                 std::to_string(out.rejected_steps) + " halvings), cost " +
+                 std::to_string(out.initial_cost) + " -> " + std::to_string(out.final_cost) + ": " +
+                 why;
+    return out;
+  };
+  if (!solver.Linearize()) return finish("a factor cannot be evaluated at the initial values");
+  out.initial_cost = out.final_cost = solver.cost();
+  out.usable = true;
+  for (int iteration = 0; iteration < options.max_iterations; ++iteration) {
+    if (solver.GradientMaxNorm() <= options.gradient_tolerance) {
+      out.converged = true;
+      return finish("gradient tolerance");
+    }
+    std::optional<Eigen::VectorXd> step = solver.Step();
+    if (!step) {
+      out.usable = false;
+      return finish("J^T J is not positive definite");
+    }
+    const std::vector<double> values = solver.Values();
+    const double x_norm = Eigen::Map<const Eigen::VectorXd>(values.data(), values.size()).norm();
+    if (step->norm() <= options.parameter_tolerance * (x_norm + options.parameter_tolerance)) {
+      out.converged = true;
+      return finish("parameter tolerance");
+    }
+    const double cost = out.final_cost;
+    ++out.iterations;
+    for (int halving = 0;; ++halving) {
+      solver.Retract(*step);
+      // A step within the tolerance either way (a rise at rounding) ends
+      // the solve below.
+      if (solver.Linearize() && solver.cost() <= cost + options.function_tolerance * cost) {
+        break;
+      }
+      solver.SetValues(values);
+      ++out.rejected_steps;
+      if (halving == kMaxHalvings) {
+        solver.Linearize();
+        return finish("no step lowers the cost");
+      }
+      *step *= 0.5;
+    }
+    out.final_cost = solver.cost();
+    if (std::abs(cost - out.final_cost) <= options.function_tolerance * cost) {
+      out.converged = true;
+      return finish("function tolerance");
+    }
+  }
+  return finish("iteration limit");
+}
+
 SolveSummary FactorGraph::Solve(const SolveOptions& options) {
   CloseStack();
+  if (options.minimizer == Minimizer::kGaussNewton) return SolveGaussNewton(options);
   ceres::Solver::Options solver = SolverOptions(options);
   std::optional<LinearizationPointRecorder> recorder;
   if (options.record_linearization_point) {
@@ -554,25 +749,27 @@ std::optional<std::vector<Eigen::MatrixXd>> FactorGraph::MarginalCovariances(
       if (variable->num_factors == 0) return std::nullopt;
     }
   }
+  if (options.linear_algebra == LinearAlgebra::kSparse) {
+    GaussNewton& equations = NormalEquationsFor(set_variables);
+    if (!equations.Linearize(linearization_point)) return std::nullopt;
+    const SparseLdlt* ldlt = equations.equations().Factorize(kMinPivotRatio);
+    if (ldlt == nullptr) return std::nullopt;
+    const SelectedInverse inverse = SelectedInverse::FromFactorization(*ldlt);
+    return Assemble(set_variables, [&](const Variable* a, const Variable* b, int rows, int cols) {
+      return inverse.Block(equations.Offset(a), equations.Offset(b), rows, cols);
+    });
+  }
   const std::optional<Jacobian> jacobian = ComputeJacobian(linearization_point);
   if (!jacobian) return std::nullopt;
   const std::map<const Variable*, int>& offsets = jacobian->offsets;
-  if (options.linear_algebra == LinearAlgebra::kDense) {
-    const Eigen::MatrixXd j(jacobian->whitened);
-    const Eigen::LLT<Eigen::MatrixXd> llt(j.transpose() * j);
-    if (llt.info() != Eigen::Success || !(llt.rcond() >= kMinReciprocalCondition)) {
-      return std::nullopt;
-    }
-    const Eigen::MatrixXd sigma = llt.solve(Eigen::MatrixXd::Identity(j.cols(), j.cols()));
-    return Assemble(set_variables, [&](const Variable* a, const Variable* b, int rows, int cols) {
-      return Eigen::MatrixXd(sigma.block(offsets.at(a), offsets.at(b), rows, cols));
-    });
+  const Eigen::MatrixXd j(jacobian->whitened);
+  const Eigen::LLT<Eigen::MatrixXd> llt(j.transpose() * j);
+  if (llt.info() != Eigen::Success || !(llt.rcond() >= kMinReciprocalCondition)) {
+    return std::nullopt;
   }
-  const std::optional<SelectedInverse> inverse = SelectedInverse::Compute(
-      SparseInformation(jacobian->whitened, offsets, set_variables), kMinPivotRatio);
-  if (!inverse) return std::nullopt;
+  const Eigen::MatrixXd sigma = llt.solve(Eigen::MatrixXd::Identity(j.cols(), j.cols()));
   return Assemble(set_variables, [&](const Variable* a, const Variable* b, int rows, int cols) {
-    return inverse->Block(offsets.at(a), offsets.at(b), rows, cols);
+    return Eigen::MatrixXd(sigma.block(offsets.at(a), offsets.at(b), rows, cols));
   });
 }
 

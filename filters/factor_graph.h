@@ -38,6 +38,22 @@
 //               factorization of J^T J: problems of a few blocks such as
 //               the fusion of two beliefs;
 //  - no logging.
+// A solve with Minimizer::kGaussNewton (sparse linear algebra only) does
+// not go through Ceres: each iteration forms the normal equations
+// H = J^T J, g = J^T S r over the factors at once, on a pattern built once
+// and kept until the graph's variables or factors change
+// (filters/normal_equations.h), and takes the step -H^-1 g if it does not
+// raise the cost, and half of it otherwise (up to 30 times); it stops on the
+// same three tolerances: the relative cost change of a step, the
+// gradient's largest entry, and the step's norm relative to that of the
+// variables' ambient values. Ceres' minimizer (Levenberg-Marquardt with the
+// huge initial trust region above) takes the same Gauss-Newton steps on
+// these problems, with more work around each: the batch of an S1 trial of
+// 17 robots (76,551 tangent dimensions, 842,000 ranges) took 2.09 and
+// 1.28 s for its two solves with Ceres, 1.04 and 0.50 s here, to the same
+// cost within 1e-13. The one difference: a step whose cost change is within
+// the tolerance ends Ceres' solve untaken and this one's taken, which moved
+// the batch's NEES by up to 4e-5 relative (S1, 17 robots, 20 trials).
 // Both covariance paths start from one J, assembled from the factors' own
 // tangent Jacobians whitened by S_f (a row block per factor and a column
 // block per variable that factors involve, in the order they were added).
@@ -51,14 +67,18 @@
 // solves for every column asked for, took about 90% of a batch's time (a
 // 30 s S1 trial, 3 robots: 3.6 of 4.0 s; the 60 s 3D trial: 52 of 55 s).
 //
-// The sparse covariances: H = J^T J, with an explicit zero in every block
-// (a, b) that a set pairs, is factored as P H P^T = L D L^T (Eigen's
-// SimplicialLDLT, approximate minimum degree), and H^-1 is computed on L's
-// pattern only (filters/selected_inversion.h), which holds every block
-// asked for, in about the factorization's time. With J's assembly and the
-// product J^T J this is about 12% of an S1 trial's batch (17 robots) and
-// about 20% of the 3D trial's 3.0 s. CHOLMOD's simplicial LDL^T factors these matrices in about
-// half of Eigen's time, which would save about 3%. The price of the normal
+// The sparse covariances: H = J^T J (filters/normal_equations.h), with a
+// block for every pair (a, b) that a set pairs, is factored as
+// P H P^T = L D L^T (Eigen's SimplicialLDLT, approximate minimum degree),
+// and H^-1 is computed on L's pattern only (filters/selected_inversion.h),
+// which holds every block asked for, in about the factorization's time.
+// For the batch (single variables) the normal equations and their ordering
+// are those its Gauss-Newton solve kept: one pass over the factors at the
+// solution, one factorization and the inversion, about 15% of an S1
+// trial's batch (17 robots; 0.47 s). H is summed factor by factor, not
+// formed as the product of an assembled J, and rounds differently; both
+// agree with ceres::Covariance to 1e-9 (marginal_covariance_test).
+// The price of the normal
 // equations is accuracy: forming and factoring H squares J's condition
 // number, so the covariances carry relative errors of about
 // eps * cond(diag(H)^-1/2 H diag(H)^-1/2), measured against a long double
@@ -71,7 +91,9 @@
 // above 1e-7 (3D) and 1e-4 (S1); rank-deficient ones have them at rounding
 // (|d_j| / H_jj below 1e-14 on chains of thousands of poses).
 //
-// Contract: AddVariable, AddFactor and MarginalCovariances throw
+// Contract: Solve throws std::invalid_argument for Gauss-Newton with dense
+// linear algebra or with record_linearization_point. AddVariable, AddFactor
+// and MarginalCovariances throw
 // std::invalid_argument with a message naming the variable, or the factor
 // type, block index and key, for a key that is not a variable (or is
 // already one), a factor block whose group or tangent size differs from its
@@ -114,7 +136,11 @@ enum class LinearAlgebra { kSparse, kDense };
 // be at least this for its inverse to be a covariance.
 inline constexpr double kMinReciprocalCondition = 1e-14;
 
+// How a solve minimizes the cost (see the file comment).
+enum class Minimizer { kLevenbergMarquardt, kGaussNewton };
+
 struct SolveOptions {
+  Minimizer minimizer = Minimizer::kLevenbergMarquardt;
   int max_iterations = 50;
   int num_threads = 1;
   // Convergence: relative cost change, gradient and step tolerances.
@@ -126,7 +152,7 @@ struct SolveOptions {
   // Gauss-Newton step was linearized: the values before the last accepted
   // step, or the solution itself if the last step was rejected (or none was
   // taken), so that final = point (+) step. Costs a copy of the values per
-  // iteration.
+  // iteration. Levenberg-Marquardt only.
   bool record_linearization_point = false;
 };
 
@@ -230,6 +256,14 @@ class FactorGraph {
   };
 
   class StackedCost;
+  class GaussNewton;
+  SolveSummary SolveGaussNewton(const SolveOptions& options);
+  // The normal equations with the pattern that `sets` need: the graph's
+  // own, kept until its variables or factors change, if no set pairs two
+  // variables; otherwise built for them.
+  GaussNewton& NormalEquationsFor(const std::vector<std::vector<const Variable*>>& sets);
+  // Forgets the kept normal equations (their pattern is the graph's).
+  void StructureChanged();
   struct BoundFactor {
     std::shared_ptr<const factors::Factor> factor;
     std::vector<Variable*> variables;  // one per factor block
@@ -270,6 +304,7 @@ class FactorGraph {
   std::vector<const Variable*> insertion_order_;
   std::vector<BoundFactor> factors_;
   std::unique_ptr<ceres::Problem> problem_;
+  std::unique_ptr<GaussNewton> equations_, paired_equations_;
   // The residual block that factors over the same variables as the last
   // one join, added to the problem when a factor over other variables
   // comes, or at Solve.

@@ -5,29 +5,13 @@
 #include <string>
 #include <vector>
 
-#include <Eigen/OrderingMethods>
-#include <Eigen/SparseCholesky>
-
 namespace dclipse::filters {
 namespace {
 
-using Ldlt =
-    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower, Eigen::AMDOrdering<int>>;
-
 // The index in P H P^T of each of H's n indices.
-Eigen::VectorXi PermutedIndices(const Ldlt& ldlt, int n) {
+Eigen::VectorXi PermutedIndices(const SparseLdlt& ldlt, int n) {
   if (ldlt.permutationP().size() == 0) return Eigen::VectorXi::LinSpaced(n, 0, n - 1);
   return ldlt.permutationP().indices();
-}
-
-// Whether every pivot d_j exceeds min_pivot_ratio (P H P^T)_jj.
-bool PivotsPass(const Eigen::VectorXd& d, const Eigen::SparseMatrix<double>& h,
-                const Eigen::VectorXi& permuted, double min_pivot_ratio) {
-  const Eigen::VectorXd diagonal = h.diagonal();
-  for (int i = 0; i < diagonal.size(); ++i) {
-    if (!(d[permuted[i]] > min_pivot_ratio * diagonal[i])) return false;
-  }
-  return true;
 }
 
 // Z's strict lower triangle into z, which has the pattern of the unit lower
@@ -74,18 +58,32 @@ void Takahashi(const Eigen::SparseMatrix<double>& l, const Eigen::VectorXd& d,
 
 }  // namespace
 
+bool PassesPivotTest(const SparseLdlt& ldlt, const Eigen::SparseMatrix<double>& h,
+                     double min_pivot_ratio) {
+  const Eigen::VectorXi permuted = PermutedIndices(ldlt, static_cast<int>(h.rows()));
+  const Eigen::VectorXd d = ldlt.vectorD();
+  const Eigen::VectorXd diagonal = h.diagonal();
+  for (int i = 0; i < diagonal.size(); ++i) {
+    if (!(d[permuted[i]] > min_pivot_ratio * diagonal[i])) return false;
+  }
+  return true;
+}
+
 std::optional<SelectedInverse> SelectedInverse::Compute(const Eigen::SparseMatrix<double>& h,
                                                         double min_pivot_ratio) {
-  const int n = static_cast<int>(h.rows());
-  const Ldlt ldlt(h);
-  if (ldlt.info() != Eigen::Success) return std::nullopt;
-  SelectedInverse out;
-  out.permuted_ = PermutedIndices(ldlt, n);
-  const Eigen::VectorXd d = ldlt.vectorD();
-  if (!PivotsPass(d, h, out.permuted_, min_pivot_ratio)) return std::nullopt;
+  const SparseLdlt ldlt(h);
+  if (ldlt.info() != Eigen::Success || !PassesPivotTest(ldlt, h, min_pivot_ratio)) {
+    return std::nullopt;
+  }
+  return FromFactorization(ldlt);
+}
+
+SelectedInverse SelectedInverse::FromFactorization(const SparseLdlt& ldlt) {
   const Eigen::SparseMatrix<double>& l = ldlt.matrixL().nestedExpression();
+  SelectedInverse out;
+  out.permuted_ = PermutedIndices(ldlt, static_cast<int>(l.rows()));
   out.z_ = l;
-  Takahashi(l, d, out.z_, out.z_diagonal_);
+  Takahashi(l, ldlt.vectorD(), out.z_, out.z_diagonal_);
   return out;
 }
 

@@ -37,9 +37,20 @@
 #include <optional>
 
 #include <Eigen/Core>
+#include <Eigen/OrderingMethods>
+#include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
 
 namespace dclipse::filters {
+
+// P H P^T = L D L^T from H's lower triangle, P by approximate minimum degree.
+using SparseLdlt =
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower, Eigen::AMDOrdering<int>>;
+
+// Whether a successful factorization of h passes the pivot test above: every
+// d_j > min_pivot_ratio (P H P^T)_jj.
+bool PassesPivotTest(const SparseLdlt& ldlt, const Eigen::SparseMatrix<double>& h,
+                     double min_pivot_ratio);
 
 class SelectedInverse {
  public:
@@ -47,6 +58,8 @@ class SelectedInverse {
   // belong to the pattern). Empty unless H passes the pivot test.
   static std::optional<SelectedInverse> Compute(const Eigen::SparseMatrix<double>& h,
                                                 double min_pivot_ratio);
+  // From a successful factorization of H that passed the pivot test.
+  static SelectedInverse FromFactorization(const SparseLdlt& ldlt);
 
   // The block of H^-1 at rows [row, row + rows) and columns [col, col + cols)
   // (H's indices); throws std::logic_error if an entry is off the pattern.

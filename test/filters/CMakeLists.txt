@@ -1,6 +1,7 @@
 dclipse_add_test(ekf_test
   SOURCES chi_square_test.cc covariance_propagation_test.cc ekf_test.cc batch_test.cc
-          factor_graph_test.cc marginal_covariance_test.cc selected_inversion_test.cc
+          factor_graph_test.cc marginal_covariance_test.cc normal_equations_test.cc
+          selected_inversion_test.cc
           small_products_test.cc
   LIBS dclipse::filters)
 dclipse_add_test(motion_test

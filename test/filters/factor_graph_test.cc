@@ -4,6 +4,7 @@
 #include "filters/factor_graph.h"
 
 #include <algorithm>
+#include <cmath>
 #include <memory>
 #include <random>
 #include <stdexcept>
@@ -356,6 +357,108 @@ TEST(FactorGraphTest, StackedResidualBlocksSolveTheSameProblem) {
     }
   }
   EXPECT_THROW(FactorGraph(0), std::invalid_argument);
+}
+
+// Gauss-Newton (Minimizer::kGaussNewton) and Ceres' Levenberg-Marquardt
+// reach the same minimum of the same problem, from initial values off the
+// truth: SE(2) poses linked by ranges.
+TEST(FactorGraphGaussNewtonTest, ReachesTheMinimumCeresReaches) {
+  std::mt19937 rng(21);
+  std::vector<lie::SE2::Element> truth;
+  const auto factors = RangeProblem(truth, rng);
+  const std::vector<BlockKey> keys = {{1, 0}, {2, 0}, {3, 0}};
+  std::vector<std::unique_ptr<FactorGraph>> graphs;
+  std::vector<SolveSummary> summaries;
+  for (const Minimizer minimizer : {Minimizer::kLevenbergMarquardt, Minimizer::kGaussNewton}) {
+    auto& graph = graphs.emplace_back(std::make_unique<FactorGraph>());
+    for (int r = 0; r < 3; ++r) {
+      graph->AddVariable(
+          keys[r],
+          GroupValue<lie::SE2>{truth[r] * lie::SE2::Exp(Eigen::Vector3d(0.2, -0.1, 0.15 * r))});
+    }
+    for (const auto& factor : factors) graph->AddFactor(factor);
+    // Both converge linearly here (the residuals at the minimum are not
+    // small): a tight function tolerance, so that both end within 1e-8.
+    SolveOptions options;
+    options.minimizer = minimizer;
+    options.function_tolerance = 1e-15;
+    summaries.push_back(graph->Solve(options));
+    ASSERT_TRUE(summaries.back().converged) << summaries.back().report;
+  }
+  EXPECT_GT(summaries[1].iterations, 1);
+  EXPECT_GT(summaries[1].initial_cost, 10 * summaries[1].final_cost);
+  EXPECT_NEAR(summaries[1].final_cost, summaries[0].final_cost, 1e-10 * summaries[0].final_cost);
+  for (const BlockKey& key : keys) {
+    const auto& x = std::get<GroupValue<lie::SE2>>(graphs[0]->Value(key)).element;
+    const auto& y = std::get<GroupValue<lie::SE2>>(graphs[1]->Value(key)).element;
+    EXPECT_LE(lie::SE2::Minus(x, y).cwiseAbs().maxCoeff(), 1e-8) << lie::ToString(key);
+  }
+}
+
+// A tag on a lever arm, whose range to an anchor depends on the heading
+// alone (the position is held by a prior): r(theta) = sqrt(5 - 4 cos theta).
+// From theta = 0.1 the Gauss-Newton step is about 6 rad, past the minimum
+// and back to where the range is as short; it is halved until it lowers the
+// cost, and the solve ends where the range is the measured one.
+TEST(FactorGraphGaussNewtonTest, HalvesAStepThatRaisesTheCost) {
+  FactorGraph graph;
+  const lie::SE2::Element initial = lie::SE2::Exp(Eigen::Vector3d(0.1, 0.0, 0.0));  // [phi, x, y]
+  graph.AddVariable({1, 0}, GroupValue<lie::SE2>{initial});
+  lie::CompositeState mean;
+  mean.Add<lie::SE2>({1, 0}, initial);
+  graph.AddFactor(std::make_shared<factors::Prior>(
+      mean, Eigen::Vector3d(100.0, 1e-6, 1e-6).asDiagonal().toDenseMatrix()));
+  const Eigen::Vector2d anchor(2.0, 0.0), arm(1.0, 0.0);
+  graph.AddFactor(std::make_shared<factors::RangeToAnchor<lie::SE2>>(BlockKey{1, 0}, std::sqrt(5.0),
+                                                                     anchor, 1e-4, arm));
+  SolveOptions options;
+  options.minimizer = Minimizer::kGaussNewton;
+  const SolveSummary summary = graph.Solve(options);
+  ASSERT_TRUE(summary.converged) << summary.report;
+  EXPECT_GT(summary.rejected_steps, 0) << summary.report;
+  const auto& x = std::get<GroupValue<lie::SE2>>(graph.Value({1, 0})).element;
+  const Eigen::Vector2d tag = x.topRightCorner<2, 1>() + x.topLeftCorner<2, 2>() * arm;
+  EXPECT_NEAR((tag - anchor).norm(), std::sqrt(5.0), 1e-4);  // the prior pulls by ~1e-6
+  const Eigen::Vector2d position = x.topRightCorner<2, 1>();
+  EXPECT_LE(position.norm(), 1e-5);
+}
+
+TEST(FactorGraphGaussNewtonTest, StopsAtTheIterationLimitAndRefusesWhatItCannotDo) {
+  std::mt19937 rng(22);
+  std::vector<lie::SE2::Element> truth;
+  const auto factors = RangeProblem(truth, rng);
+  FactorGraph graph;
+  for (int r = 0; r < 3; ++r) {
+    graph.AddVariable({r + 1, 0},
+                      GroupValue<lie::SE2>{truth[r] * lie::SE2::Exp(Eigen::Vector3d(0.3, 0, 0))});
+  }
+  for (const auto& factor : factors) graph.AddFactor(factor);
+  SolveOptions options;
+  options.minimizer = Minimizer::kGaussNewton;
+  options.max_iterations = 1;
+  const SolveSummary one = graph.Solve(options);
+  EXPECT_TRUE(one.usable);
+  EXPECT_FALSE(one.converged);
+  EXPECT_EQ(one.iterations, 1);
+  EXPECT_LT(one.final_cost, one.initial_cost);
+  EXPECT_THAT(one.report, HasSubstr("iteration limit"));
+
+  options.max_iterations = 50;
+  options.linear_algebra = LinearAlgebra::kDense;
+  EXPECT_THROW(graph.Solve(options), std::invalid_argument);
+  options.linear_algebra = LinearAlgebra::kSparse;
+  options.record_linearization_point = true;
+  EXPECT_THROW(graph.Solve(options), std::invalid_argument);
+
+  // Coincident tags: the range cannot be evaluated at the initial values.
+  FactorGraph undefined;
+  for (int r = 1; r <= 2; ++r) undefined.AddVariable({r, 0}, GroupValue<lie::SE2>{truth[0]});
+  undefined.AddFactor(std::make_shared<factors::InterRobotRange<lie::SE2>>(
+      BlockKey{1, 0}, BlockKey{2, 0}, 1.0, 0.01, Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero()));
+  options.record_linearization_point = false;
+  const SolveSummary none = undefined.Solve(options);
+  EXPECT_FALSE(none.usable);
+  EXPECT_THAT(none.report, HasSubstr("cannot be evaluated"));
 }
 
 const Eigen::VectorXd& VectorOf(const FactorGraph& graph, const BlockKey& key) {
