@@ -163,6 +163,141 @@ class FactorGraph::StackedCost final : public ceres::CostFunction {
   std::vector<Member> members_;
 };
 
+// The graph's Gauss-Newton normal equations (filters/normal_equations.h):
+// a column block per variable that factors involve, in the order added (J's
+// columns in ComputeJacobian), a term per factor that is not dropped, and
+// H's pattern over them and over every pair of variables of the `sets` it
+// was built for (covariance sets, whose cross-covariances the selected
+// inversion needs there). Valid while the graph's variables and factors do
+// not change (Drop may: a dropped factor is skipped, and its blocks of the
+// pattern add nothing).
+class FactorGraph::GaussNewton {
+ public:
+  GaussNewton(const FactorGraph& graph, const std::vector<std::vector<const Variable*>>& sets) {
+    std::vector<int> dims;
+    for (const Variable* variable : graph.insertion_order_) {
+      if (variable->num_factors == 0) continue;  // not a column
+      column_of_.emplace(variable, static_cast<int>(dims.size()));
+      columns_.push_back(const_cast<Variable*>(variable));
+      dims.push_back(lie::TangentDim(variable->value));
+    }
+    std::vector<int> term_begin{0}, term_variables;
+    for (const BoundFactor& bound : graph.factors_) {
+      if (bound.dropped) continue;
+      terms_.push_back(&bound);
+      int size = bound.factor->num_residuals();
+      for (const Variable* variable : bound.variables) {
+        term_variables.push_back(column_of_.at(variable));
+        parameters_.push_back(lie::AmbientData(variable->value));
+        size += bound.factor->num_residuals() * lie::TangentDim(variable->value);
+      }
+      term_begin.push_back(static_cast<int>(term_variables.size()));
+      buffer_.resize(std::max(buffer_.size(), static_cast<size_t>(size)));
+    }
+    for (const std::vector<const Variable*>& set : sets) {  // terms without rows
+      if (set.size() < 2) continue;
+      for (const Variable* variable : set) term_variables.push_back(column_of_.at(variable));
+      term_begin.push_back(static_cast<int>(term_variables.size()));
+    }
+    equations_.emplace(std::move(dims), std::move(term_begin), std::move(term_variables));
+  }
+
+  NormalEquations& equations() { return *equations_; }
+  int Offset(const Variable* variable) const { return equations_->offset(column_of_.at(variable)); }
+
+  // Cost, H and g at the current values; false if a factor cannot be
+  // evaluated there. With a linearization point, a factor whose variables
+  // all have a value there is linearized there (Marginalize's convention),
+  // which gives H; cost and g are then not those of the current values.
+  bool Linearize(const Values* point = nullptr) {
+    at_current_values_ = false;
+    equations_->SetZero();
+    std::vector<const double*> at_point;
+    std::vector<double*> jacobians;
+    size_t first = 0;  // the term's first variable, in parameters_
+    for (size_t f = 0; f < terms_.size(); ++f) {
+      const BoundFactor& bound = *terms_[f];
+      const std::vector<Variable*>& variables = bound.variables;
+      const double* const* parameters = parameters_.data() + first;
+      first += variables.size();
+      if (bound.dropped) continue;
+      if (point != nullptr && std::all_of(variables.begin(), variables.end(),
+                                          [&](auto* v) { return point->count(v->key) > 0; })) {
+        at_point.clear();
+        for (const Variable* v : variables) at_point.push_back(lie::AmbientData(point->at(v->key)));
+        parameters = at_point.data();
+      }
+      const factors::Factor& factor = *bound.factor;
+      const int m = factor.num_residuals();
+      jacobians.clear();
+      double* next = buffer_.data() + m;
+      for (const Variable* variable : variables) {
+        jacobians.push_back(next);
+        next += m * lie::TangentDim(variable->value);
+      }
+      if (!factor.Evaluate(parameters, buffer_.data(), jacobians.data())) return false;
+      factor.noise().Whiten(buffer_.data());
+      for (size_t i = 0; i < jacobians.size(); ++i) {
+        factor.noise().WhitenJacobian(jacobians[i], lie::TangentDim(variables[i]->value));
+      }
+      equations_->Add(static_cast<int>(f), m, buffer_.data(), jacobians.data());
+    }
+    at_current_values_ = point == nullptr;
+    return true;
+  }
+
+  double cost() const { return equations_->cost(); }
+  const Eigen::VectorXd& Gradient() const { return equations_->gradient(); }
+  double GradientMaxNorm() const { return Gradient().lpNorm<Eigen::Infinity>(); }
+  std::optional<Eigen::VectorXd> Step() { return equations_->Step(kMinPivotRatio); }
+
+  // The variables' ambient values, stacked.
+  std::vector<double> Values() const {
+    std::vector<double> out;
+    for (const Variable* variable : columns_) {
+      const double* data = lie::AmbientData(variable->value);
+      out.insert(out.end(), data, data + lie::AmbientSize(variable->value));
+    }
+    return out;
+  }
+  // Whether cost, H and g are those of the current values (the last
+  // Linearize was there, and neither the values nor the factors changed).
+  bool AtCurrentValues() const { return at_current_values_; }
+  void Stale() { at_current_values_ = false; }
+
+  void SetValues(const std::vector<double>& values) {
+    at_current_values_ = false;
+    const double* next = values.data();
+    for (Variable* variable : columns_) {
+      const int size = lie::AmbientSize(variable->value);
+      std::copy_n(next, size, lie::MutableAmbientData(variable->value));
+      next += size;
+    }
+  }
+  // X <- X (+) step, each variable on its manifold.
+  void Retract(const Eigen::VectorXd& step) {
+    at_current_values_ = false;
+    std::vector<double> moved;
+    for (size_t v = 0; v < columns_.size(); ++v) {
+      double* x = lie::MutableAmbientData(columns_[v]->value);
+      moved.resize(lie::AmbientSize(columns_[v]->value));
+      columns_[v]->manifold->Plus(x, step.data() + equations_->offset(static_cast<int>(v)),
+                                  moved.data());
+      std::copy(moved.begin(), moved.end(), x);
+    }
+  }
+
+ private:
+  std::map<const Variable*, int> column_of_;
+  std::vector<Variable*> columns_;
+  std::vector<const BoundFactor*> terms_;  // one per term with rows
+  std::optional<NormalEquations> equations_;
+  // The terms' parameters (their variables' values), one after another.
+  std::vector<const double*> parameters_;
+  std::vector<double> buffer_;  // the largest term's residual and Jacobians
+  bool at_current_values_ = false;
+};
+
 FactorGraph::FactorGraph(int max_stacked_rows) : max_stacked_rows_(max_stacked_rows) {
   if (max_stacked_rows_ < 1) {
     throw std::invalid_argument("FactorGraph: max_stacked_rows must be >= 1, got " +
@@ -257,6 +392,7 @@ void FactorGraph::Drop(size_t index) {
   if (bound.dropped) return;
   bound.dropped = true;
   bound.stack->Drop(bound.member);
+  if (equations_ != nullptr) equations_->Stale();  // its sums hold the factor
   for (Variable* variable : bound.variables) {
     if (--variable->num_factors == 0) StructureChanged();  // it leaves J's columns
   }
@@ -447,130 +583,6 @@ class LinearizationPointRecorder final : public ceres::IterationCallback {
   bool last_accepted_ = false;
 };
 
-// The graph's Gauss-Newton normal equations (filters/normal_equations.h):
-// a column block per variable that factors involve, in the order added (J's
-// columns in ComputeJacobian), a term per factor that is not dropped, and
-// H's pattern over them and over every pair of variables of the `sets` it
-// was built for (covariance sets, whose cross-covariances the selected
-// inversion needs there). Valid while the graph's variables and factors do
-// not change (Drop may: a dropped factor is skipped, and its blocks of the
-// pattern add nothing).
-class FactorGraph::GaussNewton {
- public:
-  GaussNewton(const FactorGraph& graph, const std::vector<std::vector<const Variable*>>& sets) {
-    std::vector<int> dims;
-    for (const Variable* variable : graph.insertion_order_) {
-      if (variable->num_factors == 0) continue;  // not a column
-      column_of_.emplace(variable, static_cast<int>(dims.size()));
-      columns_.push_back(const_cast<Variable*>(variable));
-      dims.push_back(lie::TangentDim(variable->value));
-    }
-    std::vector<int> term_begin{0}, term_variables;
-    for (const BoundFactor& bound : graph.factors_) {
-      if (bound.dropped) continue;
-      terms_.push_back(&bound);
-      int size = bound.factor->num_residuals();
-      for (const Variable* variable : bound.variables) {
-        term_variables.push_back(column_of_.at(variable));
-        parameters_.push_back(lie::AmbientData(variable->value));
-        size += bound.factor->num_residuals() * lie::TangentDim(variable->value);
-      }
-      term_begin.push_back(static_cast<int>(term_variables.size()));
-      buffer_.resize(std::max(buffer_.size(), static_cast<size_t>(size)));
-    }
-    for (const std::vector<const Variable*>& set : sets) {  // terms without rows
-      if (set.size() < 2) continue;
-      for (const Variable* variable : set) term_variables.push_back(column_of_.at(variable));
-      term_begin.push_back(static_cast<int>(term_variables.size()));
-    }
-    equations_.emplace(std::move(dims), std::move(term_begin), std::move(term_variables));
-  }
-
-  NormalEquations& equations() { return *equations_; }
-  int Offset(const Variable* variable) const { return equations_->offset(column_of_.at(variable)); }
-
-  // Cost, H and g at the current values; false if a factor cannot be
-  // evaluated there. With a linearization point, a factor whose variables
-  // all have a value there is linearized there (Marginalize's convention),
-  // which gives H; cost and g are then not those of the current values.
-  bool Linearize(const Values* point = nullptr) {
-    equations_->SetZero();
-    std::vector<const double*> at_point;
-    std::vector<double*> jacobians;
-    size_t first = 0;  // the term's first variable, in parameters_
-    for (size_t f = 0; f < terms_.size(); ++f) {
-      const BoundFactor& bound = *terms_[f];
-      const std::vector<Variable*>& variables = bound.variables;
-      const double* const* parameters = parameters_.data() + first;
-      first += variables.size();
-      if (bound.dropped) continue;
-      if (point != nullptr && std::all_of(variables.begin(), variables.end(),
-                                          [&](auto* v) { return point->count(v->key) > 0; })) {
-        at_point.clear();
-        for (const Variable* v : variables) at_point.push_back(lie::AmbientData(point->at(v->key)));
-        parameters = at_point.data();
-      }
-      const factors::Factor& factor = *bound.factor;
-      const int m = factor.num_residuals();
-      jacobians.clear();
-      double* next = buffer_.data() + m;
-      for (const Variable* variable : variables) {
-        jacobians.push_back(next);
-        next += m * lie::TangentDim(variable->value);
-      }
-      if (!factor.Evaluate(parameters, buffer_.data(), jacobians.data())) return false;
-      factor.noise().Whiten(buffer_.data());
-      for (size_t i = 0; i < jacobians.size(); ++i) {
-        factor.noise().WhitenJacobian(jacobians[i], lie::TangentDim(variables[i]->value));
-      }
-      equations_->Add(static_cast<int>(f), m, buffer_.data(), jacobians.data());
-    }
-    return true;
-  }
-
-  double cost() const { return equations_->cost(); }
-  double GradientMaxNorm() const { return equations_->gradient().lpNorm<Eigen::Infinity>(); }
-  std::optional<Eigen::VectorXd> Step() { return equations_->Step(kMinPivotRatio); }
-
-  // The variables' ambient values, stacked.
-  std::vector<double> Values() const {
-    std::vector<double> out;
-    for (const Variable* variable : columns_) {
-      const double* data = lie::AmbientData(variable->value);
-      out.insert(out.end(), data, data + lie::AmbientSize(variable->value));
-    }
-    return out;
-  }
-  void SetValues(const std::vector<double>& values) {
-    const double* next = values.data();
-    for (Variable* variable : columns_) {
-      const int size = lie::AmbientSize(variable->value);
-      std::copy_n(next, size, lie::MutableAmbientData(variable->value));
-      next += size;
-    }
-  }
-  // X <- X (+) step, each variable on its manifold.
-  void Retract(const Eigen::VectorXd& step) {
-    std::vector<double> moved;
-    for (size_t v = 0; v < columns_.size(); ++v) {
-      double* x = lie::MutableAmbientData(columns_[v]->value);
-      moved.resize(lie::AmbientSize(columns_[v]->value));
-      columns_[v]->manifold->Plus(x, step.data() + equations_->offset(static_cast<int>(v)),
-                                  moved.data());
-      std::copy(moved.begin(), moved.end(), x);
-    }
-  }
-
- private:
-  std::map<const Variable*, int> column_of_;
-  std::vector<Variable*> columns_;
-  std::vector<const BoundFactor*> terms_;  // one per term with rows
-  std::optional<NormalEquations> equations_;
-  // The terms' parameters (their variables' values), one after another.
-  std::vector<const double*> parameters_;
-  std::vector<double> buffer_;  // the largest term's residual and Jacobians
-};
-
 FactorGraph::GaussNewton& FactorGraph::NormalEquationsFor(
     const std::vector<std::vector<const Variable*>>& sets) {
   const bool pairs =
@@ -613,6 +625,13 @@ SolveSummary FactorGraph::SolveGaussNewton(const SolveOptions& options) {
     if (!step) {
       out.usable = false;
       return finish("J^T J is not positive definite");
+    }
+    // The linearized cost's decrease along the step, -g^T delta / 2 (H delta
+    // = -g): within the tolerance, the step is not taken (as Ceres does not
+    // take one whose cost change is), nor the factors evaluated for it.
+    if (-0.5 * solver.Gradient().dot(*step) <= options.function_tolerance * out.final_cost) {
+      out.converged = true;
+      return finish("function tolerance");
     }
     const std::vector<double> values = solver.Values();
     const double x_norm = Eigen::Map<const Eigen::VectorXd>(values.data(), values.size()).norm();
@@ -751,7 +770,10 @@ std::optional<std::vector<Eigen::MatrixXd>> FactorGraph::MarginalCovariances(
   }
   if (options.linear_algebra == LinearAlgebra::kSparse) {
     GaussNewton& equations = NormalEquationsFor(set_variables);
-    if (!equations.Linearize(linearization_point)) return std::nullopt;
+    if ((linearization_point != nullptr || !equations.AtCurrentValues()) &&
+        !equations.Linearize(linearization_point)) {
+      return std::nullopt;
+    }
     const SparseLdlt* ldlt = equations.equations().Factorize(kMinPivotRatio);
     if (ldlt == nullptr) return std::nullopt;
     const SelectedInverse inverse = SelectedInverse::FromFactorization(*ldlt);
