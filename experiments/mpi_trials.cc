@@ -2,10 +2,11 @@
 
 #include <chrono>
 #include <climits>
+#include <cstdio>
 #include <cstdlib>
-#include <iostream>
 #include <optional>
 #include <stdexcept>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -144,7 +145,12 @@ void Finalize() {
 }
 
 void Abort(const std::string& program, const std::string& message, int status) {
-  std::cerr << program << ": rank " << rank << " of " << size << ": " << message << std::endl;
+  // One write of the whole line: every rank aborts at once, and pieces
+  // written one by one interleave with the other ranks' on a shared stderr.
+  const std::string line = program + ": rank " + std::to_string(rank) + " of " +
+                           std::to_string(size) + ": " + message + "\n";
+  std::fwrite(line.data(), 1, line.size(), stderr);
+  std::fflush(stderr);
   MPI_Abort(MPI_COMM_WORLD, status);
   std::_Exit(status);  // MPI_Abort does not return; if it did, this rank still ends
 }

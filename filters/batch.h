@@ -9,7 +9,7 @@
 // Solve() minimizes sum |S_f r_f|^2 with the factor graph's sparse linear
 // algebra, by default with its Gauss-Newton minimizer on the normal
 // equations (BatchOptions; Ceres' Levenberg-Marquardt reaches the same
-// minimum, factor_graph.h, in about 1.6 times the time on an S1 trial), and,
+// minimum, factor_graph.h, in 1.6 to 1.7 times the time on S1 trials), and,
 // if asked, computes the marginal covariance of the variables asked for in
 // their tangent spaces, the batch counterpart of the EKF's covariance.
 //

@@ -9,6 +9,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <unordered_map>
 #include <utility>
 
 #include <ceres/solver.h>
@@ -175,6 +176,7 @@ class FactorGraph::GaussNewton {
  public:
   GaussNewton(const FactorGraph& graph, const std::vector<std::vector<const Variable*>>& sets) {
     std::vector<int> dims;
+    column_of_.reserve(graph.insertion_order_.size());
     for (const Variable* variable : graph.insertion_order_) {
       if (variable->num_factors == 0) continue;  // not a column
       column_of_.emplace(variable, static_cast<int>(dims.size()));
@@ -274,21 +276,25 @@ class FactorGraph::GaussNewton {
       next += size;
     }
   }
-  // X <- X (+) step, each variable on its manifold.
-  void Retract(const Eigen::VectorXd& step) {
+  // X <- X (+) step, each variable on its manifold; false (the values partly
+  // moved) where a manifold's Plus fails.
+  bool Retract(const Eigen::VectorXd& step) {
     at_current_values_ = false;
     std::vector<double> moved;
     for (size_t v = 0; v < columns_.size(); ++v) {
       double* x = lie::MutableAmbientData(columns_[v]->value);
       moved.resize(lie::AmbientSize(columns_[v]->value));
-      columns_[v]->manifold->Plus(x, step.data() + equations_->offset(static_cast<int>(v)),
-                                  moved.data());
+      if (!columns_[v]->manifold->Plus(x, step.data() + equations_->offset(static_cast<int>(v)),
+                                       moved.data())) {
+        return false;
+      }
       std::copy(moved.begin(), moved.end(), x);
     }
+    return true;
   }
 
  private:
-  std::map<const Variable*, int> column_of_;
+  std::unordered_map<const Variable*, int> column_of_;  // the batch looks up 1.7 million
   std::vector<Variable*> columns_;
   std::vector<const BoundFactor*> terms_;  // one per term with rows
   std::optional<NormalEquations> equations_;
@@ -398,10 +404,7 @@ void FactorGraph::Drop(size_t index) {
   }
 }
 
-void FactorGraph::StructureChanged() {
-  equations_.reset();
-  paired_equations_.reset();
-}
+void FactorGraph::StructureChanged() { equations_.reset(); }
 
 std::vector<size_t> FactorGraph::FactorsOf(const std::vector<const Variable*>& variables) const {
   std::vector<size_t> out;
@@ -583,15 +586,10 @@ class LinearizationPointRecorder final : public ceres::IterationCallback {
   bool last_accepted_ = false;
 };
 
-FactorGraph::GaussNewton& FactorGraph::NormalEquationsFor(
-    const std::vector<std::vector<const Variable*>>& sets) {
-  const bool pairs =
-      std::any_of(sets.begin(), sets.end(), [](const auto& set) { return set.size() > 1; });
-  if (pairs) {
-    paired_equations_ = std::make_unique<GaussNewton>(*this, sets);
-    return *paired_equations_;
+FactorGraph::GaussNewton& FactorGraph::KeptEquations() {
+  if (equations_ == nullptr) {
+    equations_ = std::make_unique<GaussNewton>(*this, std::vector<std::vector<const Variable*>>{});
   }
-  if (equations_ == nullptr) equations_ = std::make_unique<GaussNewton>(*this, sets);
   return *equations_;
 }
 
@@ -602,7 +600,7 @@ SolveSummary FactorGraph::SolveGaussNewton(const SolveOptions& options) {
         "linearization point");
   }
   const auto start = std::chrono::steady_clock::now();
-  GaussNewton& solver = NormalEquationsFor({});
+  GaussNewton& solver = KeptEquations();
   SolveSummary out;
   const auto finish = [&](const std::string& why) {
     out.solve_time_s =
@@ -622,9 +620,14 @@ SolveSummary FactorGraph::SolveGaussNewton(const SolveOptions& options) {
       return finish("gradient tolerance");
     }
     std::optional<Eigen::VectorXd> step = solver.Step();
-    if (!step) {
-      out.usable = false;
-      return finish("J^T J is not positive definite");
+    if (!step) {  // Levenberg-Marquardt's damping takes it from here
+      SolveOptions damped = options;
+      damped.minimizer = Minimizer::kLevenbergMarquardt;
+      SolveSummary rest = Solve(damped);
+      rest.initial_cost = out.initial_cost;
+      rest.report = finish("J^T J fails the pivot test").report +
+                    "; Levenberg-Marquardt from there: " + rest.report;
+      return rest;
     }
     // The linearized cost's decrease along the step, -g^T delta / 2 (H delta
     // = -g): within the tolerance, the step is not taken (as Ceres does not
@@ -639,25 +642,28 @@ SolveSummary FactorGraph::SolveGaussNewton(const SolveOptions& options) {
       out.converged = true;
       return finish("parameter tolerance");
     }
-    const double cost = out.final_cost;
     ++out.iterations;
+    const double cost = out.final_cost;
+    double change = 0.0;  // the cost's decrease, once a step lowers it
     for (int halving = 0;; ++halving) {
-      solver.Retract(*step);
-      // A step within the tolerance either way (a rise at rounding) ends
-      // the solve below.
-      if (solver.Linearize() && solver.cost() <= cost + options.function_tolerance * cost) {
-        break;
+      if (solver.Retract(*step) && solver.Linearize()) {
+        change = cost - solver.cost();
+        // A rise within the tolerance (rounding at the minimum) ends the
+        // solve where it was.
+        if (change >= 0.0 || -change <= options.function_tolerance * cost) break;
       }
       solver.SetValues(values);
       ++out.rejected_steps;
-      if (halving == kMaxHalvings) {
-        solver.Linearize();
-        return finish("no step lowers the cost");
-      }
+      if (halving == kMaxHalvings) return finish("no step lowers the cost");
       *step *= 0.5;
     }
+    if (change < 0.0) {
+      solver.SetValues(values);
+      out.converged = true;
+      return finish("function tolerance (the step raised the cost by rounding; not taken)");
+    }
     out.final_cost = solver.cost();
-    if (std::abs(cost - out.final_cost) <= options.function_tolerance * cost) {
+    if (change <= options.function_tolerance * cost) {
       out.converged = true;
       return finish("function tolerance");
     }
@@ -668,6 +674,7 @@ SolveSummary FactorGraph::SolveGaussNewton(const SolveOptions& options) {
 SolveSummary FactorGraph::Solve(const SolveOptions& options) {
   CloseStack();
   if (options.minimizer == Minimizer::kGaussNewton) return SolveGaussNewton(options);
+  if (equations_ != nullptr) equations_->Stale();  // Ceres moves the values
   ceres::Solver::Options solver = SolverOptions(options);
   std::optional<LinearizationPointRecorder> recorder;
   if (options.record_linearization_point) {
@@ -769,12 +776,17 @@ std::optional<std::vector<Eigen::MatrixXd>> FactorGraph::MarginalCovariances(
     }
   }
   if (options.linear_algebra == LinearAlgebra::kSparse) {
-    GaussNewton& equations = NormalEquationsFor(set_variables);
-    if ((linearization_point != nullptr || !equations.AtCurrentValues()) &&
-        !equations.Linearize(linearization_point)) {
-      return std::nullopt;
+    // Sets that pair variables need blocks of their own in H's pattern.
+    std::unique_ptr<GaussNewton> paired;
+    if (std::any_of(set_variables.begin(), set_variables.end(),
+                    [](const auto& set) { return set.size() > 1; })) {
+      paired = std::make_unique<GaussNewton>(*this, set_variables);
     }
-    const SparseLdlt* ldlt = equations.equations().Factorize(kMinPivotRatio);
+    GaussNewton& equations = paired != nullptr ? *paired : KeptEquations();
+    const bool reuse = linearization_point == nullptr && equations.AtCurrentValues();
+    if (!reuse && !equations.Linearize(linearization_point)) return std::nullopt;
+    const SparseLdlt* ldlt = reuse ? equations.equations().CurrentFactorization() : nullptr;
+    if (ldlt == nullptr) ldlt = equations.equations().Factorize(kMinPivotRatio);
     if (ldlt == nullptr) return std::nullopt;
     const SelectedInverse inverse = SelectedInverse::FromFactorization(*ldlt);
     return Assemble(set_variables, [&](const Variable* a, const Variable* b, int rows, int cols) {

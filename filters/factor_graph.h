@@ -42,21 +42,33 @@
 // not go through Ceres: each iteration forms the normal equations
 // H = J^T J, g = J^T S r over the factors at once, on a pattern built once
 // and kept until the graph's variables or factors change
-// (filters/normal_equations.h), and takes the step -H^-1 g if it does not
-// raise the cost, and half of it otherwise (up to 30 times); it stops on the
-// same three tolerances: the relative cost change of a step, the
-// gradient's largest entry, and the step's norm relative to that of the
-// variables' ambient values. Ceres' minimizer (Levenberg-Marquardt with the
-// huge initial trust region above) takes the same Gauss-Newton steps on
-// these problems, with more work around each: the batch of an S1 trial of
-// 17 robots (76,551 tangent dimensions, 842,000 ranges) took 2.09 and
-// 1.28 s for its two solves with Ceres, 1.04 and 0.50 s here, to the same
-// cost within 1e-13. The one difference: a step whose cost change is within
-// the tolerance ends Ceres' solve untaken and this one's taken, which moved
-// the batch's NEES by up to 4e-5 relative (S1, 17 robots, 20 trials).
-// Both covariance paths start from one J, assembled from the factors' own
-// tangent Jacobians whitened by S_f (a row block per factor and a column
-// block per variable that factors involve, in the order they were added).
+// (filters/normal_equations.h), and steps by delta = -H^-1 g. It stops,
+// converged, where
+//  - the gradient's largest entry is within gradient_tolerance;
+//  - the linearized cost's decrease along the step, -g^T delta / 2, is
+//    within function_tolerance of the cost: the step is not taken (Ceres
+//    does not take a step whose cost change is within the tolerance);
+//  - the step's norm is within parameter_tolerance of the norm of the
+//    variables' ambient values: not taken either;
+//  - a taken step changed the cost by no more than function_tolerance of it
+//    (a step that raises it that little is undone).
+// A step that raises the cost by more, or that cannot be evaluated, is
+// halved, up to 30 times, and the solve then ends where it was (usable, not
+// converged). Where H fails the pivot test below (a direction that the
+// factors do not constrain at the current values), the solve goes on from
+// there with Levenberg-Marquardt, whose damping Ceres applies. Ceres'
+// minimizer (Levenberg-Marquardt with the huge initial trust region above)
+// takes the same Gauss-Newton steps on these problems, with more work
+// around each: the batch of an S1 trial of 17 robots (76,551 tangent
+// dimensions, 842,000 ranges) took 2.09 and 1.28 s for its two solves with
+// Ceres, 1.04 and 0.50 s here (before the predicted-decrease stop, which
+// saves a pass over the factors per solve), to the same cost within 1e-13;
+// the batch's NEES agrees with Ceres' to 1e-6 relative (S1, 17 robots, 20
+// trials).
+// The covariance paths start from the factors' own tangent Jacobians
+// whitened by S_f, a column block per variable that factors involve, in
+// the order they were added: the dense one from J (a row block per factor),
+// the sparse one from the normal equations that Gauss-Newton forms.
 // They are not ceres::Covariance's, for two reasons. It orders J's columns
 // by the parameter blocks' addresses, so its rounding depends on the heap's
 // history, and two robots fusing the same two beliefs, which must agree to
@@ -72,10 +84,10 @@
 // P H P^T = L D L^T (Eigen's SimplicialLDLT, approximate minimum degree),
 // and H^-1 is computed on L's pattern only (filters/selected_inversion.h),
 // which holds every block asked for, in about the factorization's time.
-// For the batch (single variables) the normal equations and their ordering
-// are those its Gauss-Newton solve kept: one pass over the factors at the
-// solution, one factorization and the inversion, about 15% of an S1
-// trial's batch (17 robots; 0.47 s). H is summed factor by factor, not
+// For the batch (single variables) the normal equations, their ordering
+// and their factorization are those its Gauss-Newton solve kept where they
+// are the solution's (its predicted-decrease stop), and the inversion
+// alone remains: about 10% of an S1 trial's batch (17 robots). H is summed factor by factor, not
 // formed as the product of an assembled J, and rounds differently; both
 // agree with ceres::Covariance to 1e-9 (marginal_covariance_test).
 // The price of the normal
@@ -157,14 +169,20 @@ struct SolveOptions {
 };
 
 struct SolveSummary {
-  bool usable = false;     // the solution can be used (converged or hit the iteration cap)
+  // The solution can be used: converged, hit the iteration cap, or (Gauss-
+  // Newton) found no step that lowers the cost from where it stopped.
+  bool usable = false;
   bool converged = false;  // a convergence criterion was met
+  // Levenberg-Marquardt: Ceres' iterations, iteration 0 (the start)
+  // included. Gauss-Newton: the steps tried.
   int iterations = 0;
-  int rejected_steps = 0;  // iterations whose step did not lower the cost
+  // Levenberg-Marquardt: iterations whose step did not lower the cost.
+  // Gauss-Newton: the halvings of its steps.
+  int rejected_steps = 0;
   double initial_cost = 0.0;
   double final_cost = 0.0;
   double solve_time_s = 0.0;
-  std::string report;  // Ceres' brief report
+  std::string report;  // Ceres' brief report, or Gauss-Newton's
   // With SolveOptions::record_linearization_point, every variable's value
   // there; empty otherwise.
   std::map<lie::BlockKey, lie::BlockValue> linearization_point;
@@ -258,10 +276,9 @@ class FactorGraph {
   class StackedCost;
   class GaussNewton;
   SolveSummary SolveGaussNewton(const SolveOptions& options);
-  // The normal equations with the pattern that `sets` need: the graph's
-  // own, kept until its variables or factors change, if no set pairs two
-  // variables; otherwise built for them.
-  GaussNewton& NormalEquationsFor(const std::vector<std::vector<const Variable*>>& sets);
+  // The graph's normal equations, kept until its variables or factors
+  // change.
+  GaussNewton& KeptEquations();
   // Forgets the kept normal equations (their pattern is the graph's).
   void StructureChanged();
   struct BoundFactor {
@@ -304,7 +321,7 @@ class FactorGraph {
   std::vector<const Variable*> insertion_order_;
   std::vector<BoundFactor> factors_;
   std::unique_ptr<ceres::Problem> problem_;
-  std::unique_ptr<GaussNewton> equations_, paired_equations_;
+  std::unique_ptr<GaussNewton> equations_;
   // The residual block that factors over the same variables as the last
   // one join, added to the problem when a factor over other variables
   // comes, or at Solve.

@@ -30,7 +30,8 @@ NormalEquations::NormalEquations(std::vector<int> dims, std::vector<int> term_be
     dim += dims_[v];
   }
   if (term_begin_.empty() || term_begin_.front() != 0 ||
-      term_begin_.back() != static_cast<int>(term_variables_.size())) {
+      term_begin_.back() != static_cast<int>(term_variables_.size()) ||
+      !std::is_sorted(term_begin_.begin(), term_begin_.end())) {
     throw std::invalid_argument("NormalEquations: term_begin does not delimit term_variables");
   }
   // Every pair of variables a term involves together, as a block key.
@@ -100,6 +101,7 @@ NormalEquations::NormalEquations(std::vector<int> dims, std::vector<int> term_be
 NormalEquations::~NormalEquations() = default;
 
 void NormalEquations::SetZero() {
+  factorized_ = false;
   std::fill_n(information_.valuePtr(), information_.nonZeros(), 0.0);
   gradient_.setZero();
   squared_norm_ = 0.0;
@@ -126,6 +128,7 @@ void NormalEquations::AddProduct(const Block& block, int rows, const double* lef
 
 void NormalEquations::Add(int term, int rows, const double* residual,
                           const double* const* jacobians) {
+  factorized_ = false;
   const int* variables = term_variables_.data() + term_begin_[term];
   const int count = term_begin_[term + 1] - term_begin_[term];
   const int* blocks = term_blocks_.data() + term_first_[term];
@@ -149,10 +152,9 @@ void NormalEquations::Add(int term, int rows, const double* residual,
 
 const SparseLdlt* NormalEquations::Factorize(double min_pivot_ratio) {
   ldlt_.factorize(information_);
-  if (ldlt_.info() != Eigen::Success || !PassesPivotTest(ldlt_, information_, min_pivot_ratio)) {
-    return nullptr;
-  }
-  return &ldlt_;
+  factorized_ =
+      ldlt_.info() == Eigen::Success && PassesPivotTest(ldlt_, information_, min_pivot_ratio);
+  return CurrentFactorization();
 }
 
 std::optional<Eigen::VectorXd> NormalEquations::Step(double min_pivot_ratio) {

@@ -65,6 +65,9 @@ class NormalEquations {
   // H's factorization (what Step solves with), or null if H fails the
   // pivot test; valid until the next Factorize or Step.
   const SparseLdlt* Factorize(double min_pivot_ratio);
+  // The last successful factorization if H has not changed since (no
+  // SetZero or Add), otherwise null.
+  const SparseLdlt* CurrentFactorization() const { return factorized_ ? &ldlt_ : nullptr; }
 
  private:
   // Where block (a, b) of H, a >= b, lies in the values of its columns: its
@@ -93,6 +96,7 @@ class NormalEquations {
   Eigen::VectorXd gradient_;
   double squared_norm_ = 0.0;
   SparseLdlt ldlt_;
+  bool factorized_ = false;  // ldlt_ is H's
 };
 
 }  // namespace dclipse::filters

@@ -359,6 +359,17 @@ TEST(FactorGraphTest, StackedResidualBlocksSolveTheSameProblem) {
   EXPECT_THROW(FactorGraph(0), std::invalid_argument);
 }
 
+// Each SE(2) variable `keys` names has the same value in both graphs, to
+// `tolerance` in the tangent.
+void ExpectSamePoses(const FactorGraph& a, const FactorGraph& b, const std::vector<BlockKey>& keys,
+                     double tolerance) {
+  for (const BlockKey& key : keys) {
+    const auto& x = std::get<GroupValue<lie::SE2>>(a.Value(key)).element;
+    const auto& y = std::get<GroupValue<lie::SE2>>(b.Value(key)).element;
+    EXPECT_LE(lie::SE2::Minus(x, y).cwiseAbs().maxCoeff(), tolerance) << lie::ToString(key);
+  }
+}
+
 // Gauss-Newton (Minimizer::kGaussNewton) and Ceres' Levenberg-Marquardt
 // reach the same minimum of the same problem, from initial values off the
 // truth: SE(2) poses linked by ranges.
@@ -388,11 +399,7 @@ TEST(FactorGraphGaussNewtonTest, ReachesTheMinimumCeresReaches) {
   EXPECT_GT(summaries[1].iterations, 1);
   EXPECT_GT(summaries[1].initial_cost, 10 * summaries[1].final_cost);
   EXPECT_NEAR(summaries[1].final_cost, summaries[0].final_cost, 1e-10 * summaries[0].final_cost);
-  for (const BlockKey& key : keys) {
-    const auto& x = std::get<GroupValue<lie::SE2>>(graphs[0]->Value(key)).element;
-    const auto& y = std::get<GroupValue<lie::SE2>>(graphs[1]->Value(key)).element;
-    EXPECT_LE(lie::SE2::Minus(x, y).cwiseAbs().maxCoeff(), 1e-8) << lie::ToString(key);
-  }
+  ExpectSamePoses(*graphs[0], *graphs[1], keys, 1e-8);
 }
 
 // A tag on a lever arm, whose range to an anchor depends on the heading
@@ -459,6 +466,134 @@ TEST(FactorGraphGaussNewtonTest, StopsAtTheIterationLimitAndRefusesWhatItCannotD
   const SolveSummary none = undefined.Solve(options);
   EXPECT_FALSE(none.usable);
   EXPECT_THAT(none.report, HasSubstr("cannot be evaluated"));
+}
+
+// The normal equations a covariance kept are not reused once the values
+// have moved: covariances at the initial values, a Ceres solve, and the
+// covariances again are those of a graph solved before it was ever asked.
+TEST(FactorGraphGaussNewtonTest, KeptNormalEquationsFollowTheValues) {
+  std::mt19937 rng(23);
+  std::vector<lie::SE2::Element> truth;
+  const auto factors = RangeProblem(truth, rng);
+  const std::vector<BlockKey> keys = {{1, 0}, {2, 0}, {3, 0}};
+  std::vector<std::unique_ptr<FactorGraph>> graphs;
+  for (int g = 0; g < 2; ++g) {
+    auto& graph = graphs.emplace_back(std::make_unique<FactorGraph>());
+    for (int r = 0; r < 3; ++r) {
+      graph->AddVariable(
+          keys[r], GroupValue<lie::SE2>{truth[r] * lie::SE2::Exp(Eigen::Vector3d(0.3, 0.2, -0.1))});
+    }
+    for (const auto& factor : factors) graph->AddFactor(factor);
+  }
+  const std::vector<std::vector<BlockKey>> each = {{keys[0]}, {keys[1]}, {keys[2]}};
+  const auto at_start = graphs[0]->MarginalCovariances(each);
+  ASSERT_TRUE(at_start.has_value());
+  for (auto& graph : graphs) ASSERT_TRUE(graph->Solve().converged);
+  const auto kept = graphs[0]->MarginalCovariances(each);
+  const auto fresh = graphs[1]->MarginalCovariances(each);
+  ASSERT_TRUE(kept.has_value() && fresh.has_value());
+  for (size_t i = 0; i < each.size(); ++i) {
+    EXPECT_GT(((*at_start)[i] - (*fresh)[i]).cwiseAbs().maxCoeff(),
+              1e-3 * (*fresh)[i].cwiseAbs().maxCoeff());  // the values did move
+    EXPECT_EQ((*kept)[i], (*fresh)[i]) << lie::ToString(keys[i]);
+  }
+}
+
+// At a solution, Gauss-Newton stops at once on the gradient.
+TEST(FactorGraphGaussNewtonTest, StopsAtOnceAtALinearProblemsSolution) {
+  std::mt19937 rng(24);
+  FactorGraph graph;
+  for (int v = 1; v <= 3; ++v) graph.AddVariable({v, 0}, Vector(Eigen::VectorXd::Zero(2)));
+  for (const auto& [a, b] : std::vector<std::pair<int, int>>{{1, 2}, {2, 3}, {1, 3}, {1, 1}}) {
+    if (a == b) {
+      graph.AddFactor(Linear({{a, 0}}, {2}, rng));
+    } else {
+      graph.AddFactor(Linear({{a, 0}, {b, 0}}, {2, 2}, rng));
+    }
+  }
+  SolveOptions options;
+  options.minimizer = Minimizer::kGaussNewton;
+  const SolveSummary first = graph.Solve(options);
+  ASSERT_TRUE(first.converged) << first.report;
+  const SolveSummary again = graph.Solve(options);
+  EXPECT_TRUE(again.converged);
+  EXPECT_EQ(again.iterations, 0) << again.report;
+  EXPECT_NEAR(again.final_cost, first.final_cost, 1e-12 * first.final_cost);
+}
+
+// A solve, more factors, and a solve again is a graph that had them all.
+TEST(FactorGraphGaussNewtonTest, ASecondSolveAfterNewFactorsIsAFreshOne) {
+  std::mt19937 rng(25);
+  std::vector<lie::SE2::Element> truth;
+  const auto factors = RangeProblem(truth, rng);
+  const std::vector<BlockKey> keys = {{1, 0}, {2, 0}, {3, 0}};
+  SolveOptions options;
+  options.minimizer = Minimizer::kGaussNewton;
+  options.function_tolerance = 1e-15;
+  std::vector<std::unique_ptr<FactorGraph>> graphs;
+  for (int g = 0; g < 2; ++g) {
+    auto& graph = graphs.emplace_back(std::make_unique<FactorGraph>());
+    for (int r = 0; r < 3; ++r) graph->AddVariable(keys[r], GroupValue<lie::SE2>{truth[r]});
+    const size_t first = g == 0 ? factors.size() - 2 : factors.size();
+    for (size_t f = 0; f < first; ++f) graph->AddFactor(factors[f]);
+    if (g == 0) {
+      ASSERT_TRUE(graph->Solve(options).converged);
+      for (size_t f = first; f < factors.size(); ++f) graph->AddFactor(factors[f]);
+    }
+    ASSERT_TRUE(graph->Solve(options).converged);
+  }
+  ExpectSamePoses(*graphs[0], *graphs[1], keys, 1e-8);
+}
+
+// One range to an anchor leaves a pose's heading and one direction of its
+// position free: H fails the pivot test, and Levenberg-Marquardt's damping
+// takes the solve on from there.
+TEST(FactorGraphGaussNewtonTest, HandsAnUnconstrainedProblemToLevenbergMarquardt) {
+  FactorGraph graph;
+  graph.AddVariable({1, 0}, GroupValue<lie::SE2>{lie::SE2::Exp(Eigen::Vector3d(0.2, 1.0, 1.0))});
+  graph.AddFactor(std::make_shared<factors::RangeToAnchor<lie::SE2>>(
+      BlockKey{1, 0}, 2.0, Eigen::Vector2d::Zero(), 1e-4));
+  SolveOptions options;
+  options.minimizer = Minimizer::kGaussNewton;
+  const SolveSummary summary = graph.Solve(options);
+  EXPECT_TRUE(summary.usable) << summary.report;
+  EXPECT_THAT(summary.report, HasSubstr("Levenberg-Marquardt from there"));
+  const auto& x = std::get<GroupValue<lie::SE2>>(graph.Value({1, 0})).element;
+  const Eigen::Vector2d position = x.topRightCorner<2, 1>();
+  EXPECT_NEAR(position.norm(), 2.0, 1e-6);
+}
+
+// The sparse covariances from the normal equations at a linearization point
+// (the window's first-estimate Jacobians, consensus/window_estimator.h)
+// equal the dense ones from J there, for single variables and for a set
+// that pairs them.
+TEST(FactorGraphGaussNewtonTest, SparseCovariancesAtALinearizationPointAreTheDenseOnes) {
+  std::mt19937 rng(26);
+  std::vector<lie::SE2::Element> truth;
+  const auto factors = RangeProblem(truth, rng);
+  const std::vector<BlockKey> keys = {{1, 0}, {2, 0}, {3, 0}};
+  FactorGraph graph;
+  for (int r = 0; r < 3; ++r) graph.AddVariable(keys[r], GroupValue<lie::SE2>{truth[r]});
+  for (const auto& factor : factors) graph.AddFactor(factor);
+  ASSERT_TRUE(graph.Solve().converged);
+  FactorGraph::Values point;  // two of the three variables, elsewhere
+  for (int r = 0; r < 2; ++r) {
+    point.emplace(
+        keys[r],
+        GroupValue<lie::SE2>{truth[r] * lie::SE2::Exp(Eigen::Vector3d(0.2, -0.3, 0.1 * (r + 1)))});
+  }
+  const std::vector<std::vector<BlockKey>> sets = {{keys[0]}, {keys[2], keys[1]}};
+  SolveOptions dense;
+  dense.linear_algebra = LinearAlgebra::kDense;
+  const auto expected = graph.MarginalCovariances(sets, dense, &point);
+  const auto sparse = graph.MarginalCovariances(sets, SolveOptions{}, &point);
+  const auto at_solution = graph.MarginalCovariances(sets, SolveOptions{});
+  ASSERT_TRUE(expected.has_value() && sparse.has_value() && at_solution.has_value());
+  for (size_t i = 0; i < sets.size(); ++i) {
+    const double scale = (*expected)[i].cwiseAbs().maxCoeff();
+    EXPECT_LE(((*sparse)[i] - (*expected)[i]).cwiseAbs().maxCoeff(), 1e-12 * scale);
+    EXPECT_GT(((*at_solution)[i] - (*expected)[i]).cwiseAbs().maxCoeff(), 1e-4 * scale);
+  }
 }
 
 const Eigen::VectorXd& VectorOf(const FactorGraph& graph, const BlockKey& key) {

@@ -22,7 +22,8 @@ using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::Ro
 // dense J and r they stack to.
 struct Problem {
   std::vector<int> dims{3, 2, 3, 1};
-  std::vector<std::vector<int>> terms{{0, 2}, {1}, {3, 0, 1}, {2, 3}, {0}, {2}};
+  // Consecutive terms over the same variables share their blocks' places.
+  std::vector<std::vector<int>> terms{{0, 2}, {0, 2}, {1}, {3, 0, 1}, {2, 3}, {2, 0}, {0}, {2}};
   std::vector<int> begin, variables;
   std::vector<Eigen::VectorXd> residuals;
   std::vector<std::vector<RowMajor>> jacobians;
