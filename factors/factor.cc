@@ -45,9 +45,11 @@ std::optional<WhitenedLinearization> LinearizeWhitened(const Factor& factor,
   out.residual.resize(m);
   if (!factor.Evaluate(parameters, out.residual.data(), block_data.data())) return std::nullopt;
   factor.noise().Whiten(out.residual.data());
-  const Eigen::MatrixXd& s = factor.noise().sqrt_information();
   out.jacobians.reserve(blocks.size());
-  for (const DynamicRowMajorJacobian& block : blocks) out.jacobians.push_back(s * block);
+  for (DynamicRowMajorJacobian& block : blocks) {
+    factor.noise().WhitenJacobian(block.data(), static_cast<int>(block.cols()));
+    out.jacobians.emplace_back(block);
+  }
   return out;
 }
 

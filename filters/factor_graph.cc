@@ -96,6 +96,14 @@ void AddBlock(const Eigen::MatrixXd& block, int row, int col,
   }
 }
 
+// Whether a linearization point has a value for every one of a factor's
+// variables: such a factor is linearized there (Marginalize's convention).
+template <class Variable>
+bool HasEvery(const FactorGraph::Values* point, const std::vector<Variable*>& variables) {
+  return point != nullptr && std::all_of(variables.begin(), variables.end(),
+                                         [&](const auto* v) { return point->count(v->key) > 0; });
+}
+
 // "SE2 of tangent size 3".
 std::string Describe(lie::GroupKind kind, int dof) {
   return std::string(lie::GroupName(kind)) + " of tangent size " + std::to_string(dof);
@@ -216,6 +224,7 @@ class FactorGraph::GaussNewton {
     equations_->SetZero();
     std::vector<const double*> at_point;
     std::vector<double*> jacobians;
+    std::vector<int> dofs;
     size_t first = 0;  // the term's first variable, in parameters_
     for (size_t f = 0; f < terms_.size(); ++f) {
       const BoundFactor& bound = *terms_[f];
@@ -223,8 +232,7 @@ class FactorGraph::GaussNewton {
       const double* const* parameters = parameters_.data() + first;
       first += variables.size();
       if (bound.dropped) continue;
-      if (point != nullptr && std::all_of(variables.begin(), variables.end(),
-                                          [&](auto* v) { return point->count(v->key) > 0; })) {
+      if (HasEvery(point, variables)) {
         at_point.clear();
         for (const Variable* v : variables) at_point.push_back(lie::AmbientData(point->at(v->key)));
         parameters = at_point.data();
@@ -232,15 +240,17 @@ class FactorGraph::GaussNewton {
       const factors::Factor& factor = *bound.factor;
       const int m = factor.num_residuals();
       jacobians.clear();
+      dofs.clear();
       double* next = buffer_.data() + m;
       for (const Variable* variable : variables) {
+        dofs.push_back(lie::TangentDim(variable->value));
         jacobians.push_back(next);
-        next += m * lie::TangentDim(variable->value);
+        next += m * dofs.back();
       }
       if (!factor.Evaluate(parameters, buffer_.data(), jacobians.data())) return false;
       factor.noise().Whiten(buffer_.data());
       for (size_t i = 0; i < jacobians.size(); ++i) {
-        factor.noise().WhitenJacobian(jacobians[i], lie::TangentDim(variables[i]->value));
+        factor.noise().WhitenJacobian(jacobians[i], dofs[i]);
       }
       equations_->Add(static_cast<int>(f), m, buffer_.data(), jacobians.data());
     }
@@ -423,10 +433,7 @@ std::vector<size_t> FactorGraph::FactorsOf(const std::vector<const Variable*>& v
 
 std::optional<factors::WhitenedLinearization> FactorGraph::LinearizeAt(const BoundFactor& bound,
                                                                        const Values* point) const {
-  bool at_point = point != nullptr;
-  for (const Variable* variable : bound.variables) {
-    at_point = at_point && point->count(variable->key) > 0;
-  }
+  const bool at_point = HasEvery(point, bound.variables);
   std::vector<const double*> parameters;
   for (const Variable* variable : bound.variables) {
     parameters.push_back(lie::AmbientData(at_point ? point->at(variable->key) : variable->value));

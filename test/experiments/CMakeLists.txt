@@ -33,57 +33,44 @@ set_tests_properties(table_study_test PROPERTIES LABELS unit)
 # 9, 17), with the default sensors and with the paper profile: about 35
 # minutes per profile on 2 cores, so not in the default run
 # (`ctest --preset release -L montecarlo`).
-add_executable(paper_claims_test distributed_test.cc)
-target_link_libraries(paper_claims_test PRIVATE dclipse::experiments dclipse_experiments_cli
-                                                GTest::gtest GTest::gtest_main dclipse_options)
-target_compile_definitions(paper_claims_test PRIVATE
-  DCLIPSE_PROFILES_DIR="${DCLIPSE_PROFILES_DIR}"
-  DCLIPSE_CLAIMS_TRIALS=200 DCLIPSE_CLAIMS_DURATION_S=30.0
-  DCLIPSE_PASSIVE_TRIALS=200 DCLIPSE_PASSIVE_DURATION_S=30.0
-  "DCLIPSE_PASSIVE_TEAM_SIZES=3,5,9,17")
-gtest_discover_tests(paper_claims_test TEST_PREFIX "paper_claims."
-                     PROPERTIES LABELS montecarlo TIMEOUT 7200 DISCOVERY_TIMEOUT 60)
+dclipse_add_test(paper_claims_test SOURCES distributed_test.cc
+                 LIBS dclipse::experiments dclipse_experiments_cli
+                 DEFINITIONS DCLIPSE_PROFILES_DIR="${DCLIPSE_PROFILES_DIR}"
+                             DCLIPSE_CLAIMS_TRIALS=200 DCLIPSE_CLAIMS_DURATION_S=30.0
+                             DCLIPSE_PASSIVE_TRIALS=200 DCLIPSE_PASSIVE_DURATION_S=30.0
+                             "DCLIPSE_PASSIVE_TEAM_SIZES=3,5,9,17"
+                 LABELS montecarlo PREFIX "paper_claims." TIMEOUT 7200)
 
 # The paper's experiment on the 3D simulator: 100 trials of 10 s in the
 # default run, 200 trials of 30 s with the label montecarlo.
 dclipse_add_test(experiment3d_test SOURCES experiment3d_test.cc LIBS dclipse::experiments)
-add_executable(experiment3d_montecarlo_test experiment3d_test.cc)
-target_link_libraries(experiment3d_montecarlo_test PRIVATE dclipse::experiments GTest::gtest
-                                                           GTest::gtest_main dclipse_options)
-target_compile_definitions(experiment3d_montecarlo_test PRIVATE DCLIPSE_3D_TRIALS=200
-                                                                DCLIPSE_3D_BATCH_TRIALS=100
-                                                                DCLIPSE_3D_DURATION_S=30.0)
-gtest_discover_tests(experiment3d_montecarlo_test TEST_PREFIX "montecarlo."
-                     PROPERTIES LABELS montecarlo TIMEOUT 7200 DISCOVERY_TIMEOUT 60)
+dclipse_add_test(experiment3d_montecarlo_test SOURCES experiment3d_test.cc
+                 LIBS dclipse::experiments
+                 DEFINITIONS DCLIPSE_3D_TRIALS=200 DCLIPSE_3D_BATCH_TRIALS=100
+                             DCLIPSE_3D_DURATION_S=30.0
+                 LABELS montecarlo PREFIX "montecarlo." TIMEOUT 7200)
 
 # The centralized EKF's joint update against the sequential one: S1 with
 # N = 9 in the default run, N = 33 (50 trials of 30 s) with the label
 # montecarlo.
 dclipse_add_test(centralized_joint_test SOURCES centralized_joint_test.cc
                  LIBS dclipse::experiments)
-add_executable(centralized_joint_montecarlo_test centralized_joint_test.cc)
-target_link_libraries(centralized_joint_montecarlo_test PRIVATE dclipse::experiments GTest::gtest
-                                                                GTest::gtest_main dclipse_options)
-target_compile_definitions(centralized_joint_montecarlo_test PRIVATE DCLIPSE_JOINT_ROBOTS=33
-                                                                     DCLIPSE_JOINT_TRIALS=50
-                                                                     DCLIPSE_JOINT_DURATION_S=30.0)
-gtest_discover_tests(centralized_joint_montecarlo_test TEST_PREFIX "montecarlo."
-                     PROPERTIES LABELS montecarlo TIMEOUT 3600 DISCOVERY_TIMEOUT 60)
+dclipse_add_test(centralized_joint_montecarlo_test SOURCES centralized_joint_test.cc
+                 LIBS dclipse::experiments
+                 DEFINITIONS DCLIPSE_JOINT_ROBOTS=33 DCLIPSE_JOINT_TRIALS=50
+                             DCLIPSE_JOINT_DURATION_S=30.0
+                 LABELS montecarlo PREFIX "montecarlo." TIMEOUT 3600)
 
 # The sliding-window agent: its equivalences and, on reduced trial counts,
 # its consistency; 100 trials of 30 s (S1, N = 3 and 9; the 3D scenario)
 # with the label montecarlo.
 dclipse_add_test(window_test SOURCES window_test.cc LIBS dclipse::experiments)
-add_executable(window_montecarlo_test window_test.cc)
-target_link_libraries(window_montecarlo_test PRIVATE dclipse::experiments GTest::gtest
-                                                     GTest::gtest_main dclipse_options)
-target_compile_definitions(window_montecarlo_test PRIVATE DCLIPSE_WINDOW_TRIALS=100
-                                                          DCLIPSE_WINDOW_DURATION_S=30.0
-                                                          "DCLIPSE_WINDOW_TEAM_SIZES=3,9"
-                                                          DCLIPSE_WINDOW_3D_TRIALS=100
-                                                          DCLIPSE_WINDOW_3D_DURATION_S=30.0)
-gtest_discover_tests(window_montecarlo_test TEST_PREFIX "montecarlo."
-                     PROPERTIES LABELS montecarlo TIMEOUT 7200 DISCOVERY_TIMEOUT 60)
+dclipse_add_test(window_montecarlo_test SOURCES window_test.cc
+                 LIBS dclipse::experiments
+                 DEFINITIONS DCLIPSE_WINDOW_TRIALS=100 DCLIPSE_WINDOW_DURATION_S=30.0
+                             "DCLIPSE_WINDOW_TEAM_SIZES=3,9" DCLIPSE_WINDOW_3D_TRIALS=100
+                             DCLIPSE_WINDOW_3D_DURATION_S=30.0
+                 LABELS montecarlo PREFIX "montecarlo." TIMEOUT 7200)
 
 # MILUV experiments as trials, and dclipse_miluv's command line.
 dclipse_add_test(miluv_trial_test SOURCES miluv_trial_test.cc LIBS dclipse::experiments)

@@ -14,6 +14,7 @@
 #include "experiments/simulated_trial.h"
 #include "experiments/study.h"
 #include "filters/chi_square.h"
+#include "test/experiments/simulated_study.h"
 
 #ifndef DCLIPSE_JOINT_ROBOTS
 #define DCLIPSE_JOINT_ROBOTS 9
@@ -33,11 +34,7 @@ TEST(CentralizedJointUpdateTest, IsConsistentAndAgreesWithTheSequentialUpdate) {
   constexpr int kRobots = DCLIPSE_JOINT_ROBOTS;
   datasets::Sim2dConfig config = datasets::Scenario("S1", kRobots);
   config.duration_s = DCLIPSE_JOINT_DURATION_S;
-  StudyOptions options;
-  options.make_trial = SimulatedTrials(config, 7);
-  options.eval_times = EvaluationTimes(config.duration_s, config.odometry_rate_hz, 50.0);
-  options.trials = kTrials;
-  options.threads = 0;
+  const StudyOptions options = SimulatedStudy(config, 7, kTrials);
   // One study each: a study's estimators have names of their own.
   const auto run = [&](CentralizedUpdate update) {
     std::vector<std::unique_ptr<Estimator>> estimators;

@@ -20,6 +20,7 @@
 #include "experiments/simulated_trial.h"
 #include "experiments/study.h"
 #include "filters/chi_square.h"
+#include "test/experiments/simulated_study.h"
 
 // The default run checks the claims on reduced trial counts; the
 // `montecarlo` build of this file (paper_claims_test) at the paper's 200.
@@ -60,11 +61,7 @@ StudyResult RunS1(const std::string& profile, int num_robots, int trials, double
                   int threads = 0) {
   datasets::Sim2dConfig config = S1(profile, num_robots);
   config.duration_s = duration_s;
-  StudyOptions options;
-  options.make_trial = SimulatedTrials(config, 7);
-  options.eval_times = EvaluationTimes(duration_s, config.odometry_rate_hz, 50.0);
-  options.trials = trials;
-  options.threads = threads;
+  const StudyOptions options = SimulatedStudy(config, 7, trials, threads);
   std::vector<std::unique_ptr<Estimator>> estimators;
   estimators.push_back(std::make_unique<CentralizedEkf>());
   for (const std::string& name : names) {

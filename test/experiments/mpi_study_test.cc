@@ -26,6 +26,7 @@
 #include "experiments/mpi_trials.h"
 #include "experiments/simulated_trial.h"
 #include "experiments/study.h"
+#include "test/experiments/simulated_study.h"
 
 namespace dclipse::experiments {
 namespace {
@@ -187,11 +188,7 @@ void ExpectSameStudy(const StudyResult& a, const StudyResult& b) {
 TEST(StudyOverRanksTest, RankZeroHasTheResultsOfOneProcess) {
   datasets::Sim2dConfig config = datasets::Scenario("S1", 3);
   config.duration_s = 1.0;
-  StudyOptions options;
-  options.make_trial = SimulatedTrials(config, 7);
-  options.eval_times = EvaluationTimes(1.0, config.odometry_rate_hz, 50.0);
-  options.trials = 3;
-  options.threads = 1;
+  StudyOptions options = SimulatedStudy(config, 7, 3, 1);
   std::vector<std::unique_ptr<Estimator>> estimators;
   estimators.push_back(std::make_unique<CentralizedEkf>());
   estimators.push_back(DistributedEstimator::Make("proposed", consensus::CiOptions{}, {}));

@@ -21,6 +21,7 @@
 #include "experiments/results.h"
 #include "experiments/simulated_trial.h"
 #include "filters/chi_square.h"
+#include "test/experiments/simulated_study.h"
 
 namespace dclipse::experiments {
 namespace {
@@ -30,12 +31,7 @@ using ::testing::HasSubstr;
 StudyOptions ShortS1(int trials, double duration_s, int threads, std::uint64_t seed = 42) {
   datasets::Sim2dConfig config = datasets::Scenario("S1", 3);
   config.duration_s = duration_s;
-  StudyOptions options;
-  options.make_trial = SimulatedTrials(config, seed);
-  options.eval_times = EvaluationTimes(duration_s, config.odometry_rate_hz, 50.0);
-  options.trials = trials;
-  options.threads = threads;
-  return options;
+  return SimulatedStudy(config, seed, trials, threads);
 }
 
 std::vector<std::unique_ptr<Estimator>> Centralized(bool with_batch) {

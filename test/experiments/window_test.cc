@@ -23,6 +23,7 @@
 #include "experiments/simulated_trial.h"
 #include "experiments/study.h"
 #include "filters/chi_square.h"
+#include "test/experiments/simulated_study.h"
 
 // The default run on reduced trial counts; the `montecarlo` build of this
 // file (window_montecarlo_test) on 100 trials of 30 s.
@@ -216,10 +217,7 @@ TEST(SlidingWindowTrialTest, IsConsistentOnS1) {
   for (int num_robots : {DCLIPSE_WINDOW_TEAM_SIZES}) {
     datasets::Sim2dConfig config = datasets::Scenario("S1", num_robots);
     config.duration_s = DCLIPSE_WINDOW_DURATION_S;
-    StudyOptions options;
-    options.make_trial = SimulatedTrials(config, 11);
-    options.eval_times = EvaluationTimes(config.duration_s, config.odometry_rate_hz, 10.0);
-    options.trials = DCLIPSE_WINDOW_TRIALS;
+    const StudyOptions options = SimulatedStudy(config, 11, DCLIPSE_WINDOW_TRIALS, 0, 10.0);
     ExpectConsistent("S1, N = " + std::to_string(num_robots), options, 3);
   }
 }

@@ -206,21 +206,30 @@ std::vector<std::shared_ptr<const factors::Factor>> RangeProblem(
   return out;
 }
 
+// RangeProblem drawn from one seed, and its three poses' keys.
+struct RangeCase {
+  explicit RangeCase(unsigned seed) {
+    std::mt19937 rng(seed);
+    factors = RangeProblem(truth, rng);
+  }
+  std::vector<lie::SE2::Element> truth;
+  std::vector<std::shared_ptr<const factors::Factor>> factors;
+  std::vector<BlockKey> keys = {{1, 0}, {2, 0}, {3, 0}};
+};
+
 // Drop(f) is not having added f: the same solution and covariances, to the
 // bit where the remaining factors still link the same pairs of variables
 // (the elimination order is J^T J's pattern's), to rounding where they do
 // not; a variable whose factors are all dropped has no covariance.
 TEST(FactorGraphTest, DroppingAFactorIsNotHavingAddedIt) {
-  std::mt19937 rng(11);
-  std::vector<lie::SE2::Element> truth;
-  const auto factors = RangeProblem(truth, rng);
-  const std::vector<BlockKey> keys = {{1, 0}, {2, 0}, {3, 0}};
+  const RangeCase problem(11);
   const auto solve = [&](const std::vector<size_t>& dropped, bool drop_instead_of_omit) {
     auto graph = std::make_unique<FactorGraph>();
-    for (int r = 0; r < 3; ++r) graph->AddVariable(keys[r], GroupValue<lie::SE2>{truth[r]});
-    for (size_t f = 0; f < factors.size(); ++f) {
+    for (int r = 0; r < 3; ++r)
+      graph->AddVariable(problem.keys[r], GroupValue<lie::SE2>{problem.truth[r]});
+    for (size_t f = 0; f < problem.factors.size(); ++f) {
       const bool is_dropped = std::count(dropped.begin(), dropped.end(), f) > 0;
-      if (drop_instead_of_omit || !is_dropped) graph->AddFactor(factors[f]);
+      if (drop_instead_of_omit || !is_dropped) graph->AddFactor(problem.factors[f]);
     }
     if (drop_instead_of_omit) {
       for (size_t f : dropped) graph->Drop(f);
@@ -232,11 +241,11 @@ TEST(FactorGraphTest, DroppingAFactorIsNotHavingAddedIt) {
     SCOPED_TRACE(::testing::Message() << dropped.size() << " dropped, last " << dropped.back());
     const auto omitted = solve(dropped, false);
     const auto with_drops = solve(dropped, true);
-    const auto a = omitted->MarginalCovariances({keys});
-    const auto b = with_drops->MarginalCovariances({keys});
+    const auto a = omitted->MarginalCovariances({problem.keys});
+    const auto b = with_drops->MarginalCovariances({problem.keys});
     ASSERT_TRUE(a && b);
     EXPECT_LE(((*a)[0] - (*b)[0]).cwiseAbs().maxCoeff(), tolerance * (*a)[0].cwiseAbs().maxCoeff());
-    for (const BlockKey& key : keys) {
+    for (const BlockKey& key : problem.keys) {
       const auto& x = std::get<GroupValue<lie::SE2>>(omitted->Value(key)).element;
       const auto& y = std::get<GroupValue<lie::SE2>>(with_drops->Value(key)).element;
       EXPECT_LE((x - y).cwiseAbs().maxCoeff(), tolerance) << lie::ToString(key);
@@ -246,15 +255,15 @@ TEST(FactorGraphTest, DroppingAFactorIsNotHavingAddedIt) {
   expect_same({4, 7, 8}, 1e-12);  // and the only 1-3 range
 
   FactorGraph graph;
-  graph.AddVariable(keys[0], GroupValue<lie::SE2>{truth[0]});
-  graph.AddVariable(keys[1], GroupValue<lie::SE2>{truth[1]});
-  graph.AddFactor(factors[0]);
-  graph.AddFactor(factors[1]);
-  ASSERT_TRUE(graph.MarginalCovariances({{keys[1]}}).has_value());
+  graph.AddVariable(problem.keys[0], GroupValue<lie::SE2>{problem.truth[0]});
+  graph.AddVariable(problem.keys[1], GroupValue<lie::SE2>{problem.truth[1]});
+  graph.AddFactor(problem.factors[0]);
+  graph.AddFactor(problem.factors[1]);
+  ASSERT_TRUE(graph.MarginalCovariances({{problem.keys[1]}}).has_value());
   graph.Drop(1);
   graph.Drop(1);  // twice is once
-  EXPECT_FALSE(graph.MarginalCovariances({{keys[1]}}).has_value());
-  EXPECT_TRUE(graph.MarginalCovariances({{keys[0]}}).has_value());
+  EXPECT_FALSE(graph.MarginalCovariances({{problem.keys[1]}}).has_value());
+  EXPECT_TRUE(graph.MarginalCovariances({{problem.keys[0]}}).has_value());
   EXPECT_THROW(graph.Drop(2), std::out_of_range);
 }
 
@@ -263,17 +272,15 @@ TEST(FactorGraphTest, DroppingAFactorIsNotHavingAddedIt) {
 // the last accepted step, from which one more iteration reaches the
 // solution, to 1e-12; with none recorded, nothing.
 TEST(FactorGraphTest, ASolveRecordsWhereItsLastStepWasLinearized) {
-  std::mt19937 rng(5);
-  std::vector<lie::SE2::Element> truth;
-  const auto factors = RangeProblem(truth, rng);
-  const std::vector<BlockKey> keys = {{1, 0}, {2, 0}, {3, 0}};
+  const RangeCase problem(5);
   const auto start = [&](int r) {
-    return GroupValue<lie::SE2>{truth[r] * lie::SE2::Exp(Eigen::Vector3d(0.2, -0.3, 0.4 * r))};
+    return GroupValue<lie::SE2>{problem.truth[r] *
+                                lie::SE2::Exp(Eigen::Vector3d(0.2, -0.3, 0.4 * r))};
   };
   const auto make = [&] {
     auto graph = std::make_unique<FactorGraph>();
-    for (int r = 0; r < 3; ++r) graph->AddVariable(keys[r], start(r));
-    for (const auto& factor : factors) graph->AddFactor(factor);
+    for (int r = 0; r < 3; ++r) graph->AddVariable(problem.keys[r], start(r));
+    for (const auto& factor : problem.factors) graph->AddFactor(factor);
     return graph;
   };
   const auto distance = [](const FactorGraph::Values& a, const FactorGraph::Values& b) {
@@ -287,7 +294,7 @@ TEST(FactorGraphTest, ASolveRecordsWhereItsLastStepWasLinearized) {
   };
   const auto values = [&](const FactorGraph& graph) {
     FactorGraph::Values out;
-    for (const BlockKey& key : keys) out.emplace(key, graph.Value(key));
+    for (const BlockKey& key : problem.keys) out.emplace(key, graph.Value(key));
     return out;
   };
   SolveOptions options;
@@ -297,7 +304,7 @@ TEST(FactorGraphTest, ASolveRecordsWhereItsLastStepWasLinearized) {
     auto graph = make();
     const FactorGraph::Values initial = values(*graph);
     const SolveSummary summary = graph->Solve(options);
-    ASSERT_EQ(summary.linearization_point.size(), keys.size());
+    ASSERT_EQ(summary.linearization_point.size(), problem.keys.size());
     EXPECT_EQ(distance(summary.linearization_point, initial), 0.0);
     EXPECT_GT(distance(values(*graph), initial), 1e-3);  // it moved
   }
@@ -329,27 +336,25 @@ TEST(FactorGraphTest, ASolveRecordsWhereItsLastStepWasLinearized) {
 // the solution and covariances of one block per factor, to rounding, with
 // and without a dropped member.
 TEST(FactorGraphTest, StackedResidualBlocksSolveTheSameProblem) {
-  std::mt19937 rng(12);
-  std::vector<lie::SE2::Element> truth;
-  const auto factors = RangeProblem(truth, rng);
-  const std::vector<BlockKey> keys = {{1, 0}, {2, 0}, {3, 0}};
+  const RangeCase problem(12);
   for (const std::vector<size_t>& dropped : {std::vector<size_t>{}, std::vector<size_t>{4}}) {
     std::vector<std::unique_ptr<FactorGraph>> graphs;
     for (int rows : {1, 2, 16}) {
       auto& graph = graphs.emplace_back(std::make_unique<FactorGraph>(rows));
-      for (int r = 0; r < 3; ++r) graph->AddVariable(keys[r], GroupValue<lie::SE2>{truth[r]});
-      for (const auto& factor : factors) graph->AddFactor(factor);
+      for (int r = 0; r < 3; ++r)
+        graph->AddVariable(problem.keys[r], GroupValue<lie::SE2>{problem.truth[r]});
+      for (const auto& factor : problem.factors) graph->AddFactor(factor);
       for (size_t f : dropped) graph->Drop(f);
       ASSERT_TRUE(graph->Solve().converged);
     }
-    const auto reference = graphs[0]->MarginalCovariances({keys});
+    const auto reference = graphs[0]->MarginalCovariances({problem.keys});
     ASSERT_TRUE(reference.has_value());
     for (size_t g = 1; g < graphs.size(); ++g) {
-      const auto covariance = graphs[g]->MarginalCovariances({keys});
+      const auto covariance = graphs[g]->MarginalCovariances({problem.keys});
       ASSERT_TRUE(covariance.has_value());
       EXPECT_LE(((*covariance)[0] - (*reference)[0]).cwiseAbs().maxCoeff(),
                 1e-12 * (*reference)[0].cwiseAbs().maxCoeff());
-      for (const BlockKey& key : keys) {
+      for (const BlockKey& key : problem.keys) {
         const auto& x = std::get<GroupValue<lie::SE2>>(graphs[0]->Value(key)).element;
         const auto& y = std::get<GroupValue<lie::SE2>>(graphs[g]->Value(key)).element;
         EXPECT_LE((x - y).cwiseAbs().maxCoeff(), 1e-12) << lie::ToString(key);
@@ -374,20 +379,17 @@ void ExpectSamePoses(const FactorGraph& a, const FactorGraph& b, const std::vect
 // reach the same minimum of the same problem, from initial values off the
 // truth: SE(2) poses linked by ranges.
 TEST(FactorGraphGaussNewtonTest, ReachesTheMinimumCeresReaches) {
-  std::mt19937 rng(21);
-  std::vector<lie::SE2::Element> truth;
-  const auto factors = RangeProblem(truth, rng);
-  const std::vector<BlockKey> keys = {{1, 0}, {2, 0}, {3, 0}};
+  const RangeCase problem(21);
   std::vector<std::unique_ptr<FactorGraph>> graphs;
   std::vector<SolveSummary> summaries;
   for (const Minimizer minimizer : {Minimizer::kLevenbergMarquardt, Minimizer::kGaussNewton}) {
     auto& graph = graphs.emplace_back(std::make_unique<FactorGraph>());
     for (int r = 0; r < 3; ++r) {
-      graph->AddVariable(
-          keys[r],
-          GroupValue<lie::SE2>{truth[r] * lie::SE2::Exp(Eigen::Vector3d(0.2, -0.1, 0.15 * r))});
+      graph->AddVariable(problem.keys[r],
+                         GroupValue<lie::SE2>{problem.truth[r] *
+                                              lie::SE2::Exp(Eigen::Vector3d(0.2, -0.1, 0.15 * r))});
     }
-    for (const auto& factor : factors) graph->AddFactor(factor);
+    for (const auto& factor : problem.factors) graph->AddFactor(factor);
     // Both converge linearly here (the residuals at the minimum are not
     // small): a tight function tolerance, so that both end within 1e-8.
     SolveOptions options;
@@ -399,7 +401,7 @@ TEST(FactorGraphGaussNewtonTest, ReachesTheMinimumCeresReaches) {
   EXPECT_GT(summaries[1].iterations, 1);
   EXPECT_GT(summaries[1].initial_cost, 10 * summaries[1].final_cost);
   EXPECT_NEAR(summaries[1].final_cost, summaries[0].final_cost, 1e-10 * summaries[0].final_cost);
-  ExpectSamePoses(*graphs[0], *graphs[1], keys, 1e-8);
+  ExpectSamePoses(*graphs[0], *graphs[1], problem.keys, 1e-8);
 }
 
 // A tag on a lever arm, whose range to an anchor depends on the heading
@@ -431,15 +433,13 @@ TEST(FactorGraphGaussNewtonTest, HalvesAStepThatRaisesTheCost) {
 }
 
 TEST(FactorGraphGaussNewtonTest, StopsAtTheIterationLimitAndRefusesWhatItCannotDo) {
-  std::mt19937 rng(22);
-  std::vector<lie::SE2::Element> truth;
-  const auto factors = RangeProblem(truth, rng);
+  const RangeCase problem(22);
   FactorGraph graph;
   for (int r = 0; r < 3; ++r) {
-    graph.AddVariable({r + 1, 0},
-                      GroupValue<lie::SE2>{truth[r] * lie::SE2::Exp(Eigen::Vector3d(0.3, 0, 0))});
+    graph.AddVariable({r + 1, 0}, GroupValue<lie::SE2>{problem.truth[r] *
+                                                       lie::SE2::Exp(Eigen::Vector3d(0.3, 0, 0))});
   }
-  for (const auto& factor : factors) graph.AddFactor(factor);
+  for (const auto& factor : problem.factors) graph.AddFactor(factor);
   SolveOptions options;
   options.minimizer = Minimizer::kGaussNewton;
   options.max_iterations = 1;
@@ -459,7 +459,8 @@ TEST(FactorGraphGaussNewtonTest, StopsAtTheIterationLimitAndRefusesWhatItCannotD
 
   // Coincident tags: the range cannot be evaluated at the initial values.
   FactorGraph undefined;
-  for (int r = 1; r <= 2; ++r) undefined.AddVariable({r, 0}, GroupValue<lie::SE2>{truth[0]});
+  for (int r = 1; r <= 2; ++r)
+    undefined.AddVariable({r, 0}, GroupValue<lie::SE2>{problem.truth[0]});
   undefined.AddFactor(std::make_shared<factors::InterRobotRange<lie::SE2>>(
       BlockKey{1, 0}, BlockKey{2, 0}, 1.0, 0.01, Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero()));
   options.record_linearization_point = false;
@@ -472,20 +473,19 @@ TEST(FactorGraphGaussNewtonTest, StopsAtTheIterationLimitAndRefusesWhatItCannotD
 // have moved: covariances at the initial values, a Ceres solve, and the
 // covariances again are those of a graph solved before it was ever asked.
 TEST(FactorGraphGaussNewtonTest, KeptNormalEquationsFollowTheValues) {
-  std::mt19937 rng(23);
-  std::vector<lie::SE2::Element> truth;
-  const auto factors = RangeProblem(truth, rng);
-  const std::vector<BlockKey> keys = {{1, 0}, {2, 0}, {3, 0}};
+  const RangeCase problem(23);
   std::vector<std::unique_ptr<FactorGraph>> graphs;
   for (int g = 0; g < 2; ++g) {
     auto& graph = graphs.emplace_back(std::make_unique<FactorGraph>());
     for (int r = 0; r < 3; ++r) {
       graph->AddVariable(
-          keys[r], GroupValue<lie::SE2>{truth[r] * lie::SE2::Exp(Eigen::Vector3d(0.3, 0.2, -0.1))});
+          problem.keys[r],
+          GroupValue<lie::SE2>{problem.truth[r] * lie::SE2::Exp(Eigen::Vector3d(0.3, 0.2, -0.1))});
     }
-    for (const auto& factor : factors) graph->AddFactor(factor);
+    for (const auto& factor : problem.factors) graph->AddFactor(factor);
   }
-  const std::vector<std::vector<BlockKey>> each = {{keys[0]}, {keys[1]}, {keys[2]}};
+  const std::vector<std::vector<BlockKey>> each = {
+      {problem.keys[0]}, {problem.keys[1]}, {problem.keys[2]}};
   const auto at_start = graphs[0]->MarginalCovariances(each);
   ASSERT_TRUE(at_start.has_value());
   for (auto& graph : graphs) ASSERT_TRUE(graph->Solve().converged);
@@ -495,7 +495,7 @@ TEST(FactorGraphGaussNewtonTest, KeptNormalEquationsFollowTheValues) {
   for (size_t i = 0; i < each.size(); ++i) {
     EXPECT_GT(((*at_start)[i] - (*fresh)[i]).cwiseAbs().maxCoeff(),
               1e-3 * (*fresh)[i].cwiseAbs().maxCoeff());  // the values did move
-    EXPECT_EQ((*kept)[i], (*fresh)[i]) << lie::ToString(keys[i]);
+    EXPECT_EQ((*kept)[i], (*fresh)[i]) << lie::ToString(problem.keys[i]);
   }
 }
 
@@ -523,26 +523,24 @@ TEST(FactorGraphGaussNewtonTest, StopsAtOnceAtALinearProblemsSolution) {
 
 // A solve, more factors, and a solve again is a graph that had them all.
 TEST(FactorGraphGaussNewtonTest, ASecondSolveAfterNewFactorsIsAFreshOne) {
-  std::mt19937 rng(25);
-  std::vector<lie::SE2::Element> truth;
-  const auto factors = RangeProblem(truth, rng);
-  const std::vector<BlockKey> keys = {{1, 0}, {2, 0}, {3, 0}};
+  const RangeCase problem(25);
   SolveOptions options;
   options.minimizer = Minimizer::kGaussNewton;
   options.function_tolerance = 1e-15;
   std::vector<std::unique_ptr<FactorGraph>> graphs;
   for (int g = 0; g < 2; ++g) {
     auto& graph = graphs.emplace_back(std::make_unique<FactorGraph>());
-    for (int r = 0; r < 3; ++r) graph->AddVariable(keys[r], GroupValue<lie::SE2>{truth[r]});
-    const size_t first = g == 0 ? factors.size() - 2 : factors.size();
-    for (size_t f = 0; f < first; ++f) graph->AddFactor(factors[f]);
+    for (int r = 0; r < 3; ++r)
+      graph->AddVariable(problem.keys[r], GroupValue<lie::SE2>{problem.truth[r]});
+    const size_t first = g == 0 ? problem.factors.size() - 2 : problem.factors.size();
+    for (size_t f = 0; f < first; ++f) graph->AddFactor(problem.factors[f]);
     if (g == 0) {
       ASSERT_TRUE(graph->Solve(options).converged);
-      for (size_t f = first; f < factors.size(); ++f) graph->AddFactor(factors[f]);
+      for (size_t f = first; f < problem.factors.size(); ++f) graph->AddFactor(problem.factors[f]);
     }
     ASSERT_TRUE(graph->Solve(options).converged);
   }
-  ExpectSamePoses(*graphs[0], *graphs[1], keys, 1e-8);
+  ExpectSamePoses(*graphs[0], *graphs[1], problem.keys, 1e-8);
 }
 
 // One range to an anchor leaves a pose's heading and one direction of its
@@ -568,21 +566,20 @@ TEST(FactorGraphGaussNewtonTest, HandsAnUnconstrainedProblemToLevenbergMarquardt
 // equal the dense ones from J there, for single variables and for a set
 // that pairs them.
 TEST(FactorGraphGaussNewtonTest, SparseCovariancesAtALinearizationPointAreTheDenseOnes) {
-  std::mt19937 rng(26);
-  std::vector<lie::SE2::Element> truth;
-  const auto factors = RangeProblem(truth, rng);
-  const std::vector<BlockKey> keys = {{1, 0}, {2, 0}, {3, 0}};
+  const RangeCase problem(26);
   FactorGraph graph;
-  for (int r = 0; r < 3; ++r) graph.AddVariable(keys[r], GroupValue<lie::SE2>{truth[r]});
-  for (const auto& factor : factors) graph.AddFactor(factor);
+  for (int r = 0; r < 3; ++r)
+    graph.AddVariable(problem.keys[r], GroupValue<lie::SE2>{problem.truth[r]});
+  for (const auto& factor : problem.factors) graph.AddFactor(factor);
   ASSERT_TRUE(graph.Solve().converged);
   FactorGraph::Values point;  // two of the three variables, elsewhere
   for (int r = 0; r < 2; ++r) {
-    point.emplace(
-        keys[r],
-        GroupValue<lie::SE2>{truth[r] * lie::SE2::Exp(Eigen::Vector3d(0.2, -0.3, 0.1 * (r + 1)))});
+    point.emplace(problem.keys[r],
+                  GroupValue<lie::SE2>{problem.truth[r] *
+                                       lie::SE2::Exp(Eigen::Vector3d(0.2, -0.3, 0.1 * (r + 1)))});
   }
-  const std::vector<std::vector<BlockKey>> sets = {{keys[0]}, {keys[2], keys[1]}};
+  const std::vector<std::vector<BlockKey>> sets = {{problem.keys[0]},
+                                                   {problem.keys[2], problem.keys[1]}};
   SolveOptions dense;
   dense.linear_algebra = LinearAlgebra::kDense;
   const auto expected = graph.MarginalCovariances(sets, dense, &point);
@@ -698,32 +695,30 @@ TEST(FactorGraphMarginalizeTest, RejectsUnknownRepeatedAndUnconstrainedVariables
 TEST(FactorGraphMarginalizeTest, TheSchurPriorIsTheDenseMarginalOfTheLinearizedProblem) {
   for (int seed = 30; seed < 35; ++seed) {
     SCOPED_TRACE(::testing::Message() << "seed " << seed);
-    std::mt19937 rng(seed);
-    std::vector<lie::SE2::Element> truth;
-    const auto factors = RangeProblem(truth, rng);
-    const std::vector<BlockKey> keys = {{1, 0}, {2, 0}, {3, 0}};
+    const RangeCase problem(seed);
     FactorGraph graph;
-    for (int r = 0; r < 3; ++r) graph.AddVariable(keys[r], GroupValue<lie::SE2>{truth[r]});
-    for (const auto& factor : factors) graph.AddFactor(factor);
+    for (int r = 0; r < 3; ++r)
+      graph.AddVariable(problem.keys[r], GroupValue<lie::SE2>{problem.truth[r]});
+    for (const auto& factor : problem.factors) graph.AddFactor(factor);
     SolveOptions options;
     options.linear_algebra = LinearAlgebra::kDense;
     ASSERT_TRUE(graph.Solve(options).converged);
-    const auto full = graph.MarginalCovariances({{keys[1], keys[2]}}, options);
+    const auto full = graph.MarginalCovariances({{problem.keys[1], problem.keys[2]}}, options);
     ASSERT_TRUE(full.has_value());
     std::vector<lie::SE2::Element> optimum;
-    for (const BlockKey& key : keys) {
+    for (const BlockKey& key : problem.keys) {
       optimum.push_back(std::get<GroupValue<lie::SE2>>(graph.Value(key)).element);
     }
 
-    ASSERT_NE(graph.Marginalize({keys[0]}), nullptr);
-    const auto marginal = graph.MarginalCovariances({{keys[1], keys[2]}}, options);
+    ASSERT_NE(graph.Marginalize({problem.keys[0]}), nullptr);
+    const auto marginal = graph.MarginalCovariances({{problem.keys[1], problem.keys[2]}}, options);
     ASSERT_TRUE(marginal.has_value());
     EXPECT_LE(((*marginal)[0] - (*full)[0]).cwiseAbs().maxCoeff(),
               1e-9 * (*full)[0].cwiseAbs().maxCoeff());
     ASSERT_TRUE(graph.Solve(options).usable);
     for (int r = 1; r < 3; ++r) {
-      const auto& x = std::get<GroupValue<lie::SE2>>(graph.Value(keys[r])).element;
-      EXPECT_LE(lie::SE2::Minus(x, optimum[r]).norm(), 1e-9) << lie::ToString(keys[r]);
+      const auto& x = std::get<GroupValue<lie::SE2>>(graph.Value(problem.keys[r])).element;
+      EXPECT_LE(lie::SE2::Minus(x, optimum[r]).norm(), 1e-9) << lie::ToString(problem.keys[r]);
     }
   }
 }
