@@ -192,18 +192,25 @@ class FactorGraph::GaussNewton {
       dims.push_back(lie::TangentDim(variable->value));
     }
     std::vector<int> term_begin{0}, term_variables;
+    std::vector<int> jacobian_offsets;  // into buffer_, one per term variable
     for (const BoundFactor& bound : graph.factors_) {
       if (bound.dropped) continue;
       terms_.push_back(&bound);
-      int size = bound.factor->num_residuals();
+      const int m = bound.factor->num_residuals();
+      int size = m;
       for (const Variable* variable : bound.variables) {
         term_variables.push_back(column_of_.at(variable));
         parameters_.push_back(lie::AmbientData(variable->value));
-        size += bound.factor->num_residuals() * lie::TangentDim(variable->value);
+        dofs_.push_back(lie::TangentDim(variable->value));
+        jacobian_offsets.push_back(size);
+        size += m * dofs_.back();
       }
       term_begin.push_back(static_cast<int>(term_variables.size()));
       buffer_.resize(std::max(buffer_.size(), static_cast<size_t>(size)));
     }
+    // The Jacobians' places, once buffer_ has its final size.
+    jacobians_.reserve(jacobian_offsets.size());
+    for (const int offset : jacobian_offsets) jacobians_.push_back(buffer_.data() + offset);
     for (const std::vector<const Variable*>& set : sets) {  // terms without rows
       if (set.size() < 2) continue;
       for (const Variable* variable : set) term_variables.push_back(column_of_.at(variable));
@@ -223,13 +230,13 @@ class FactorGraph::GaussNewton {
     at_current_values_ = false;
     equations_->SetZero();
     std::vector<const double*> at_point;
-    std::vector<double*> jacobians;
-    std::vector<int> dofs;
-    size_t first = 0;  // the term's first variable, in parameters_
+    size_t first = 0;  // the term's first variable, in parameters_, dofs_ and jacobians_
     for (size_t f = 0; f < terms_.size(); ++f) {
       const BoundFactor& bound = *terms_[f];
       const std::vector<Variable*>& variables = bound.variables;
       const double* const* parameters = parameters_.data() + first;
+      double** jacobians = jacobians_.data() + first;
+      const int* dofs = dofs_.data() + first;
       first += variables.size();
       if (bound.dropped) continue;
       if (HasEvery(point, variables)) {
@@ -238,21 +245,12 @@ class FactorGraph::GaussNewton {
         parameters = at_point.data();
       }
       const factors::Factor& factor = *bound.factor;
-      const int m = factor.num_residuals();
-      jacobians.clear();
-      dofs.clear();
-      double* next = buffer_.data() + m;
-      for (const Variable* variable : variables) {
-        dofs.push_back(lie::TangentDim(variable->value));
-        jacobians.push_back(next);
-        next += m * dofs.back();
-      }
-      if (!factor.Evaluate(parameters, buffer_.data(), jacobians.data())) return false;
+      if (!factor.Evaluate(parameters, buffer_.data(), jacobians)) return false;
       factor.noise().Whiten(buffer_.data());
-      for (size_t i = 0; i < jacobians.size(); ++i) {
+      for (size_t i = 0; i < variables.size(); ++i) {
         factor.noise().WhitenJacobian(jacobians[i], dofs[i]);
       }
-      equations_->Add(static_cast<int>(f), m, buffer_.data(), jacobians.data());
+      equations_->Add(static_cast<int>(f), factor.num_residuals(), buffer_.data(), jacobians);
     }
     at_current_values_ = point == nullptr;
     return true;
@@ -311,6 +309,11 @@ class FactorGraph::GaussNewton {
   // The terms' parameters (their variables' values), one after another.
   std::vector<const double*> parameters_;
   std::vector<double> buffer_;  // the largest term's residual and Jacobians
+  // Per term variable, as parameters_: its tangent size and where its
+  // Jacobian goes in buffer_ (after the term's residual and the Jacobians of
+  // its earlier variables).
+  std::vector<int> dofs_;
+  std::vector<double*> jacobians_;
   bool at_current_values_ = false;
 };
 

@@ -118,6 +118,10 @@ void NormalEquations::AddProduct(const Block& block, int rows, const double* lef
     const int first_row = diagonal ? c : 0;
     double* column =
         values + outer[offsets_[block.col_variable] + c] + (diagonal ? 0 : db - c + block.before);
+    if (rows == 1) {  // a scalar measurement's: the sum's one product, to the bit
+      for (int r = first_row; r < da; ++r) column[r - first_row] += left[r] * right[c];
+      continue;
+    }
     for (int r = first_row; r < da; ++r) {
       double sum = 0.0;
       for (int t = 0; t < rows; ++t) sum += left[t * da + r] * right[t * db + c];
