@@ -13,6 +13,13 @@ if(DCLIPSE_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
 endif()
 find_package(nlohmann_json 3 REQUIRED)
+# filters/normal_equations: SuiteSparse's AMD ordering (libsuitesparse-dev,
+# which Ceres' sparse Cholesky uses too).
+find_path(DCLIPSE_AMD_INCLUDE_DIR amd.h PATH_SUFFIXES suitesparse REQUIRED)
+find_library(DCLIPSE_AMD_LIBRARY amd REQUIRED)
+add_library(dclipse_suitesparse_amd INTERFACE)
+target_include_directories(dclipse_suitesparse_amd SYSTEM INTERFACE ${DCLIPSE_AMD_INCLUDE_DIR})
+target_link_libraries(dclipse_suitesparse_amd INTERFACE ${DCLIPSE_AMD_LIBRARY})
 # comm/: Eclipse Cyclone DDS's C API and its IDL compiler, idlc.
 find_package(CycloneDDS 0.10 REQUIRED)
 # Studies over several processes (experiments/mpi_trials.h): Open MPI's C API.

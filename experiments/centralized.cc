@@ -94,7 +94,11 @@ class KeyFrames {
       const auto* measurement = std::get_if<RobotMeasurement>(&event.data);
       if (measurement == nullptr) continue;
       for (const factors::BlockSpec& block : measurement->factor->blocks()) {
-        times_.at(static_cast<size_t>(block.key.robot - 1)).push_back(event.time);
+        std::vector<double>& times = times_.at(static_cast<size_t>(block.key.robot - 1));
+        // A robot's measurements of one instant share its time: once is
+        // enough for the sort (S1, 17 robots: 1.7 million times, 3% of the
+        // batch, before).
+        if (times.back() != event.time) times.push_back(event.time);
       }
     }
     for (std::vector<double>& times : times_) {
@@ -114,6 +118,7 @@ class KeyFrames {
   // A measurement factor at time t over its blocks' key frames.
   std::shared_ptr<const factors::Factor> AtFrames(const factors::Factor& factor, double t) const {
     std::vector<lie::BlockKey> keys;
+    keys.reserve(factor.blocks().size());
     for (const factors::BlockSpec& block : factor.blocks()) {
       keys.push_back({block.key.robot, block.key.part, FrameOf(block.key.robot, t)});
     }

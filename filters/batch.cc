@@ -41,7 +41,8 @@ std::vector<bool> BatchEstimator::GateFailures(const BatchOptions& options) cons
     if (threshold.count(dim) == 0) {
       threshold[dim] = ChiSquareQuantile(options.gate_probability, dim);
     }
-    fails[f] = (factor.noise().sqrt_information() * r).squaredNorm() > threshold[dim];
+    factor.noise().Whiten(r.data());
+    fails[f] = r.squaredNorm() > threshold[dim];
   }
   return fails;
 }

@@ -322,17 +322,61 @@ FactorGraph::FactorGraph(int max_stacked_rows) : max_stacked_rows_(max_stacked_r
     throw std::invalid_argument("FactorGraph: max_stacked_rows must be >= 1, got " +
                                 std::to_string(max_stacked_rows_));
   }
-  ceres::Problem::Options options;
-  options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  options.cost_function_ownership = ceres::TAKE_OWNERSHIP;
-  problem_ = std::make_unique<ceres::Problem>(options);
 }
 
 FactorGraph::~FactorGraph() = default;
 
 void FactorGraph::CloseStack() {
+  if (problem_ == nullptr) {
+    stack_breaks_.push_back(factors_.size());
+    return;
+  }
   if (open_stack_ == nullptr) return;
   problem_->AddResidualBlock(open_stack_.release(), nullptr, open_stack_blocks_);
+}
+
+void FactorGraph::Stack(BoundFactor& bound) {
+  const std::vector<Variable*>& variables = bound.variables;
+  const bool same_variables =
+      open_stack_ != nullptr &&
+      std::equal(variables.begin(), variables.end(), open_stack_blocks_.begin(),
+                 open_stack_blocks_.end(), [](const Variable* variable, const double* block) {
+                   return lie::AmbientData(variable->value) == block;
+                 });
+  if (!same_variables ||
+      open_stack_->num_residuals() + bound.factor->num_residuals() > max_stacked_rows_) {
+    CloseStack();
+    open_stack_ = std::make_unique<StackedCost>();
+    open_stack_blocks_.clear();
+    for (Variable* variable : variables) {
+      open_stack_blocks_.push_back(lie::MutableAmbientData(variable->value));
+    }
+  }
+  bound.stack = open_stack_.get();
+  bound.member = open_stack_->Add(bound.factor);
+  if (bound.dropped) bound.stack->Drop(bound.member);
+}
+
+ceres::Problem& FactorGraph::CeresProblem() {
+  if (problem_ != nullptr) return *problem_;
+  ceres::Problem::Options options;
+  options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  options.cost_function_ownership = ceres::TAKE_OWNERSHIP;
+  problem_ = std::make_unique<ceres::Problem>(options);
+  for (const Variable* variable : insertion_order_) {
+    problem_->AddParameterBlock(const_cast<double*>(lie::AmbientData(variable->value)),
+                                lie::AmbientSize(variable->value), variable->manifold.get());
+  }
+  // The stacks the factors would have formed had the problem been built as
+  // they came (a Solve or Marginalize closed the open one).
+  auto next_break = stack_breaks_.begin();
+  for (size_t f = 0; f < factors_.size(); ++f) {
+    for (; next_break != stack_breaks_.end() && *next_break <= f; ++next_break) CloseStack();
+    if (!factors_[f].marginalized) Stack(factors_[f]);
+  }
+  for (; next_break != stack_breaks_.end(); ++next_break) CloseStack();
+  stack_breaks_.clear();
+  return *problem_;
 }
 
 void FactorGraph::AddVariable(const lie::BlockKey& key, const lie::BlockValue& initial) {
@@ -351,8 +395,10 @@ void FactorGraph::AddVariable(const lie::BlockKey& key, const lie::BlockValue& i
   variable.key = key;
   variable.value = initial;
   variable.manifold = lie::MakeManifold(lie::KindOf(initial), lie::TangentDim(initial));
-  problem_->AddParameterBlock(lie::MutableAmbientData(variable.value), ambient,
-                              variable.manifold.get());
+  if (problem_ != nullptr) {
+    problem_->AddParameterBlock(lie::MutableAmbientData(variable.value), ambient,
+                                variable.manifold.get());
+  }
 }
 
 FactorGraph::Variable& FactorGraph::BoundVariable(const factors::Factor& factor, size_t index) {
@@ -384,22 +430,12 @@ FactorGraph::Variable& FactorGraph::BoundVariable(const factors::Factor& factor,
 void FactorGraph::AddFactor(std::shared_ptr<const factors::Factor> factor) {
   if (factor == nullptr) throw std::invalid_argument("FactorGraph::AddFactor: no factor");
   std::vector<Variable*> bound;
+  bound.reserve(factor->blocks().size());
   for (size_t i = 0; i < factor->blocks().size(); ++i) bound.push_back(&BoundVariable(*factor, i));
   StructureChanged();
-  std::vector<double*> blocks;
-  for (Variable* variable : bound) {
-    ++variable->num_factors;
-    blocks.push_back(lie::MutableAmbientData(variable->value));
-  }
-  const bool same_variables = open_stack_ != nullptr && blocks == open_stack_blocks_;
-  if (!same_variables ||
-      open_stack_->num_residuals() + factor->num_residuals() > max_stacked_rows_) {
-    CloseStack();
-    open_stack_ = std::make_unique<StackedCost>();
-    open_stack_blocks_ = blocks;
-  }
-  const int member = open_stack_->Add(factor);
-  factors_.push_back({std::move(factor), std::move(bound), open_stack_.get(), member});
+  for (Variable* variable : bound) ++variable->num_factors;
+  factors_.push_back({std::move(factor), std::move(bound), nullptr, 0});
+  if (problem_ != nullptr) Stack(factors_.back());
 }
 
 void FactorGraph::Drop(size_t index) {
@@ -410,7 +446,7 @@ void FactorGraph::Drop(size_t index) {
   BoundFactor& bound = factors_[index];
   if (bound.dropped) return;
   bound.dropped = true;
-  bound.stack->Drop(bound.member);
+  if (bound.stack != nullptr) bound.stack->Drop(bound.member);
   if (equations_ != nullptr) equations_->Stale();  // its sums hold the factor
   for (Variable* variable : bound.variables) {
     if (--variable->num_factors == 0) StructureChanged();  // it leaves J's columns
@@ -457,9 +493,12 @@ void FactorGraph::Remove(const std::vector<const Variable*>& variables,
                          const std::vector<size_t>& factors) {
   StructureChanged();
   // Ceres removes a parameter block with the residual blocks over it: a
-  // stack's members are over the same variables, so they all go.
+  // stack's members are over the same variables, so they all go. (The
+  // problem is built first: a removal reorders Ceres' blocks, and a problem
+  // built after it would hold them in another order, which changes a Ceres
+  // solve's rounding.)
   for (const Variable* variable : variables) {
-    problem_->RemoveParameterBlock(const_cast<double*>(lie::AmbientData(variable->value)));
+    CeresProblem().RemoveParameterBlock(const_cast<double*>(lie::AmbientData(variable->value)));
   }
   for (size_t f : factors) {
     BoundFactor& bound = factors_[f];
@@ -698,7 +737,7 @@ SolveSummary FactorGraph::Solve(const SolveOptions& options) {
     solver.callbacks.push_back(&*recorder);
   }
   ceres::Solver::Summary summary;
-  ceres::Solve(solver, problem_.get(), &summary);
+  ceres::Solve(solver, &CeresProblem(), &summary);
   SolveSummary out;
   if (recorder) out.linearization_point = recorder->Take();
   out.usable = summary.IsSolutionUsable();

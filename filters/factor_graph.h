@@ -284,7 +284,7 @@ class FactorGraph {
   struct BoundFactor {
     std::shared_ptr<const factors::Factor> factor;
     std::vector<Variable*> variables;  // one per factor block
-    StackedCost* stack;                // its residual block's cost
+    StackedCost* stack;                // its residual block's cost (null before the problem)
     int member;                        // its place in it
     bool dropped = false;
     bool marginalized = false;  // removed with its residual block (then also dropped)
@@ -320,15 +320,25 @@ class FactorGraph {
   std::map<lie::BlockKey, Variable> variables_;  // node-stable
   std::vector<const Variable*> insertion_order_;
   std::vector<BoundFactor> factors_;
+  // Ceres' problem, built at the first Ceres solve and kept up to date
+  // from then on (or at the first Remove, whose reordering of Ceres' blocks
+  // a later build would not repeat): a graph that only Gauss-Newton solves
+  // never builds it (S1 with 17 robots, 4 batch trials: 12.3-13.3 s with
+  // it, 9.5-10.3 s without).
   std::unique_ptr<ceres::Problem> problem_;
+  ceres::Problem& CeresProblem();
   std::unique_ptr<GaussNewton> equations_;
   // The residual block that factors over the same variables as the last
   // one join, added to the problem when a factor over other variables
-  // comes, or at Solve.
+  // comes, or at Solve or Marginalize; before the problem is built, the
+  // factor indices where those calls closed it.
   const int max_stacked_rows_;
   std::unique_ptr<StackedCost> open_stack_;
   std::vector<double*> open_stack_blocks_;
+  std::vector<size_t> stack_breaks_;
   void CloseStack();
+  // Adds a factor to the open stack, or to a new one.
+  void Stack(BoundFactor& bound);
 };
 
 }  // namespace dclipse::filters

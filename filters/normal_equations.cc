@@ -2,17 +2,55 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <iterator>
+#include <numeric>
 #include <stdexcept>
 #include <string>
 #include <utility>
 
+#include <amd.h>
+
 namespace dclipse::filters {
 namespace {
 
-// A block's key, ordered by column variable and then row variable: the
-// order of H's columns and of the rows within each.
-uint64_t BlockKey(int row_variable, int col_variable) {
-  return (static_cast<uint64_t>(col_variable) << 32) | static_cast<uint32_t>(row_variable);
+// A block's key, ordered by column and then row: the order of H's columns
+// and of the rows within each.
+uint64_t BlockKey(int row, int col) {
+  return (static_cast<uint64_t>(col) << 32) | static_cast<uint32_t>(row);
+}
+
+// The variables' elimination order, as each one's place in it: approximate
+// minimum degree on the symmetric graph of the pairs (row < col keys of
+// variable indices).
+std::vector<int> AmdPlaces(int num_variables, const std::vector<uint64_t>& pairs) {
+  std::vector<int> degree(num_variables, 0);
+  for (const uint64_t key : pairs) {
+    ++degree[key & 0xffffffffu];
+    ++degree[key >> 32];
+  }
+  std::vector<int> begin(num_variables + 1, 0);  // the graph, both triangles
+  for (int v = 0; v < num_variables; ++v) begin[v + 1] = begin[v] + degree[v];
+  std::vector<int> neighbours(begin.back());
+  std::vector<int> next(begin.begin(), begin.end() - 1);
+  for (const uint64_t key : pairs) {  // sorted by column, then row
+    neighbours[next[key >> 32]++] = static_cast<int>(key & 0xffffffffu);
+  }
+  for (const uint64_t key : pairs) {
+    neighbours[next[key & 0xffffffffu]++] = static_cast<int>(key >> 32);
+  }
+  std::vector<int> order(num_variables);  // order[k]: the k-th eliminated
+  std::iota(order.begin(), order.end(), 0);
+  if (!pairs.empty()) {  // without them any order is without fill (and AMD takes no empty graph)
+    const int status =
+        amd_order(num_variables, begin.data(), neighbours.data(), order.data(), nullptr, nullptr);
+    if (status != AMD_OK && status != AMD_OK_BUT_JUMBLED) {
+      throw std::runtime_error("NormalEquations: AMD ordering failed (status " +
+                               std::to_string(status) + ")");
+    }
+  }
+  std::vector<int> place(num_variables);
+  for (int k = 0; k < num_variables; ++k) place[order[k]] = k;
+  return place;
 }
 
 }  // namespace
@@ -23,18 +61,13 @@ NormalEquations::NormalEquations(std::vector<int> dims, std::vector<int> term_be
       term_begin_(std::move(term_begin)),
       term_variables_(std::move(term_variables)) {
   const int num_variables = static_cast<int>(dims_.size());
-  offsets_.resize(dims_.size());
-  int dim = 0;
-  for (int v = 0; v < num_variables; ++v) {
-    offsets_[v] = dim;
-    dim += dims_[v];
-  }
   if (term_begin_.empty() || term_begin_.front() != 0 ||
       term_begin_.back() != static_cast<int>(term_variables_.size()) ||
       !std::is_sorted(term_begin_.begin(), term_begin_.end())) {
     throw std::invalid_argument("NormalEquations: term_begin does not delimit term_variables");
   }
-  // Every pair of variables a term involves together, as a block key.
+  // Every pair of variables a term involves together, first as variable
+  // indices (for the ordering), then as places in the order.
   const int num_terms = static_cast<int>(term_begin_.size()) - 1;
   std::vector<uint64_t> pair_keys;
   term_first_.resize(num_terms);
@@ -56,31 +89,52 @@ NormalEquations::NormalEquations(std::vector<int> dims, std::vector<int> term_be
       }
       for (int j = 0; j <= i; ++j) {
         pair_keys.push_back(
-            BlockKey(std::max(variables[i], variables[j]), std::min(variables[i], variables[j])));
+            BlockKey(std::min(variables[i], variables[j]), std::max(variables[i], variables[j])));
       }
     }
   }
   std::vector<uint64_t> keys = pair_keys;
   std::sort(keys.begin(), keys.end());
   keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+  std::vector<uint64_t> off_diagonal;
+  std::copy_if(keys.begin(), keys.end(), std::back_inserter(off_diagonal),
+               [](uint64_t key) { return (key >> 32) != (key & 0xffffffffu); });
+  place_ = AmdPlaces(num_variables, off_diagonal);
+  const auto placed = [&](uint64_t key) {
+    const int a = place_[key & 0xffffffffu];
+    const int b = place_[key >> 32];
+    return BlockKey(std::min(a, b), std::max(a, b));
+  };
+  for (uint64_t& key : pair_keys) key = placed(key);
+  for (uint64_t& key : keys) key = placed(key);
+  std::sort(keys.begin(), keys.end());
   term_blocks_.resize(pair_keys.size());
   for (size_t k = 0; k < pair_keys.size(); ++k) {
     term_blocks_[k] =
         static_cast<int>(std::lower_bound(keys.begin(), keys.end(), pair_keys[k]) - keys.begin());
   }
-  // The blocks of each column variable, the diagonal one first (every
-  // variable of a term pairs with itself), then by row.
+  // The variables' columns in their places' order.
+  std::vector<int> at_place(num_variables);
+  for (int v = 0; v < num_variables; ++v) at_place[place_[v]] = v;
+  offsets_.resize(dims_.size());
+  int dim = 0;
+  for (const int v : at_place) {
+    offsets_[v] = dim;
+    dim += dims_[v];
+  }
+  // The blocks of each column variable by row, the diagonal one last (every
+  // variable of a term pairs with itself).
   blocks_.reserve(keys.size());
-  std::vector<int> column_rows(dims_.size(), 0);  // the off-diagonal rows of each column
+  std::vector<int> column_rows(dims_.size(), 0);  // the rows above the diagonal block
   for (const uint64_t key : keys) {
-    const int row = static_cast<int>(key & 0xffffffffu);
-    const int col = static_cast<int>(key >> 32);
-    blocks_.push_back({row, col, row == col ? 0 : column_rows[col]});
+    const int row = at_place[key & 0xffffffffu];
+    const int col = at_place[key >> 32];
+    blocks_.push_back({row, col, column_rows[col]});
     if (row != col) column_rows[col] += dims_[row];
   }
   Eigen::VectorXi nonzeros(dim);
   for (int v = 0; v < num_variables; ++v) {
-    for (int c = 0; c < dims_[v]; ++c) nonzeros[offsets_[v] + c] = dims_[v] - c + column_rows[v];
+    for (int c = 0; c < dims_[v]; ++c) nonzeros[offsets_[v] + c] = column_rows[v] + c + 1;
   }
   information_.resize(dim, dim);
   information_.reserve(nonzeros);
@@ -88,7 +142,7 @@ NormalEquations::NormalEquations(std::vector<int> dims, std::vector<int> term_be
     const int a = block.row_variable;
     const int b = block.col_variable;
     for (int c = 0; c < dims_[b]; ++c) {
-      for (int r = a == b ? c : 0; r < dims_[a]; ++r) {
+      for (int r = 0; r < (a == b ? c + 1 : dims_[a]); ++r) {
         information_.insert(offsets_[a] + r, offsets_[b] + c) = 0.0;
       }
     }
@@ -115,17 +169,16 @@ void NormalEquations::AddProduct(const Block& block, int rows, const double* lef
   const int* outer = information_.outerIndexPtr();
   double* values = information_.valuePtr();
   for (int c = 0; c < db; ++c) {
-    const int first_row = diagonal ? c : 0;
-    double* column =
-        values + outer[offsets_[block.col_variable] + c] + (diagonal ? 0 : db - c + block.before);
+    const int last_row = diagonal ? c + 1 : da;
+    double* column = values + outer[offsets_[block.col_variable] + c] + block.before;
     if (rows == 1) {  // a scalar measurement's: the sum's one product, to the bit
-      for (int r = first_row; r < da; ++r) column[r - first_row] += left[r] * right[c];
+      for (int r = 0; r < last_row; ++r) column[r] += left[r] * right[c];
       continue;
     }
-    for (int r = first_row; r < da; ++r) {
+    for (int r = 0; r < last_row; ++r) {
       double sum = 0.0;
       for (int t = 0; t < rows; ++t) sum += left[t * da + r] * right[t * db + c];
-      column[r - first_row] += sum;
+      column[r] += sum;
     }
   }
 }
@@ -146,8 +199,8 @@ void NormalEquations::Add(int term, int rows, const double* residual,
       g[c] += sum;
     }
     for (int j = 0; j <= i; ++j) {
-      // Block (a, b), a >= b, is J_a^T J_b.
-      const bool i_is_row = variables[i] >= variables[j];
+      // Block (a, b), a's columns before b's, is J_a^T J_b.
+      const bool i_is_row = place_[variables[i]] <= place_[variables[j]];
       AddProduct(blocks_[blocks[i * (i + 1) / 2 + j]], rows, jacobians[i_is_row ? i : j],
                  jacobians[i_is_row ? j : i]);
     }

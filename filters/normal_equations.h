@@ -9,22 +9,30 @@
 //
 //   delta = -H^-1 g,
 //
-// by a sparse LDL^T factorization of H (Eigen's SimplicialLDLT, approximate
-// minimum degree ordering, analysed once for the pattern). The columns are
-// the variables' tangent spaces stacked in their index order; H is kept as
-// its lower triangle, in blocks (a, b), a >= b, one for each pair of
-// variables that a term involves together, and nowhere else. This is what
-// a factor graph's Gauss-Newton solve (filters/factor_graph.h) needs per
-// iteration: one pass over the factors (Add), one factorization (Step),
-// without forming J.
+// by a sparse LDL^T factorization of H (Eigen's SimplicialLDLT, analysed
+// once for the pattern). The columns are the variables' tangent spaces
+// stacked in an elimination order: the variables ordered by approximate
+// minimum degree (SuiteSparse's AMD) on the graph of the pairs that terms
+// involve, so that H is built in the order it is factored and read in
+// place. H is kept as its upper triangle, in blocks (a, b) with a's columns
+// before b's, one for each pair of variables that a term involves
+// together, and nowhere else. This is what a factor graph's Gauss-Newton
+// solve (filters/factor_graph.h) needs per iteration: one pass over the
+// factors (Add), one factorization (Step), without forming J.
+//
+// Ordering the variables rather than H's scalar columns (measured on the H
+// of an S1 trial with 17 robots: 25,517 variables of 3 columns, 2.2 million
+// entries): the ordering took 0.015 s where Eigen's AMD on the 76,551
+// columns took 0.47-0.60 s, for the same fill (3,976,827 entries of L), and
+// reading H in place, without the permuted copy, made a factorization 0.065
+// s instead of 0.075 s.
 //
 // Contract: the constructor throws std::invalid_argument for a term that
 // names a variable out of range or twice. Add takes term f's whitened
 // residual (rows values) and, for each of its variables in the term's
 // order, its whitened Jacobian, rows x dim(v) row by row. Step returns
 // nothing if H is not positive definite by the pivot test of
-// filters/selected_inversion.h (every pivot d_j > min_pivot_ratio
-// (P H P^T)_jj).
+// filters/selected_inversion.h (every pivot d_j > min_pivot_ratio H_jj).
 #ifndef DCLIPSE_FILTERS_NORMAL_EQUATIONS_H_
 #define DCLIPSE_FILTERS_NORMAL_EQUATIONS_H_
 
@@ -55,9 +63,9 @@ class NormalEquations {
 
   double cost() const { return 0.5 * squared_norm_; }
   const Eigen::VectorXd& gradient() const { return gradient_; }
-  // H's lower triangle.
+  // H's upper triangle, in the elimination order.
   const Eigen::SparseMatrix<double>& information() const { return information_; }
-  // Variable v's first column.
+  // Variable v's first column of H (and entry of g and of the step).
   int offset(int v) const { return offsets_[v]; }
   int dim() const { return static_cast<int>(gradient_.size()); }
 
@@ -70,12 +78,12 @@ class NormalEquations {
   const SparseLdlt* CurrentFactorization() const { return factorized_ ? &ldlt_ : nullptr; }
 
  private:
-  // Where block (a, b) of H, a >= b, lies in the values of its columns: its
-  // column c (0 <= c < dims[b]) holds rows [first row, dims[a]) of the block
-  // at information_.valuePtr()[outer[offsets[b] + c] + skip(c)], with
-  // skip(c) = 0 on the diagonal (a == b: the rows from c on) and
-  // dims[b] - c + before otherwise (the diagonal block's rows of that
-  // column, then the rows of the blocks above a).
+  // Where block (a, b) of H (a's columns before b's, or a == b) lies in
+  // the values of b's columns: its column c (0 <= c < dims[b]) holds rows
+  // [0, last) of the block, last = c + 1 on the diagonal and dims[a]
+  // otherwise, from information_.valuePtr()[outer[offsets[b] + c] + before]
+  // (the rows of the blocks above it in that column; the diagonal block is
+  // the last).
   struct Block {
     int row_variable;
     int col_variable;
@@ -84,6 +92,7 @@ class NormalEquations {
   void AddProduct(const Block& block, int rows, const double* left, const double* right);
 
   std::vector<int> dims_;
+  std::vector<int> place_;  // each variable's place in the elimination order
   std::vector<int> offsets_;
   std::vector<Block> blocks_;
   // The blocks of term f, for its pairs (i, j), j <= i, in the order

@@ -8,12 +8,6 @@
 namespace dclipse::filters {
 namespace {
 
-// The index in P H P^T of each of H's n indices.
-Eigen::VectorXi PermutedIndices(const SparseLdlt& ldlt, int n) {
-  if (ldlt.permutationP().size() == 0) return Eigen::VectorXi::LinSpaced(n, 0, n - 1);
-  return ldlt.permutationP().indices();
-}
-
 // Z's strict lower triangle into z, which has the pattern of the unit lower
 // triangular l (its strict lower triangle), and Z's diagonal, by the
 // recursion of the file comment, a column at a time from the last.
@@ -60,11 +54,10 @@ void Takahashi(const Eigen::SparseMatrix<double>& l, const Eigen::VectorXd& d,
 
 bool PassesPivotTest(const SparseLdlt& ldlt, const Eigen::SparseMatrix<double>& h,
                      double min_pivot_ratio) {
-  const Eigen::VectorXi permuted = PermutedIndices(ldlt, static_cast<int>(h.rows()));
-  const Eigen::VectorXd d = ldlt.vectorD();
+  const Eigen::VectorXd& d = ldlt.vectorD();
   const Eigen::VectorXd diagonal = h.diagonal();
   for (int i = 0; i < diagonal.size(); ++i) {
-    if (!(d[permuted[i]] > min_pivot_ratio * diagonal[i])) return false;
+    if (!(d[i] > min_pivot_ratio * diagonal[i])) return false;
   }
   return true;
 }
@@ -81,18 +74,15 @@ std::optional<SelectedInverse> SelectedInverse::Compute(const Eigen::SparseMatri
 SelectedInverse SelectedInverse::FromFactorization(const SparseLdlt& ldlt) {
   const Eigen::SparseMatrix<double>& l = ldlt.matrixL().nestedExpression();
   SelectedInverse out;
-  out.permuted_ = PermutedIndices(ldlt, static_cast<int>(l.rows()));
   out.z_ = l;
   Takahashi(l, ldlt.vectorD(), out.z_, out.z_diagonal_);
   return out;
 }
 
 double SelectedInverse::Entry(int i, int j) const {
-  const int a = permuted_[i];
-  const int b = permuted_[j];
-  if (a == b) return z_diagonal_[a];
-  const int row = std::max(a, b);
-  const int col = std::min(a, b);
+  if (i == j) return z_diagonal_[i];
+  const int row = std::max(i, j);
+  const int col = std::min(i, j);
   const int* begin = z_.innerIndexPtr() + z_.outerIndexPtr()[col];
   const int* end = z_.innerIndexPtr() + z_.outerIndexPtr()[col + 1];
   const int* it = std::lower_bound(begin, end, row);

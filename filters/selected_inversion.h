@@ -3,12 +3,13 @@
 // on the pattern of H's Cholesky factor, at about the cost of the
 // factorization, without ever forming a column of H^-1.
 //
-// With a fill-reducing permutation P (approximate minimum degree) and the
-// factorization
+// H's rows and columns come in the elimination order of its factorization,
 //
-//   P H P^T = L D L^T   (L unit lower triangular, D = diag(d_j)),
+//   H = L D L^T   (L unit lower triangular, D = diag(d_j)),
 //
-// Z = (P H P^T)^-1 = L^-T D^-1 L^-1 satisfies L^T Z = D^-1 L^-1, whose
+// which whoever builds H chooses to reduce fill (NormalEquations orders its
+// variables by approximate minimum degree). Z = H^-1 = L^-T D^-1 L^-1
+// satisfies L^T Z = D^-1 L^-1, whose
 // right-hand side is lower triangular with diagonal D^-1. Its upper
 // triangle and diagonal give, with C_j = {k > j : L_kj != 0} the pattern of
 // L's column j,
@@ -21,10 +22,10 @@
 // C_k for every k in C_j) and are computed by then: Z comes out complete on
 // the pattern of L + L^T, and nowhere else. A caller that needs an entry
 // H^-1_ab off that pattern stores H_ab as an explicit zero: H's pattern,
-// explicit zeros included, is in that of L + L^T whatever P is.
+// explicit zeros included, is in that of L + L^T whatever the order.
 //
 // Positive definiteness is judged by the pivots scaled by H's diagonal: H
-// is accepted iff every d_j > min_pivot_ratio * (P H P^T)_jj. For H = J^T J,
+// is accepted iff every d_j > min_pivot_ratio * H_jj. For H = J^T J,
 // d_j / H_jj is the squared sine of the angle between J's column j and the
 // span of the columns eliminated before it: it does not depend on the
 // variables' units, one is zero (to rounding) where H is singular, and it is
@@ -43,19 +44,21 @@
 
 namespace dclipse::filters {
 
-// P H P^T = L D L^T from H's lower triangle, P by approximate minimum degree.
+// H = L D L^T from H's upper triangle, in H's order (read in place: no
+// permuted copy of H per factorization).
 using SparseLdlt =
-    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower, Eigen::AMDOrdering<int>>;
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Upper, Eigen::NaturalOrdering<int>>;
 
 // Whether a successful factorization of h passes the pivot test above: every
-// d_j > min_pivot_ratio (P H P^T)_jj.
+// d_j > min_pivot_ratio H_jj.
 bool PassesPivotTest(const SparseLdlt& ldlt, const Eigen::SparseMatrix<double>& h,
                      double min_pivot_ratio);
 
 class SelectedInverse {
  public:
-  // From H, of which only the lower triangle is read (its stored zeros
-  // belong to the pattern). Empty unless H passes the pivot test.
+  // From H in its elimination order, of which only the upper triangle is
+  // read (its stored zeros belong to the pattern). Empty unless H passes
+  // the pivot test.
   static std::optional<SelectedInverse> Compute(const Eigen::SparseMatrix<double>& h,
                                                 double min_pivot_ratio);
   // From a successful factorization of H that passed the pivot test.
@@ -68,7 +71,6 @@ class SelectedInverse {
  private:
   double Entry(int i, int j) const;
 
-  Eigen::VectorXi permuted_;       // the index in P H P^T of each of H's indices
   Eigen::SparseMatrix<double> z_;  // Z's strict lower triangle, on L's pattern
   Eigen::VectorXd z_diagonal_;
 };

@@ -543,6 +543,39 @@ TEST(FactorGraphGaussNewtonTest, ASecondSolveAfterNewFactorsIsAFreshOne) {
   ExpectSamePoses(*graphs[0], *graphs[1], problem.keys, 1e-8);
 }
 
+// Ceres' problem is built at the first Ceres solve: one after Gauss-Newton
+// solves, new factors and a drop is that of a graph built with the same
+// factors and values at once.
+TEST(FactorGraphGaussNewtonTest, ACeresSolveAfterGaussNewtonSolvesIsAFreshOne) {
+  const RangeCase problem(27);
+  SolveOptions gauss_newton;
+  gauss_newton.minimizer = Minimizer::kGaussNewton;
+  SolveOptions ceres;
+  ceres.function_tolerance = 1e-15;
+  const size_t first = problem.factors.size() - 2, dropped = 1;
+  FactorGraph graph;
+  for (int r = 0; r < 3; ++r) {
+    graph.AddVariable(problem.keys[r],
+                      GroupValue<lie::SE2>{problem.truth[r] *
+                                           lie::SE2::Exp(Eigen::Vector3d(0.1, 0.05, -0.1 * r))});
+  }
+  for (size_t f = 0; f < first; ++f) graph.AddFactor(problem.factors[f]);
+  ASSERT_TRUE(graph.Solve(gauss_newton).converged);
+  for (size_t f = first; f < problem.factors.size(); ++f) graph.AddFactor(problem.factors[f]);
+  graph.Drop(dropped);
+  ASSERT_TRUE(graph.Solve(gauss_newton).converged);
+  FactorGraph fresh;
+  for (const BlockKey& key : problem.keys) fresh.AddVariable(key, graph.Value(key));
+  for (size_t f = 0; f < problem.factors.size(); ++f) {
+    if (f != dropped) fresh.AddFactor(problem.factors[f]);
+  }
+  const SolveSummary ours = graph.Solve(ceres);
+  const SolveSummary theirs = fresh.Solve(ceres);
+  ASSERT_TRUE(ours.converged && theirs.converged) << ours.report << "; " << theirs.report;
+  EXPECT_NEAR(ours.final_cost, theirs.final_cost, 1e-12 * theirs.final_cost);
+  ExpectSamePoses(graph, fresh, problem.keys, 1e-9);
+}
+
 // One range to an anchor leaves a pose's heading and one direction of its
 // position free: H fails the pivot test, and Levenberg-Marquardt's damping
 // takes the solve on from there.

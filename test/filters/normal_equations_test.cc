@@ -2,6 +2,7 @@
 // Gauss-Newton step of the same stacked terms, and their refusals.
 #include "filters/normal_equations.h"
 
+#include <algorithm>
 #include <random>
 #include <stdexcept>
 #include <vector>
@@ -67,27 +68,73 @@ double MaxRelative(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
   return (a - b).cwiseAbs().maxCoeff() / b.cwiseAbs().maxCoeff();
 }
 
+// The variable of each of H's columns; fails unless every variable has
+// dims[v] consecutive columns from offset(v), and every column one variable.
+std::vector<int> VariableOfColumns(const NormalEquations& equations, const std::vector<int>& dims) {
+  std::vector<int> owner(equations.dim(), -1);
+  for (size_t v = 0; v < dims.size(); ++v) {
+    for (int k = 0; k < dims[v]; ++k) {
+      const int column = equations.offset(static_cast<int>(v)) + k;
+      EXPECT_TRUE(column >= 0 && column < equations.dim() && owner[column] < 0)
+          << "variable " << v << " column " << column;
+      if (column >= 0 && column < equations.dim()) owner[column] = static_cast<int>(v);
+    }
+  }
+  return owner;
+}
+
+// The permutation from the problem's stacking (variables in index order)
+// to H's elimination order: natural index -> H's index.
+Eigen::PermutationMatrix<Eigen::Dynamic> ToEliminationOrder(const NormalEquations& equations,
+                                                            const std::vector<int>& dims) {
+  Eigen::PermutationMatrix<Eigen::Dynamic> to(equations.dim());
+  int natural = 0;
+  for (size_t v = 0; v < dims.size(); ++v) {
+    for (int k = 0; k < dims[v]; ++k) {
+      to.indices()[natural++] = equations.offset(static_cast<int>(v)) + k;
+    }
+  }
+  return to;
+}
+
 TEST(NormalEquationsTest, AreTheDenseNormalEquationsOfTheStackedTerms) {
   std::mt19937 rng(5);
   const Problem problem(rng);
   NormalEquations equations(problem.dims, problem.begin, problem.variables);
   ASSERT_EQ(equations.dim(), 9);
-  EXPECT_EQ(equations.offset(2), 5);
+  VariableOfColumns(equations, problem.dims);
+  const Eigen::PermutationMatrix<Eigen::Dynamic> to = ToEliminationOrder(equations, problem.dims);
   // Twice, to see that SetZero forgets the first pass.
   for (int pass = 0; pass < 2; ++pass) {
     equations.SetZero();
     problem.AddTo(equations);
   }
-  const Eigen::MatrixXd h = problem.j.transpose() * problem.j;
-  const Eigen::MatrixXd lower = Eigen::MatrixXd(equations.information());
-  EXPECT_LE(MaxRelative(lower, Eigen::MatrixXd(h.triangularView<Eigen::Lower>())), 1e-14);
-  EXPECT_LE(MaxRelative(equations.gradient(), problem.j.transpose() * problem.r), 1e-14);
+  // J with its columns in the elimination order.
+  const Eigen::MatrixXd j = problem.j * to.inverse();
+  const Eigen::MatrixXd h = j.transpose() * j;
+  const Eigen::MatrixXd upper = Eigen::MatrixXd(equations.information());
+  EXPECT_LE(MaxRelative(upper, Eigen::MatrixXd(h.triangularView<Eigen::Upper>())), 1e-14);
+  EXPECT_LE(MaxRelative(equations.gradient(), j.transpose() * problem.r), 1e-14);
   EXPECT_NEAR(equations.cost(), 0.5 * problem.r.squaredNorm(), 1e-14 * problem.r.squaredNorm());
 
   const std::optional<Eigen::VectorXd> step = equations.Step(1e-12);
   ASSERT_TRUE(step.has_value());
-  const Eigen::VectorXd expected = -h.ldlt().solve(problem.j.transpose() * problem.r);
+  const Eigen::VectorXd expected = -h.ldlt().solve(j.transpose() * problem.r);
   EXPECT_LE(MaxRelative(*step, expected), 1e-12);
+}
+
+// The variables come in an order that eliminates an arrow's tip last: the
+// hub that every other variable pairs with would fill the whole factor if
+// it came first.
+TEST(NormalEquationsTest, OrderTheVariablesToReduceFill) {
+  constexpr int kSpokes = 6;
+  std::vector<int> dims(kSpokes + 1, 2), begin{0}, variables;
+  for (int v = 1; v <= kSpokes; ++v) {
+    variables.insert(variables.end(), {0, v});
+    begin.push_back(static_cast<int>(variables.size()));
+  }
+  const NormalEquations equations(dims, begin, variables);
+  EXPECT_EQ(equations.offset(0), equations.dim() - 2);
 }
 
 // H holds the blocks of the pairs that terms involve and nothing else:
@@ -96,13 +143,18 @@ TEST(NormalEquationsTest, StoreOnlyTheBlocksOfPairsThatTermsInvolve) {
   std::mt19937 rng(6);
   const Problem problem(rng);
   const NormalEquations equations(problem.dims, problem.begin, problem.variables);
-  // Lower triangles of the four diagonal blocks (6 + 3 + 6 + 1) and the
-  // blocks (2, 0), (3, 0), (1, 0), (3, 1), (3, 2): 9 + 3 + 6 + 2 + 3.
+  // Upper triangles of the four diagonal blocks (6 + 3 + 6 + 1) and the
+  // blocks of the pairs (2, 0), (3, 0), (1, 0), (3, 1), (3, 2): 9 + 3 + 6 +
+  // 2 + 3.
   EXPECT_EQ(equations.information().nonZeros(), 16 + 23);
+  const std::vector<int> owner = VariableOfColumns(equations, problem.dims);
   const Eigen::SparseMatrix<double>& h = equations.information();
-  for (int col = 3; col < 5; ++col) {  // variable 1's columns
+  for (int col = 0; col < h.outerSize(); ++col) {
     for (Eigen::SparseMatrix<double>::InnerIterator it(h, col); it; ++it) {
-      EXPECT_FALSE(it.row() >= 5 && it.row() < 8) << "entry (" << it.row() << ", " << col << ")";
+      EXPECT_LE(it.row(), col);
+      const int a = owner[it.row()], b = owner[col];
+      EXPECT_FALSE(std::min(a, b) == 1 && std::max(a, b) == 2)
+          << "entry (" << it.row() << ", " << col << ")";
     }
   }
 }
