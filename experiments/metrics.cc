@@ -66,17 +66,39 @@ double MahalanobisSquared(const Eigen::VectorXd& e, const Eigen::MatrixXd& sigma
   return llt.matrixL().solve(e).squaredNorm();
 }
 
-Eigen::MatrixXd SqrtPsd(const Eigen::MatrixXd& a) {
-  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(0.5 * (a + a.transpose()));
-  const Eigen::VectorXd roots = eig.eigenvalues().cwiseMax(0.0).cwiseSqrt();
+namespace {
+
+template <class Matrix>
+Matrix SqrtPsdOf(const Matrix& a) {
+  const Eigen::SelfAdjointEigenSolver<Matrix> eig(0.5 * (a + a.transpose()));
+  const auto roots = eig.eigenvalues().cwiseMax(0.0).cwiseSqrt().eval();
   return eig.eigenvectors() * roots.asDiagonal() * eig.eigenvectors().transpose();
 }
 
-double Bures(const Eigen::MatrixXd& sigma_x, const Eigen::MatrixXd& sigma_y) {
-  const Eigen::MatrixXd root_y = SqrtPsd(sigma_y);
-  const Eigen::MatrixXd cross = SqrtPsd(root_y * sigma_x * root_y);
-  const double squared = sigma_x.trace() + sigma_y.trace() - 2.0 * cross.trace();
+// tr((Sy^1/2 Sx Sy^1/2)^1/2) is the sum of the roots of that matrix's
+// eigenvalues: its eigenvectors are not needed.
+template <class Matrix>
+double BuresOf(const Matrix& sigma_x, const Matrix& sigma_y) {
+  const Matrix root_y = SqrtPsdOf(sigma_y);
+  const Matrix cross = root_y * sigma_x * root_y;
+  const Eigen::SelfAdjointEigenSolver<Matrix> eig(0.5 * (cross + cross.transpose()),
+                                                  Eigen::EigenvaluesOnly);
+  const double root_trace = eig.eigenvalues().cwiseMax(0.0).cwiseSqrt().sum();
+  const double squared = sigma_x.trace() + sigma_y.trace() - 2.0 * root_trace;
   return std::sqrt(std::max(0.0, squared));
+}
+
+}  // namespace
+
+Eigen::MatrixXd SqrtPsd(const Eigen::MatrixXd& a) { return SqrtPsdOf(a); }
+
+double Bures(const Eigen::MatrixXd& sigma_x, const Eigen::MatrixXd& sigma_y) {
+  // A planar pose's 3 x 3 covariances in fixed size (no allocations; the
+  // study evaluates one per estimate and evaluation time).
+  if (sigma_x.rows() == 3 && sigma_x.cols() == 3 && sigma_y.rows() == 3 && sigma_y.cols() == 3) {
+    return BuresOf<Eigen::Matrix3d>(sigma_x, sigma_y);
+  }
+  return BuresOf<Eigen::MatrixXd>(sigma_x, sigma_y);
 }
 
 double Wasserstein2Parts::Total() const { return std::hypot(mean, covariance); }
