@@ -78,8 +78,7 @@ Matrix SqrtPsdOf(const Matrix& a) {
 // tr((Sy^1/2 Sx Sy^1/2)^1/2) is the sum of the roots of that matrix's
 // eigenvalues: its eigenvectors are not needed.
 template <class Matrix>
-double BuresOf(const Matrix& sigma_x, const Matrix& sigma_y) {
-  const Matrix root_y = SqrtPsdOf(sigma_y);
+double BuresOf(const Matrix& sigma_x, const Matrix& sigma_y, const Matrix& root_y) {
   const Matrix cross = root_y * sigma_x * root_y;
   const Eigen::SelfAdjointEigenSolver<Matrix> eig(0.5 * (cross + cross.transpose()),
                                                   Eigen::EigenvaluesOnly);
@@ -88,17 +87,27 @@ double BuresOf(const Matrix& sigma_x, const Matrix& sigma_y) {
   return std::sqrt(std::max(0.0, squared));
 }
 
+// A planar pose's 3 x 3 covariances go in fixed size (no allocations: the
+// study evaluates W2 per estimate and evaluation time).
+bool IsThreeByThree(const Eigen::MatrixXd& a) { return a.rows() == 3 && a.cols() == 3; }
+
 }  // namespace
 
-Eigen::MatrixXd SqrtPsd(const Eigen::MatrixXd& a) { return SqrtPsdOf(a); }
+Eigen::MatrixXd SqrtPsd(const Eigen::MatrixXd& a) {
+  if (IsThreeByThree(a)) return SqrtPsdOf<Eigen::Matrix3d>(a);
+  return SqrtPsdOf(a);
+}
 
 double Bures(const Eigen::MatrixXd& sigma_x, const Eigen::MatrixXd& sigma_y) {
-  // A planar pose's 3 x 3 covariances in fixed size (no allocations; the
-  // study evaluates one per estimate and evaluation time).
-  if (sigma_x.rows() == 3 && sigma_x.cols() == 3 && sigma_y.rows() == 3 && sigma_y.cols() == 3) {
-    return BuresOf<Eigen::Matrix3d>(sigma_x, sigma_y);
+  return Bures(sigma_x, sigma_y, SqrtPsd(sigma_y));
+}
+
+double Bures(const Eigen::MatrixXd& sigma_x, const Eigen::MatrixXd& sigma_y,
+             const Eigen::MatrixXd& root_y) {
+  if (IsThreeByThree(sigma_x) && IsThreeByThree(sigma_y) && IsThreeByThree(root_y)) {
+    return BuresOf<Eigen::Matrix3d>(sigma_x, sigma_y, root_y);
   }
-  return BuresOf<Eigen::MatrixXd>(sigma_x, sigma_y);
+  return BuresOf<Eigen::MatrixXd>(sigma_x, sigma_y, root_y);
 }
 
 double Wasserstein2Parts::Total() const { return std::hypot(mean, covariance); }
@@ -106,6 +115,12 @@ double Wasserstein2Parts::Total() const { return std::hypot(mean, covariance); }
 Wasserstein2Parts Wasserstein2(const Eigen::VectorXd& mean_difference,
                                const Eigen::MatrixXd& sigma_x, const Eigen::MatrixXd& sigma_y) {
   return {mean_difference.norm(), Bures(sigma_x, sigma_y)};
+}
+
+Wasserstein2Parts Wasserstein2(const Eigen::VectorXd& mean_difference,
+                               const Eigen::MatrixXd& sigma_x, const Eigen::MatrixXd& sigma_y,
+                               const Eigen::MatrixXd& root_y) {
+  return {mean_difference.norm(), Bures(sigma_x, sigma_y, root_y)};
 }
 
 void ArmseAccumulator::Add(int step, const Eigen::VectorXd& error) {

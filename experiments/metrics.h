@@ -47,8 +47,12 @@ double MahalanobisSquared(const Eigen::VectorXd& e, const Eigen::MatrixXd& sigma
 // The principal square root of a symmetric positive semi-definite matrix.
 Eigen::MatrixXd SqrtPsd(const Eigen::MatrixXd& a);
 
-// The Bures metric between two covariances (>= 0; clamps rounding below 0).
+// The Bures metric between two covariances (>= 0; clamps rounding below 0);
+// with root_y = SqrtPsd(sigma_y) given (a reference that several estimates
+// are measured against), the same number.
 double Bures(const Eigen::MatrixXd& sigma_x, const Eigen::MatrixXd& sigma_y);
+double Bures(const Eigen::MatrixXd& sigma_x, const Eigen::MatrixXd& sigma_y,
+             const Eigen::MatrixXd& root_y);
 
 // The two parts of the 2-Wasserstein distance between N(mu_x, Sx) and
 // N(mu_y, Sy), given the mean difference mu_x (-) mu_y.
@@ -59,6 +63,9 @@ struct Wasserstein2Parts {
 };
 Wasserstein2Parts Wasserstein2(const Eigen::VectorXd& mean_difference,
                                const Eigen::MatrixXd& sigma_x, const Eigen::MatrixXd& sigma_y);
+Wasserstein2Parts Wasserstein2(const Eigen::VectorXd& mean_difference,
+                               const Eigen::MatrixXd& sigma_x, const Eigen::MatrixXd& sigma_y,
+                               const Eigen::MatrixXd& root_y);
 
 // Accumulates one component's squared errors over trials, per time step:
 // Add(k, e) for each trial's error at step k; Armse(k) and the time average.

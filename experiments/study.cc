@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 #include <functional>
+#include <map>
 #include <mutex>
 #include <set>
 #include <stdexcept>
@@ -23,9 +24,19 @@ const TrackedBelief* FindTarget(const EstimatorOutput& output, int target) {
   return nullptr;
 }
 
+// The centralized estimate of a target that the other estimates' W2 is
+// measured against, with its covariances' square roots, once for them all.
+struct Reference {
+  explicit Reference(const TrackedBelief& of) : belief(&of) {
+    roots.reserve(of.covariance.size());
+    for (const Eigen::MatrixXd& covariance : of.covariance) roots.push_back(SqrtPsd(covariance));
+  }
+  const TrackedBelief* belief;
+  std::vector<Eigen::MatrixXd> roots;
+};
+
 EstimateTrial Evaluate(const Trial& trial, const std::vector<double>& times,
-                       const TrackedBelief& belief, const TrackedBelief* reference,
-                       bool keep_rows) {
+                       const TrackedBelief& belief, const Reference* reference, bool keep_rows) {
   if (belief.mean.size() != times.size() || belief.covariance.size() != times.size()) {
     throw std::logic_error("estimate of robot " + std::to_string(belief.target) + " by " +
                            std::to_string(belief.observer) + " has " +
@@ -46,7 +57,9 @@ EstimateTrial Evaluate(const Trial& trial, const std::vector<double>& times,
     nees.Add(e, p);
     std::optional<Wasserstein2Parts> w2;
     if (reference != nullptr) {
-      w2 = Wasserstein2(PoseError(belief.mean[k], reference->mean[k]), p, reference->covariance[k]);
+      const TrackedBelief& centralized = *reference->belief;
+      w2 = Wasserstein2(PoseError(belief.mean[k], centralized.mean[k]), p,
+                        centralized.covariance[k], reference->roots[k]);
       w2_mean_sum += w2->mean;
       w2_cov_sum += w2->covariance;
     }
@@ -137,6 +150,7 @@ StudyResult RunStudy(const StudyOptions& options,
     const Trial& trial = *trial_data;
     TrialResult out(estimators.size());
     std::vector<EstimatorOutput> outputs(estimators.size());
+    std::map<int, Reference> references;  // by target, made when first needed
     // The centralized estimate first: the others' W2 is measured against it.
     std::vector<size_t> order;
     if (centralized >= 0) order.push_back(centralized);
@@ -155,9 +169,13 @@ StudyResult RunStudy(const StudyOptions& options,
         options.on_run(estimators[e]->name(), m, out[e].wall_time_s);
       }
       for (const TrackedBelief& belief : outputs[e].beliefs) {
-        const TrackedBelief* reference = centralized >= 0 && static_cast<int>(e) != centralized
-                                             ? FindTarget(outputs[centralized], belief.target)
-                                             : nullptr;
+        const Reference* reference = nullptr;
+        if (centralized >= 0 && static_cast<int>(e) != centralized) {
+          const TrackedBelief* of = FindTarget(outputs[centralized], belief.target);
+          if (of != nullptr) {
+            reference = &references.try_emplace(belief.target, *of).first->second;
+          }
+        }
         out[e].estimates.push_back(Evaluate(trial, times, belief, reference, m == 0));
       }
     }

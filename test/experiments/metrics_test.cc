@@ -61,6 +61,20 @@ TEST(MetricsTest, BuresOfCommutingCovariances) {
   EXPECT_NEAR(Bures(r * a * r.transpose(), r * b * r.transpose()), std::sqrt(5.0), 1e-12);
 }
 
+// A reference's square root computed once serves every estimate measured
+// against it: the same number, to the bit, in fixed size (3 x 3) or not.
+TEST(MetricsTest, BuresWithTheReferencesRootIsBures) {
+  for (const int n : {2, 3, 6}) {
+    SCOPED_TRACE(n);
+    const Eigen::MatrixXd a = Eigen::MatrixXd::Random(n, n), b = Eigen::MatrixXd::Random(n, n);
+    const Eigen::MatrixXd x = a * a.transpose() + 0.1 * Eigen::MatrixXd::Identity(n, n);
+    const Eigen::MatrixXd y = b * b.transpose() + 0.2 * Eigen::MatrixXd::Identity(n, n);
+    EXPECT_EQ(Bures(x, y, SqrtPsd(y)), Bures(x, y));
+    EXPECT_NEAR((SqrtPsd(y) * SqrtPsd(y) - y).norm(), 0.0, 1e-14 * y.norm());
+    EXPECT_NEAR(Bures(x, y), Bures(y, x), 1e-12);
+  }
+}
+
 TEST(MetricsTest, W2OfIdenticalDistributionsIsZero) {
   Eigen::Matrix3d s;
   s << 2.0, 0.3, 0.1, 0.3, 1.0, -0.2, 0.1, -0.2, 0.5;
