@@ -80,9 +80,9 @@
 // 30 s S1 trial, 3 robots: 3.6 of 4.0 s; the 60 s 3D trial: 52 of 55 s).
 //
 // The sparse covariances: H = J^T J (filters/normal_equations.h), with a
-// block for every pair (a, b) that a set pairs, is factored as
-// P H P^T = L D L^T (Eigen's SimplicialLDLT, approximate minimum degree),
-// and H^-1 is computed on L's pattern only (filters/selected_inversion.h),
+// block for every pair (a, b) that a set pairs, its variables in an
+// approximate minimum degree order, is factored as H = L D L^T (Eigen's
+// SimplicialLDLT), and H^-1 is computed on L's pattern only (filters/selected_inversion.h),
 // which holds every block asked for, in about the factorization's time.
 // For the batch (single variables) the normal equations, their ordering
 // and their factorization are those its Gauss-Newton solve kept where they
@@ -98,7 +98,7 @@
 // were 2e-13 and 1e-11. The batch's NEES and W2 moved by up to 2e-10 (S1)
 // and 6e-9 (3D); far below what the Laplace approximation itself neglects.
 // H must pass the pivot test with min_pivot_ratio 1e-12: every pivot d_j
-// above 1e-12 (P H P^T)_jj, i.e. no column of J within 1e-6 rad of the
+// above 1e-12 H_jj, i.e. no column of J within 1e-6 rad of the
 // span of those eliminated before it. The batch's problems have ratios
 // above 1e-7 (3D) and 1e-4 (S1); rank-deficient ones have them at rounding
 // (|d_j| / H_jj below 1e-14 on chains of thousands of poses).
