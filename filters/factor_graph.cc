@@ -328,7 +328,9 @@ FactorGraph::~FactorGraph() = default;
 
 void FactorGraph::CloseStack() {
   if (problem_ == nullptr) {
-    stack_breaks_.push_back(factors_.size());
+    if (stack_breaks_.empty() || stack_breaks_.back() != factors_.size()) {
+      stack_breaks_.push_back(factors_.size());
+    }
     return;
   }
   if (open_stack_ == nullptr) return;

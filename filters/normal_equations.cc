@@ -99,10 +99,10 @@ NormalEquations::NormalEquations(std::vector<int> dims, std::vector<int> term_be
   std::vector<uint64_t> off_diagonal;
   std::copy_if(keys.begin(), keys.end(), std::back_inserter(off_diagonal),
                [](uint64_t key) { return (key >> 32) != (key & 0xffffffffu); });
-  place_ = AmdPlaces(num_variables, off_diagonal);
+  const std::vector<int> place = AmdPlaces(num_variables, off_diagonal);
   const auto placed = [&](uint64_t key) {
-    const int a = place_[key & 0xffffffffu];
-    const int b = place_[key >> 32];
+    const int a = place[key & 0xffffffffu];
+    const int b = place[key >> 32];
     return BlockKey(std::min(a, b), std::max(a, b));
   };
   for (uint64_t& key : pair_keys) key = placed(key);
@@ -115,7 +115,7 @@ NormalEquations::NormalEquations(std::vector<int> dims, std::vector<int> term_be
   }
   // The variables' columns in their places' order.
   std::vector<int> at_place(num_variables);
-  for (int v = 0; v < num_variables; ++v) at_place[place_[v]] = v;
+  for (int v = 0; v < num_variables; ++v) at_place[place[v]] = v;
   offsets_.resize(dims_.size());
   int dim = 0;
   for (const int v : at_place) {
@@ -200,7 +200,7 @@ void NormalEquations::Add(int term, int rows, const double* residual,
     }
     for (int j = 0; j <= i; ++j) {
       // Block (a, b), a's columns before b's, is J_a^T J_b.
-      const bool i_is_row = place_[variables[i]] <= place_[variables[j]];
+      const bool i_is_row = offsets_[variables[i]] <= offsets_[variables[j]];
       AddProduct(blocks_[blocks[i * (i + 1) / 2 + j]], rows, jacobians[i_is_row ? i : j],
                  jacobians[i_is_row ? j : i]);
     }

@@ -92,8 +92,7 @@ class NormalEquations {
   void AddProduct(const Block& block, int rows, const double* left, const double* right);
 
   std::vector<int> dims_;
-  std::vector<int> place_;  // each variable's place in the elimination order
-  std::vector<int> offsets_;
+  std::vector<int> offsets_;  // in the elimination order: a's before b's iff a comes first
   std::vector<Block> blocks_;
   // The blocks of term f, for its pairs (i, j), j <= i, in the order
   // (0, 0), (1, 0), (1, 1), (2, 0), ...: term_blocks_[term_first_[f] + k].
