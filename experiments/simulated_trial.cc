@@ -14,8 +14,9 @@ template <class FactorType, class Range>
 RobotMeasurement InterRobot(const Range& range, FactorType factor) {
   RobotMeasurement measurement;
   measurement.factor = std::make_shared<FactorType>(std::move(factor));
-  measurement.observers = {range.robot_i};
-  if (range.heard_by_j) measurement.observers.push_back(range.robot_j);
+  // Built at its size: one allocation, not two.
+  measurement.observers = range.heard_by_j ? std::vector<int>{range.robot_i, range.robot_j}
+                                           : std::vector<int>{range.robot_i};
   return measurement;
 }
 

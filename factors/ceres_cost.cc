@@ -52,7 +52,7 @@ bool FactorCostFunction::EvaluateFactor(const Factor& factor, double const* cons
   }
   factor.noise().Whiten(residuals);
   if (jacobians == nullptr) return true;
-  const Eigen::MatrixXd& sqrt_information = factor.noise().sqrt_information();
+  const Eigen::Map<const Eigen::MatrixXd> sqrt_information = factor.noise().sqrt_information();
   for (size_t i = 0; i < blocks.size(); ++i) {
     if (jacobians[i] == nullptr) continue;
     const int dof = blocks[i].dof;

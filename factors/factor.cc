@@ -6,30 +6,34 @@
 
 namespace dclipse::factors {
 
+template <class NewKey>
+std::unique_ptr<Factor> Factor::RekeyedBy(const NewKey& new_key) const {
+  for (size_t i = 0; i < blocks_.size(); ++i) {
+    for (size_t j = 0; j < i; ++j) {
+      if (new_key(i, blocks_[i].key) == new_key(j, blocks_[j].key)) {
+        throw std::invalid_argument(type() + " factor: Rekeyed: blocks " + std::to_string(j) +
+                                    " and " + std::to_string(i) + " would both be " +
+                                    lie::ToString(new_key(i, blocks_[i].key)));
+      }
+    }
+  }
+  std::unique_ptr<Factor> copy = Copy();
+  for (size_t i = 0; i < blocks_.size(); ++i) copy->blocks_[i].key = new_key(i, blocks_[i].key);
+  return copy;
+}
+
 std::unique_ptr<Factor> Factor::Rekeyed(std::vector<lie::BlockKey> keys) const {
   if (keys.size() != blocks_.size()) {
     throw std::invalid_argument(type() + " factor: Rekeyed: " + std::to_string(keys.size()) +
                                 " keys for its " + std::to_string(blocks_.size()) + " blocks");
   }
-  for (size_t i = 0; i < keys.size(); ++i) {
-    for (size_t j = 0; j < i; ++j) {
-      if (keys[i] == keys[j]) {
-        throw std::invalid_argument(type() + " factor: Rekeyed: blocks " + std::to_string(j) +
-                                    " and " + std::to_string(i) + " would both be " +
-                                    lie::ToString(keys[i]));
-      }
-    }
-  }
-  std::unique_ptr<Factor> copy = Copy();
-  for (size_t i = 0; i < keys.size(); ++i) copy->blocks_[i].key = keys[i];
-  return copy;
+  return RekeyedBy([&](size_t i, const lie::BlockKey&) { return keys[i]; });
 }
 
 std::unique_ptr<Factor> Factor::AtStep(int step) const {
-  std::vector<lie::BlockKey> keys;
-  keys.reserve(blocks_.size());
-  for (const BlockSpec& block : blocks_) keys.push_back({block.key.robot, block.key.part, step});
-  return Rekeyed(std::move(keys));
+  return RekeyedBy([step](size_t, const lie::BlockKey& key) {
+    return lie::BlockKey{key.robot, key.part, step};
+  });
 }
 
 std::optional<WhitenedLinearization> LinearizeWhitened(const Factor& factor,

@@ -31,6 +31,7 @@
 
 #include "factors/noise_model.h"
 #include "lie/composite.h"
+#include "lie/inline_vector.h"
 
 namespace dclipse::factors {
 
@@ -53,13 +54,18 @@ struct BlockSpec {
   }
 };
 
+// A factor's blocks, in parameter order: inline for up to two (every
+// measurement factor but a prior over a whole state), so that building one
+// allocates nothing for them.
+using BlockSpecs = lie::InlineVector<BlockSpec, 2>;
+
 class Factor {
  public:
-  Factor(std::vector<BlockSpec> blocks, NoiseModel noise)
+  Factor(BlockSpecs blocks, NoiseModel noise)
       : blocks_(std::move(blocks)), noise_(std::move(noise)) {}
   virtual ~Factor() = default;
 
-  const std::vector<BlockSpec>& blocks() const { return blocks_; }
+  const BlockSpecs& blocks() const { return blocks_; }
   int num_residuals() const { return noise_.dim(); }
   const NoiseModel& noise() const { return noise_; }
 
@@ -98,8 +104,11 @@ class Factor {
  private:
   // A copy of the concrete factor; CopyableFactor writes it once for all.
   virtual std::unique_ptr<Factor> Copy() const = 0;
+  // Rekeyed's checks and copy, with block i's new key new_key(i, old key).
+  template <class NewKey>
+  std::unique_ptr<Factor> RekeyedBy(const NewKey& new_key) const;
 
-  std::vector<BlockSpec> blocks_;
+  BlockSpecs blocks_;
   NoiseModel noise_;
 };
 

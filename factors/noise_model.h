@@ -30,9 +30,12 @@ class NoiseModel {
   // Cholesky factorizations and messages took 13% of a filter's run.
   static NoiseModel FromVariance(double variance, std::string_view what);
 
-  int dim() const { return static_cast<int>(covariance_.rows()); }
-  const Eigen::MatrixXd& covariance() const { return covariance_; }
-  const Eigen::MatrixXd& sqrt_information() const { return sqrt_information_; }
+  int dim() const { return dim_; }
+  // Views of the model's own storage, valid while it lives unchanged.
+  Eigen::Map<const Eigen::MatrixXd> covariance() const { return {Data(), dim_, dim_}; }
+  Eigen::Map<const Eigen::MatrixXd> sqrt_information() const {
+    return {Data() + dim_ * dim_, dim_, dim_};
+  }
 
   // S r, in place.
   void Whiten(double* residual) const;
@@ -40,11 +43,16 @@ class NoiseModel {
   void WhitenJacobian(double* jacobian, int cols) const;
 
  private:
-  NoiseModel(Eigen::MatrixXd covariance, Eigen::MatrixXd sqrt_information)
-      : covariance_(std::move(covariance)), sqrt_information_(std::move(sqrt_information)) {}
+  NoiseModel() = default;
+  NoiseModel(const Eigen::MatrixXd& covariance, const Eigen::MatrixXd& sqrt_information);
 
-  Eigen::MatrixXd covariance_;
-  Eigen::MatrixXd sqrt_information_;
+  // [vec(R); vec(S)]: a scalar model's two numbers inline (building one
+  // allocates nothing), a larger model's in dense_.
+  const double* Data() const { return dim_ == 1 ? scalar_ : dense_.data(); }
+
+  int dim_ = 0;
+  double scalar_[2] = {0.0, 0.0};
+  Eigen::VectorXd dense_;  // empty when dim_ == 1
 };
 
 }  // namespace dclipse::factors

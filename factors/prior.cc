@@ -25,10 +25,9 @@ void CheckMean(const lie::CompositeState& mean) {
 
 // The factor's blocks, one per block of the mean. The mean is checked here and
 // in PriorNoise, whichever the compiler evaluates first.
-std::vector<BlockSpec> BlocksOf(const lie::CompositeState& mean) {
+BlockSpecs BlocksOf(const lie::CompositeState& mean) {
   CheckMean(mean);
-  std::vector<BlockSpec> blocks;
-  blocks.reserve(static_cast<size_t>(mean.NumBlocks()));
+  BlockSpecs blocks;
   for (const lie::CompositeState::Block& block : mean.blocks()) {
     blocks.push_back(
         {block.key, lie::KindOf(block.value), lie::AmbientSize(block.value), block.dim});

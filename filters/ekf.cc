@@ -344,7 +344,7 @@ void Ekf::AddInformation(const factors::Factor& factor, Eigen::MatrixXd& informa
   Scratch& s = scratch_;
   const auto& specs = factor.blocks();
   const int m = factor.num_residuals();
-  const Eigen::MatrixXd& whiten = factor.noise().sqrt_information();
+  const Eigen::Map<const Eigen::MatrixXd> whiten = factor.noise().sqrt_information();
   // The whitened residual b = W r0 and Jacobian blocks A_i = W H_i
   // (R^-1 = W^T W): the factor adds A_i^T A_j to the information's block
   // (i, j) and A_i^T b to the gradient's block i.

@@ -160,7 +160,9 @@ struct SE2 {
   }
   static Jacobian JlInv(const Tangent& xi) { return JrInv(-xi); }
 
-  static Element Plus(const Element& x, const Tangent& xi) { return x * Exp(xi); }
+  // X Exp(xi) through Compose: the matrix product to the bit for a group
+  // element x, without the products by the last rows' zeros.
+  static Element Plus(const Element& x, const Tangent& xi) { return Compose(x, Exp(xi)); }
   static Tangent Minus(const Element& y, const Element& x) { return Log(Inverse(x) * y); }
 
   static Element Project(const Element& x) {

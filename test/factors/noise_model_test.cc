@@ -3,11 +3,13 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <memory>
 #include <random>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include <Eigen/LU>
 #include <gtest/gtest.h>
 
 namespace dclipse::factors {
@@ -66,6 +68,34 @@ TEST(NoiseModelTest, FromVarianceRejectsWhatFromCovarianceRejectsWithItsMessage)
     EXPECT_FALSE(scalar.empty()) << variance;
     EXPECT_EQ(scalar, general) << variance;
     EXPECT_EQ(scalar.rfind("range: variance: covariance ", 0), 0u) << scalar;
+  }
+}
+
+// A model's views are of its own storage: a copy keeps R and S = L^-1 (for
+// the inline scalar and a dense model alike) after the original is gone,
+// and whitens as the original did.
+TEST(NoiseModelTest, ACopyKeepsItsCovarianceAndSquareRootInformation) {
+  Eigen::MatrixXd r(3, 3);
+  r << 4.0, 1.0, 0.5,  //
+      1.0, 3.0, 0.25,  //
+      0.5, 0.25, 2.0;
+  for (const Eigen::MatrixXd& covariance :
+       std::vector<Eigen::MatrixXd>{Eigen::MatrixXd::Constant(1, 1, 0.04), r}) {
+    const int n = static_cast<int>(covariance.rows());
+    auto original = std::make_unique<NoiseModel>(n == 1 ? NoiseModel::FromVariance(0.04, "v")
+                                                        : NoiseModel::FromCovariance(covariance));
+    const NoiseModel copy = *original;
+    Eigen::VectorXd white = Eigen::VectorXd::LinSpaced(n, 1.0, 2.0);
+    original->Whiten(white.data());
+    original.reset();
+    EXPECT_EQ(copy.dim(), n);
+    EXPECT_EQ(Eigen::MatrixXd(copy.covariance()), covariance);
+    const Eigen::MatrixXd s = copy.sqrt_information();
+    EXPECT_TRUE(s.isLowerTriangular());
+    EXPECT_LT((s.transpose() * s - covariance.inverse()).norm(), 1e-14);  // R^-1 = S^T S
+    Eigen::VectorXd again = Eigen::VectorXd::LinSpaced(n, 1.0, 2.0);
+    copy.Whiten(again.data());
+    EXPECT_EQ(again, white);
   }
 }
 

@@ -841,7 +841,7 @@ TEST(FactorRekeyedTest, GivesTheSameResidualAndJacobiansOverTheNewKeys) {
       keys.push_back({spec.key.robot + 10, spec.key.part, spec.key.step + 7});
       values.push_back(RandomValue(spec, rng));
     }
-    const std::vector<factors::BlockSpec> original_blocks = factor->blocks();
+    const factors::BlockSpecs original_blocks = factor->blocks();
     const std::unique_ptr<factors::Factor> moved = factor->Rekeyed(keys);
     ASSERT_EQ(moved->blocks().size(), keys.size());
     for (size_t i = 0; i < keys.size(); ++i) {

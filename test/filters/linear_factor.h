@@ -44,9 +44,9 @@ class LinearFactor final : public factors::CopyableFactor<LinearFactor> {
   }
 
  private:
-  static std::vector<factors::BlockSpec> Specs(const std::vector<BlockKey>& keys,
-                                               const std::vector<Eigen::MatrixXd>& h) {
-    std::vector<factors::BlockSpec> specs;
+  static factors::BlockSpecs Specs(const std::vector<BlockKey>& keys,
+                                   const std::vector<Eigen::MatrixXd>& h) {
+    factors::BlockSpecs specs;
     for (size_t i = 0; i < keys.size(); ++i) {
       specs.push_back(factors::BlockSpec::Euclidean(keys[i], static_cast<int>(h[i].cols())));
     }
