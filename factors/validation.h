@@ -7,6 +7,7 @@
 #include <cmath>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 #include <Eigen/Core>
 
@@ -19,17 +20,21 @@ namespace dclipse::factors::internal {
 // A vector or matrix: "<factor>: <field> has non-finite entries: entry ...".
 using lie::RequireFinite;
 
-inline void RequireFinite(double value, const std::string& factor, const std::string& field) {
+// The names are views, made strings only for a message: measurement factors
+// are built at every epoch, and a name of more than 15 characters ("
+// inter_robot_range") would be a heap allocation per check.
+inline void RequireFinite(double value, std::string_view factor, std::string_view field) {
   if (!std::isfinite(value)) {
-    throw std::invalid_argument(factor + ": " + field + " is not finite");
+    throw std::invalid_argument(std::string(factor) + ": " + std::string(field) + " is not finite");
   }
 }
 
-inline void RequireDistinct(const lie::BlockKey& a, const lie::BlockKey& b,
-                            const std::string& factor, const std::string& what) {
+inline void RequireDistinct(const lie::BlockKey& a, const lie::BlockKey& b, std::string_view factor,
+                            std::string_view what) {
   if (a == b) {
-    throw std::invalid_argument(factor + ": " + what + " must be two different blocks, got " +
-                                lie::ToString(a) + " twice");
+    throw std::invalid_argument(std::string(factor) + ": " + std::string(what) +
+                                " must be two different blocks, got " + lie::ToString(a) +
+                                " twice");
   }
 }
 
