@@ -9,62 +9,109 @@
 namespace dclipse::experiments {
 namespace {
 
-// The measurement of an inter-robot range (either dimension).
-template <class FactorType, class Range>
-RobotMeasurement InterRobot(const Range& range, FactorType factor) {
-  RobotMeasurement measurement;
-  measurement.factor = std::make_shared<FactorType>(std::move(factor));
-  // Built at its size: one allocation, not two.
-  measurement.observers = range.heard_by_j ? std::vector<int>{range.robot_i, range.robot_j}
-                                           : std::vector<int>{range.robot_i};
-  return measurement;
-}
-
-// A measurement that only its robot has.
+// Where a pass over the events (ForEachEvent) builds each measurement's
+// factor: in the storage of the previous factor of its type when no consumer
+// kept that one (its use count is back to the slot's own), fresh otherwise.
+// An estimator that only updates on a measurement (every EKF) then costs no
+// heap allocation per event; one that keeps the factor (the batch, a window)
+// keeps it unchanged, and the next factor gets storage of its own.
 template <class FactorType>
-RobotMeasurement Local(int robot, FactorType factor) {
-  return RobotMeasurement{std::make_shared<FactorType>(std::move(factor)), {robot}};
-}
+class FactorSlot {
+ public:
+  std::shared_ptr<const factors::Factor> Hold(FactorType&& factor) {
+    if (slot_ != nullptr && slot_.use_count() == 1) {
+      *slot_ = std::move(factor);
+    } else {
+      slot_ = std::make_shared<FactorType>(std::move(factor));
+    }
+    return slot_;
+  }
 
-TeamEvent::Data Convert(const datasets::Event& event, const datasets::Sim2dConfig& config) {
-  return std::visit(Overloaded{
-                        [&](const datasets::Odometry& odometry) -> TeamEvent::Data {
-                          return RobotInput{odometry.robot, odometry.input, odometry.dt};
-                        },
-                        [&](const datasets::RangeMeasurement& range) -> TeamEvent::Data {
-                          return InterRobot(range, datasets::MakeRangeFactor(range, config));
-                        },
-                        [&](const datasets::GpsMeasurement& gps) -> TeamEvent::Data {
-                          return Local(gps.robot, datasets::MakeGpsFactor(gps));
-                        },
-                        [&](const datasets::ExchangeSlot& slot) -> TeamEvent::Data {
-                          return ExchangeSlot{slot.index};
-                        },
-                    },
-                    event.data);
-}
+ private:
+  std::shared_ptr<FactorType> slot_;
+};
 
-TeamEvent::Data Convert(const datasets::Sim3dEvent& event, const datasets::Sim3dConfig& config) {
-  return std::visit(Overloaded{
-                        [&](const datasets::ImuSample& imu) -> TeamEvent::Data {
-                          return RobotInput{imu.robot, imu.input(), imu.dt};
-                        },
-                        [&](const datasets::AnchorRange& range) -> TeamEvent::Data {
-                          return Local(range.robot, datasets::MakeRangeFactor(range, config));
-                        },
-                        [&](const datasets::RangeMeasurement& range) -> TeamEvent::Data {
-                          return InterRobot(range, datasets::MakeRangeFactor(range, config));
-                        },
-                        [&](const datasets::AltimeterReading& reading) -> TeamEvent::Data {
-                          return Local(reading.robot,
-                                       datasets::MakeAltitudeFactor(reading, config));
-                        },
-                        [&](const datasets::ExchangeSlot& slot) -> TeamEvent::Data {
-                          return ExchangeSlot{slot.index};
-                        },
-                    },
-                    event.data);
-}
+// Writes the events of one pass into one TeamEvent, reusing what it held: a
+// measurement's observers go into the previous measurement's list.
+class EventWriter {
+ public:
+  void Write(const datasets::Event& event, const datasets::Sim2dConfig& config, TeamEvent& out) {
+    out.time = event.time;
+    std::visit(Overloaded{
+                   [&](const datasets::Odometry& odometry) {
+                     out.data = RobotInput{odometry.robot, odometry.input, odometry.dt};
+                   },
+                   [&](const datasets::RangeMeasurement& range) {
+                     InterRobot(range, datasets::MakeRangeFactor(range, config), range_2d_, out);
+                   },
+                   [&](const datasets::GpsMeasurement& gps) {
+                     Local(gps.robot, datasets::MakeGpsFactor(gps), gps_2d_, out);
+                   },
+                   [&](const datasets::ExchangeSlot& slot) { out.data = ExchangeSlot{slot.index}; },
+               },
+               event.data);
+  }
+
+  void Write(const datasets::Sim3dEvent& event, const datasets::Sim3dConfig& config,
+             TeamEvent& out) {
+    out.time = event.time;
+    std::visit(Overloaded{
+                   [&](const datasets::ImuSample& imu) {
+                     out.data = RobotInput{imu.robot, imu.input(), imu.dt};
+                   },
+                   [&](const datasets::AnchorRange& range) {
+                     Local(range.robot, datasets::MakeRangeFactor(range, config), anchor_3d_, out);
+                   },
+                   [&](const datasets::RangeMeasurement& range) {
+                     InterRobot(range, datasets::MakeRangeFactor(range, config), range_3d_, out);
+                   },
+                   [&](const datasets::AltimeterReading& reading) {
+                     Local(reading.robot, datasets::MakeAltitudeFactor(reading, config),
+                           altitude_3d_, out);
+                   },
+                   [&](const datasets::ExchangeSlot& slot) { out.data = ExchangeSlot{slot.index}; },
+               },
+               event.data);
+  }
+
+  // Drops the pass's hold on the factor it delivered last, so that its slot
+  // can be reused once the consumer is done with it.
+  static void Release(TeamEvent& out) {
+    if (auto* measurement = std::get_if<RobotMeasurement>(&out.data)) measurement->factor.reset();
+  }
+
+ private:
+  static RobotMeasurement& MeasurementIn(TeamEvent& out) {
+    if (auto* measurement = std::get_if<RobotMeasurement>(&out.data)) return *measurement;
+    return out.data.emplace<RobotMeasurement>();
+  }
+
+  // An inter-robot range (either dimension): robot i has it and, if it heard
+  // it, robot j.
+  template <class FactorType, class Range>
+  static void InterRobot(const Range& range, FactorType factor, FactorSlot<FactorType>& slot,
+                         TeamEvent& out) {
+    RobotMeasurement& measurement = MeasurementIn(out);
+    measurement.factor = slot.Hold(std::move(factor));
+    measurement.observers.clear();
+    measurement.observers.push_back(range.robot_i);
+    if (range.heard_by_j) measurement.observers.push_back(range.robot_j);
+  }
+
+  // A measurement that only its robot has.
+  template <class FactorType>
+  static void Local(int robot, FactorType factor, FactorSlot<FactorType>& slot, TeamEvent& out) {
+    RobotMeasurement& measurement = MeasurementIn(out);
+    measurement.factor = slot.Hold(std::move(factor));
+    measurement.observers.assign(1, robot);
+  }
+
+  FactorSlot<factors::InterRobotRange<lie::SE2>> range_2d_;
+  FactorSlot<factors::GlobalPosition<lie::SE2>> gps_2d_;
+  FactorSlot<factors::RangeToAnchor<lie::SE23>> anchor_3d_;
+  FactorSlot<factors::InterRobotRange<lie::SE23>> range_3d_;
+  FactorSlot<factors::Altitude<lie::SE23>> altitude_3d_;
+};
 
 lie::BlockValue PoseOf(const lie::SE2::Element& truth) { return lie::GroupValue<lie::SE2>{truth}; }
 lie::BlockValue PoseOf(const filters::ImuState& truth) {
@@ -100,11 +147,12 @@ lie::BlockValue SimulatedTrial<Data>::TruePose(int robot, double t) const {
 
 template <class Data>
 void SimulatedTrial<Data>::ForEachEvent(const std::function<void(const TeamEvent&)>& visit) const {
+  EventWriter writer;
   TeamEvent out;
   for (const auto& event : data_.events) {
-    out.time = event.time;
-    out.data = Convert(event, data_.config);
+    writer.Write(event, data_.config, out);
     visit(out);
+    EventWriter::Release(out);
   }
 }
 

@@ -101,6 +101,55 @@ TEST(Sim2dTeamTrialTest, MapsEverySimulatorEvent) {
             data.Truth(2, 0.1));
 }
 
+// A pass builds each factor in the storage of the previous one of its type
+// when no consumer kept that one: what a consumer sees, kept or not, is the
+// event as delivered, and a kept factor does not change afterwards. Against
+// AllEvents, which keeps every factor (so nothing is reused for it).
+TEST(Sim2dTeamTrialTest, AKeptFactorStaysAsDeliveredAndEveryEventIsAsIfNoneWasReused) {
+  datasets::Sim2dConfig config = datasets::Scenario("S1", 3);
+  config.duration_s = 0.3;
+  const Sim2dTeamTrial trial(datasets::Simulate(config, 5, 0));
+  const std::vector<TeamEvent> all = AllEvents(trial);
+  struct Kept {
+    std::shared_ptr<const factors::Factor> factor;
+    Eigen::VectorXd measurement;
+    std::vector<lie::BlockKey> keys;
+  };
+  std::vector<Kept> kept;
+  size_t k = 0, measurements = 0, two_observers = 0;
+  trial.ForEachEvent([&](const TeamEvent& event) {
+    ASSERT_LT(k, all.size());
+    const TeamEvent& want = all[k++];
+    EXPECT_EQ(event.time, want.time);
+    ASSERT_EQ(event.data.index(), want.data.index());
+    const auto* measurement = std::get_if<RobotMeasurement>(&event.data);
+    if (measurement == nullptr) return;
+    const auto& expected = std::get<RobotMeasurement>(want.data);
+    EXPECT_EQ(measurement->observers, expected.observers);
+    EXPECT_EQ(measurement->factor->type(), expected.factor->type());
+    EXPECT_EQ(measurement->factor->measurement(), expected.factor->measurement());
+    ASSERT_EQ(measurement->factor->blocks().size(), expected.factor->blocks().size());
+    std::vector<lie::BlockKey> keys;
+    for (const factors::BlockSpec& block : measurement->factor->blocks()) keys.push_back(block.key);
+    for (size_t b = 0; b < keys.size(); ++b) {
+      EXPECT_EQ(keys[b], expected.factor->blocks()[b].key);
+    }
+    two_observers += measurement->observers.size() == 2;
+    if (measurements++ % 3 == 0) {
+      kept.push_back({measurement->factor, measurement->factor->measurement(), keys});
+    }
+  });
+  EXPECT_EQ(k, all.size());
+  EXPECT_GT(measurements, 100u);
+  EXPECT_GT(two_observers, 0u);
+  for (const Kept& factor : kept) {
+    EXPECT_EQ(factor.factor->measurement(), factor.measurement);
+    for (size_t b = 0; b < factor.keys.size(); ++b) {
+      EXPECT_EQ(factor.factor->blocks()[b].key, factor.keys[b]);
+    }
+  }
+}
+
 TEST(RunTrialsTest, ReducesInTrialOrderAndRethrowsAFailure) {
   std::vector<int> order;
   RunTrials<int>(
