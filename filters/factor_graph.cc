@@ -98,8 +98,8 @@ void AddBlock(const Eigen::MatrixXd& block, int row, int col,
 
 // Whether a linearization point has a value for every one of a factor's
 // variables: such a factor is linearized there (Marginalize's convention).
-template <class Variable>
-bool HasEvery(const FactorGraph::Values* point, const std::vector<Variable*>& variables) {
+template <class Variables>
+bool HasEvery(const FactorGraph::Values* point, const Variables& variables) {
   return point != nullptr && std::all_of(variables.begin(), variables.end(),
                                          [&](const auto* v) { return point->count(v->key) > 0; });
 }
@@ -233,7 +233,7 @@ class FactorGraph::GaussNewton {
     size_t first = 0;  // the term's first variable, in parameters_, dofs_ and jacobians_
     for (size_t f = 0; f < terms_.size(); ++f) {
       const BoundFactor& bound = *terms_[f];
-      const std::vector<Variable*>& variables = bound.variables;
+      const BoundVariables& variables = bound.variables;
       const double* const* parameters = parameters_.data() + first;
       double** jacobians = jacobians_.data() + first;
       const int* dofs = dofs_.data() + first;
@@ -338,7 +338,7 @@ void FactorGraph::CloseStack() {
 }
 
 void FactorGraph::Stack(BoundFactor& bound) {
-  const std::vector<Variable*>& variables = bound.variables;
+  const BoundVariables& variables = bound.variables;
   const bool same_variables =
       open_stack_ != nullptr &&
       std::equal(variables.begin(), variables.end(), open_stack_blocks_.begin(),
@@ -431,8 +431,7 @@ FactorGraph::Variable& FactorGraph::BoundVariable(const factors::Factor& factor,
 
 void FactorGraph::AddFactor(std::shared_ptr<const factors::Factor> factor) {
   if (factor == nullptr) throw std::invalid_argument("FactorGraph::AddFactor: no factor");
-  std::vector<Variable*> bound;
-  bound.reserve(factor->blocks().size());
+  BoundVariables bound;
   for (size_t i = 0; i < factor->blocks().size(); ++i) bound.push_back(&BoundVariable(*factor, i));
   StructureChanged();
   for (Variable* variable : bound) ++variable->num_factors;

@@ -136,6 +136,7 @@
 
 #include "factors/factor.h"
 #include "lie/composite.h"
+#include "lie/inline_vector.h"
 
 namespace dclipse::filters {
 
@@ -272,6 +273,8 @@ class FactorGraph {
     std::unique_ptr<ceres::Manifold> manifold;
     int num_factors = 0;  // the factors that involve it
   };
+  // A factor's variables, one per block: inline as the factor's blocks are.
+  using BoundVariables = lie::InlineVector<Variable*, factors::BlockSpecs::inline_capacity()>;
 
   class StackedCost;
   class GaussNewton;
@@ -283,9 +286,9 @@ class FactorGraph {
   void StructureChanged();
   struct BoundFactor {
     std::shared_ptr<const factors::Factor> factor;
-    std::vector<Variable*> variables;  // one per factor block
-    StackedCost* stack;                // its residual block's cost (null before the problem)
-    int member;                        // its place in it
+    BoundVariables variables;
+    StackedCost* stack;  // its residual block's cost (null before the problem)
+    int member;          // its place in it
     bool dropped = false;
     bool marginalized = false;  // removed with its residual block (then also dropped)
   };
