@@ -86,13 +86,13 @@ class CentralizedFilter {
 // robot, ascending (a robot gets no variable where nothing observes it).
 class KeyFrames {
  public:
-  KeyFrames(int num_robots, const std::vector<TeamEvent>& events,
-            const std::vector<double>& eval_times)
-      : times_(static_cast<size_t>(num_robots), eval_times) {
+  // A pass of its own over the trial's events.
+  KeyFrames(const Trial& trial, const std::vector<double>& eval_times)
+      : times_(static_cast<size_t>(trial.num_robots()), eval_times) {
     for (std::vector<double>& times : times_) times.push_back(0.0);
-    for (const TeamEvent& event : events) {
+    trial.ForEachEvent([&](const TeamEvent& event) {
       const auto* measurement = std::get_if<RobotMeasurement>(&event.data);
-      if (measurement == nullptr) continue;
+      if (measurement == nullptr) return;
       for (const factors::BlockSpec& block : measurement->factor->blocks()) {
         std::vector<double>& times = times_.at(static_cast<size_t>(block.key.robot - 1));
         // A robot's measurements of one instant share its time: once is
@@ -100,7 +100,7 @@ class KeyFrames {
         // batch, before).
         if (times.back() != event.time) times.push_back(event.time);
       }
-    }
+    });
     for (std::vector<double>& times : times_) {
       std::sort(times.begin(), times.end());
       times.erase(std::unique(times.begin(), times.end(),
@@ -191,9 +191,10 @@ EstimatorOutput CentralizedBatch::Run(const Trial& trial,
                                       const std::vector<double>& eval_times) const {
   const std::vector<int> robots = AllRobots(trial.num_robots());
   const consensus::TeamModels models = trial.robot_models();
-  // The events once: the key frames need them before the factors are added.
-  const std::vector<TeamEvent> events = AllEvents(trial);
-  const KeyFrames frames(trial.num_robots(), events, eval_times);
+  // Two passes over the events, rather than a list of them all (S1 with 17
+  // robots: 1.7 million events): the key frames need every measurement's
+  // time before the first factor is added.
+  const KeyFrames frames(trial, eval_times);
 
   filters::BatchEstimator batch;
   std::vector<Trajectory> trajectories;
@@ -206,7 +207,7 @@ EstimatorOutput CentralizedBatch::Run(const Trial& trial,
     trajectories.push_back(std::move(trajectory));
   }
   CentralizedFilter filter(trial, filters::EkfOptions{}, CentralizedUpdate::kJoint);
-  for (const TeamEvent& event : events) {
+  trial.ForEachEvent([&](const TeamEvent& event) {
     filter.OnEvent(event);
     std::visit(Overloaded{
                    [&](const RobotInput& input) {
@@ -224,7 +225,7 @@ EstimatorOutput CentralizedBatch::Run(const Trial& trial,
                    [&](const ExchangeSlot&) {},
                },
                event.data);
-  }
+  });
 
   filters::BatchOptions options = options_;
   options.compute_covariances = true;

@@ -72,12 +72,13 @@ class CentralizedBatch final : public Estimator {
   EstimatorOutput Run(const Trial& trial, const std::vector<double>& eval_times) const override;
 
   // About how much memory Run needs for the trial at its peak: its problem
-  // holds every measurement of the trial (with its factor, the key-frame
-  // copy, the Ceres residual block, its Jacobian and the covariances' J),
-  // kBytesPerMeasurement each. Measured as the peak resident size of one
-  // 30 s S1 trial over its measurements: 1.83 KiB with 9 robots (216,000
-  // ranges), 1.55 KiB with 17, 1.44 KiB with 33 (3.2 million; 4.6 GiB).
-  static constexpr double kBytesPerMeasurement = 2048.0;
+  // holds every measurement of the trial (its key-frame factor, the factor
+  // graph's term, the normal equations' share and the sparse factor's),
+  // kBytesPerMeasurement each. Measured as the peak resident size of the
+  // process for one 30 s S1 trial over its measurements: 0.90 KiB with 9
+  // robots (216,000 ranges), 0.77 KiB with 17, 0.67 KiB with 33 (3.2
+  // million; 2.1 GiB).
+  static constexpr double kBytesPerMeasurement = 1024.0;
   static long CountMeasurements(const Trial& trial);
   static double MemoryEstimateBytes(const Trial& trial) {
     return kBytesPerMeasurement * static_cast<double>(CountMeasurements(trial));
