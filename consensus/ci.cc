@@ -32,42 +32,57 @@ void CheckPair(const Eigen::MatrixXd& p_i, const Eigen::MatrixXd& p_j, const cha
 
 // The CI objective at w for valid inputs: tr P(w), or log det P(w) up to the
 // constant log det P_i + log det P_j, i.e. -log det(w P_j + (1 - w) P_i).
-double Objective(const Eigen::MatrixXd& p_i, const Eigen::MatrixXd& p_j, double w,
-                 CiObjective objective) {
-  const Eigen::MatrixXd combination = w * p_j + (1.0 - w) * p_i;
-  const Eigen::LLT<Eigen::MatrixXd> llt(combination);
-  if (llt.info() != Eigen::Success) return std::numeric_limits<double>::infinity();
-  if (objective == CiObjective::kLogDet) {
-    return -2.0 * llt.matrixLLT().diagonal().array().log().sum();
+// Its evaluations for one pair reuse one workspace: the search below
+// evaluates it some 30 times per weight.
+class Objective {
+ public:
+  Objective(const Eigen::MatrixXd& p_i, const Eigen::MatrixXd& p_j, CiObjective objective)
+      : p_i_(p_i), p_j_(p_j), objective_(objective) {}
+
+  double operator()(double w) {
+    combination_ = w * p_j_ + (1.0 - w) * p_i_;
+    llt_.compute(combination_);
+    if (llt_.info() != Eigen::Success) return std::numeric_limits<double>::infinity();
+    if (objective_ == CiObjective::kLogDet) {
+      return -2.0 * llt_.matrixLLT().diagonal().array().log().sum();
+    }
+    // tr(P_j C^-1 P_i) = sum_ab (P_j)_ab (C^-1 P_i)_ba.
+    solved_ = llt_.solve(p_i_);
+    return (p_j_.array() * solved_.transpose().array()).sum();
   }
-  // tr(P_j C^-1 P_i) = sum_ab (P_j)_ab (C^-1 P_i)_ba.
-  const Eigen::MatrixXd solved = llt.solve(p_i);
-  return (p_j.array() * solved.transpose().array()).sum();
-}
+
+ private:
+  const Eigen::MatrixXd& p_i_;
+  const Eigen::MatrixXd& p_j_;
+  CiObjective objective_;
+  Eigen::MatrixXd combination_, solved_;
+  Eigen::LLT<Eigen::MatrixXd> llt_;
+};
 
 // Golden section search for the minimizer of a convex objective on [0, 1],
 // to an interval of width `tolerance`.
 double MinimizeOnUnitInterval(const Eigen::MatrixXd& p_i, const Eigen::MatrixXd& p_j,
                               CiObjective objective, double tolerance) {
+  Objective f(p_i, p_j, objective);
   const double inverse_phi = 0.5 * (std::sqrt(5.0) - 1.0);  // 0.618...
   double lo = 0.0, hi = 1.0;
   double left = hi - inverse_phi * (hi - lo);
   double right = lo + inverse_phi * (hi - lo);
-  double f_left = Objective(p_i, p_j, left, objective);
-  double f_right = Objective(p_i, p_j, right, objective);
+  double f_left = f(left);
+  double f_right = f(right);
   for (int iteration = 0; iteration < 200 && hi - lo > tolerance; ++iteration) {
     if (f_left <= f_right) {
       hi = right;
       right = left;
       f_right = f_left;
       left = hi - inverse_phi * (hi - lo);
-      f_left = Objective(p_i, p_j, left, objective);
+      f_left = f(left);
     } else {
       lo = left;
       left = right;
       f_left = f_right;
       right = lo + inverse_phi * (hi - lo);
-      f_right = Objective(p_i, p_j, right, objective);
+      f_right = f(right);
     }
   }
   return 0.5 * (lo + hi);
