@@ -21,8 +21,8 @@ namespace dclipse::factors::internal {
 using lie::RequireFinite;
 
 // The names are views, made strings only for a message: measurement factors
-// are built at every epoch, and a name of more than 15 characters ("
-// inter_robot_range") would be a heap allocation per check.
+// are built at every epoch, and a name longer than 15 characters, such as
+// inter_robot_range, would cost a heap allocation per check.
 inline void RequireFinite(double value, std::string_view factor, std::string_view field) {
   if (!std::isfinite(value)) {
     throw std::invalid_argument(std::string(factor) + ": " + std::string(field) + " is not finite");

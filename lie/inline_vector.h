@@ -7,9 +7,9 @@
 // std::vector's heap allocation and its free were a tenth of a filter's run.
 //
 // Contract: the subset of std::vector's interface below, with its meaning;
-// T is default-constructible and copyable. Elements are contiguous (data()),
-// and a copy or a move leaves both objects valid. Iterators and references
-// are invalidated by push_back (as std::vector's may be).
+// T is default-constructible and copyable. Elements are contiguous (data()).
+// A copy owns its elements; a move leaves its source empty. Iterators and
+// references are invalidated by push_back (as std::vector's may be).
 //
 // Why in lie/: it is the lowest layer, which every user depends on (as
 // lie/matrix_checks.h).
@@ -22,6 +22,7 @@
 #include <initializer_list>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace dclipse::lie {
@@ -41,6 +42,21 @@ class InlineVector {
   template <class Iterator>
   InlineVector(Iterator first, Iterator last) {
     for (; first != last; ++first) push_back(*first);
+  }
+  InlineVector(const InlineVector&) = default;
+  InlineVector& operator=(const InlineVector&) = default;
+  InlineVector(InlineVector&& other) noexcept
+      : inline_(std::move(other.inline_)), heap_(std::move(other.heap_)), size_(other.size_) {
+    other.clear();
+  }
+  InlineVector& operator=(InlineVector&& other) noexcept {
+    if (this != &other) {
+      inline_ = std::move(other.inline_);
+      heap_ = std::move(other.heap_);
+      size_ = other.size_;
+      other.clear();
+    }
+    return *this;
   }
 
   size_type size() const { return size_; }

@@ -47,13 +47,21 @@ TEST(InlineVectorTest, PushingAnOwnElementPushesItsValue) {
 }
 
 // A copy or a move owns its elements: changing or destroying the source
-// leaves it as it was, for an inline and a heap length alike.
+// leaves it as it was, for an inline and a heap length alike; a moved-from
+// vector is empty and usable.
 TEST(InlineVectorTest, CopiesAndMovesOwnTheirElements) {
   for (const std::vector<std::string>& items :
        {std::vector<std::string>{"x"}, std::vector<std::string>{"x", "y", "z"}}) {
     auto source = std::make_unique<Strings>(items.begin(), items.end());
     const Strings copy = *source;
     Strings moved = std::move(*source);
+    EXPECT_TRUE(source->empty());  // and usable again
+    source->push_back("again");
+    EXPECT_EQ(Contents(*source), std::vector<std::string>{"again"});
+    Strings assigned;
+    assigned = std::move(*source);
+    EXPECT_TRUE(source->empty());
+    EXPECT_EQ(Contents(assigned), std::vector<std::string>{"again"});
     source.reset();
     EXPECT_EQ(Contents(copy), items);
     EXPECT_EQ(Contents(moved), items);
