@@ -13,8 +13,10 @@ namespace {
 // factor: in the storage of the previous factor of its type when no consumer
 // kept that one (its use count is back to the slot's own), fresh otherwise.
 // An estimator that only updates on a measurement (every EKF) then costs no
-// heap allocation per event; one that keeps the factor (the batch, a window)
-// keeps it unchanged, and the next factor gets storage of its own.
+// heap allocation per range; one that keeps the factor (the batch, a window,
+// the joint update's pending factors) keeps it unchanged, and the next factor
+// gets storage of its own. A pass runs on one thread, and its consumers do
+// not release a factor from another thread while it runs.
 template <class FactorType>
 class FactorSlot {
  public:

@@ -16,8 +16,12 @@
 // estimators are written once against it.
 //
 // Contract: ForEachEvent delivers the events in time order (ties in the
-// source's deterministic order) and every call delivers the same events; the
-// factors stay valid after the call. Keys: robot r's blocks are
+// source's deterministic order) and every call delivers the same events. The
+// event, and anything taken from it by reference (its observers, its factor's
+// address, measurement() or noise views), is valid during the visit only: a
+// source may build the next event's factor in the storage of one no consumer
+// kept (experiments/simulated_trial.cc). To keep a factor, keep a copy of its
+// shared_ptr; a kept factor does not change. Keys: robot r's blocks are
 // robot_models()[r - 1]->Keys(r), block (r, 0) is its pose (SE2 or SE23), the block
 // every metric is computed on (ARCHITECTURE.md, "Metrics").
 #ifndef DCLIPSE_EXPERIMENTS_TRIAL_H_

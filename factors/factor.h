@@ -101,6 +101,14 @@ class Factor {
   // Rekeyed to the same robots' and parts' blocks at `step` (a key frame).
   std::unique_ptr<Factor> AtStep(int step) const;
 
+ protected:
+  // For the concrete classes' copies and assignments (CopyableFactor's Copy,
+  // a factor built anew in a reused one's storage), never through the base.
+  Factor(const Factor&) = default;
+  Factor& operator=(const Factor&) = default;
+  Factor(Factor&&) = default;
+  Factor& operator=(Factor&&) = default;
+
  private:
   // A copy of the concrete factor; CopyableFactor writes it once for all.
   virtual std::unique_ptr<Factor> Copy() const = 0;

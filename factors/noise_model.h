@@ -5,6 +5,7 @@
 
 #include <string>
 #include <string_view>
+#include <utility>
 
 #include <Eigen/Core>
 
@@ -29,6 +30,23 @@ class NoiseModel {
   // (an S1 trial with 17 robots, 816,000 ranges), and the general checks'
   // Cholesky factorizations and messages took 13% of a filter's run.
   static NoiseModel FromVariance(double variance, std::string_view what);
+
+  NoiseModel(const NoiseModel&) = default;
+  NoiseModel& operator=(const NoiseModel&) = default;
+  // A move leaves its source the empty model (dim 0), whose views are empty.
+  NoiseModel(NoiseModel&& other) noexcept : dim_(other.dim_), dense_(std::move(other.dense_)) {
+    scalar_[0] = other.scalar_[0];
+    scalar_[1] = other.scalar_[1];
+    other.dim_ = 0;
+  }
+  NoiseModel& operator=(NoiseModel&& other) noexcept {
+    dim_ = other.dim_;
+    scalar_[0] = other.scalar_[0];
+    scalar_[1] = other.scalar_[1];
+    dense_ = std::move(other.dense_);
+    if (this != &other) other.dim_ = 0;
+    return *this;
+  }
 
   int dim() const { return dim_; }
   // Views of the model's own storage, valid while it lives unchanged.

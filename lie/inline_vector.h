@@ -9,7 +9,10 @@
 // Contract: the subset of std::vector's interface below, with its meaning;
 // T is default-constructible and copyable. Elements are contiguous (data()).
 // A copy owns its elements; a move leaves its source empty. Iterators and
-// references are invalidated by push_back (as std::vector's may be).
+// references are invalidated by push_back (as std::vector's may be) and, for
+// a vector whose elements are inline, by a move (unlike std::vector's).
+// clear() keeps the inline elements' objects (for the small trivially
+// copyable T this is for).
 //
 // Why in lie/: it is the lowest layer, which every user depends on (as
 // lie/matrix_checks.h).
@@ -22,6 +25,7 @@
 #include <initializer_list>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -45,11 +49,11 @@ class InlineVector {
   }
   InlineVector(const InlineVector&) = default;
   InlineVector& operator=(const InlineVector&) = default;
-  InlineVector(InlineVector&& other) noexcept
+  InlineVector(InlineVector&& other) noexcept(std::is_nothrow_move_constructible_v<T>)
       : inline_(std::move(other.inline_)), heap_(std::move(other.heap_)), size_(other.size_) {
     other.clear();
   }
-  InlineVector& operator=(InlineVector&& other) noexcept {
+  InlineVector& operator=(InlineVector&& other) noexcept(std::is_nothrow_move_assignable_v<T>) {
     if (this != &other) {
       inline_ = std::move(other.inline_);
       heap_ = std::move(other.heap_);

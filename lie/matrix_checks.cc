@@ -36,20 +36,10 @@ MatrixProblem SymmetryProblem(const Eigen::Ref<const Eigen::MatrixXd>& p, double
   return {MatrixFault::kNotSymmetric, detail.str()};
 }
 
-template <class Matrix>
-double SmallestEigenvalueOf(const Eigen::Ref<const Eigen::MatrixXd>& p) {
-  const Matrix symmetric = 0.5 * (p + p.transpose());
-  return Eigen::SelfAdjointEigenSolver<Matrix>(symmetric, Eigen::EigenvaluesOnly)
-      .eigenvalues()
-      .minCoeff();
-}
-
-// Of the symmetric part. A planar robot's RMI covariance, which every
-// message check takes, is 3 x 3: in fixed size, without the dynamic
-// solver's allocations.
 double SmallestEigenvalue(const Eigen::Ref<const Eigen::MatrixXd>& p) {
-  if (p.rows() == 3) return SmallestEigenvalueOf<Eigen::Matrix3d>(p);
-  return SmallestEigenvalueOf<Eigen::MatrixXd>(p);
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> solver(0.5 * (p + p.transpose()),
+                                                              Eigen::EigenvaluesOnly);
+  return solver.eigenvalues().minCoeff();
 }
 
 // Definiteness of the symmetric part (P + P^T) / 2.

@@ -56,7 +56,8 @@ struct SE2 {
 
   // a * b with the last rows (0, 0, 1) of both taken as they are: the same
   // products and sums in the same order as in the matrix product, whose other
-  // terms vanish, so the result is a * b's to the bit.
+  // terms vanish, so the result is a * b's to the bit, up to the sign of a
+  // zero entry (the product's vanishing terms can turn -0 into +0).
   static Element Compose(const Element& a, const Element& b) {
     Element x;
     x.topLeftCorner<2, 3>().noalias() = a.topLeftCorner<2, 2>() * b.topLeftCorner<2, 3>();
@@ -160,8 +161,9 @@ struct SE2 {
   }
   static Jacobian JlInv(const Tangent& xi) { return JrInv(-xi); }
 
-  // X Exp(xi) through Compose: the matrix product to the bit for a group
-  // element x, without the products by the last rows' zeros.
+  // X Exp(xi) through Compose: the matrix product for a group element x (to
+  // the bit, up to the sign of a zero entry), without the products by the
+  // last rows' zeros.
   static Element Plus(const Element& x, const Tangent& xi) { return Compose(x, Exp(xi)); }
   static Tangent Minus(const Element& y, const Element& x) { return Log(Inverse(x) * y); }
 

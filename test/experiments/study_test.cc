@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <set>
 #include <sstream>
 #include <stdexcept>
 #include <thread>
@@ -116,6 +117,10 @@ TEST(Sim2dTeamTrialTest, AKeptFactorStaysAsDeliveredAndEveryEventIsAsIfNoneWasRe
     std::vector<lie::BlockKey> keys;
   };
   std::vector<Kept> kept;
+  // The last factor not kept: the next factor is built in its storage,
+  // which the pass's own hold keeps alive.
+  std::weak_ptr<const factors::Factor> last_not_kept;
+  size_t reused = 0;
   size_t k = 0, measurements = 0, two_observers = 0;
   trial.ForEachEvent([&](const TeamEvent& event) {
     ASSERT_LT(k, all.size());
@@ -135,13 +140,21 @@ TEST(Sim2dTeamTrialTest, AKeptFactorStaysAsDeliveredAndEveryEventIsAsIfNoneWasRe
       EXPECT_EQ(keys[b], expected.factor->blocks()[b].key);
     }
     two_observers += measurement->observers.size() == 2;
+    const std::shared_ptr<const factors::Factor> last = last_not_kept.lock();
+    reused += last != nullptr && last.get() == measurement->factor.get();
     if (measurements++ % 3 == 0) {
       kept.push_back({measurement->factor, measurement->factor->measurement(), keys});
+      last_not_kept.reset();
+    } else {
+      last_not_kept = measurement->factor;
     }
   });
   EXPECT_EQ(k, all.size());
   EXPECT_GT(measurements, 100u);
   EXPECT_GT(two_observers, 0u);
+  // Every factor that follows one not kept (of the same type) is built in its
+  // storage: about a third of them here.
+  EXPECT_GT(reused, measurements / 5);
   for (const Kept& factor : kept) {
     EXPECT_EQ(factor.factor->measurement(), factor.measurement);
     for (size_t b = 0; b < factor.keys.size(); ++b) {

@@ -9,8 +9,8 @@
 #include <string>
 #include <vector>
 
-#include <Eigen/LU>
 #include <gtest/gtest.h>
+#include <Eigen/LU>
 
 namespace dclipse::factors {
 namespace {
@@ -87,6 +87,7 @@ TEST(NoiseModelTest, ACopyKeepsItsCovarianceAndSquareRootInformation) {
     const NoiseModel copy = *original;
     Eigen::VectorXd white = Eigen::VectorXd::LinSpaced(n, 1.0, 2.0);
     original->Whiten(white.data());
+    *original = NoiseModel::FromVariance(9.0, "v");  // overwritten before it goes
     original.reset();
     EXPECT_EQ(copy.dim(), n);
     EXPECT_EQ(Eigen::MatrixXd(copy.covariance()), covariance);
@@ -96,6 +97,24 @@ TEST(NoiseModelTest, ACopyKeepsItsCovarianceAndSquareRootInformation) {
     Eigen::VectorXd again = Eigen::VectorXd::LinSpaced(n, 1.0, 2.0);
     copy.Whiten(again.data());
     EXPECT_EQ(again, white);
+  }
+}
+
+// A move takes the model and leaves its source the empty model, whose views
+// are empty, for the inline scalar and a dense model alike.
+TEST(NoiseModelTest, AMoveLeavesTheEmptyModel) {
+  for (const NoiseModel& model :
+       {NoiseModel::FromVariance(0.25, "v"),
+        NoiseModel::FromCovariance(Eigen::Matrix2d(Eigen::Vector2d(1.0, 4.0).asDiagonal()))}) {
+    NoiseModel source = model;
+    NoiseModel moved = std::move(source);
+    EXPECT_EQ(Eigen::MatrixXd(moved.sqrt_information()), Eigen::MatrixXd(model.sqrt_information()));
+    EXPECT_EQ(source.dim(), 0);  // the state a move leaves
+    EXPECT_EQ(source.covariance().size(), 0);
+    NoiseModel assigned = NoiseModel::FromVariance(1.0, "v");
+    assigned = std::move(moved);
+    EXPECT_EQ(Eigen::MatrixXd(assigned.covariance()), Eigen::MatrixXd(model.covariance()));
+    EXPECT_EQ(moved.dim(), 0);
   }
 }
 
