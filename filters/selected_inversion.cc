@@ -22,29 +22,34 @@ void Takahashi(const Eigen::SparseMatrix<double>& l, const Eigen::VectorXd& d,
   const double* lx = l.valuePtr();
   double* zx = z.valuePtr();
   z_diagonal.resize(n);
-  std::vector<int> position(n, -1);  // the place in C_j of each row, -1 if not in C_j
-  std::vector<double> y(n);          // Z_{C_j, C_j} L_{C_j, j}
+  std::vector<double> y(n);  // Z_{C_j, C_j} L_{C_j, j}
   for (int j = n - 1; j >= 0; --j) {
     const int begin = outer[j];
     const int count = outer[j + 1] - begin;
-    for (int t = 0; t < count; ++t) position[rows[begin + t]] = t;
     std::fill_n(y.begin(), count, 0.0);
     for (int t = 0; t < count; ++t) {
       const int k = rows[begin + t];
       const double l_kj = lx[begin + t];
-      y[t] += z_diagonal[k] * l_kj;
-      for (int q = outer[k]; q < outer[k + 1]; ++q) {  // Z_ik, i > k
-        const int s = position[rows[q]];
-        if (s < 0) continue;
+      // C_j's rows after k are among C_k's (the filled graph), both sorted:
+      // one walk down column k meets them in order, and stops past C_j's
+      // last. y[t] is summed in a register (s > t: no other term of this
+      // walk writes it), in the order of the walk.
+      double y_t = y[t] + z_diagonal[k] * l_kj;
+      const int last_row = rows[begin + count - 1];
+      int s = t + 1;
+      for (int q = outer[k]; q < outer[k + 1] && rows[q] <= last_row; ++q) {  // Z_ik, i > k
+        if (rows[q] != rows[begin + s]) continue;
         y[s] += zx[q] * l_kj;
-        y[t] += zx[q] * lx[begin + s];
+        y_t += zx[q] * lx[begin + s];
+        ++s;
       }
+      eigen_assert(s == count);
+      y[t] = y_t;
     }
     double z_jj = 1.0 / d[j];
     for (int t = 0; t < count; ++t) {
       zx[begin + t] = -y[t];
       z_jj += lx[begin + t] * y[t];
-      position[rows[begin + t]] = -1;
     }
     z_diagonal[j] = z_jj;
   }
