@@ -81,8 +81,8 @@
 //
 // The sparse covariances: H = J^T J (filters/normal_equations.h), with a
 // block for every pair (a, b) that a set pairs, its variables in an
-// approximate minimum degree order, is factored as H = L D L^T (Eigen's
-// SimplicialLDLT), and H^-1 is computed on L's pattern only (filters/selected_inversion.h),
+// approximate minimum degree order, is factored as H = L D L^T
+// (filters/sparse_ldlt.h), and H^-1 is computed on L's pattern only (filters/selected_inversion.h),
 // which holds every block asked for, in about the factorization's time.
 // For the batch (single variables) the normal equations, their ordering
 // and their factorization are those its Gauss-Newton solve kept where they

@@ -9,8 +9,8 @@
 //
 //   delta = -H^-1 g,
 //
-// by a sparse LDL^T factorization of H (Eigen's SimplicialLDLT, analysed
-// once for the pattern). The columns are the variables' tangent spaces
+// by a sparse LDL^T factorization of H (filters/sparse_ldlt.h: Eigen's
+// SimplicialLDLT to the bit, faster; analysed once for the pattern). The columns are the variables' tangent spaces
 // stacked in an elimination order: the variables ordered by approximate
 // minimum degree (SuiteSparse's AMD) on the graph of the pairs that terms
 // involve, so that H is built in the order it is factored and read in

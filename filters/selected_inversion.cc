@@ -13,7 +13,7 @@ namespace {
 // recursion of the file comment, a column at a time from the last.
 void Takahashi(const Eigen::SparseMatrix<double>& l, const Eigen::VectorXd& d,
                Eigen::SparseMatrix<double>& z, Eigen::VectorXd& z_diagonal) {
-  // The raw arrays below assume exactly filled columns (SimplicialLDLT's L
+  // The raw arrays below assume exactly filled columns (SparseLdlt's L
   // is compressed).
   eigen_assert(l.isCompressed() && z.isCompressed());
   const int n = static_cast<int>(l.cols());

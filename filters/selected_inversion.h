@@ -38,16 +38,11 @@
 #include <optional>
 
 #include <Eigen/Core>
-#include <Eigen/OrderingMethods>
-#include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
 
-namespace dclipse::filters {
+#include "filters/sparse_ldlt.h"
 
-// H = L D L^T from H's upper triangle, in H's order (read in place: no
-// permuted copy of H per factorization).
-using SparseLdlt =
-    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Upper, Eigen::NaturalOrdering<int>>;
+namespace dclipse::filters {
 
 // Whether a successful factorization of h passes the pivot test above: every
 // d_j > min_pivot_ratio H_jj.

@@ -1,0 +1,64 @@
+// H = L D L^T of a sparse symmetric matrix given by its upper triangle, in
+// the matrix's own order: Eigen's SimplicialLDLT, to the bit, with a faster
+// numeric factorization.
+//
+// SimplicialLDLT computes row k of L by a sparse triangular solve (an
+// "up-looking" factorization): for each column i of row k's pattern, in
+// the topological order of the elimination tree,
+//
+//   l_ki = y_i / d_i,   y_r -= L_ri y_i for every r of column i so far,
+//   d_k -= l_ki y_i.
+//
+// Where the columns i, i+1, ..., i+w-1 form a run whose patterns are nested
+// (column i's is {i+1} and column i+1's, and so on: the columns of a
+// variable of the normal equations, and often more), and the run comes in
+// that order in row k's pattern, the w scatters over the rows the run's
+// columns share are one pass: each y_r is loaded once and has the w
+// products subtracted in the order the w passes would subtract them. Every
+// entry of L and D is therefore computed by the same operations in the same
+// order as in SimplicialLDLT, and matrixL(), vectorD(), solve() and info()
+// are SimplicialLDLT's.
+//
+// Contract: analyzePattern, then factorize any matrix of that pattern (call
+// them on this type: they hide SimplicialLDLT's). A zero pivot stops the
+// factorization with info() == Eigen::NumericalIssue, as SimplicialLDLT's.
+#ifndef DCLIPSE_FILTERS_SPARSE_LDLT_H_
+#define DCLIPSE_FILTERS_SPARSE_LDLT_H_
+
+#include <vector>
+
+#include <Eigen/OrderingMethods>
+#include <Eigen/SparseCholesky>
+#include <Eigen/SparseCore>
+
+namespace dclipse::filters {
+
+using EigenSparseLdlt =
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Upper, Eigen::NaturalOrdering<int>>;
+
+class SparseLdlt : public EigenSparseLdlt {
+ public:
+  // The longest run of nested columns whose scatters are fused.
+  static constexpr int kMaxRun = 8;
+
+  SparseLdlt() = default;
+  // analyzePattern(a), then factorize(a).
+  explicit SparseLdlt(const Eigen::SparseMatrix<double>& a);
+
+  void analyzePattern(const Eigen::SparseMatrix<double>& a);
+  void factorize(const Eigen::SparseMatrix<double>& a);
+
+ private:
+  // The fused scatter of one run (see the file comment), columns i..i+w-1,
+  // for row k's pattern from `top`; returns the run's length w.
+  int EliminateRun(int k, const int* pattern, int top, int size, double& d);
+
+  std::vector<int> run_;  // the longest nested run (up to kMaxRun) from each column
+  std::vector<double> y_;
+  std::vector<int> pattern_;
+  std::vector<int> tags_;
+};
+
+}  // namespace dclipse::filters
+
+#endif  // DCLIPSE_FILTERS_SPARSE_LDLT_H_
