@@ -39,11 +39,33 @@ void SparseLdlt::analyzePattern(const Eigen::SparseMatrix<double>& a) {
     }
   }
   y_.assign(static_cast<size_t>(n), 0.0);
-  pattern_.resize(static_cast<size_t>(n));
-  tags_.resize(static_cast<size_t>(n));
+  // Each row's pattern in topological order (the numeric factorization's
+  // order), once: a walk up the elimination tree from each entry of A's
+  // column k above the diagonal.
+  std::vector<int> stack(static_cast<size_t>(n));
+  std::vector<int> tags(static_cast<size_t>(n));
+  row_begin_.assign(1, 0);
+  row_patterns_.clear();
+  row_patterns_.reserve(static_cast<size_t>(m_matrix.nonZeros()));
+  for (int k = 0; k < n; ++k) {
+    int top = n;
+    tags[k] = k;
+    for (Eigen::SparseMatrix<double>::InnerIterator it(a, k); it; ++it) {
+      int i = static_cast<int>(it.index());
+      if (i > k) continue;
+      int length = 0;
+      for (; tags[i] != k; i = m_parent[i]) {
+        stack[length++] = i;
+        tags[i] = k;
+      }
+      while (length > 0) stack[--top] = stack[--length];
+    }
+    row_patterns_.insert(row_patterns_.end(), stack.begin() + top, stack.end());
+    row_begin_.push_back(static_cast<int>(row_patterns_.size()));
+  }
 }
 
-int SparseLdlt::EliminateRun(int k, const int* pattern, int top, int size, double& d) {
+int SparseLdlt::EliminateRun(int k, const int* pattern, int top, int length, double& d) {
   const int* lp = m_matrix.outerIndexPtr();
   int* li = m_matrix.innerIndexPtr();
   double* lx = m_matrix.valuePtr();
@@ -52,7 +74,7 @@ int SparseLdlt::EliminateRun(int k, const int* pattern, int top, int size, doubl
   double* y = y_.data();
   const int i = pattern[top];
   int w = 1;
-  while (w < run_[i] && top + w < size && pattern[top + w] == i + w) ++w;
+  while (w < run_[i] && top + w < length && pattern[top + w] == i + w) ++w;
   // Column i+c holds rows i+c+1, ..., i+w-1 first, then the rows R that all
   // the run's columns hold. Those first: y_(i+c) is then final.
   double yc[kMaxRun];
@@ -107,34 +129,22 @@ int SparseLdlt::EliminateRun(int k, const int* pattern, int top, int size, doubl
 void SparseLdlt::factorize(const Eigen::SparseMatrix<double>& a) {
   eigen_assert(m_analysisIsOk && a.rows() == a.cols() && a.cols() == m_parent.size());
   const int size = static_cast<int>(a.cols());
-  const int* parent = m_parent.data();
   // y is zero between rows: each y_r that row k writes is in row k's
   // pattern, read and cleared later in the row.
   double* y = y_.data();
-  int* pattern = pattern_.data();
-  int* tags = tags_.data();
   m_diag.resize(size);
   bool ok = true;
   for (int k = 0; k < size; ++k) {
-    // Row k's pattern in topological order, and A's column k scattered into y.
     y[k] = 0.0;
-    int top = size;
-    tags[k] = k;
     m_nonZerosPerCol[k] = 0;
     for (Eigen::SparseMatrix<double>::InnerIterator it(a, k); it; ++it) {
-      int i = static_cast<int>(it.index());
-      if (i > k) continue;
-      y[i] += it.value();
-      int length = 0;
-      for (; tags[i] != k; i = parent[i]) {
-        pattern[length++] = i;
-        tags[i] = k;
-      }
-      while (length > 0) pattern[--top] = pattern[--length];
+      if (it.index() <= k) y[it.index()] += it.value();
     }
     double d = y[k] * m_shiftScale + m_shiftOffset;
     y[k] = 0.0;
-    while (top < size) top += EliminateRun(k, pattern, top, size, d);
+    const int* pattern = row_patterns_.data() + row_begin_[k];
+    const int length = row_begin_[k + 1] - row_begin_[k];
+    for (int top = 0; top < length;) top += EliminateRun(k, pattern, top, length, d);
     m_diag[k] = d;
     if (d == 0.0) {
       ok = false;

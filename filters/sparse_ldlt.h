@@ -9,15 +9,21 @@
 //   l_ki = y_i / d_i,   y_r -= L_ri y_i for every r of column i so far,
 //   d_k -= l_ki y_i.
 //
-// Where the columns i, i+1, ..., i+w-1 form a run whose patterns are nested
-// (column i's is {i+1} and column i+1's, and so on: the columns of a
-// variable of the normal equations, and often more), and the run comes in
-// that order in row k's pattern, the w scatters over the rows the run's
-// columns share are one pass: each y_r is loaded once and has the w
-// products subtracted in the order the w passes would subtract them. Every
-// entry of L and D is therefore computed by the same operations in the same
-// order as in SimplicialLDLT, and matrixL(), vectorD(), solve() and info()
-// are SimplicialLDLT's.
+// SparseLdlt does the same, faster in two ways:
+//   - Row k's pattern, found by walks up the elimination tree, is the same
+//     for every matrix of the pattern: analyzePattern finds every row's
+//     once (nnz(L) integers), where SimplicialLDLT walks at every
+//     factorization.
+//   - Where the columns i, i+1, ..., i+w-1 form a run whose patterns are
+//     nested (column i's is {i+1} and column i+1's, and so on: the columns
+//     of a variable of the normal equations, and often more), and the run
+//     comes in that order in row k's pattern, the w scatters over the rows
+//     the run's columns share are one pass: each y_r is loaded once and has
+//     the w products subtracted in the order the w passes would subtract
+//     them.
+// Every entry of L and D is therefore computed by the same operations in
+// the same order as in SimplicialLDLT, and matrixL(), vectorD(), solve()
+// and info() are SimplicialLDLT's (test/filters/sparse_ldlt_test.cc).
 //
 // Contract: analyzePattern, then factorize any matrix of that pattern (call
 // them on this type: they hide SimplicialLDLT's). A zero pivot stops the
@@ -49,14 +55,17 @@ class SparseLdlt : public EigenSparseLdlt {
   void factorize(const Eigen::SparseMatrix<double>& a);
 
  private:
-  // The fused scatter of one run (see the file comment), columns i..i+w-1,
-  // for row k's pattern from `top`; returns the run's length w.
-  int EliminateRun(int k, const int* pattern, int top, int size, double& d);
+  // Eliminates the run of columns (see the file comment) that starts at
+  // pattern[top] from row k, whose pattern has `length` columns; returns the
+  // run's length w.
+  int EliminateRun(int k, const int* pattern, int top, int length, double& d);
 
   std::vector<int> run_;  // the longest nested run (up to kMaxRun) from each column
   std::vector<double> y_;
-  std::vector<int> pattern_;
-  std::vector<int> tags_;
+  // Row k's pattern, in the order its columns are eliminated:
+  // row_patterns_[row_begin_[k] .. row_begin_[k + 1]).
+  std::vector<int> row_begin_;
+  std::vector<int> row_patterns_;
 };
 
 }  // namespace dclipse::filters
