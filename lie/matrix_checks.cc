@@ -12,6 +12,10 @@ namespace {
 
 using Eigen::Index;
 
+// The largest matrix whose semi-definiteness a successful Cholesky
+// factorization decides (DefinitenessProblem).
+constexpr Index kCholeskyShortcutMaxDim = 8;
+
 MatrixProblem SizeProblem(const Eigen::Ref<const Eigen::MatrixXd>& p, Index n) {
   const bool any_size = n < 0;
   if (any_size ? p.rows() > 0 && p.rows() == p.cols() : p.rows() == n && p.cols() == n) return {};
@@ -52,6 +56,16 @@ MatrixProblem DefinitenessProblem(const Eigen::Ref<const Eigen::MatrixXd>& p, do
     detail << "is not positive definite: Cholesky failed, smallest eigenvalue "
            << SmallestEigenvalue(p);
     return {MatrixFault::kNotPositiveDefinite, detail.str()};
+  }
+  // A Cholesky factorization that succeeds shows that P + dP is positive
+  // definite for a dP with |dP|_2 <= 1.01 n^2 (n + 1) u max |P|, u = 2^-53
+  // (Higham, Accuracy and Stability of Numerical Algorithms, Thm. 10.3, with
+  // |P|_2 <= n max |P|): for n <= 8 P's smallest eigenvalue, and the
+  // eigensolver's value of it, is above -1e-13 max |P|, which the
+  // eigenvalue test accepts. Its verdict, then, at an eighth of its cost.
+  if (p.rows() <= kCholeskyShortcutMaxDim) {
+    Eigen::LLT<Eigen::MatrixXd> llt(p.rows());
+    if (llt.compute(0.5 * (p + p.transpose())).info() == Eigen::Success) return {};
   }
   const double smallest = SmallestEigenvalue(p);
   if (smallest >= -kSemidefiniteTolerance * scale) return {};

@@ -5,6 +5,7 @@
 // throwing forms' messages.
 #include <cmath>
 #include <limits>
+#include <random>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -12,6 +13,9 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/QR>
 
 #include "lie/matrix_checks.h"
 
@@ -238,6 +242,41 @@ TEST(CovarianceCheckInPlaceTest, FixedSizeMatricesAndBlocks) {
   EXPECT_TRUE(CheckCovariance(p.topLeftCorner<9, 9>(), 9).ok());
   EXPECT_EQ(CheckCovariance(p, 15, kPsd).fault, MatrixFault::kNotPositiveSemidefinite);
   EXPECT_TRUE(CheckCovariance(Eigen::Matrix3d::Identity(), 3).ok());
+}
+
+// The semi-definite verdict is the eigenvalue rule of the header, whether
+// a Cholesky factorization decides it (n <= 8) or the eigenvalues do:
+// rotated spectra whose smallest eigenvalue is clearly positive, just
+// positive, zero, just inside and just outside the tolerance, and clearly
+// negative, for sizes on both sides of the shortcut's bound.
+TEST(CovarianceCheckSemidefiniteTest, TheVerdictIsTheEigenvalueRuleAtEverySize) {
+  std::mt19937 rng(3);
+  std::normal_distribution<double> normal;
+  int accepted = 0;
+  int rejected = 0;
+  for (int n = 1; n <= 10; ++n) {
+    for (const double smallest : {1e-3, 1e-15, 0.0, -0.5e-12, -2e-12, -1.0}) {
+      for (int draw = 0; draw < 5; ++draw) {
+        const Eigen::HouseholderQR<Eigen::MatrixXd> qr(Eigen::MatrixXd::NullaryExpr(
+            n, n, [&](Eigen::Index, Eigen::Index) { return normal(rng); }));
+        const Eigen::MatrixXd q = qr.householderQ();
+        Eigen::VectorXd spectrum = Eigen::VectorXd::LinSpaced(n, 1.0, 2.0);
+        spectrum(0) = smallest;
+        Eigen::MatrixXd p = q * spectrum.asDiagonal() * q.transpose();
+        p = (0.5 * (p + p.transpose())).eval();
+        const double computed =
+            Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(p, Eigen::EigenvaluesOnly)
+                .eigenvalues()
+                .minCoeff();
+        const bool rule = computed >= -kSemidefiniteTolerance * p.cwiseAbs().maxCoeff();
+        SCOPED_TRACE(testing::Message() << "n = " << n << ", smallest " << smallest);
+        EXPECT_EQ(CheckCovariance(p, n, kPsd).ok(), rule);
+        ++(rule ? accepted : rejected);
+      }
+    }
+  }
+  EXPECT_GT(accepted, 100);
+  EXPECT_GT(rejected, 50);
 }
 
 }  // namespace
