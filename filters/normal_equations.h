@@ -10,15 +10,13 @@
 //   delta = -H^-1 g,
 //
 // by a sparse LDL^T factorization of H (filters/sparse_ldlt.h: Eigen's
-// SimplicialLDLT to the bit, faster; analysed once for the pattern). The columns are the variables' tangent spaces
-// stacked in an elimination order: the variables ordered by approximate
-// minimum degree (SuiteSparse's AMD) on the graph of the pairs that terms
-// involve, so that H is built in the order it is factored and read in
-// place. H is kept as its upper triangle, in blocks (a, b) with a's columns
-// before b's, one for each pair of variables that a term involves
-// together, and nowhere else. This is what a factor graph's Gauss-Newton
-// solve (filters/factor_graph.h) needs per iteration: one pass over the
-// factors (Add), one factorization (Step), without forming J.
+// SimplicialLDLT to the bit, faster; analysed once for the pattern). The columns are the variables'
+// tangent spaces stacked in an elimination order: the variables ordered by approximate minimum
+// degree (SuiteSparse's AMD) on the graph of the pairs that terms involve, so that H is built in
+// the order it is factored and read in place. H is kept as its upper triangle, in blocks (a, b)
+// with a's columns before b's, one for each pair of variables that a term involves together, and
+// nowhere else. This is what a factor graph's Gauss-Newton solve (filters/factor_graph.h) needs per
+// iteration: one pass over the factors (Add), one factorization (Step), without forming J.
 //
 // Ordering the variables rather than H's scalar columns (measured on the H
 // of an S1 trial with 17 robots: 25,517 variables of 3 columns, 2.2 million

@@ -19,13 +19,17 @@ void Scatter(const int* rows, const double* const* columns, const double* yc, in
 
 }  // namespace
 
-SparseLdlt::SparseLdlt(const Eigen::SparseMatrix<double>& a) {
+SparseLdlt::SparseLdlt(const Eigen::SparseMatrix<double>& a) { compute(a); }
+
+SparseLdlt& SparseLdlt::compute(const Eigen::SparseMatrix<double>& a) {
   analyzePattern(a);
   factorize(a);
+  return *this;
 }
 
 void SparseLdlt::analyzePattern(const Eigen::SparseMatrix<double>& a) {
   EigenSparseLdlt::analyzePattern(a);
+  analysed_nonzeros_ = a.nonZeros();
   const int n = static_cast<int>(a.cols());
   const int* lp = m_matrix.outerIndexPtr();
   // Column i's pattern is {i+1} and column i+1's iff i+1 is its parent in
@@ -127,7 +131,8 @@ int SparseLdlt::EliminateRun(int k, const int* pattern, int top, int length, dou
 }
 
 void SparseLdlt::factorize(const Eigen::SparseMatrix<double>& a) {
-  eigen_assert(m_analysisIsOk && a.rows() == a.cols() && a.cols() == m_parent.size());
+  eigen_assert(m_analysisIsOk && a.rows() == a.cols() && a.cols() == m_parent.size() &&
+               a.nonZeros() == analysed_nonzeros_);
   const int size = static_cast<int>(a.cols());
   // y is zero between rows: each y_r that row k writes is in row k's
   // pattern, read and cleared later in the row.

@@ -25,9 +25,12 @@
 // the same order as in SimplicialLDLT, and matrixL(), vectorD(), solve()
 // and info() are SimplicialLDLT's (test/filters/sparse_ldlt_test.cc).
 //
-// Contract: analyzePattern, then factorize any matrix of that pattern (call
-// them on this type: they hide SimplicialLDLT's). A zero pivot stops the
-// factorization with info() == Eigen::NumericalIssue, as SimplicialLDLT's.
+// Contract: analyzePattern, then factorize any matrix of that pattern (the
+// same rows in each column; analyzePattern again for another), or compute,
+// which does both. Call them on this type: they hide SimplicialLDLT's. A
+// zero pivot stops the factorization with info() == Eigen::NumericalIssue,
+// as SimplicialLDLT's. It reads SimplicialLDLT's protected state, as
+// Eigen 3.4 lays it out.
 #ifndef DCLIPSE_FILTERS_SPARSE_LDLT_H_
 #define DCLIPSE_FILTERS_SPARSE_LDLT_H_
 
@@ -36,6 +39,8 @@
 #include <Eigen/OrderingMethods>
 #include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
+
+static_assert(EIGEN_VERSION_AT_LEAST(3, 4, 0), "SparseLdlt reads Eigen 3.4's SimplicialLDLT");
 
 namespace dclipse::filters {
 
@@ -53,6 +58,7 @@ class SparseLdlt : public EigenSparseLdlt {
 
   void analyzePattern(const Eigen::SparseMatrix<double>& a);
   void factorize(const Eigen::SparseMatrix<double>& a);
+  SparseLdlt& compute(const Eigen::SparseMatrix<double>& a);
 
  private:
   // Eliminates the run of columns (see the file comment) that starts at
@@ -61,6 +67,7 @@ class SparseLdlt : public EigenSparseLdlt {
   int EliminateRun(int k, const int* pattern, int top, int length, double& d);
 
   std::vector<int> run_;  // the longest nested run (up to kMaxRun) from each column
+  Eigen::Index analysed_nonzeros_ = 0;
   std::vector<double> y_;
   // Row k's pattern, in the order its columns are eliminated:
   // row_patterns_[row_begin_[k] .. row_begin_[k + 1]).

@@ -12,9 +12,10 @@ namespace {
 
 using Eigen::Index;
 
-// The largest matrix whose semi-definiteness a successful Cholesky
-// factorization decides (DefinitenessProblem).
+// The largest matrix, and the least scale max |P|, whose semi-definiteness a
+// successful Cholesky factorization decides (DefinitenessProblem).
 constexpr Index kCholeskyShortcutMaxDim = 8;
+constexpr double kCholeskyShortcutMinScale = 1e-200;
 
 MatrixProblem SizeProblem(const Eigen::Ref<const Eigen::MatrixXd>& p, Index n) {
   const bool any_size = n < 0;
@@ -46,26 +47,36 @@ double SmallestEigenvalue(const Eigen::Ref<const Eigen::MatrixXd>& p) {
   return solver.eigenvalues().minCoeff();
 }
 
+// Whether the Cholesky factorization of (P + P^T) / 2 succeeds: every pivot
+// > 0, which a NaN pivot (an overflow in the factor) is not, though Eigen's
+// LLT passes it.
+bool CholeskySucceeds(const Eigen::Ref<const Eigen::MatrixXd>& p) {
+  Eigen::LLT<Eigen::MatrixXd> llt(p.rows());
+  return llt.compute(0.5 * (p + p.transpose())).info() == Eigen::Success &&
+         llt.matrixLLT().allFinite();
+}
+
 // Definiteness of the symmetric part (P + P^T) / 2.
 MatrixProblem DefinitenessProblem(const Eigen::Ref<const Eigen::MatrixXd>& p, double scale,
                                   Definiteness definiteness) {
   if (definiteness == Definiteness::kPositiveDefinite) {
-    Eigen::LLT<Eigen::MatrixXd> llt(p.rows());
-    if (llt.compute(0.5 * (p + p.transpose())).info() == Eigen::Success) return {};
+    if (CholeskySucceeds(p)) return {};
     std::ostringstream detail;
     detail << "is not positive definite: Cholesky failed, smallest eigenvalue "
            << SmallestEigenvalue(p);
     return {MatrixFault::kNotPositiveDefinite, detail.str()};
   }
-  // A Cholesky factorization that succeeds shows that P + dP is positive
-  // definite for a dP with |dP|_2 <= 1.01 n^2 (n + 1) u max |P|, u = 2^-53
-  // (Higham, Accuracy and Stability of Numerical Algorithms, Thm. 10.3, with
-  // |P|_2 <= n max |P|): for n <= 8 P's smallest eigenvalue, and the
-  // eigensolver's value of it, is above -1e-13 max |P|, which the
+  // A Cholesky factorization that succeeds (without overflow or underflow:
+  // a finite factor of a matrix of normal scale) shows that P + dP is
+  // positive definite for a dP with |dP|_2 <= 1.01 n^2 (n + 1) u max |P|,
+  // u = 2^-53 (Higham, Accuracy and Stability of Numerical Algorithms,
+  // Thm. 10.3, with |P|_2 <= n max |P|): for n <= 8, P's smallest eigenvalue
+  // is above -7e-14 max |P|, and the eigensolver's value of it above that
+  // less a small multiple of u |P|_2 (its backward error), which the
   // eigenvalue test accepts. Its verdict, then, at an eighth of its cost.
-  if (p.rows() <= kCholeskyShortcutMaxDim) {
-    Eigen::LLT<Eigen::MatrixXd> llt(p.rows());
-    if (llt.compute(0.5 * (p + p.transpose())).info() == Eigen::Success) return {};
+  if (p.rows() <= kCholeskyShortcutMaxDim && scale >= kCholeskyShortcutMinScale &&
+      CholeskySucceeds(p)) {
+    return {};
   }
   const double smallest = SmallestEigenvalue(p);
   if (smallest >= -kSemidefiniteTolerance * scale) return {};

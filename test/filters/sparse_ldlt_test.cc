@@ -106,7 +106,7 @@ TEST(SparseLdltTest, IsSimplicialLdltToTheBitOnBlockSparseMatrices) {
       const Eigen::SparseMatrix<double> upper = BlockSparse(dims, links, rng);
       for (const Eigen::SparseMatrix<double>& h : {upper, AmdOrdered(upper)}) {
         SparseLdlt ldlt;
-        ldlt.analyzePattern(h);
+        ldlt.compute(h);  // analyzePattern and factorize, then factorize again below
         ExpectEigensFactorization(h, ldlt);
         Eigen::SparseMatrix<double> scaled = h;  // refactorized: a new matrix, the same pattern
         for (int k = 0; k < scaled.outerSize(); ++k) {

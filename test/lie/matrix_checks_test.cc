@@ -248,28 +248,30 @@ TEST(CovarianceCheckInPlaceTest, FixedSizeMatricesAndBlocks) {
 // a Cholesky factorization decides it (n <= 8) or the eigenvalues do:
 // rotated spectra whose smallest eigenvalue is clearly positive, just
 // positive, zero, just inside and just outside the tolerance, and clearly
-// negative, for sizes on both sides of the shortcut's bound.
-TEST(CovarianceCheckSemidefiniteTest, TheVerdictIsTheEigenvalueRuleAtEverySize) {
+// negative, for sizes on both sides of the shortcut's bound and scales from
+// 1e-250 (below the shortcut's least) to 1e250.
+TEST(CovarianceCheckSemidefiniteTest, TheVerdictIsTheEigenvalueRuleAtEverySizeAndScale) {
   std::mt19937 rng(3);
   std::normal_distribution<double> normal;
   int accepted = 0;
   int rejected = 0;
   for (int n = 1; n <= 10; ++n) {
-    for (const double smallest : {1e-3, 1e-15, 0.0, -0.5e-12, -2e-12, -1.0}) {
-      for (int draw = 0; draw < 5; ++draw) {
+    for (const double smallest : {1e-3, 1e-15, 0.0, -1e-16, -0.5e-12, -2e-12, -1.0}) {
+      for (const double scale : {1e-250, 1e-100, 1.0, 1e100, 1e250}) {
         const Eigen::HouseholderQR<Eigen::MatrixXd> qr(Eigen::MatrixXd::NullaryExpr(
             n, n, [&](Eigen::Index, Eigen::Index) { return normal(rng); }));
         const Eigen::MatrixXd q = qr.householderQ();
         Eigen::VectorXd spectrum = Eigen::VectorXd::LinSpaced(n, 1.0, 2.0);
         spectrum(0) = smallest;
-        Eigen::MatrixXd p = q * spectrum.asDiagonal() * q.transpose();
+        Eigen::MatrixXd p = scale * (q * spectrum.asDiagonal() * q.transpose());
         p = (0.5 * (p + p.transpose())).eval();
         const double computed =
             Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(p, Eigen::EigenvaluesOnly)
                 .eigenvalues()
                 .minCoeff();
         const bool rule = computed >= -kSemidefiniteTolerance * p.cwiseAbs().maxCoeff();
-        SCOPED_TRACE(testing::Message() << "n = " << n << ", smallest " << smallest);
+        SCOPED_TRACE(testing::Message()
+                     << "n = " << n << ", smallest " << smallest << ", scale " << scale);
         EXPECT_EQ(CheckCovariance(p, n, kPsd).ok(), rule);
         ++(rule ? accepted : rejected);
       }
@@ -277,6 +279,18 @@ TEST(CovarianceCheckSemidefiniteTest, TheVerdictIsTheEigenvalueRuleAtEverySize) 
   }
   EXPECT_GT(accepted, 100);
   EXPECT_GT(rejected, 50);
+}
+
+// A finite, symmetric and badly indefinite matrix whose Cholesky factor
+// overflows: Eigen's LLT reports success on the NaN pivot that follows; the
+// check does not.
+TEST(CovarianceCheckSemidefiniteTest, AnOverflowingFactorIsNoProofOfDefiniteness) {
+  Eigen::Matrix3d p;
+  p << 1e-300, 0.0, 1e300,  //
+      0.0, 1.0, 0.0,        //
+      1e300, 0.0, 1.0;
+  EXPECT_EQ(CheckCovariance(p, 3, kPsd).fault, MatrixFault::kNotPositiveSemidefinite);
+  EXPECT_EQ(CheckCovariance(p, 3, kPd).fault, MatrixFault::kNotPositiveDefinite);
 }
 
 }  // namespace
