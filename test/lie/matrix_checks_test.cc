@@ -153,8 +153,13 @@ std::vector<CovarianceCase> Cases() {
   inf_diagonal(0, 0) = kInf;
   Eigen::MatrixXd nan_off_diagonal = Spd3();
   nan_off_diagonal(1, 2) = kNaN;
-  const Eigen::Vector3d v(1.0, -2.0, 0.5);
-  const Eigen::MatrixXd rank_one = v * v.transpose();
+  // v v^T entry by entry: GCC 12's -march=x86-64-v4 build warns that the
+  // fixed-size outer product reads v uninitialized (a false positive).
+  const double v[] = {1.0, -2.0, 0.5};
+  Eigen::MatrixXd rank_one(3, 3);
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) rank_one(i, j) = v[i] * v[j];
+  }
   const double at_bound = 2e-9;  // Spd3's bound
   return {
       {"spd", Spd3(), 3, kPd, MatrixFault::kNone, ""},
