@@ -93,6 +93,8 @@ int SparseLdlt::EliminateRun(int k, const int* pattern, int top, int length, dou
   }
   const int shared = count[i] - (w - 1);
   const int* rows = li + lp[i] + (w - 1);
+  // A switch, so that each Scatter<W> is inlined: a table of function
+  // pointers instead made the factorization 11% slower.
   switch (w) {
     case 1:
       Scatter<1>(rows, columns, yc, shared, y);
