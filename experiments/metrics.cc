@@ -40,17 +40,74 @@ const PoseComponents& ComponentsOf(lie::GroupKind kind) {
   }
 }
 
-Eigen::VectorXd PoseError(const lie::BlockValue& truth, const lie::BlockValue& estimate) {
-  if (truth.index() != estimate.index()) {
-    throw std::invalid_argument(std::string("PoseError: truth is ") + lie::GroupName(truth) +
-                                ", estimate is " + lie::GroupName(estimate));
+namespace {
+
+// use(e) for e = x (-) y in the group's own (fixed-size) tangent.
+// `names` say what x and y are, for the error of two different groups.
+template <class Use>
+auto WithPoseError(const lie::BlockValue& x, const lie::BlockValue& y, const char* names,
+                   const Use& use) {
+  if (x.index() != y.index()) {
+    throw std::invalid_argument(std::string(names) + ": " + lie::GroupName(x) + " and " +
+                                lie::GroupName(y));
   }
   return std::visit(
-      [&](const auto& x) -> Eigen::VectorXd {
-        using Value = std::decay_t<decltype(x)>;
-        return Value::Group::Minus(x.element, std::get<Value>(estimate).element);
+      [&](const auto& a) {
+        using Value = std::decay_t<decltype(a)>;
+        return use(Value::Group::Minus(a.element, std::get<Value>(y).element));
       },
-      truth);
+      x);
+}
+
+// A planar pose's 3 x 3 covariances go in fixed size (no allocations: the
+// study evaluates W2 per estimate and evaluation time).
+bool IsThreeByThree(const Eigen::MatrixXd& a) { return a.rows() == 3 && a.cols() == 3; }
+
+// Up to a pose's size (SE_2(3): 9), a vector or matrix is copied to stack
+// storage (aligned as a heap copy is) and used through the dynamic-size view
+// that a heap copy's operations take: the same kernels, so the same bits
+// (metrics_test checks them), without a heap allocation; the study takes
+// NEES, W2 and the aRMSE per estimate and evaluation time. A fixed-size
+// Matrix3d would not do: its triangular solve sums in another order.
+constexpr Eigen::Index kMaxPoseDof = 9;
+struct alignas(64) PoseScratch {
+  double vector[kMaxPoseDof];
+  double matrix[kMaxPoseDof * kMaxPoseDof];
+};
+
+// x's squared norm as Eigen sums it for a heap copy of x.
+double SquaredNormOfCopy(Eigen::Ref<const Eigen::VectorXd> x) {
+  if (x.size() > kMaxPoseDof) return Eigen::VectorXd(x).squaredNorm();
+  PoseScratch scratch;
+  Eigen::Map<Eigen::VectorXd> copy(scratch.vector, x.size());
+  copy = x;
+  return copy.squaredNorm();
+}
+
+// e^T sigma^-1 e with sigma factored in place (Eigen's in-place LLT).
+double MahalanobisSquaredInPlace(const Eigen::VectorXd& e, Eigen::Ref<Eigen::MatrixXd> sigma) {
+  const Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(sigma);
+  if (llt.info() != Eigen::Success) {
+    throw std::invalid_argument("MahalanobisSquared: covariance is not positive definite");
+  }
+  if (e.size() > kMaxPoseDof) return llt.matrixL().solve(e).squaredNorm();
+  PoseScratch scratch;
+  Eigen::Map<Eigen::VectorXd> x(scratch.vector, e.size());
+  x = e;
+  llt.matrixL().solveInPlace(x);
+  return x.squaredNorm();
+}
+
+}  // namespace
+
+Eigen::VectorXd PoseError(const lie::BlockValue& truth, const lie::BlockValue& estimate) {
+  return WithPoseError(truth, estimate, "PoseError of truth and estimate",
+                       [](const auto& e) -> Eigen::VectorXd { return e; });
+}
+
+double PoseDistance(const lie::BlockValue& x, const lie::BlockValue& y) {
+  return WithPoseError(x, y, "PoseDistance of x and y",
+                       [](const auto& e) { return std::sqrt(SquaredNormOfCopy(e)); });
 }
 
 double MahalanobisSquared(const Eigen::VectorXd& e, const Eigen::MatrixXd& sigma) {
@@ -59,11 +116,14 @@ double MahalanobisSquared(const Eigen::VectorXd& e, const Eigen::MatrixXd& sigma
                                 " with a " + std::to_string(sigma.rows()) + "x" +
                                 std::to_string(sigma.cols()) + " covariance");
   }
-  const Eigen::LLT<Eigen::MatrixXd> llt(sigma);
-  if (llt.info() != Eigen::Success) {
-    throw std::invalid_argument("MahalanobisSquared: covariance is not positive definite");
+  if (e.size() > kMaxPoseDof) {
+    Eigen::MatrixXd copy = sigma;
+    return MahalanobisSquaredInPlace(e, copy);
   }
-  return llt.matrixL().solve(e).squaredNorm();
+  PoseScratch scratch;
+  Eigen::Map<Eigen::MatrixXd> copy(scratch.matrix, sigma.rows(), sigma.cols());
+  copy = sigma;
+  return MahalanobisSquaredInPlace(e, copy);
 }
 
 namespace {
@@ -86,10 +146,6 @@ double BuresOf(const Matrix& sigma_x, const Matrix& sigma_y, const Matrix& root_
   const double squared = sigma_x.trace() + sigma_y.trace() - 2.0 * root_trace;
   return std::sqrt(std::max(0.0, squared));
 }
-
-// A planar pose's 3 x 3 covariances go in fixed size (no allocations: the
-// study evaluates W2 per estimate and evaluation time).
-bool IsThreeByThree(const Eigen::MatrixXd& a) { return a.rows() == 3 && a.cols() == 3; }
 
 }  // namespace
 
@@ -123,12 +179,12 @@ Wasserstein2Parts Wasserstein2(const Eigen::VectorXd& mean_difference,
   return {mean_difference.norm(), Bures(sigma_x, sigma_y, root_y)};
 }
 
-void ArmseAccumulator::Add(int step, const Eigen::VectorXd& error) {
+void ArmseAccumulator::Add(int step, Eigen::Ref<const Eigen::VectorXd> error) {
   if (step < 0 || step >= num_steps()) {
     throw std::out_of_range("ArmseAccumulator: step " + std::to_string(step) + " of " +
                             std::to_string(num_steps()));
   }
-  sum_[static_cast<size_t>(step)] += error.squaredNorm() / static_cast<double>(error.size());
+  sum_[static_cast<size_t>(step)] += SquaredNormOfCopy(error) / static_cast<double>(error.size());
   ++count_[static_cast<size_t>(step)];
 }
 
@@ -155,13 +211,15 @@ double ArmseAccumulator::TimeAverage() const {
   return n == 0 ? std::numeric_limits<double>::quiet_NaN() : total / n;
 }
 
-void NeesAccumulator::Add(const Eigen::VectorXd& error, const Eigen::MatrixXd& covariance) {
+double NeesAccumulator::Add(const Eigen::VectorXd& error, const Eigen::MatrixXd& covariance) {
   if (steps_ > 0 && error.size() != dim_) {
     throw std::invalid_argument("NeesAccumulator: error dimension changed");
   }
   dim_ = static_cast<int>(error.size());
-  sum_ += MahalanobisSquared(error, covariance);
+  const double squared = MahalanobisSquared(error, covariance);
+  sum_ += squared;
   ++steps_;
+  return squared;
 }
 
 double NeesAccumulator::Nees() const {

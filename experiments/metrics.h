@@ -39,9 +39,13 @@ const PoseComponents& ComponentsOf(lie::GroupKind kind);
 // e = X_true (-) X_hat of one pose block; throws std::invalid_argument if the
 // two are of different groups.
 Eigen::VectorXd PoseError(const lie::BlockValue& truth, const lie::BlockValue& estimate);
+// |X (-) Y|, PoseError(x, y).norm() to the bit, without a heap allocation (the
+// study takes it per estimate and evaluation time, for W2's mean part).
+double PoseDistance(const lie::BlockValue& x, const lie::BlockValue& y);
 
 // e^T Sigma^-1 e by a Cholesky solve; throws std::invalid_argument if Sigma
-// is not positive definite or the sizes differ.
+// is not positive definite or the sizes differ. A planar pose's 3 x 3 goes in
+// fixed size (no heap allocation), to the same bits.
 double MahalanobisSquared(const Eigen::VectorXd& e, const Eigen::MatrixXd& sigma);
 
 // The principal square root of a symmetric positive semi-definite matrix.
@@ -72,7 +76,8 @@ Wasserstein2Parts Wasserstein2(const Eigen::VectorXd& mean_difference,
 class ArmseAccumulator {
  public:
   explicit ArmseAccumulator(int num_steps) : sum_(num_steps, 0.0), count_(num_steps, 0) {}
-  void Add(int step, const Eigen::VectorXd& error);
+  // `error` may be a segment of a pose's error (no copy is made of it).
+  void Add(int step, Eigen::Ref<const Eigen::VectorXd> error);
   int num_steps() const { return static_cast<int>(sum_.size()); }
   // sqrt(mean over trials of e^T e / n) at step k; NaN if nothing was added.
   double Armse(int step) const;
@@ -88,7 +93,8 @@ class ArmseAccumulator {
 // Accumulates one trial's NEES: Add(e, Sigma) per step, Nees() at the end.
 class NeesAccumulator {
  public:
-  void Add(const Eigen::VectorXd& error, const Eigen::MatrixXd& covariance);
+  // Returns the step's e^T Sigma^-1 e (MahalanobisSquared).
+  double Add(const Eigen::VectorXd& error, const Eigen::MatrixXd& covariance);
   int num_steps() const { return steps_; }
   double Nees() const;  // (1/((K+1) n)) sum e^T Sigma^-1 e; NaN if empty
 

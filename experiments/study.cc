@@ -50,16 +50,17 @@ EstimateTrial Evaluate(const Trial& trial, const std::vector<double>& times,
   NeesAccumulator nees;
   double w2_mean_sum = 0.0;
   double w2_cov_sum = 0.0;
+  out.errors.reserve(times.size());
   for (size_t k = 0; k < times.size(); ++k) {
-    const Eigen::VectorXd e = PoseError(trial.TruePose(belief.target, times[k]), belief.mean[k]);
+    out.errors.push_back(PoseError(trial.TruePose(belief.target, times[k]), belief.mean[k]));
+    const Eigen::VectorXd& e = out.errors.back();
     const Eigen::MatrixXd& p = belief.covariance[k];
-    out.errors.push_back(e);
-    nees.Add(e, p);
+    const double nees_k = nees.Add(e, p);
     std::optional<Wasserstein2Parts> w2;
     if (reference != nullptr) {
       const TrackedBelief& centralized = *reference->belief;
-      w2 = Wasserstein2(PoseError(belief.mean[k], centralized.mean[k]), p,
-                        centralized.covariance[k], reference->roots[k]);
+      w2 = Wasserstein2Parts{PoseDistance(belief.mean[k], centralized.mean[k]),
+                             Bures(p, centralized.covariance[k], reference->roots[k])};
       w2_mean_sum += w2->mean;
       w2_cov_sum += w2->covariance;
     }
@@ -68,7 +69,7 @@ EstimateTrial Evaluate(const Trial& trial, const std::vector<double>& times,
       row.time = times[k];
       row.error = e;
       row.sigma3 = 3.0 * p.diagonal().cwiseSqrt();
-      row.nees = MahalanobisSquared(e, p) / static_cast<double>(e.size());
+      row.nees = nees_k / static_cast<double>(e.size());
       if (w2) {
         row.w2_mean = w2->mean;
         row.w2_cov = w2->covariance;

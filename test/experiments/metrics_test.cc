@@ -2,9 +2,12 @@
 #include "experiments/metrics.h"
 
 #include <cmath>
+#include <cstring>
+#include <random>
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Cholesky>
 #include <Eigen/Geometry>
 
 #include "lie/lie.h"
@@ -101,6 +104,50 @@ TEST(MetricsTest, ArmseOverTrialsAndTime) {
   EXPECT_DOUBLE_EQ(armse.Armse(1), 1.0);
   EXPECT_DOUBLE_EQ(armse.TimeAverage(), (2.5 + 1.0) / 2.0);
   EXPECT_THROW(armse.Add(2, Eigen::Vector2d::Zero()), std::out_of_range);
+}
+
+// The allocation-free paths (metrics.cc's aligned stack copies) against the
+// heap copies they stand for, to the bit: the study's summaries must not
+// depend on which one computed them.
+bool SameBits(double a, double b) { return std::memcmp(&a, &b, sizeof(double)) == 0; }
+
+template <class G>
+void ExpectPoseDistanceIsTheErrorsNorm(std::mt19937_64& rng) {
+  for (int trial = 0; trial < 200; ++trial) {
+    const lie::BlockValue x = lie::GroupValue<G>{G::Random(rng)};
+    const lie::BlockValue y = lie::GroupValue<G>{G::Random(rng)};
+    const double heap = PoseError(x, y).norm();
+    EXPECT_TRUE(SameBits(PoseDistance(x, y), heap)) << G::kName << " trial " << trial;
+  }
+}
+
+TEST(MetricsTest, AllocationFreePathsGiveTheHeapCopiesBits) {
+  std::mt19937_64 rng(7);
+  ExpectPoseDistanceIsTheErrorsNorm<lie::SE2>(rng);
+  ExpectPoseDistanceIsTheErrorsNorm<lie::SE3>(rng);
+  ExpectPoseDistanceIsTheErrorsNorm<lie::SE23>(rng);
+  EXPECT_THROW(PoseDistance(lie::GroupValue<lie::SE2>{lie::SE2::Identity()},
+                            lie::GroupValue<lie::SE3>{lie::SE3::Identity()}),
+               std::invalid_argument);
+
+  std::normal_distribution<double> normal;
+  for (int n = 1; n <= 10; ++n) {  // 10: past the stack copies' size
+    for (int trial = 0; trial < 50; ++trial) {
+      const Eigen::MatrixXd root = Eigen::MatrixXd::NullaryExpr(n, n, [&] { return normal(rng); });
+      const Eigen::MatrixXd sigma = root * root.transpose() + 0.1 * Eigen::MatrixXd::Identity(n, n);
+      const Eigen::VectorXd e = Eigen::VectorXd::NullaryExpr(n, [&] { return normal(rng); });
+      const double heap = Eigen::LLT<Eigen::MatrixXd>(sigma).matrixL().solve(e).squaredNorm();
+      EXPECT_TRUE(SameBits(MahalanobisSquared(e, sigma), heap)) << "n = " << n;
+
+      // A segment that starts off the vector's alignment, against its copy.
+      ArmseAccumulator of_segment(1), of_copy(1);
+      const Eigen::VectorXd longer =
+          Eigen::VectorXd::NullaryExpr(n + 1, [&] { return normal(rng); });
+      of_segment.Add(0, longer.tail(n));
+      of_copy.Add(0, Eigen::VectorXd(longer.tail(n)));
+      EXPECT_TRUE(SameBits(of_segment.Armse(0), of_copy.Armse(0))) << "n = " << n;
+    }
+  }
 }
 
 }  // namespace
