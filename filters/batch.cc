@@ -24,25 +24,17 @@ void BatchEstimator::AddMeasurement(std::shared_ptr<const factors::Factor> facto
 }
 
 std::vector<bool> BatchEstimator::GateFailures(const BatchOptions& options) const {
+  const std::vector<double> squared = graph_.WhitenedSquaredResiduals();
   std::vector<bool> fails(factors_.size(), false);
   std::map<int, double> threshold;  // by residual dimension
-  std::vector<const double*> parameters;
-  Eigen::VectorXd r;
   for (size_t f = 0; f < factors_.size(); ++f) {
     if (!factors_[f].measurement) continue;
-    const factors::Factor& factor = *factors_[f].factor;
-    parameters.clear();
-    for (const factors::BlockSpec& block : factor.blocks()) {
-      parameters.push_back(lie::AmbientData(graph_.Value(block.key)));
+    const int dim = factors_[f].factor->num_residuals();
+    auto it = threshold.find(dim);
+    if (it == threshold.end()) {
+      it = threshold.emplace(dim, ChiSquareQuantile(options.gate_probability, dim)).first;
     }
-    r.resize(factor.num_residuals());
-    if (!factor.Evaluate(parameters.data(), r.data(), nullptr)) continue;
-    const int dim = factor.num_residuals();
-    if (threshold.count(dim) == 0) {
-      threshold[dim] = ChiSquareQuantile(options.gate_probability, dim);
-    }
-    factor.noise().Whiten(r.data());
-    fails[f] = r.squaredNorm() > threshold[dim];
+    fails[f] = squared[f] > it->second;  // false for NaN: not evaluable there
   }
   return fails;
 }

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <map>
 #include <optional>
 #include <stdexcept>
@@ -105,6 +106,11 @@ bool HasEvery(const FactorGraph::Values* point, const Variables& variables) {
 }
 
 // "SE2 of tangent size 3".
+// r^T r of a whitened residual, summed as for an Eigen::VectorXd.
+double WhitenedSquaredNorm(const double* residual, int rows) {
+  return Eigen::Map<const Eigen::VectorXd>(residual, rows).squaredNorm();
+}
+
 std::string Describe(lie::GroupKind kind, int dof) {
   return std::string(lie::GroupName(kind)) + " of tangent size " + std::to_string(dof);
 }
@@ -217,6 +223,7 @@ class FactorGraph::GaussNewton {
       term_begin.push_back(static_cast<int>(term_variables.size()));
     }
     equations_.emplace(std::move(dims), std::move(term_begin), std::move(term_variables));
+    squared_residuals_.assign(terms_.size(), 0.0);
   }
 
   NormalEquations& equations() { return *equations_; }
@@ -250,11 +257,18 @@ class FactorGraph::GaussNewton {
       for (size_t i = 0; i < variables.size(); ++i) {
         factor.noise().WhitenJacobian(jacobians[i], dofs[i]);
       }
-      equations_->Add(static_cast<int>(f), factor.num_residuals(), buffer_.data(), jacobians);
+      const int rows = factor.num_residuals();
+      squared_residuals_[f] = WhitenedSquaredNorm(buffer_.data(), rows);
+      equations_->Add(static_cast<int>(f), rows, buffer_.data(), jacobians);
     }
     at_current_values_ = point == nullptr;
     return true;
   }
+
+  // Per term, r^T r of its whitened residual at the last Linearize's values.
+  const std::vector<double>& SquaredResiduals() const { return squared_residuals_; }
+  // The terms' factors, in the order of SquaredResiduals.
+  const std::vector<const BoundFactor*>& terms() const { return terms_; }
 
   double cost() const { return equations_->cost(); }
   const Eigen::VectorXd& Gradient() const { return equations_->gradient(); }
@@ -314,6 +328,7 @@ class FactorGraph::GaussNewton {
   // its earlier variables).
   std::vector<int> dofs_;
   std::vector<double*> jacobians_;
+  std::vector<double> squared_residuals_;  // per term
   bool at_current_values_ = false;
 };
 
@@ -772,6 +787,34 @@ std::vector<lie::BlockKey> FactorGraph::Keys() const {
   keys.reserve(variables_.size());
   for (const auto& entry : variables_) keys.push_back(entry.first);
   return keys;
+}
+
+std::vector<double> FactorGraph::WhitenedSquaredResiduals() const {
+  std::vector<double> out(factors_.size(), std::numeric_limits<double>::quiet_NaN());
+  if (equations_ != nullptr && equations_->AtCurrentValues()) {
+    const std::vector<const BoundFactor*>& terms = equations_->terms();
+    for (size_t t = 0; t < terms.size(); ++t) {
+      if (terms[t]->dropped) continue;  // since the equations were built
+      out[static_cast<size_t>(terms[t] - factors_.data())] = equations_->SquaredResiduals()[t];
+    }
+    return out;
+  }
+  std::vector<const double*> parameters;
+  std::vector<double> residual;
+  for (size_t f = 0; f < factors_.size(); ++f) {
+    const BoundFactor& bound = factors_[f];
+    if (bound.dropped) continue;
+    parameters.clear();
+    for (const Variable* variable : bound.variables) {
+      parameters.push_back(lie::AmbientData(variable->value));
+    }
+    const factors::Factor& factor = *bound.factor;
+    residual.resize(static_cast<size_t>(factor.num_residuals()));
+    if (!factor.Evaluate(parameters.data(), residual.data(), nullptr)) continue;
+    factor.noise().Whiten(residual.data());
+    out[f] = WhitenedSquaredNorm(residual.data(), factor.num_residuals());
+  }
+  return out;
 }
 
 std::vector<std::vector<const FactorGraph::Variable*>> FactorGraph::SetVariables(

@@ -258,6 +258,13 @@ class FactorGraph {
   // The variables' keys, in key order.
   std::vector<lie::BlockKey> Keys() const;
 
+  // Per factor, in the order added: r^T r of its whitened residual at the
+  // current values (a chi-square gate's statistic), NaN for a dropped factor
+  // and for one that cannot be evaluated there. Read from the last
+  // Gauss-Newton linearization where that was at the current values (the
+  // usual end of a solve), without evaluating a factor again.
+  std::vector<double> WhitenedSquaredResiduals() const;
+
   // The joint tangent-space covariance of each set of variables (distinct
   // keys) at the current values, with options.linear_algebra's
   // factorization (on one thread); with a linearization point, each

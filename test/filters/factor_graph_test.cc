@@ -432,6 +432,45 @@ TEST(FactorGraphGaussNewtonTest, HalvesAStepThatRaisesTheCost) {
   EXPECT_LE(position.norm(), 1e-5);
 }
 
+// The gate's statistic per factor, r^T r of the whitened residual at the
+// current values: read from the solve's last linearization, it is what
+// evaluating every factor again gives, to the bit, and half its sum is the
+// final cost; a dropped factor and one that cannot be evaluated are NaN.
+TEST(FactorGraphGaussNewtonTest, WhitenedSquaredResidualsAreTheFactorsAtTheSolution) {
+  const RangeCase problem(31);
+  FactorGraph graph;
+  for (int r = 0; r < 3; ++r) {
+    graph.AddVariable(problem.keys[r],
+                      GroupValue<lie::SE2>{problem.truth[r] *
+                                           lie::SE2::Exp(Eigen::Vector3d(0.1, 0.2, -0.1 * r))});
+  }
+  for (const auto& factor : problem.factors) graph.AddFactor(factor);
+  SolveOptions options;
+  options.minimizer = Minimizer::kGaussNewton;
+  const SolveSummary summary = graph.Solve(options);
+  ASSERT_TRUE(summary.converged) << summary.report;
+  const std::vector<double> from_solve = graph.WhitenedSquaredResiduals();
+  ASSERT_EQ(from_solve.size(), problem.factors.size());
+  double sum = 0.0;
+  for (double squared : from_solve) sum += squared;
+  EXPECT_NEAR(0.5 * sum, summary.final_cost, 1e-12 * summary.final_cost);
+
+  graph.Drop(0);  // the kept equations no longer hold the values' sums
+  const std::vector<double> evaluated = graph.WhitenedSquaredResiduals();
+  EXPECT_TRUE(std::isnan(evaluated[0]));
+  for (size_t f = 1; f < evaluated.size(); ++f) {
+    EXPECT_EQ(evaluated[f], from_solve[f]) << "factor " << f;
+  }
+
+  // Coincident tags: a range that is undefined there.
+  FactorGraph coincident;
+  coincident.AddVariable({1, 0}, GroupValue<lie::SE2>{lie::SE2::Identity()});
+  coincident.AddVariable({2, 0}, GroupValue<lie::SE2>{lie::SE2::Identity()});
+  coincident.AddFactor(std::make_shared<factors::InterRobotRange<lie::SE2>>(
+      BlockKey{1, 0}, BlockKey{2, 0}, 1.0, 0.01, Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero()));
+  EXPECT_TRUE(std::isnan(coincident.WhitenedSquaredResiduals()[0]));
+}
+
 TEST(FactorGraphGaussNewtonTest, StopsAtTheIterationLimitAndRefusesWhatItCannotDo) {
   const RangeCase problem(22);
   FactorGraph graph;
