@@ -73,10 +73,10 @@ std::vector<lie::BlockKey> PlanarUnicycleRobot::Keys(int robot) const {
   return {lie::BlockKey{robot, 0}};
 }
 
-filters::Propagation PlanarUnicycleRobot::Propagate(const lie::CompositeState& x, int robot,
-                                                    const Input& u, double dt) const {
-  return model_.Propagate(
-      x, robot, SizedInput<filters::UnicycleModel::Input>(u, kPlanarName, kPlanarInput), dt);
+void PlanarUnicycleRobot::Propagate(const lie::CompositeState& x, int robot, const Input& u,
+                                    double dt, filters::Propagation* out) const {
+  model_.Propagate(
+      x, robot, SizedInput<filters::UnicycleModel::Input>(u, kPlanarName, kPlanarInput), dt, out);
 }
 
 std::unique_ptr<RmiPreintegrator> PlanarUnicycleRobot::MakePreintegrator() const {
@@ -84,9 +84,9 @@ std::unique_ptr<RmiPreintegrator> PlanarUnicycleRobot::MakePreintegrator() const
       filters::UnicyclePreintegrator(model_), kPlanarName, kPlanarInput);
 }
 
-filters::Propagation PlanarUnicycleRobot::ApplyRmi(const lie::CompositeState& x, int robot,
-                                                   const Rmi& rmi) const {
-  return filters::ApplyRmi(x, robot, RmiOf<factors::Se2Rmi>(rmi, kPlanarName));
+void PlanarUnicycleRobot::ApplyRmi(const lie::CompositeState& x, int robot, const Rmi& rmi,
+                                   filters::Propagation* out) const {
+  filters::ApplyRmi(x, robot, RmiOf<factors::Se2Rmi>(rmi, kPlanarName), out);
 }
 
 Rmi PlanarUnicycleRobot::ZeroRmi(double start_time, double duration) const {
@@ -108,10 +108,9 @@ std::vector<lie::BlockKey> ImuRobot::Keys(int robot) const {
   return {lie::BlockKey{robot, 0}, lie::BlockKey{robot, 1}};
 }
 
-filters::Propagation ImuRobot::Propagate(const lie::CompositeState& x, int robot, const Input& u,
-                                         double dt) const {
-  return model_.Propagate(x, robot, SizedInput<filters::ImuModel::Input>(u, kImuName, kImuInput),
-                          dt);
+void ImuRobot::Propagate(const lie::CompositeState& x, int robot, const Input& u, double dt,
+                         filters::Propagation* out) const {
+  model_.Propagate(x, robot, SizedInput<filters::ImuModel::Input>(u, kImuName, kImuInput), dt, out);
 }
 
 std::unique_ptr<RmiPreintegrator> ImuRobot::MakePreintegrator() const {
@@ -119,9 +118,9 @@ std::unique_ptr<RmiPreintegrator> ImuRobot::MakePreintegrator() const {
       filters::ImuPreintegrator(model_), kImuName, kImuInput);
 }
 
-filters::Propagation ImuRobot::ApplyRmi(const lie::CompositeState& x, int robot,
-                                        const Rmi& rmi) const {
-  return filters::ApplyRmi(x, robot, RmiOf<factors::ImuRmi>(rmi, kImuName));
+void ImuRobot::ApplyRmi(const lie::CompositeState& x, int robot, const Rmi& rmi,
+                        filters::Propagation* out) const {
+  filters::ApplyRmi(x, robot, RmiOf<factors::ImuRmi>(rmi, kImuName), out);
 }
 
 Rmi ImuRobot::ZeroRmi(double start_time, double duration) const {

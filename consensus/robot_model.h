@@ -64,17 +64,29 @@ class RobotModel {
  public:
   virtual ~RobotModel() = default;
   virtual std::vector<lie::BlockKey> Keys(int robot) const = 0;
-  // Throws std::invalid_argument if u has the wrong size.
-  virtual filters::Propagation Propagate(const lie::CompositeState& x, int robot, const Input& u,
-                                         double dt) const = 0;
+  // Throws std::invalid_argument if u has the wrong size. Written into *out,
+  // reusing its storage (filters/propagation.h), and unchanged when it throws.
+  virtual void Propagate(const lie::CompositeState& x, int robot, const Input& u, double dt,
+                         filters::Propagation* out) const = 0;
+  filters::Propagation Propagate(const lie::CompositeState& x, int robot, const Input& u,
+                                 double dt) const {
+    filters::Propagation propagation;
+    Propagate(x, robot, u, dt, &propagation);
+    return propagation;
+  }
   // A preintegrator to Reset before its first step.
   virtual std::unique_ptr<RmiPreintegrator> MakePreintegrator() const = 0;
   // The kind of RMI this robot shares and accepts.
   virtual RmiKind rmi_kind() const = 0;
   // Throws std::invalid_argument for an RMI of another kind (callers check
-  // rmi_kind() first) or non-finite values.
-  virtual filters::Propagation ApplyRmi(const lie::CompositeState& x, int robot,
-                                        const Rmi& rmi) const = 0;
+  // rmi_kind() first) or non-finite values. Written into *out as Propagate.
+  virtual void ApplyRmi(const lie::CompositeState& x, int robot, const Rmi& rmi,
+                        filters::Propagation* out) const = 0;
+  filters::Propagation ApplyRmi(const lie::CompositeState& x, int robot, const Rmi& rmi) const {
+    filters::Propagation propagation;
+    ApplyRmi(x, robot, rmi, &propagation);
+    return propagation;
+  }
   virtual Rmi ZeroRmi(double start_time, double duration) const = 0;
   // The factors of an RMI between the robot's blocks at key frames step_p
   // and step_q (lie::BlockKey::step); throws std::invalid_argument for an
@@ -93,12 +105,14 @@ class PlanarUnicycleRobot final : public RobotModel {
   PlanarUnicycleRobot(filters::UnicycleModel model, Eigen::Vector3d zero_rmi_variance_rate);
 
   std::vector<lie::BlockKey> Keys(int robot) const override;
-  filters::Propagation Propagate(const lie::CompositeState& x, int robot, const Input& u,
-                                 double dt) const override;
+  using RobotModel::ApplyRmi;
+  using RobotModel::Propagate;
+  void Propagate(const lie::CompositeState& x, int robot, const Input& u, double dt,
+                 filters::Propagation* out) const override;
   std::unique_ptr<RmiPreintegrator> MakePreintegrator() const override;
   RmiKind rmi_kind() const override { return RmiKind::kPlanar; }
-  filters::Propagation ApplyRmi(const lie::CompositeState& x, int robot,
-                                const Rmi& rmi) const override;
+  void ApplyRmi(const lie::CompositeState& x, int robot, const Rmi& rmi,
+                filters::Propagation* out) const override;
   Rmi ZeroRmi(double start_time, double duration) const override;
   // factors::RelativeMotion between the poses.
   std::vector<std::shared_ptr<const factors::Factor>> RmiFactors(int robot, int step_p, int step_q,
@@ -126,12 +140,14 @@ class ImuRobot final : public RobotModel {
   ImuRobot(filters::ImuModel model, filters::ImuPreintegrator::VarianceRate zero_rmi_variance_rate);
 
   std::vector<lie::BlockKey> Keys(int robot) const override;
-  filters::Propagation Propagate(const lie::CompositeState& x, int robot, const Input& u,
-                                 double dt) const override;
+  using RobotModel::ApplyRmi;
+  using RobotModel::Propagate;
+  void Propagate(const lie::CompositeState& x, int robot, const Input& u, double dt,
+                 filters::Propagation* out) const override;
   std::unique_ptr<RmiPreintegrator> MakePreintegrator() const override;
   RmiKind rmi_kind() const override { return RmiKind::kImu; }
-  filters::Propagation ApplyRmi(const lie::CompositeState& x, int robot,
-                                const Rmi& rmi) const override;
+  void ApplyRmi(const lie::CompositeState& x, int robot, const Rmi& rmi,
+                filters::Propagation* out) const override;
   Rmi ZeroRmi(double start_time, double duration) const override;
   // factors::ImuRelativeMotion over (pose p, bias p, pose q) and
   // factors::BiasRandomWalk between the biases with the RMI's bias block.

@@ -10,14 +10,15 @@ EkfEstimator::EkfEstimator(const filters::Belief& initial, double t0,
 
 bool EkfEstimator::Propagate(const RobotModel& model, int robot, const Input& u, double dt,
                              double t) {
-  return ekf_.Predict(model.Propagate(ekf_.state(), robot, u, dt), t);
+  model.Propagate(ekf_.state(), robot, u, dt, &propagation_);
+  return ekf_.Predict(propagation_, t);
 }
 
 // The filter clock is the newest block's time: a neighbour block catching
 // up does not move it back (Predict rejects an older time).
 bool EkfEstimator::ApplyRmi(const RobotModel& model, int robot, const Rmi& rmi) {
-  return ekf_.Predict(model.ApplyRmi(ekf_.state(), robot, rmi),
-                      std::max(ekf_.time(), EndTime(rmi)));
+  model.ApplyRmi(ekf_.state(), robot, rmi, &propagation_);
+  return ekf_.Predict(propagation_, std::max(ekf_.time(), EndTime(rmi)));
 }
 
 filters::UpdateResult EkfEstimator::Update(const factors::Factor& factor, double t) {

@@ -78,6 +78,7 @@ class EkfEstimator final : public StateEstimator {
 
  private:
   filters::Ekf ekf_;
+  filters::Propagation propagation_;  // reused from step to step
 };
 
 }  // namespace dclipse::consensus

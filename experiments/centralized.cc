@@ -42,9 +42,9 @@ class CentralizedFilter {
     Flush();
     std::visit(Overloaded{
                    [&](const RobotInput& input) {
-                     ekf_.Predict(models_.at(input.robot - 1)
-                                      ->Propagate(ekf_.state(), input.robot, input.u, input.dt),
-                                  event.time);
+                     models_.at(input.robot - 1)
+                         ->Propagate(ekf_.state(), input.robot, input.u, input.dt, &propagation_);
+                     ekf_.Predict(propagation_, event.time);
                    },
                    [&](const RobotMeasurement& measurement) {
                      ekf_.Update(*measurement.factor, event.time);
@@ -74,6 +74,7 @@ class CentralizedFilter {
 
   consensus::TeamModels models_;
   filters::Ekf ekf_;
+  filters::Propagation propagation_;  // reused from input to input
   CentralizedUpdate update_;
   // The joint update's factors, measured at pending_time_.
   std::vector<std::shared_ptr<const factors::Factor>> pending_;

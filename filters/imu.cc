@@ -176,17 +176,6 @@ void WriteStateJacobian(const lie::SE23::Element& increment, const ImuModel::Inp
   a.bottomRightCorner<6, 6>().setIdentity();
 }
 
-// Sets a propagation's value to a G element, in place when it already holds
-// one (a refilled Propagation then does not allocate for its bias vector).
-template <class G, class Element>
-void SetValue(const Element& element, lie::BlockValue* value) {
-  if (auto* held = std::get_if<lie::GroupValue<G>>(value)) {
-    held->element = element;
-  } else {
-    *value = lie::GroupValue<G>{typename G::Element(element)};
-  }
-}
-
 }  // namespace
 
 ImuModel::ImuModel(const ImuNoise& noise, const Eigen::Vector3d& gravity)

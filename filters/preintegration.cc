@@ -161,13 +161,8 @@ ImuRmi ImuPreintegrator::Zero(double start_time, double duration, const Variance
 }
 
 Propagation ApplyRmi(int robot, const lie::SE2::Element& x_p, const Se2Rmi& rmi) {
-  lie::RequireFinite(x_p, "ApplyRmi", "state");
-  CheckRmi(rmi, "ApplyRmi");
   Propagation propagation;
-  propagation.keys = {lie::BlockKey{robot, 0}};
-  propagation.values = {lie::BlockValue(lie::GroupValue<lie::SE2>{rmi.Predict(x_p)})};
-  propagation.jacobian = rmi.StateJacobian();
-  propagation.noise = rmi.covariance;
+  ApplyRmi(robot, x_p, rmi, &propagation);
   return propagation;
 }
 
@@ -176,24 +171,45 @@ Propagation ApplyRmi(const lie::CompositeState& state, int robot, const Se2Rmi& 
 }
 
 Propagation ApplyRmi(int robot, const ImuState& x_p, const ImuRmi& rmi) {
-  lie::RequireFinite(x_p.pose, "ApplyRmi", "state pose");
-  lie::RequireFinite(x_p.bias, "ApplyRmi", "state bias");
-  CheckRmi(rmi, "ApplyRmi");
   Propagation propagation;
-  propagation.keys = {lie::BlockKey{robot, 0}, lie::BlockKey{robot, 1}};
-  propagation.values = {
-      lie::BlockValue(lie::GroupValue<lie::SE23>{rmi.PredictPose(x_p.pose, x_p.bias)}),
-      lie::BlockValue(lie::GroupValue<lie::EuclideanX>{Eigen::VectorXd(x_p.bias)})};
-  ImuModel::Matrix15 a = ImuModel::Matrix15::Identity();
-  a.topLeftCorner<9, 9>() = rmi.PoseJacobian(x_p.bias);
-  a.topRightCorner<9, 6>() = rmi.CorrectedBiasJacobian(x_p.bias);
-  propagation.jacobian = a;
-  propagation.noise = rmi.covariance;
+  ApplyRmi(robot, x_p, rmi, &propagation);
   return propagation;
 }
 
 Propagation ApplyRmi(const lie::CompositeState& state, int robot, const ImuRmi& rmi) {
   return ApplyRmi(robot, GetImuState(state, robot), rmi);
+}
+
+void ApplyRmi(int robot, const lie::SE2::Element& x_p, const Se2Rmi& rmi, Propagation* out) {
+  lie::RequireFinite(x_p, "ApplyRmi", "state");
+  CheckRmi(rmi, "ApplyRmi");
+  out->keys.assign(1, lie::BlockKey{robot, 0});
+  out->values.resize(1);
+  SetValue<lie::SE2>(rmi.Predict(x_p), &out->values[0]);
+  out->jacobian = rmi.StateJacobian();
+  out->noise = rmi.covariance;
+}
+
+void ApplyRmi(const lie::CompositeState& state, int robot, const Se2Rmi& rmi, Propagation* out) {
+  ApplyRmi(robot, state.Get<lie::SE2>(lie::BlockKey{robot, 0}), rmi, out);
+}
+
+void ApplyRmi(int robot, const ImuState& x_p, const ImuRmi& rmi, Propagation* out) {
+  lie::RequireFinite(x_p.pose, "ApplyRmi", "state pose");
+  lie::RequireFinite(x_p.bias, "ApplyRmi", "state bias");
+  CheckRmi(rmi, "ApplyRmi");
+  out->keys.assign({lie::BlockKey{robot, 0}, lie::BlockKey{robot, 1}});
+  out->values.resize(2);
+  SetValue<lie::SE23>(rmi.PredictPose(x_p.pose, x_p.bias), &out->values[0]);
+  SetValue<lie::EuclideanX>(x_p.bias, &out->values[1]);
+  out->jacobian.setIdentity(15, 15);
+  out->jacobian.topLeftCorner<9, 9>() = rmi.PoseJacobian(x_p.bias);
+  out->jacobian.topRightCorner<9, 6>() = rmi.CorrectedBiasJacobian(x_p.bias);
+  out->noise = rmi.covariance;
+}
+
+void ApplyRmi(const lie::CompositeState& state, int robot, const ImuRmi& rmi, Propagation* out) {
+  ApplyRmi(robot, GetImuState(state, robot), rmi, out);
 }
 
 }  // namespace dclipse::filters

@@ -143,6 +143,13 @@ Propagation ApplyRmi(const lie::CompositeState& state, int robot, const Se2Rmi& 
 Propagation ApplyRmi(int robot, const ImuState& x_p, const ImuRmi& rmi);
 Propagation ApplyRmi(const lie::CompositeState& state, int robot, const ImuRmi& rmi);
 
+// Each of them written into *out and reusing its storage (unchanged when
+// the RMI or the state is refused).
+void ApplyRmi(int robot, const lie::SE2::Element& x_p, const Se2Rmi& rmi, Propagation* out);
+void ApplyRmi(const lie::CompositeState& state, int robot, const Se2Rmi& rmi, Propagation* out);
+void ApplyRmi(int robot, const ImuState& x_p, const ImuRmi& rmi, Propagation* out);
+void ApplyRmi(const lie::CompositeState& state, int robot, const ImuRmi& rmi, Propagation* out);
+
 }  // namespace dclipse::filters
 
 #endif  // DCLIPSE_FILTERS_PREINTEGRATION_H_

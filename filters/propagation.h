@@ -15,12 +15,26 @@
 
 namespace dclipse::filters {
 
+// The models write a propagation into an existing one too (their overloads
+// taking Propagation*), reusing its storage: an estimator that keeps one
+// for its steps allocates nothing per step once the sizes are reached.
 struct Propagation {
   std::vector<lie::BlockKey> keys;
   std::vector<lie::BlockValue> values;  // new value of each key, same order
   Eigen::MatrixXd jacobian;             // A, dim x dim over the stacked tangents
   Eigen::MatrixXd noise;                // Q, dim x dim, symmetric PSD
 };
+
+// Sets a propagation's value to a G element, in place when it already holds
+// one (a refilled Propagation then does not allocate for a vector block).
+template <class G, class Element>
+void SetValue(const Element& element, lie::BlockValue* value) {
+  if (auto* held = std::get_if<lie::GroupValue<G>>(value)) {
+    held->element = element;
+  } else {
+    *value = lie::GroupValue<G>{typename G::Element(element)};
+  }
+}
 
 }  // namespace dclipse::filters
 

@@ -51,20 +51,31 @@ Eigen::Matrix3d UnicycleModel::ProcessNoise(const Input& u, double dt) const {
 
 Propagation UnicycleModel::Propagate(int robot, const lie::SE2::Element& x, const Input& u,
                                      double dt) const {
-  CheckStep(u, dt, "UnicycleModel::Propagate");
-  lie::RequireFinite(x, "UnicycleModel::Propagate", "state");
-  const lie::SE2::Element step = lie::SE2::Exp(dt * TwistOf(u));
   Propagation propagation;
-  propagation.keys = {lie::BlockKey{robot, 0}};
-  propagation.values = {lie::BlockValue(lie::GroupValue<lie::SE2>{x * step})};
-  propagation.jacobian = lie::SE2::Adjoint(lie::SE2::Inverse(step));
-  propagation.noise = ProcessNoise(u, dt);
+  Propagate(robot, x, u, dt, &propagation);
   return propagation;
 }
 
 Propagation UnicycleModel::Propagate(const lie::CompositeState& state, int robot, const Input& u,
                                      double dt) const {
   return Propagate(robot, state.Get<lie::SE2>(lie::BlockKey{robot, 0}), u, dt);
+}
+
+void UnicycleModel::Propagate(int robot, const lie::SE2::Element& x, const Input& u, double dt,
+                              Propagation* out) const {
+  CheckStep(u, dt, "UnicycleModel::Propagate");
+  lie::RequireFinite(x, "UnicycleModel::Propagate", "state");
+  const lie::SE2::Element step = lie::SE2::Exp(dt * TwistOf(u));
+  out->keys.assign(1, lie::BlockKey{robot, 0});
+  out->values.resize(1);
+  SetValue<lie::SE2>(x * step, &out->values[0]);
+  out->jacobian = lie::SE2::Adjoint(lie::SE2::Inverse(step));
+  out->noise = ProcessNoise(u, dt);
+}
+
+void UnicycleModel::Propagate(const lie::CompositeState& state, int robot, const Input& u,
+                              double dt, Propagation* out) const {
+  Propagate(robot, state.Get<lie::SE2>(lie::BlockKey{robot, 0}), u, dt, out);
 }
 
 }  // namespace dclipse::filters

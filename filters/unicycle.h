@@ -69,6 +69,12 @@ class UnicycleModel {
   // or of another group).
   Propagation Propagate(const lie::CompositeState& state, int robot, const Input& u,
                         double dt) const;
+  // The same, written into *out and reusing its storage (unchanged when the
+  // step is refused).
+  void Propagate(int robot, const lie::SE2::Element& x, const Input& u, double dt,
+                 Propagation* out) const;
+  void Propagate(const lie::CompositeState& state, int robot, const Input& u, double dt,
+                 Propagation* out) const;
 
  private:
   UnicycleNoise noise_;

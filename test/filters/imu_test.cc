@@ -278,12 +278,7 @@ TEST(ImuModelTest, PropagateIntoReusedPropagationEqualsReturnedOne) {
     ASSERT_EQ(reused.keys.size(), 2u);
     EXPECT_EQ(reused.keys[0], (lie::BlockKey{4, 0}));
     EXPECT_EQ(reused.keys[1], (lie::BlockKey{4, 1}));
-    EXPECT_EQ(std::get<lie::GroupValue<lie::SE23>>(reused.values[0]).element,
-              std::get<lie::GroupValue<lie::SE23>>(expected.values[0]).element);
-    EXPECT_EQ(std::get<lie::GroupValue<lie::EuclideanX>>(reused.values[1]).element,
-              std::get<lie::GroupValue<lie::EuclideanX>>(expected.values[1]).element);
-    EXPECT_EQ(reused.jacobian, expected.jacobian);
-    EXPECT_EQ(reused.noise, expected.noise);
+    testing::ExpectSamePropagation(reused, expected);
   }
 }
 

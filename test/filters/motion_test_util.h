@@ -8,9 +8,12 @@
 #include <cmath>
 #include <random>
 
+#include <gtest/gtest.h>
+
 #include <Eigen/Dense>
 
 #include "filters/imu.h"
+#include "filters/propagation.h"
 #include "lie/lie.h"
 
 namespace dclipse::filters::testing {
@@ -122,6 +125,23 @@ inline ImuState ImuPlus(const ImuState& x, const Eigen::VectorXd& xi) {
   out.pose = lie::SE23::Plus(x.pose, xi.head<9>());
   out.bias = x.bias + xi.tail<6>();
   return out;
+}
+
+// A propagation written into a reused one (the models' Propagation*
+// overloads) against the one returned: the same keys, and the same values,
+// A and Q to the bit.
+inline void ExpectSamePropagation(const Propagation& actual, const Propagation& expected) {
+  EXPECT_EQ(actual.keys, expected.keys);
+  ASSERT_EQ(actual.values.size(), expected.values.size());
+  for (size_t i = 0; i < actual.values.size(); ++i) {
+    ASSERT_EQ(actual.values[i].index(), expected.values[i].index()) << "value " << i;
+    const auto ambient = [](const lie::BlockValue& v) {
+      return Eigen::Map<const Eigen::VectorXd>(lie::AmbientData(v), lie::AmbientSize(v));
+    };
+    EXPECT_EQ(ambient(actual.values[i]), ambient(expected.values[i])) << "value " << i;
+  }
+  EXPECT_EQ(actual.jacobian, expected.jacobian);
+  EXPECT_EQ(actual.noise, expected.noise);
 }
 
 }  // namespace dclipse::filters::testing

@@ -239,6 +239,42 @@ TEST(ApplyRmiTest, Se2JacobianMatchesCentralDifferences) {
   EXPECT_LT(ScaledError(prop.jacobian, numeric), 1e-8);
 }
 
+// The Propagation* overloads of the unicycle model's step and of ApplyRmi
+// (planar and IMU) give the returned propagation, whatever the reused one
+// held before (another shape's, or the same shape's, whose storage a step
+// keeps), and leave it as it was when they refuse the step.
+TEST(ApplyRmiTest, IntoAReusedPropagationEqualsTheReturnedOne) {
+  std::mt19937 rng(38);
+  const UnicycleModel unicycle(kUnicycleNoise);
+  UnicyclePreintegrator planar(unicycle);
+  for (const UnicycleStep& step : UnicycleInputs(20, rng)) planar.Integrate(step.u, step.dt);
+  const ImuModel imu(kImuNoise);
+  ImuPreintegrator inertial(imu, TestBias());
+  for (const ImuStep& step : ImuInputs(20, rng)) inertial.Integrate(step.u, step.dt);
+  ImuState imu_state;
+  imu_state.pose = lie::SE23::Random(rng);
+  imu_state.bias = TestBias();
+
+  Propagation reused;
+  for (int round = 0; round < 2; ++round) {
+    ApplyRmi(5, imu_state, inertial.rmi(), &reused);
+    testing::ExpectSamePropagation(reused, ApplyRmi(5, imu_state, inertial.rmi()));
+
+    const lie::SE2::Element x = lie::SE2::Random(rng);
+    const UnicycleModel::Input u(0.4, 1.2);
+    unicycle.Propagate(3, x, u, 0.02, &reused);
+    testing::ExpectSamePropagation(reused, unicycle.Propagate(3, x, u, 0.02));
+    const double* storage = reused.jacobian.data();
+    ApplyRmi(3, x, planar.rmi(), &reused);
+    testing::ExpectSamePropagation(reused, ApplyRmi(3, x, planar.rmi()));
+    EXPECT_EQ(reused.jacobian.data(), storage);  // the same 3 x 3: kept
+
+    const Propagation before = reused;
+    EXPECT_THROW(unicycle.Propagate(3, x, u, 0.0, &reused), std::invalid_argument);
+    testing::ExpectSamePropagation(reused, before);
+  }
+}
+
 TEST(PreintegratorTest, ConsecutiveRmisComposeToTheWholeInterval) {
   std::mt19937 rng(37);
   // SE(2): applying [p, m] then [m, q] equals [p, q].
