@@ -59,30 +59,17 @@ auto WithPoseError(const lie::BlockValue& x, const lie::BlockValue& y, const cha
       x);
 }
 
-// A planar pose's 3 x 3 covariances go in fixed size (no allocations: the
-// study evaluates W2 per estimate and evaluation time).
-bool IsThreeByThree(const Eigen::MatrixXd& a) { return a.rows() == 3 && a.cols() == 3; }
-
-// Up to a pose's size (SE_2(3): 9), a vector or matrix is copied to stack
-// storage (aligned as a heap copy is) and used through the dynamic-size view
-// that a heap copy's operations take: the same kernels, so the same bits
-// (metrics_test checks them), without a heap allocation; the study takes
-// NEES, W2 and the aRMSE per estimate and evaluation time. A fixed-size
-// Matrix3d would not do: its triangular solve sums in another order.
+// Up to a pose's size (SE_2(3): 9), the Cholesky factor and the solve go in
+// stack storage, used through the dynamic-size views that a heap copy's
+// operations take: the same kernels, so the same bits (metrics_test checks
+// them), without a heap allocation; the study takes NEES per estimate and
+// evaluation time. A fixed-size Matrix3d would not do: its triangular solve
+// sums in another order.
 constexpr Eigen::Index kMaxPoseDof = 9;
-struct alignas(64) PoseScratch {
+struct PoseScratch {
   double vector[kMaxPoseDof];
   double matrix[kMaxPoseDof * kMaxPoseDof];
 };
-
-// x's squared norm as Eigen sums it for a heap copy of x.
-double SquaredNormOfCopy(Eigen::Ref<const Eigen::VectorXd> x) {
-  if (x.size() > kMaxPoseDof) return Eigen::VectorXd(x).squaredNorm();
-  PoseScratch scratch;
-  Eigen::Map<Eigen::VectorXd> copy(scratch.vector, x.size());
-  copy = x;
-  return copy.squaredNorm();
-}
 
 // e^T sigma^-1 e with sigma factored in place (Eigen's in-place LLT).
 double MahalanobisSquaredInPlace(const Eigen::VectorXd& e, Eigen::Ref<Eigen::MatrixXd> sigma) {
@@ -106,8 +93,11 @@ Eigen::VectorXd PoseError(const lie::BlockValue& truth, const lie::BlockValue& e
 }
 
 double PoseDistance(const lie::BlockValue& x, const lie::BlockValue& y) {
-  return WithPoseError(x, y, "PoseDistance of x and y",
-                       [](const auto& e) { return std::sqrt(SquaredNormOfCopy(e)); });
+  // Through a dynamic-size view: a fixed-size vector's norm may sum in
+  // another order than PoseError's VectorXd.
+  return WithPoseError(x, y, "PoseDistance of x and y", [](const auto& e) {
+    return Eigen::Map<const Eigen::VectorXd>(e.data(), e.size()).norm();
+  });
 }
 
 double MahalanobisSquared(const Eigen::VectorXd& e, const Eigen::MatrixXd& sigma) {
@@ -127,6 +117,10 @@ double MahalanobisSquared(const Eigen::VectorXd& e, const Eigen::MatrixXd& sigma
 }
 
 namespace {
+
+// A planar pose's 3 x 3 covariances go in fixed size (no allocations: the
+// study evaluates W2 per estimate and evaluation time).
+bool IsThreeByThree(const Eigen::MatrixXd& a) { return a.rows() == 3 && a.cols() == 3; }
 
 template <class Matrix>
 Matrix SqrtPsdOf(const Matrix& a) {
@@ -173,18 +167,12 @@ Wasserstein2Parts Wasserstein2(const Eigen::VectorXd& mean_difference,
   return {mean_difference.norm(), Bures(sigma_x, sigma_y)};
 }
 
-Wasserstein2Parts Wasserstein2(const Eigen::VectorXd& mean_difference,
-                               const Eigen::MatrixXd& sigma_x, const Eigen::MatrixXd& sigma_y,
-                               const Eigen::MatrixXd& root_y) {
-  return {mean_difference.norm(), Bures(sigma_x, sigma_y, root_y)};
-}
-
 void ArmseAccumulator::Add(int step, Eigen::Ref<const Eigen::VectorXd> error) {
   if (step < 0 || step >= num_steps()) {
     throw std::out_of_range("ArmseAccumulator: step " + std::to_string(step) + " of " +
                             std::to_string(num_steps()));
   }
-  sum_[static_cast<size_t>(step)] += SquaredNormOfCopy(error) / static_cast<double>(error.size());
+  sum_[static_cast<size_t>(step)] += error.squaredNorm() / static_cast<double>(error.size());
   ++count_[static_cast<size_t>(step)];
 }
 

@@ -44,8 +44,8 @@ Eigen::VectorXd PoseError(const lie::BlockValue& truth, const lie::BlockValue& e
 double PoseDistance(const lie::BlockValue& x, const lie::BlockValue& y);
 
 // e^T Sigma^-1 e by a Cholesky solve; throws std::invalid_argument if Sigma
-// is not positive definite or the sizes differ. A planar pose's 3 x 3 goes in
-// fixed size (no heap allocation), to the same bits.
+// is not positive definite or the sizes differ. Up to a pose's 9 x 9 without
+// a heap allocation, to the bits of a solve on a heap copy.
 double MahalanobisSquared(const Eigen::VectorXd& e, const Eigen::MatrixXd& sigma);
 
 // The principal square root of a symmetric positive semi-definite matrix.
@@ -67,16 +67,13 @@ struct Wasserstein2Parts {
 };
 Wasserstein2Parts Wasserstein2(const Eigen::VectorXd& mean_difference,
                                const Eigen::MatrixXd& sigma_x, const Eigen::MatrixXd& sigma_y);
-Wasserstein2Parts Wasserstein2(const Eigen::VectorXd& mean_difference,
-                               const Eigen::MatrixXd& sigma_x, const Eigen::MatrixXd& sigma_y,
-                               const Eigen::MatrixXd& root_y);
 
 // Accumulates one component's squared errors over trials, per time step:
 // Add(k, e) for each trial's error at step k; Armse(k) and the time average.
 class ArmseAccumulator {
  public:
   explicit ArmseAccumulator(int num_steps) : sum_(num_steps, 0.0), count_(num_steps, 0) {}
-  // `error` may be a segment of a pose's error (no copy is made of it).
+  // `error` may be a segment of a pose's error (it is read in place).
   void Add(int step, Eigen::Ref<const Eigen::VectorXd> error);
   int num_steps() const { return static_cast<int>(sum_.size()); }
   // sqrt(mean over trials of e^T e / n) at step k; NaN if nothing was added.

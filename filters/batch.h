@@ -73,7 +73,8 @@ class BatchEstimator {
   const Eigen::MatrixXd& Covariance(const lie::BlockKey& key) const;
 
  private:
-  // The factors that fail the gate at the current solution.
+  // The measurements that fail the gate at the current solution (a dropped
+  // one does not fail again: a second Solve gates only the others).
   std::vector<bool> GateFailures(const BatchOptions& options) const;
 
   // Its ranging epochs' factors share residual blocks (FactorGraph).

@@ -105,11 +105,12 @@ bool HasEvery(const FactorGraph::Values* point, const Variables& variables) {
                                          [&](const auto* v) { return point->count(v->key) > 0; });
 }
 
-// "SE2 of tangent size 3".
 // r^T r of a whitened residual, summed as for an Eigen::VectorXd.
 double WhitenedSquaredNorm(const double* residual, int rows) {
   return Eigen::Map<const Eigen::VectorXd>(residual, rows).squaredNorm();
 }
+
+// "SE2 of tangent size 3".
 
 std::string Describe(lie::GroupKind kind, int dof) {
   return std::string(lie::GroupName(kind)) + " of tangent size " + std::to_string(dof);
@@ -791,10 +792,11 @@ std::vector<lie::BlockKey> FactorGraph::Keys() const {
 
 std::vector<double> FactorGraph::WhitenedSquaredResiduals() const {
   std::vector<double> out(factors_.size(), std::numeric_limits<double>::quiet_NaN());
+  // Drop makes the kept equations stale: at the current values, their terms
+  // are the factors that are not dropped.
   if (equations_ != nullptr && equations_->AtCurrentValues()) {
     const std::vector<const BoundFactor*>& terms = equations_->terms();
     for (size_t t = 0; t < terms.size(); ++t) {
-      if (terms[t]->dropped) continue;  // since the equations were built
       out[static_cast<size_t>(terms[t] - factors_.data())] = equations_->SquaredResiduals()[t];
     }
     return out;

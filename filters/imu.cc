@@ -302,8 +302,8 @@ void ImuModel::Propagate(int robot, const ImuState& x, const Input& u, double dt
                      Matrix15Map(out->noise.data()));
   out->keys.assign({lie::BlockKey{robot, 0}, lie::BlockKey{robot, 1}});
   out->values.resize(2);
-  SetValue<lie::SE23>(factors::ImuCompose(x.pose, increment, dt, gravity_), &out->values[0]);
-  SetValue<lie::EuclideanX>(x.bias, &out->values[1]);
+  SetValueInPlace<lie::SE23>(factors::ImuCompose(x.pose, increment, dt, gravity_), &out->values[0]);
+  SetValueInPlace<lie::EuclideanX>(x.bias, &out->values[1]);
 }
 
 void ImuModel::Propagate(const lie::CompositeState& state, int robot, const Input& u, double dt,

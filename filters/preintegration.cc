@@ -185,7 +185,7 @@ void ApplyRmi(int robot, const lie::SE2::Element& x_p, const Se2Rmi& rmi, Propag
   CheckRmi(rmi, "ApplyRmi");
   out->keys.assign(1, lie::BlockKey{robot, 0});
   out->values.resize(1);
-  SetValue<lie::SE2>(rmi.Predict(x_p), &out->values[0]);
+  SetValueInPlace<lie::SE2>(rmi.Predict(x_p), &out->values[0]);
   out->jacobian = rmi.StateJacobian();
   out->noise = rmi.covariance;
 }
@@ -200,8 +200,8 @@ void ApplyRmi(int robot, const ImuState& x_p, const ImuRmi& rmi, Propagation* ou
   CheckRmi(rmi, "ApplyRmi");
   out->keys.assign({lie::BlockKey{robot, 0}, lie::BlockKey{robot, 1}});
   out->values.resize(2);
-  SetValue<lie::SE23>(rmi.PredictPose(x_p.pose, x_p.bias), &out->values[0]);
-  SetValue<lie::EuclideanX>(x_p.bias, &out->values[1]);
+  SetValueInPlace<lie::SE23>(rmi.PredictPose(x_p.pose, x_p.bias), &out->values[0]);
+  SetValueInPlace<lie::EuclideanX>(x_p.bias, &out->values[1]);
   out->jacobian.setIdentity(15, 15);
   out->jacobian.topLeftCorner<9, 9>() = rmi.PoseJacobian(x_p.bias);
   out->jacobian.topRightCorner<9, 6>() = rmi.CorrectedBiasJacobian(x_p.bias);

@@ -7,6 +7,7 @@
 #ifndef DCLIPSE_FILTERS_PROPAGATION_H_
 #define DCLIPSE_FILTERS_PROPAGATION_H_
 
+#include <variant>
 #include <vector>
 
 #include <Eigen/Core>
@@ -28,7 +29,7 @@ struct Propagation {
 // Sets a propagation's value to a G element, in place when it already holds
 // one (a refilled Propagation then does not allocate for a vector block).
 template <class G, class Element>
-void SetValue(const Element& element, lie::BlockValue* value) {
+void SetValueInPlace(const Element& element, lie::BlockValue* value) {
   if (auto* held = std::get_if<lie::GroupValue<G>>(value)) {
     held->element = element;
   } else {

@@ -68,7 +68,7 @@ void UnicycleModel::Propagate(int robot, const lie::SE2::Element& x, const Input
   const lie::SE2::Element step = lie::SE2::Exp(dt * TwistOf(u));
   out->keys.assign(1, lie::BlockKey{robot, 0});
   out->values.resize(1);
-  SetValue<lie::SE2>(x * step, &out->values[0]);
+  SetValueInPlace<lie::SE2>(x * step, &out->values[0]);
   out->jacobian = lie::SE2::Adjoint(lie::SE2::Inverse(step));
   out->noise = ProcessNoise(u, dt);
 }

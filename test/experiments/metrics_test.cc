@@ -106,7 +106,7 @@ TEST(MetricsTest, ArmseOverTrialsAndTime) {
   EXPECT_THROW(armse.Add(2, Eigen::Vector2d::Zero()), std::out_of_range);
 }
 
-// The allocation-free paths (metrics.cc's aligned stack copies) against the
+// The allocation-free paths (metrics.cc's stack storage, views in place) against the
 // heap copies they stand for, to the bit: the study's summaries must not
 // depend on which one computed them.
 bool SameBits(double a, double b) { return std::memcmp(&a, &b, sizeof(double)) == 0; }
@@ -139,13 +139,13 @@ TEST(MetricsTest, AllocationFreePathsGiveTheHeapCopiesBits) {
       const double heap = Eigen::LLT<Eigen::MatrixXd>(sigma).matrixL().solve(e).squaredNorm();
       EXPECT_TRUE(SameBits(MahalanobisSquared(e, sigma), heap)) << "n = " << n;
 
-      // A segment that starts off the vector's alignment, against its copy.
-      ArmseAccumulator of_segment(1), of_copy(1);
+      // A segment read in place, against the squared norm of its heap copy.
+      ArmseAccumulator of_segment(1);
       const Eigen::VectorXd longer =
           Eigen::VectorXd::NullaryExpr(n + 1, [&] { return normal(rng); });
       of_segment.Add(0, longer.tail(n));
-      of_copy.Add(0, Eigen::VectorXd(longer.tail(n)));
-      EXPECT_TRUE(SameBits(of_segment.Armse(0), of_copy.Armse(0))) << "n = " << n;
+      const double copied = std::sqrt(Eigen::VectorXd(longer.tail(n)).squaredNorm() / n);
+      EXPECT_TRUE(SameBits(of_segment.Armse(0), copied)) << "n = " << n;
     }
   }
 }

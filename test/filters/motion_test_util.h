@@ -128,20 +128,27 @@ inline ImuState ImuPlus(const ImuState& x, const Eigen::VectorXd& xi) {
 }
 
 // A propagation written into a reused one (the models' Propagation*
-// overloads) against the one returned: the same keys, and the same values,
-// A and Q to the bit.
+// overloads) against the one returned: the same keys, and values, A and Q of
+// the same sizes with equal entries.
 inline void ExpectSamePropagation(const Propagation& actual, const Propagation& expected) {
+  using View = Eigen::Map<const Eigen::MatrixXd>;
+  const auto expect_same = [](View a, View b, const char* what) {
+    ASSERT_EQ(a.rows(), b.rows()) << what;
+    ASSERT_EQ(a.cols(), b.cols()) << what;
+    EXPECT_EQ(a, b) << what;
+  };
+  const auto view = [](const Eigen::MatrixXd& m) { return View(m.data(), m.rows(), m.cols()); };
+  const auto ambient = [](const lie::BlockValue& v) {
+    return View(lie::AmbientData(v), lie::AmbientSize(v), 1);
+  };
   EXPECT_EQ(actual.keys, expected.keys);
   ASSERT_EQ(actual.values.size(), expected.values.size());
   for (size_t i = 0; i < actual.values.size(); ++i) {
     ASSERT_EQ(actual.values[i].index(), expected.values[i].index()) << "value " << i;
-    const auto ambient = [](const lie::BlockValue& v) {
-      return Eigen::Map<const Eigen::VectorXd>(lie::AmbientData(v), lie::AmbientSize(v));
-    };
-    EXPECT_EQ(ambient(actual.values[i]), ambient(expected.values[i])) << "value " << i;
+    expect_same(ambient(actual.values[i]), ambient(expected.values[i]), "value");
   }
-  EXPECT_EQ(actual.jacobian, expected.jacobian);
-  EXPECT_EQ(actual.noise, expected.noise);
+  expect_same(view(actual.jacobian), view(expected.jacobian), "A");
+  expect_same(view(actual.noise), view(expected.noise), "Q");
 }
 
 }  // namespace dclipse::filters::testing

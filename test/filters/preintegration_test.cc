@@ -272,6 +272,14 @@ TEST(ApplyRmiTest, IntoAReusedPropagationEqualsTheReturnedOne) {
     const Propagation before = reused;
     EXPECT_THROW(unicycle.Propagate(3, x, u, 0.0, &reused), std::invalid_argument);
     testing::ExpectSamePropagation(reused, before);
+    lie::SE2::Element bad = x;
+    bad(0, 2) = std::numeric_limits<double>::quiet_NaN();
+    EXPECT_THROW(ApplyRmi(3, bad, planar.rmi(), &reused), std::invalid_argument);
+    testing::ExpectSamePropagation(reused, before);
+    ImuState bad_imu = imu_state;
+    bad_imu.bias(0) = std::numeric_limits<double>::infinity();
+    EXPECT_THROW(ApplyRmi(5, bad_imu, inertial.rmi(), &reused), std::invalid_argument);
+    testing::ExpectSamePropagation(reused, before);
   }
 }
 
