@@ -162,9 +162,10 @@ double Bures(const Eigen::MatrixXd& sigma_x, const Eigen::MatrixXd& sigma_y,
 
 double Wasserstein2Parts::Total() const { return std::hypot(mean, covariance); }
 
-Wasserstein2Parts Wasserstein2(const Eigen::VectorXd& mean_difference,
-                               const Eigen::MatrixXd& sigma_x, const Eigen::MatrixXd& sigma_y) {
-  return {mean_difference.norm(), Bures(sigma_x, sigma_y)};
+Wasserstein2Parts Wasserstein2(const lie::BlockValue& mu_x, const lie::BlockValue& mu_y,
+                               const Eigen::MatrixXd& sigma_x, const Eigen::MatrixXd& sigma_y,
+                               const Eigen::MatrixXd& root_y) {
+  return {PoseDistance(mu_x, mu_y), Bures(sigma_x, sigma_y, root_y)};
 }
 
 void ArmseAccumulator::Add(int step, Eigen::Ref<const Eigen::VectorXd> error) {

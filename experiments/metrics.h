@@ -59,14 +59,17 @@ double Bures(const Eigen::MatrixXd& sigma_x, const Eigen::MatrixXd& sigma_y,
              const Eigen::MatrixXd& root_y);
 
 // The two parts of the 2-Wasserstein distance between N(mu_x, Sx) and
-// N(mu_y, Sy), given the mean difference mu_x (-) mu_y.
+// N(mu_y, Sy) of one pose block, with root_y = SqrtPsd(Sy) (a reference that
+// several estimates are measured against takes its root once). Throws
+// std::invalid_argument if the means are of different groups.
 struct Wasserstein2Parts {
-  double mean = 0.0;        // |mu_x (-) mu_y|
+  double mean = 0.0;        // |mu_x (-) mu_y| (PoseDistance)
   double covariance = 0.0;  // Bures(Sx, Sy)
   double Total() const;     // sqrt(mean^2 + covariance^2)
 };
-Wasserstein2Parts Wasserstein2(const Eigen::VectorXd& mean_difference,
-                               const Eigen::MatrixXd& sigma_x, const Eigen::MatrixXd& sigma_y);
+Wasserstein2Parts Wasserstein2(const lie::BlockValue& mu_x, const lie::BlockValue& mu_y,
+                               const Eigen::MatrixXd& sigma_x, const Eigen::MatrixXd& sigma_y,
+                               const Eigen::MatrixXd& root_y);
 
 // Accumulates one component's squared errors over trials, per time step:
 // Add(k, e) for each trial's error at step k; Armse(k) and the time average.

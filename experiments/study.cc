@@ -59,8 +59,8 @@ EstimateTrial Evaluate(const Trial& trial, const std::vector<double>& times,
     std::optional<Wasserstein2Parts> w2;
     if (reference != nullptr) {
       const TrackedBelief& centralized = *reference->belief;
-      w2 = Wasserstein2Parts{PoseDistance(belief.mean[k], centralized.mean[k]),
-                             Bures(p, centralized.covariance[k], reference->roots[k])};
+      w2 = Wasserstein2(belief.mean[k], centralized.mean[k], p, centralized.covariance[k],
+                        reference->roots[k]);
       w2_mean_sum += w2->mean;
       w2_cov_sum += w2->covariance;
     }

@@ -111,7 +111,6 @@ double WhitenedSquaredNorm(const double* residual, int rows) {
 }
 
 // "SE2 of tangent size 3".
-
 std::string Describe(lie::GroupKind kind, int dof) {
   return std::string(lie::GroupName(kind)) + " of tangent size " + std::to_string(dof);
 }

@@ -31,8 +31,9 @@
 //              a matrix of subnormal entries does not round to zero.
 //   definite   positive definite: the Cholesky factorization (Eigen::LLT) of
 //              the symmetric part (P + P^T) / 2 succeeds, i.e. every pivot is
-//              > 0 (and not NaN: the factor is finite); no tolerance. Positive semi-definite (for
-//              RMIs, whose covariance is zero over an empty interval): the smallest eigenvalue of
+//              > 0 (and not NaN: the factor is finite); no tolerance.
+//              Positive semi-definite (for RMIs, whose covariance is zero
+//              over an empty interval): the smallest eigenvalue of
 //              (P + P^T) / 2 is >= -kSemidefiniteTolerance * max_ij |P_ij|.
 //
 // Why these rules. A tolerance relative to the largest entry does not

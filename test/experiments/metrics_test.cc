@@ -81,12 +81,20 @@ TEST(MetricsTest, BuresWithTheReferencesRootIsBures) {
 TEST(MetricsTest, W2OfIdenticalDistributionsIsZero) {
   Eigen::Matrix3d s;
   s << 2.0, 0.3, 0.1, 0.3, 1.0, -0.2, 0.1, -0.2, 0.5;
-  const Wasserstein2Parts w = Wasserstein2(Eigen::Vector3d::Zero(), s, s);
-  EXPECT_NEAR(w.mean, 0.0, 1e-15);
+  const Eigen::MatrixXd root = SqrtPsd(s);
+  const lie::SE2::Element mu = lie::SE2::Make(0.4, Eigen::Vector2d(1.0, -2.0));
+  const lie::BlockValue at_mu = lie::GroupValue<lie::SE2>{mu};
+  const Wasserstein2Parts w = Wasserstein2(at_mu, at_mu, s, s, root);
+  EXPECT_EQ(w.mean, 0.0);
   EXPECT_NEAR(w.covariance, 0.0, 1e-7);  // sqrt of a rounding-level difference
-  const Wasserstein2Parts shifted = Wasserstein2(Eigen::Vector3d(3.0, 4.0, 0.0), s, s);
-  EXPECT_DOUBLE_EQ(shifted.mean, 5.0);
+  // Moved by 3 and 4 m along the pose's own axes: |mu_x (-) mu_y| = 5.
+  const lie::BlockValue moved =
+      lie::GroupValue<lie::SE2>{mu * lie::SE2::Make(0.0, Eigen::Vector2d(3.0, 4.0))};
+  const Wasserstein2Parts shifted = Wasserstein2(moved, at_mu, s, s, root);
+  EXPECT_NEAR(shifted.mean, 5.0, 1e-14);
   EXPECT_NEAR(shifted.Total(), 5.0, 1e-9);
+  EXPECT_THROW(Wasserstein2(at_mu, lie::GroupValue<lie::SE3>{lie::SE3::Identity()}, s, s, root),
+               std::invalid_argument);
 }
 
 TEST(MetricsTest, BuresOfScalarsIsDifferenceOfStdDevs) {
