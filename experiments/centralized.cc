@@ -1,9 +1,11 @@
 #include "experiments/centralized.h"
 
 #include <algorithm>
+#include <cmath>
 #include <memory>
 #include <numeric>
 #include <stdexcept>
+#include <string>
 #include <variant>
 
 #include "consensus/agent.h"
@@ -25,14 +27,22 @@ std::vector<int> AllRobots(int num_robots) {
 // Ekf::UpdateJointly.
 class CentralizedFilter {
  public:
+  // With a fusion period p > 0, each type of measurement is fused at one
+  // instant per period only, the first it has in each [k p, (k + 1) p); the
+  // others of its type are skipped (the batch's initializer, below).
   CentralizedFilter(const Trial& trial, const filters::EkfOptions& options,
-                    CentralizedUpdate update = CentralizedUpdate::kSequential)
-      : models_(trial.robot_models()), ekf_(MakeEkf(trial, options)), update_(update) {
+                    CentralizedUpdate update = CentralizedUpdate::kSequential,
+                    double fusion_period_s = 0.0)
+      : models_(trial.robot_models()),
+        ekf_(MakeEkf(trial, options)),
+        update_(update),
+        fusion_period_s_(fusion_period_s) {
     consensus::RequireOneKind(models_, "CentralizedFilter");
   }
 
   void OnEvent(const TeamEvent& event) {
     const auto* held = std::get_if<RobotMeasurement>(&event.data);
+    if (held != nullptr && !Fuses(held->factor->type(), event.time)) return;
     if (held != nullptr && update_ == CentralizedUpdate::kJoint) {
       if (!pending_.empty() && event.time - pending_time_ > consensus::kSameInstant) Flush();
       pending_time_ = event.time;
@@ -64,6 +74,25 @@ class CentralizedFilter {
     const filters::Belief initial = trial.InitialBelief(AllRobots(trial.num_robots()));
     return filters::Ekf(initial.mean, initial.covariance, 0.0, options);
   }
+  // Whether a measurement of `type` at t is fused: the first of its type in
+  // a new period opens that period's instant, whose other measurements of
+  // the type follow it.
+  bool Fuses(const std::string& type, double t) {
+    if (fusion_period_s_ <= 0.0) return true;
+    const auto window =
+        static_cast<long long>(std::floor((t + consensus::kSameInstant) / fusion_period_s_));
+    auto fused = std::find_if(fused_.begin(), fused_.end(),
+                              [&](const FusedInstant& f) { return f.type == type; });
+    if (fused == fused_.end()) {
+      fused_.push_back({type, window, t});
+      return true;
+    }
+    if (std::abs(t - fused->time) <= consensus::kSameInstant) return true;
+    if (window <= fused->window) return false;
+    fused->window = window;
+    fused->time = t;
+    return true;
+  }
   void Flush() {
     if (pending_.empty()) return;
     factors_.clear();
@@ -76,6 +105,13 @@ class CentralizedFilter {
   filters::Ekf ekf_;
   filters::Propagation propagation_;  // reused from input to input
   CentralizedUpdate update_;
+  double fusion_period_s_;
+  struct FusedInstant {  // a measurement type's last fused instant
+    std::string type;
+    long long window;  // its period's index k
+    double time;
+  };
+  std::vector<FusedInstant> fused_;
   // The joint update's factors, measured at pending_time_.
   std::vector<std::shared_ptr<const factors::Factor>> pending_;
   std::vector<const factors::Factor*> factors_;
@@ -161,6 +197,15 @@ void AddMotion(const consensus::RobotModel& model, const lie::CompositeState& x,
 
 }  // namespace
 
+CentralizedBatch::CentralizedBatch(filters::BatchOptions options, double initializer_period_s)
+    : options_(std::move(options)), initializer_period_s_(initializer_period_s) {
+  if (!(initializer_period_s >= 0.0) || !std::isfinite(initializer_period_s)) {
+    throw std::invalid_argument(
+        "CentralizedBatch: the initializer's period must be finite and >= 0, got " +
+        std::to_string(initializer_period_s));
+  }
+}
+
 std::string ToString(CentralizedUpdate update) {
   return update == CentralizedUpdate::kJoint ? "joint" : "sequential";
 }
@@ -207,7 +252,8 @@ EstimatorOutput CentralizedBatch::Run(const Trial& trial,
     trajectory.preintegrator->Reset(initial.mean, r, 0.0);
     trajectories.push_back(std::move(trajectory));
   }
-  CentralizedFilter filter(trial, filters::EkfOptions{}, CentralizedUpdate::kJoint);
+  CentralizedFilter filter(trial, filters::EkfOptions{}, CentralizedUpdate::kJoint,
+                           initializer_period_s_);
   trial.ForEachEvent([&](const TeamEvent& event) {
     filter.OnEvent(event);
     std::visit(Overloaded{

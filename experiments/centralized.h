@@ -12,10 +12,12 @@
 //   the bias random walk), the same measurement factors as the EKF, placed
 //   at their key frames, and the EKF's outlier gate; anchored by the shared
 //   initial belief as a prior on each robot's first state, initialized at
-//   the centralized EKF's estimates (its joint update, which is cheaper at
-//   the sizes of S1 and only moves the start), reporting the marginal
-//   covariances of the poses at the evaluation times and the gated
-//   measurements per type.
+//   the estimates of a centralized EKF (its joint update, which is cheaper
+//   at the sizes of S1) that fuses each type of measurement at one instant
+//   per initializer period only, reporting the marginal covariances of the
+//   poses at the evaluation times and the gated measurements per type.
+//   The initializer only moves the start: the batch's factors hold every
+//   measurement.
 #ifndef DCLIPSE_EXPERIMENTS_CENTRALIZED_H_
 #define DCLIPSE_EXPERIMENTS_CENTRALIZED_H_
 
@@ -59,7 +61,19 @@ class CentralizedBatch final : public Estimator {
   // dropping the EKF's 1% tail (p = 0.99) of good measurements removes the
   // information that corrects the largest errors (on S1 the batch's
   // position aRMSE grew by 20%).
-  explicit CentralizedBatch(filters::BatchOptions options = Gated(0.9999)) : options_(options) {}
+  //
+  // The initializer's period: its EKF fuses a type of measurement at the
+  // first instant it has in each [k p, (k + 1) p), p = initializer_period_s
+  // (0: at every instant). Fusing S1's ranges at 10 Hz instead of 50 took
+  // 22% off the batch's time (N = 17; 42% at N = 5), with the same
+  // Gauss-Newton steps and gated measurements: the solve ends elsewhere
+  // within its convergence tolerance, and the batch's NEES moved by up to
+  // 2e-8 relative in S1 and 5e-6 in the 3D scenarios (S2, miluv_0b; their
+  // solves stop farther from the minimum within the same tolerance).
+  // Throws std::invalid_argument for a negative or non-finite period.
+  static constexpr double kInitializerPeriodS = 0.1;
+  explicit CentralizedBatch(filters::BatchOptions options = Gated(0.9999),
+                            double initializer_period_s = kInitializerPeriodS);
   static filters::BatchOptions Gated(double gate_probability) {
     filters::BatchOptions options;
     options.gate_probability = gate_probability;
@@ -86,6 +100,7 @@ class CentralizedBatch final : public Estimator {
 
  private:
   filters::BatchOptions options_;
+  double initializer_period_s_;
 };
 
 }  // namespace dclipse::experiments

@@ -45,6 +45,11 @@ DEFINE_double(gate_probability, 0.99,
 DEFINE_double(batch_gate_probability, 0.9999,
               "chi-square gate probability of the batch's measurements, tested at its first "
               "solution (>= 1 disables it; see experiments/centralized.h)");
+DEFINE_double(batch_initializer_period_s,
+              dclipse::experiments::CentralizedBatch::kInitializerPeriodS,
+              "the batch's initial values come from a centralized EKF that fuses each type of "
+              "measurement at one instant per this period, s (0: every instant; the batch's "
+              "factors hold them all; see experiments/centralized.h)");
 DEFINE_string(centralized_update, "sequential",
               "how the centralized EKF applies the measurements of one instant: sequential "
               "(one update after another, the paper's) or joint (one information-form update, "
@@ -223,6 +228,12 @@ std::vector<std::unique_ptr<Estimator>> MakeEstimators(const std::string& defaul
   settings.passive = PassiveOptionsOfFlags();
   settings.ekf.default_gate_probability = FLAGS_gate_probability;
   settings.batch_gate_probability = FLAGS_batch_gate_probability;
+  if (!(FLAGS_batch_initializer_period_s >= 0.0) ||
+      !std::isfinite(FLAGS_batch_initializer_period_s)) {
+    throw UsageError{Show("batch_initializer_period_s", FLAGS_batch_initializer_period_s) +
+                     ": must be finite and >= 0"};
+  }
+  settings.batch_initializer_period_s = FLAGS_batch_initializer_period_s;
   try {
     settings.centralized_update = ParseCentralizedUpdate(FLAGS_centralized_update);
   } catch (const std::invalid_argument& e) {

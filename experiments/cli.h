@@ -7,7 +7,8 @@
 //
 // Flags (defined here, so every binary has them with one meaning):
 //   --estimators, --omega, --passive_fusion, --passive_omega,
-//   --gate_probability, --batch_gate_probability, --batch_memory_gib,
+//   --gate_probability, --batch_gate_probability,
+//   --batch_initializer_period_s, --batch_memory_gib,
 //   --threads, --output_dir, --plot, --progress, --seed.
 #ifndef DCLIPSE_EXPERIMENTS_CLI_H_
 #define DCLIPSE_EXPERIMENTS_CLI_H_

@@ -22,7 +22,8 @@ std::unique_ptr<Estimator> MakeEstimator(const std::string& name,
   }
   if (name == "batch") {
     return std::make_unique<CentralizedBatch>(
-        CentralizedBatch::Gated(settings.batch_gate_probability));
+        CentralizedBatch::Gated(settings.batch_gate_probability),
+        settings.batch_initializer_period_s);
   }
   const std::vector<std::string>& known = EstimatorNames();
   if (std::find(known.begin(), known.end(), name) == known.end()) {

@@ -29,6 +29,7 @@ struct EstimatorSettings {
   consensus::PassiveOptions passive;  // how its listeners fuse
   filters::EkfOptions ekf;            // every filter's (gates)
   double batch_gate_probability = 0.9999;
+  double batch_initializer_period_s = CentralizedBatch::kInitializerPeriodS;
   CentralizedUpdate centralized_update = CentralizedUpdate::kSequential;
   consensus::LossProbabilities message_loss;  // the distributed estimators' (DistributedOptions)
   consensus::DelayModel message_delay;

@@ -50,6 +50,10 @@ dclipse_add_test(experiment3d_montecarlo_test SOURCES experiment3d_test.cc
                              DCLIPSE_3D_DURATION_S=30.0
                  LABELS montecarlo PREFIX "montecarlo." TIMEOUT 7200)
 
+# The batch's initializer only moves its solve's start.
+dclipse_add_test(centralized_batch_test SOURCES centralized_batch_test.cc
+                 LIBS dclipse::experiments)
+
 # The centralized EKF's joint update against the sequential one: S1 with
 # N = 9 in the default run, N = 33 (50 trials of 30 s) with the label
 # montecarlo.
