@@ -2,10 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <numeric>
+#include <sstream>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <variant>
 
 #include "consensus/agent.h"
@@ -13,6 +16,8 @@
 
 namespace dclipse::experiments {
 namespace {
+
+constexpr double kInfinity = std::numeric_limits<double>::infinity();
 
 std::vector<int> AllRobots(int num_robots) {
   std::vector<int> robots(num_robots);
@@ -23,26 +28,25 @@ std::vector<int> AllRobots(int num_robots) {
 // The centralized EKF over every robot's state: what CentralizedEkf
 // reports, and the batch's initial values. With the joint update, the
 // measurements of one instant are held until the next event of another
-// kind or time, or until the filter is read, and applied as one
-// Ekf::UpdateJointly.
+// kind or time (a measurement the thinning skips is not one), or until the
+// filter is read, and applied as one Ekf::UpdateJointly.
 class CentralizedFilter {
  public:
-  // With a fusion period p > 0, each type of measurement is fused at one
-  // instant per period only, the first it has in each [k p, (k + 1) p); the
-  // others of its type are skipped (the batch's initializer, below).
+  // With a thinning period > 0 (the batch's initializer) the filter fuses
+  // only what internal::InitializerThinning lets through.
   CentralizedFilter(const Trial& trial, const filters::EkfOptions& options,
                     CentralizedUpdate update = CentralizedUpdate::kSequential,
-                    double fusion_period_s = 0.0)
+                    double thinning_period_s = 0.0)
       : models_(trial.robot_models()),
         ekf_(MakeEkf(trial, options)),
         update_(update),
-        fusion_period_s_(fusion_period_s) {
+        thinning_(trial.num_robots(), thinning_period_s) {
     consensus::RequireOneKind(models_, "CentralizedFilter");
   }
 
   void OnEvent(const TeamEvent& event) {
     const auto* held = std::get_if<RobotMeasurement>(&event.data);
-    if (held != nullptr && !Fuses(held->factor->type(), event.time)) return;
+    if (held != nullptr && !thinning_.Fuses(*held->factor, event.time)) return;
     if (held != nullptr && update_ == CentralizedUpdate::kJoint) {
       if (!pending_.empty() && event.time - pending_time_ > consensus::kSameInstant) Flush();
       pending_time_ = event.time;
@@ -74,25 +78,6 @@ class CentralizedFilter {
     const filters::Belief initial = trial.InitialBelief(AllRobots(trial.num_robots()));
     return filters::Ekf(initial.mean, initial.covariance, 0.0, options);
   }
-  // Whether a measurement of `type` at t is fused: the first of its type in
-  // a new period opens that period's instant, whose other measurements of
-  // the type follow it.
-  bool Fuses(const std::string& type, double t) {
-    if (fusion_period_s_ <= 0.0) return true;
-    const auto window =
-        static_cast<long long>(std::floor((t + consensus::kSameInstant) / fusion_period_s_));
-    auto fused = std::find_if(fused_.begin(), fused_.end(),
-                              [&](const FusedInstant& f) { return f.type == type; });
-    if (fused == fused_.end()) {
-      fused_.push_back({type, window, t});
-      return true;
-    }
-    if (std::abs(t - fused->time) <= consensus::kSameInstant) return true;
-    if (window <= fused->window) return false;
-    fused->window = window;
-    fused->time = t;
-    return true;
-  }
   void Flush() {
     if (pending_.empty()) return;
     factors_.clear();
@@ -105,13 +90,7 @@ class CentralizedFilter {
   filters::Ekf ekf_;
   filters::Propagation propagation_;  // reused from input to input
   CentralizedUpdate update_;
-  double fusion_period_s_;
-  struct FusedInstant {  // a measurement type's last fused instant
-    std::string type;
-    long long window;  // its period's index k
-    double time;
-  };
-  std::vector<FusedInstant> fused_;
+  internal::InitializerThinning thinning_;
   // The joint update's factors, measured at pending_time_.
   std::vector<std::shared_ptr<const factors::Factor>> pending_;
   std::vector<const factors::Factor*> factors_;
@@ -199,12 +178,56 @@ void AddMotion(const consensus::RobotModel& model, const lie::CompositeState& x,
 
 CentralizedBatch::CentralizedBatch(filters::BatchOptions options, double initializer_period_s)
     : options_(std::move(options)), initializer_period_s_(initializer_period_s) {
-  if (!(initializer_period_s >= 0.0) || !std::isfinite(initializer_period_s)) {
-    throw std::invalid_argument(
-        "CentralizedBatch: the initializer's period must be finite and >= 0, got " +
-        std::to_string(initializer_period_s));
+  internal::InitializerThinning::RequireValidPeriod(initializer_period_s);
+}
+
+namespace internal {
+
+InitializerThinning::InitializerThinning(int num_robots, double period_s)
+    : num_robots_(num_robots), period_s_(period_s) {
+  RequireValidPeriod(period_s);
+}
+
+void InitializerThinning::RequireValidPeriod(double period_s) {
+  if (!(period_s >= 0.0) || !std::isfinite(period_s)) {
+    std::ostringstream message;
+    message << "the batch's initializer period must be finite and >= 0, got " << period_s;
+    throw std::invalid_argument(message.str());
   }
 }
+
+bool InitializerThinning::Fuses(const factors::Factor& factor, double t) {
+  if (period_s_ <= 0.0) return true;
+  int i = 0;
+  int j = 0;
+  for (const factors::BlockSpec& block : factor.blocks()) {
+    const int r = block.key.robot;
+    if (r < 1 || r > num_robots_) return true;
+    if (i == 0 || r == i) {
+      i = r;
+    } else if (j == 0 || r == j) {
+      j = r;
+    } else {
+      return true;  // a third robot
+    }
+  }
+  if (j == 0) return true;  // one robot's
+  if (i > j) std::swap(i, j);
+  auto streams = std::find_if(streams_.begin(), streams_.end(),
+                              [&](const Streams& s) { return s.type == factor.type(); });
+  if (streams == streams_.end()) {
+    const auto n = static_cast<size_t>(num_robots_);
+    streams_.push_back({factor.type(), std::vector<double>(n * n, -kInfinity)});
+    streams = streams_.end() - 1;
+  }
+  double& last = streams->last_fused[static_cast<size_t>((i - 1) * num_robots_ + j - 1)];
+  if (std::abs(t - last) <= consensus::kSameInstant) return true;  // the fused instant's
+  if (t - last < period_s_ - consensus::kSameInstant) return false;
+  last = t;
+  return true;
+}
+
+}  // namespace internal
 
 std::string ToString(CentralizedUpdate update) {
   return update == CentralizedUpdate::kJoint ? "joint" : "sequential";

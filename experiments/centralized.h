@@ -13,9 +13,10 @@
 //   at their key frames, and the EKF's outlier gate; anchored by the shared
 //   initial belief as a prior on each robot's first state, initialized at
 //   the estimates of a centralized EKF (its joint update, which is cheaper
-//   at the sizes of S1) that fuses each type of measurement at one instant
-//   per initializer period only, reporting the marginal covariances of the
-//   poses at the evaluation times and the gated measurements per type.
+//   at the sizes of S1) that fuses each robot pair's inter-robot
+//   measurements at one instant per initializer period only
+//   (internal::InitializerThinning), reporting the marginal covariances of
+//   the poses at the evaluation times and the gated measurements per type.
 //   The initializer only moves the start: the batch's factors hold every
 //   measurement.
 #ifndef DCLIPSE_EXPERIMENTS_CENTRALIZED_H_
@@ -25,6 +26,7 @@
 #include <vector>
 
 #include "experiments/estimator.h"
+#include "factors/factor.h"
 #include "filters/batch.h"
 #include "filters/ekf.h"
 
@@ -62,14 +64,11 @@ class CentralizedBatch final : public Estimator {
   // information that corrects the largest errors (on S1 the batch's
   // position aRMSE grew by 20%).
   //
-  // The initializer's period: its EKF fuses a type of measurement at the
-  // first instant it has in each [k p, (k + 1) p), p = initializer_period_s
-  // (0: at every instant). Fusing S1's ranges at 10 Hz instead of 50 took
-  // 22% off the batch's time (N = 17; 42% at N = 5), with the same
-  // Gauss-Newton steps and gated measurements: the solve ends elsewhere
-  // within its convergence tolerance, and the batch's NEES moved by up to
-  // 2e-8 relative in S1 and 5e-6 in the 3D scenarios (S2, miluv_0b; their
-  // solves stop farther from the minimum within the same tolerance).
+  // The initializer's period p = initializer_period_s (0: every instant;
+  // internal::InitializerThinning): its EKF fuses a robot pair's
+  // inter-robot measurements at one instant per p, every single-robot
+  // measurement (GPS, anchors, altimeter) always. README.md ("The batch's
+  // initializer") has what it saves and how far the solution moves.
   // Throws std::invalid_argument for a negative or non-finite period.
   static constexpr double kInitializerPeriodS = 0.1;
   explicit CentralizedBatch(filters::BatchOptions options = Gated(0.9999),
@@ -103,6 +102,40 @@ class CentralizedBatch final : public Estimator {
   double initializer_period_s_;
 };
 
+namespace internal {
+
+// Which measurements CentralizedBatch's initializer fuses. A measurement
+// whose blocks name two robots belongs to the stream of its type and robot
+// pair (either order), and is fused at the stream's first instant and then
+// at the first instant at least period_s (less consensus::kSameInstant)
+// after the stream's last fused one, with every measurement of the stream
+// at that same instant; the others are skipped. A measurement of one robot
+// (or of more than two, or of a robot outside 1..num_robots, which the EKF
+// then refuses as ever) is always fused, as is every one with period 0.
+// Streams by robot pair, not by type alone: a type whose robots take turns
+// (a TDMA schedule, staggered altimeters) would otherwise alias with the
+// period and starve some robots of every measurement. Expects the events'
+// time order (Trial::ForEachEvent); one earlier than its stream's last
+// fused instant is skipped.
+class InitializerThinning {
+ public:
+  // Throws std::invalid_argument for a negative or non-finite period.
+  InitializerThinning(int num_robots, double period_s);
+  static void RequireValidPeriod(double period_s);
+
+  bool Fuses(const factors::Factor& factor, double t);
+
+ private:
+  struct Streams {  // of one measurement type
+    std::string type;
+    std::vector<double> last_fused;  // per robot pair (i, j), i < j: (i - 1) N + j - 1
+  };
+  int num_robots_;
+  double period_s_;
+  std::vector<Streams> streams_;
+};
+
+}  // namespace internal
 }  // namespace dclipse::experiments
 
 #endif  // DCLIPSE_EXPERIMENTS_CENTRALIZED_H_

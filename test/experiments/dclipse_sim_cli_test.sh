@@ -29,6 +29,8 @@ expect_error "--threads=-1" --threads=-1
 expect_error "--batch_gate_probability=0" --batch_gate_probability=0
 expect_error "--batch_initializer_period_s=-0.1: must be finite and >= 0" \
   --batch_initializer_period_s=-0.1
+expect_error "--batch_initializer_period_s=nan: must be finite and >= 0" \
+  --batch_initializer_period_s=nan
 expect_error "--range_pattern=pairs: unknown range pattern 'pairs'" --range_pattern=pairs
 expect_error "--gyro_std is a sensor of the 2D scenarios" --scenario=miluv_0b --gyro_std=0.1
 expect_error "--range_pattern is a sensor of the 2D scenarios" --scenario=miluv_0b \
