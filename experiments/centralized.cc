@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 #include <memory>
 #include <numeric>
 #include <sstream>
@@ -16,8 +15,6 @@
 
 namespace dclipse::experiments {
 namespace {
-
-constexpr double kInfinity = std::numeric_limits<double>::infinity();
 
 std::vector<int> AllRobots(int num_robots) {
   std::vector<int> robots(num_robots);
@@ -197,7 +194,7 @@ void InitializerThinning::RequireValidPeriod(double period_s) {
 }
 
 bool InitializerThinning::Fuses(const factors::Factor& factor, double t) {
-  if (period_s_ <= 0.0) return true;
+  if (period_s_ <= consensus::kSameInstant) return true;
   int i = 0;
   int j = 0;
   for (const factors::BlockSpec& block : factor.blocks()) {
@@ -217,13 +214,14 @@ bool InitializerThinning::Fuses(const factors::Factor& factor, double t) {
                               [&](const Streams& s) { return s.type == factor.type(); });
   if (streams == streams_.end()) {
     const auto n = static_cast<size_t>(num_robots_);
-    streams_.push_back({factor.type(), std::vector<double>(n * n, -kInfinity)});
+    streams_.push_back({factor.type(), std::vector<Fused>(n * n)});
     streams = streams_.end() - 1;
   }
-  double& last = streams->last_fused[static_cast<size_t>((i - 1) * num_robots_ + j - 1)];
-  if (std::abs(t - last) <= consensus::kSameInstant) return true;  // the fused instant's
-  if (t - last < period_s_ - consensus::kSameInstant) return false;
-  last = t;
+  Fused& last = streams->last_fused[static_cast<size_t>((i - 1) * num_robots_ + j - 1)];
+  if (std::abs(t - last.time) <= consensus::kSameInstant) return true;  // the fused instant's
+  const double window = std::floor((t + consensus::kSameInstant) / period_s_);
+  if (window <= last.window) return false;
+  last = {window, t};
   return true;
 }
 

@@ -22,6 +22,7 @@
 #ifndef DCLIPSE_EXPERIMENTS_CENTRALIZED_H_
 #define DCLIPSE_EXPERIMENTS_CENTRALIZED_H_
 
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -106,17 +107,23 @@ namespace internal {
 
 // Which measurements CentralizedBatch's initializer fuses. A measurement
 // whose blocks name two robots belongs to the stream of its type and robot
-// pair (either order), and is fused at the stream's first instant and then
-// at the first instant at least period_s (less consensus::kSameInstant)
-// after the stream's last fused one, with every measurement of the stream
-// at that same instant; the others are skipped. A measurement of one robot
-// (or of more than two, or of a robot outside 1..num_robots, which the EKF
-// then refuses as ever) is always fused, as is every one with period 0.
-// Streams by robot pair, not by type alone: a type whose robots take turns
-// (a TDMA schedule, staggered altimeters) would otherwise alias with the
-// period and starve some robots of every measurement. Expects the events'
-// time order (Trial::ForEachEvent); one earlier than its stream's last
-// fused instant is skipped.
+// pair (either order), and is fused at the stream's first instant in each
+// period [k p, (k + 1) p), p = period_s (times within
+// consensus::kSameInstant of k p count in period k), with every
+// measurement of the stream at that same instant; the others are skipped.
+// Periods on one grid rather than p after each stream's last: streams whose
+// rates p divides then meet at the same instants (S1's ranges and GPS at
+// 10 Hz), one joint update for them all; spaced from each last, S1's
+// ranges went in 0.02 s after its GPS, and the batch took 5% more time
+// (N = 17, 4 trials on one thread: 6.03 against 5.76 s). A measurement of
+// one robot (or of more than two, or of a robot outside 1..num_robots,
+// which the EKF then refuses as ever) is always fused, as is every one
+// with a period of at most kSameInstant. Streams by robot pair, not by
+// type alone: a type whose robots take turns (a TDMA schedule, staggered
+// altimeters) would otherwise alias with the period and starve some robots
+// of every measurement. Expects the events' time order
+// (Trial::ForEachEvent); one in or before its stream's last fused period
+// is skipped.
 class InitializerThinning {
  public:
   // Throws std::invalid_argument for a negative or non-finite period.
@@ -126,9 +133,13 @@ class InitializerThinning {
   bool Fuses(const factors::Factor& factor, double t);
 
  private:
+  struct Fused {                                               // a stream's last fused instant
+    double window = -std::numeric_limits<double>::infinity();  // its period's k
+    double time = -std::numeric_limits<double>::infinity();
+  };
   struct Streams {  // of one measurement type
     std::string type;
-    std::vector<double> last_fused;  // per robot pair (i, j), i < j: (i - 1) N + j - 1
+    std::vector<Fused> last_fused;  // per robot pair (i, j), i < j: (i - 1) N + j - 1
   };
   int num_robots_;
   double period_s_;

@@ -47,9 +47,9 @@ DEFINE_double(batch_gate_probability, 0.9999,
               "solution (>= 1 disables it; see experiments/centralized.h)");
 DEFINE_double(batch_initializer_period_s,
               dclipse::experiments::CentralizedBatch::kInitializerPeriodS,
-              "the batch's initial values come from a centralized EKF that fuses each type of "
-              "measurement at one instant per this period, s (0: every instant; the batch's "
-              "factors hold them all; see experiments/centralized.h)");
+              "the batch's initial values come from a centralized EKF that fuses each robot "
+              "pair's inter-robot measurements at one instant per this period, s (0: every "
+              "instant; the batch's factors hold them all; see experiments/centralized.h)");
 DEFINE_string(centralized_update, "sequential",
               "how the centralized EKF applies the measurements of one instant: sequential "
               "(one update after another, the paper's) or joint (one information-form update, "

@@ -37,7 +37,8 @@ factors::InterRobotRange<lie::SE2> Range(int i, int j) {
 TEST(InitializerThinningTest, FusesEachRobotPairsStreamOncePerPeriod) {
   InitializerThinning thinning(3, 0.1);
   std::vector<double> fused;
-  for (int k = 0; k <= 25; ++k) {  // 50 Hz epochs: 0.02 k is not exact in binary
+  // 50 Hz epochs from 0.02 s: 0.02 k is not exact in binary.
+  for (int k = 1; k <= 25; ++k) {
     const double t = 0.02 * k;
     // Every measurement of the stream at an instant shares the verdict.
     const bool first = thinning.Fuses(Range(1, 2), t);
@@ -45,8 +46,11 @@ TEST(InitializerThinningTest, FusesEachRobotPairsStreamOncePerPeriod) {
     EXPECT_EQ(thinning.Fuses(Range(2, 1), t), first) << t << ": (2, 1) is (1, 2)'s stream";
     if (first) fused.push_back(t);
   }
-  ASSERT_EQ(fused.size(), 6u);
-  for (size_t f = 0; f < fused.size(); ++f) EXPECT_NEAR(fused[f], 0.1 * f, 1e-12);
+  // The first, then the first of each period on the grid 0.1 k (where S1's
+  // GPS is), not 0.1 s after the last.
+  const std::vector<double> expected = {0.02, 0.1, 0.2, 0.3, 0.4, 0.5};
+  ASSERT_EQ(fused.size(), expected.size());
+  for (size_t f = 0; f < fused.size(); ++f) EXPECT_NEAR(fused[f], expected[f], 1e-12);
 }
 
 TEST(InitializerThinningTest, StreamsOfOtherPairsAndRobotsDoNotStarve) {
