@@ -228,10 +228,11 @@ std::vector<std::unique_ptr<Estimator>> MakeEstimators(const std::string& defaul
   settings.passive = PassiveOptionsOfFlags();
   settings.ekf.default_gate_probability = FLAGS_gate_probability;
   settings.batch_gate_probability = FLAGS_batch_gate_probability;
-  if (!(FLAGS_batch_initializer_period_s >= 0.0) ||
-      !std::isfinite(FLAGS_batch_initializer_period_s)) {
-    throw UsageError{Show("batch_initializer_period_s", FLAGS_batch_initializer_period_s) +
-                     ": must be finite and >= 0"};
+  try {
+    internal::InitializerThinning::RequireValidPeriod(FLAGS_batch_initializer_period_s);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError{Show("batch_initializer_period_s", FLAGS_batch_initializer_period_s) + ": " +
+                     e.what()};
   }
   settings.batch_initializer_period_s = FLAGS_batch_initializer_period_s;
   try {

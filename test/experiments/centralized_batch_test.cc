@@ -113,8 +113,10 @@ TEST(CentralizedBatchTest, TheInitializersPeriodOnlyMovesTheStart) {
     std::cout << "period " << period << " s: the means moved by up to " << mean_moved
               << ", the covariances by up to " << covariance_moved << " relative\n";
     // The solves stop where a step would lower the cost by less than 1e-12 of
-    // it, which leaves the solution free to move by about sqrt(1e-12) of the
-    // estimates' standard deviations (a few mm here); measured: 1.8e-7.
+    // it (about 3,500 here: 6,000 ranges and 300 GPS fixes), which leaves the
+    // solution free to move by up to sqrt(2e-12 * 3,500) = 8e-5 standard
+    // deviations along its least constrained direction, about 3e-7 m at the
+    // estimates' 4 mm; measured: up to 1.9e-7.
     EXPECT_GT(mean_moved, 0.0) << "period " << period << ": the start did not move";
     EXPECT_LT(mean_moved, 1e-6) << "period " << period;
     EXPECT_LT(covariance_moved, 1e-6) << "period " << period;

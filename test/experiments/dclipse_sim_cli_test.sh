@@ -27,9 +27,9 @@ expect_error "--window_rate_hz=-5: must be finite and > 0" --window_rate_hz=-5
 expect_error "--eval_rate_hz=7" --eval_rate_hz=7
 expect_error "--threads=-1" --threads=-1
 expect_error "--batch_gate_probability=0" --batch_gate_probability=0
-expect_error "--batch_initializer_period_s=-0.1: must be finite and >= 0" \
+expect_error "--batch_initializer_period_s=-0.1: the batch's initializer period must be finite" \
   --batch_initializer_period_s=-0.1
-expect_error "--batch_initializer_period_s=nan: must be finite and >= 0" \
+expect_error "--batch_initializer_period_s=nan: the batch's initializer period must be finite" \
   --batch_initializer_period_s=nan
 expect_error "--range_pattern=pairs: unknown range pattern 'pairs'" --range_pattern=pairs
 expect_error "--gyro_std is a sensor of the 2D scenarios" --scenario=miluv_0b --gyro_std=0.1
